@@ -1,0 +1,130 @@
+//! The control law itself: continuous [control:local] with [eq:u_f], and the
+//! zero-order-hold sampled version [control:local_sd] with [eq:u_f_sd].
+
+use crate::{CoreError, Gains, Vec2};
+
+/// What agent i measures of the target, in its local frame.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LocalMeasurement {
+    /// `p_0^i`: the target's position relative to the agent, in the agent's
+    /// local frame. By construction of the frame it is `(-rho_i, 0)`; a
+    /// sensor may report small deviations, and the law uses only its norm.
+    pub target: Vec2,
+    /// `v_0^i`: the target's velocity in the agent's local frame (the
+    /// feed-forward term; zero for a static target).
+    pub target_velocity: Vec2,
+}
+
+/// The command an agent computed, in its own local frame.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LocalCommand {
+    /// `u_i^i`: the velocity command in the local frame.
+    pub velocity: Vec2,
+    /// The spacing factor `f_i` used for it.
+    pub spacing_factor: f64,
+}
+
+/// The spacing factor [eq:u_f]
+/// `f_i = c + mu sum_{j in N_i} a_ij tanh(alphahat_ij - d_ij)`
+/// from `(a_ij, alphahat_ij - d_ij)` pairs, one per neighbour.
+///
+/// `alphahat_ij` must be the *continuous* angle (see
+/// [`crate::ContinuousAngle`]), not the one wrapped into `[0, 2pi)`.
+#[inline]
+pub fn spacing_factor<I>(gains: &Gains, terms: I) -> f64
+where
+    I: IntoIterator<Item = (f64, f64)>,
+{
+    let mut sum = 0.0;
+    for (weight, spacing_error) in terms {
+        sum += weight * libm::tanh(spacing_error);
+    }
+    gains.c() + gains.mu() * sum
+}
+
+/// The command [control:local] in agent i's local frame:
+///
+/// ```text
+/// u_i^i = lambda |p_0^i| f_i [ gamma (R_i^2 - |p_0^i|^2) ; mu ] + v_0^i
+/// ```
+///
+/// `radius` is `R_i`, `f` the spacing factor. The first component points away
+/// from the target (grow the radius when `|p_0^i| < R_i`), the second is the
+/// tangential, counter-clockwise direction. The sampled law [control:local_sd]
+/// is this same evaluation on the measurements taken at `t = kh`, then held.
+#[inline]
+pub fn command(gains: &Gains, radius: f64, measurement: &LocalMeasurement, f: f64) -> Vec2 {
+    let rho_sq = measurement.target.norm_squared();
+    let rho = libm::sqrt(rho_sq);
+    let scale = gains.lambda() * rho * f;
+    Vec2::new(
+        scale * gains.gamma() * (radius * radius - rho_sq),
+        scale * gains.mu(),
+    ) + measurement.target_velocity
+}
+
+/// The zero-order hold of the sampled-data law [control:local_sd].
+///
+/// Every agent samples at `t = k h` (`k = 0, 1, 2, ...`), computes its
+/// command from the measurements of that instant, and holds it until
+/// `k h + h`. Holding means the agent's actuators keep the *same velocity
+/// in inertial terms* over the interval (a robot keeps its wheel speeds);
+/// the local frame, which follows the ray from the target, is not re-read
+/// until the next sample. The sample instants are computed as `k h`, never by
+/// accumulating `h`, so they do not drift.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct HeldCommand {
+    period: f64,
+    samples: u64,
+    velocity: Vec2,
+}
+
+impl HeldCommand {
+    /// A hold with sampling period `h` seconds (`> 0`, finite), nothing held
+    /// yet.
+    pub fn new(period: f64) -> Result<Self, CoreError> {
+        if !(period.is_finite() && period > 0.0) {
+            return Err(CoreError::InvalidGain {
+                field: "period",
+                value: period,
+                reason: "the sampling period must be a finite number > 0",
+            });
+        }
+        Ok(HeldCommand {
+            period,
+            samples: 0,
+            velocity: Vec2::ZERO,
+        })
+    }
+
+    /// The sampling period `h` (s).
+    pub fn period(&self) -> f64 {
+        self.period
+    }
+
+    /// The instant of the next sample, `k h` with `k` the samples taken so far.
+    pub fn next_sample_time(&self) -> f64 {
+        self.samples as f64 * self.period
+    }
+
+    /// Whether a new sample is due at time `t` (s).
+    pub fn is_due(&self, t: f64) -> bool {
+        t >= self.next_sample_time()
+    }
+
+    /// Records the command computed at the due sample and holds it.
+    pub fn hold(&mut self, velocity: Vec2) {
+        self.velocity = velocity;
+        self.samples += 1;
+    }
+
+    /// The velocity being held.
+    pub fn velocity(&self) -> Vec2 {
+        self.velocity
+    }
+
+    /// How many samples have been taken.
+    pub fn samples(&self) -> u64 {
+        self.samples
+    }
+}

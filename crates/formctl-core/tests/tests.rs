@@ -1,0 +1,2 @@
+//! The core crate's tests, one binary.
+mod law;

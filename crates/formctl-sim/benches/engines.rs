@@ -1,0 +1,2 @@
+//! Engine benchmarks (filled with the engines).
+fn main() {}

@@ -1,0 +1,166 @@
+//! The one error type of the simulation library.
+//!
+//! Agents are named by their number `1..N`, as in the paper and in every file
+//! formctl reads or writes (the target is agent 0).
+
+use formctl_core::CoreError;
+
+/// Everything the library refuses or reports as a failure, with the field,
+/// the value and the reason.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum SimError {
+    /// A gain, period, tolerance or other number is out of its range.
+    #[error("`{field}` = {value} is invalid: {reason}")]
+    InvalidValue {
+        /// The parameter's name (as in scenario files, e.g. `simulation.period`).
+        field: String,
+        /// The value given.
+        value: f64,
+        /// Why it is refused.
+        reason: String,
+    },
+    /// The core refused a gain or a measurement.
+    #[error(transparent)]
+    Core(#[from] CoreError),
+    /// Fewer than two agents.
+    #[error("a formation needs at least 2 agents, got {count}")]
+    TooFewAgents {
+        /// How many were given.
+        count: usize,
+    },
+    /// A list has the wrong number of entries.
+    #[error("`{field}` has {found} entries but there are {expected} agents")]
+    LengthMismatch {
+        /// Which list.
+        field: String,
+        /// The number of agents.
+        expected: usize,
+        /// What was given.
+        found: usize,
+    },
+    /// An edge names an agent that does not exist.
+    #[error("edge {i} measures {j}: agent {agent} is out of range 1..={count}")]
+    AgentOutOfRange {
+        /// The measuring agent (1-based).
+        i: usize,
+        /// The measured agent (1-based).
+        j: usize,
+        /// The offending number.
+        agent: usize,
+        /// The number of agents.
+        count: usize,
+    },
+    /// An agent measuring itself.
+    #[error("agent {agent} measures itself: self-loops are not allowed")]
+    SelfLoop {
+        /// The agent (1-based).
+        agent: usize,
+    },
+    /// The same edge twice.
+    #[error("agent {i} measures agent {j} twice")]
+    DuplicateEdge {
+        /// The measuring agent (1-based).
+        i: usize,
+        /// The measured agent (1-based).
+        j: usize,
+    },
+    /// An explicit spacing names an edge the graph does not have, or an edge
+    /// of the graph has no spacing.
+    #[error("spacing for agent {i} measuring agent {j}: {reason}")]
+    SpacingEdge {
+        /// The measuring agent (1-based).
+        i: usize,
+        /// The measured agent (1-based).
+        j: usize,
+        /// What is wrong.
+        reason: String,
+    },
+    /// Definition 1 fails: no absolute angles `d` reproduce the spacings.
+    #[error(
+        "the formation is not admissible (Definition 1): around the cycle {} the spacings add up to {mismatch:+.6} rad off a whole number of turns",
+        fmt_cycle(.cycle)
+    )]
+    Inadmissible {
+        /// The agents of the inconsistent cycle, in order (1-based); the
+        /// cycle closes back to the first.
+        cycle: Vec<usize>,
+        /// The signed sum of `d_ij` around the cycle, minus the nearest
+        /// multiple of `2 pi` (radians).
+        mismatch: f64,
+    },
+    /// The graph has no directed spanning tree.
+    #[error(
+        "the graph has no directed spanning tree: no agent's measurements reach everyone (from agent {best_root}, agents {} are unreachable)",
+        fmt_list(.unreachable)
+    )]
+    NoSpanningTree {
+        /// The agent that reaches the most others (1-based).
+        best_root: usize,
+        /// The agents it cannot reach (1-based).
+        unreachable: Vec<usize>,
+    },
+    /// An agent starts on the target.
+    #[error("agent {agent} starts on the target (distance {distance:e}): its local frame is undefined")]
+    AgentOnTarget {
+        /// The agent (1-based).
+        agent: usize,
+        /// Its distance to the target.
+        distance: f64,
+    },
+    /// A waypoint path is unusable.
+    #[error("target waypoints: {reason}")]
+    Waypoints {
+        /// What is wrong.
+        reason: String,
+    },
+    /// The integrator failed (step size underflow, too many steps).
+    #[error("the integrator failed at t = {t}: {reason}")]
+    Integrator {
+        /// When.
+        t: f64,
+        /// What the integrator reported.
+        reason: String,
+    },
+}
+
+fn fmt_cycle(cycle: &[usize]) -> String {
+    let mut s: Vec<String> = cycle.iter().map(|a| a.to_string()).collect();
+    if let Some(first) = cycle.first() {
+        s.push(first.to_string());
+    }
+    s.join(" -> ")
+}
+
+fn fmt_list(list: &[usize]) -> String {
+    list.iter()
+        .map(|a| a.to_string())
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+/// Refuses a value that is not finite and strictly positive.
+pub(crate) fn require_positive(field: &str, value: f64) -> Result<f64, SimError> {
+    if value.is_finite() && value > 0.0 {
+        Ok(value)
+    } else {
+        Err(SimError::InvalidValue {
+            field: field.to_string(),
+            value,
+            reason: "must be a finite number > 0".to_string(),
+        })
+    }
+}
+
+/// Refuses a value that is not finite.
+pub(crate) fn require_finite(field: &str, value: f64) -> Result<f64, SimError> {
+    if value.is_finite() {
+        Ok(value)
+    } else {
+        Err(SimError::InvalidValue {
+            field: field.to_string(),
+            value,
+            reason: "must be a finite number".to_string(),
+        })
+    }
+}

@@ -1,0 +1,252 @@
+//! The desired formation `(d_ij, R)` and its admissibility (Definition 1).
+
+use crate::cycles::{Cycle, Forest};
+use crate::error::SimError;
+use crate::topology::Topology;
+use formctl_core::{TWO_PI, Vec2, wrap_to_pi, wrap_to_two_pi};
+
+/// How far (radians) a cycle's spacings may miss a whole number of turns and
+/// still count as admissible: spacings written with 12 significant digits
+/// pass, a real inconsistency does not.
+pub const ADMISSIBILITY_TOLERANCE: f64 = 1e-9;
+
+/// A formation as the user states it. Agent indices are 0-based.
+#[derive(Debug, Clone, PartialEq)]
+pub enum FormationSpec {
+    /// Desired positions `q_i` relative to the target: `R_i = |q_i|`,
+    /// `d_i = atan2(q_i)`.
+    Points(Vec<Vec2>),
+    /// Radii `R_i > 0` and absolute polar angles `d_i` (radians, any real;
+    /// reduced to `[0, 2pi)`).
+    Polar {
+        /// `R_i`.
+        radii: Vec<f64>,
+        /// `d_i`.
+        angles: Vec<f64>,
+    },
+    /// Radii and explicit spacings `(i, j, d_ij)` on the graph's edges, `d_ij`
+    /// in `[0, 2pi)`: checked for admissibility.
+    Spacings {
+        /// `R_i`.
+        radii: Vec<f64>,
+        /// `(i, j, d_ij)`: the desired counter-clockwise angle from agent i to
+        /// agent j, one per edge of the graph.
+        spacing: Vec<(usize, usize, f64)>,
+    },
+}
+
+/// An admissible formation on a given graph.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Formation {
+    radii: Vec<f64>,
+    angles: Vec<f64>,
+    spacing: Vec<f64>,
+}
+
+/// The admissibility verdict of a set of spacings.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Admissibility {
+    /// A vector `d` exists; here it is (each component's smallest agent at 0).
+    Admissible(Vec<f64>),
+    /// The first fundamental cycle whose spacings miss a whole number of
+    /// turns, and by how much (radians, in `(-pi, pi]`).
+    Inadmissible {
+        /// The cycle.
+        cycle: Cycle,
+        /// Signed sum of `d_ij` around it, minus the nearest multiple of 2 pi.
+        mismatch: f64,
+    },
+}
+
+/// Definition 1 on any graph: is there `d` with `d_ij = (d_j - d_i) mod 2pi`
+/// on every edge? `spacing` is indexed like [`Topology::edges`].
+pub fn admissibility(topology: &Topology, spacing: &[f64]) -> Admissibility {
+    let forest = Forest::new(topology);
+    let phi = forest.potentials(spacing);
+    for (k, e) in topology.edges().iter().enumerate() {
+        if forest.is_tree_edge(k) {
+            continue;
+        }
+        let residual = wrap_to_pi(spacing[k] - (phi[e.j] - phi[e.i]));
+        if residual.abs() > ADMISSIBILITY_TOLERANCE {
+            return Admissibility::Inadmissible {
+                cycle: forest.cycle(topology, k),
+                mismatch: residual,
+            };
+        }
+    }
+    Admissibility::Admissible(phi.into_iter().map(wrap_to_two_pi).collect())
+}
+
+fn check_radii(radii: &[f64], agents: usize) -> Result<(), SimError> {
+    if radii.len() != agents {
+        return Err(SimError::LengthMismatch {
+            field: "formation.radii".into(),
+            expected: agents,
+            found: radii.len(),
+        });
+    }
+    for (k, &r) in radii.iter().enumerate() {
+        if !(r.is_finite() && r > 0.0) {
+            return Err(SimError::InvalidValue {
+                field: format!("formation.radii[{}] (R_{})", k, k + 1),
+                value: r,
+                reason: "the desired distance to the target must be a finite number > 0".into(),
+            });
+        }
+    }
+    Ok(())
+}
+
+impl Formation {
+    /// Resolves a spec on a graph: lengths must match the graph, radii be
+    /// finite and `> 0`, explicit spacings lie in `[0, 2pi)`, cover exactly
+    /// the graph's edges and be admissible.
+    pub fn resolve(spec: &FormationSpec, topology: &Topology) -> Result<Self, SimError> {
+        let n = topology.agents();
+        let (radii, angles, given) = match spec {
+            FormationSpec::Points(points) => {
+                if points.len() != n {
+                    return Err(SimError::LengthMismatch {
+                        field: "formation.points".into(),
+                        expected: n,
+                        found: points.len(),
+                    });
+                }
+                for (k, p) in points.iter().enumerate() {
+                    if !p.is_finite() {
+                        return Err(SimError::InvalidValue {
+                            field: format!("formation.points[{k}]"),
+                            value: if p.x.is_finite() { p.y } else { p.x },
+                            reason: "must be finite".into(),
+                        });
+                    }
+                    if p.norm() == 0.0 {
+                        return Err(SimError::InvalidValue {
+                            field: format!("formation.points[{k}]"),
+                            value: 0.0,
+                            reason: format!(
+                                "agent {}'s desired position is the target itself (R_{} would be 0)",
+                                k + 1,
+                                k + 1
+                            ),
+                        });
+                    }
+                }
+                let radii: Vec<f64> = points.iter().map(|p| p.norm()).collect();
+                let angles = points.iter().map(|p| wrap_to_two_pi(p.y.atan2(p.x))).collect();
+                (radii, angles, None)
+            }
+            FormationSpec::Polar { radii, angles } => {
+                check_radii(radii, n)?;
+                if angles.len() != n {
+                    return Err(SimError::LengthMismatch {
+                        field: "formation.angles".into(),
+                        expected: n,
+                        found: angles.len(),
+                    });
+                }
+                for (k, &a) in angles.iter().enumerate() {
+                    crate::error::require_finite(&format!("formation.angles[{k}]"), a)?;
+                }
+                (radii.clone(), angles.iter().map(|&a| wrap_to_two_pi(a)).collect(), None)
+            }
+            FormationSpec::Spacings { radii, spacing } => {
+                check_radii(radii, n)?;
+                let mut values = vec![f64::NAN; topology.edges().len()];
+                for &(i, j, d) in spacing {
+                    if i >= n || j >= n {
+                        return Err(SimError::AgentOutOfRange {
+                            i: i + 1,
+                            j: j + 1,
+                            agent: if i >= n { i + 1 } else { j + 1 },
+                            count: n,
+                        });
+                    }
+                    if !(d.is_finite() && (0.0..TWO_PI).contains(&d)) {
+                        return Err(SimError::InvalidValue {
+                            field: format!("formation.spacing d_{}{}", i + 1, j + 1),
+                            value: d,
+                            reason: "d_ij must lie in [0, 2pi)".into(),
+                        });
+                    }
+                    let Some(k) = topology.edge_index(i, j) else {
+                        return Err(SimError::SpacingEdge {
+                            i: i + 1,
+                            j: j + 1,
+                            reason: "the graph has no such edge".into(),
+                        });
+                    };
+                    if !values[k].is_nan() {
+                        return Err(SimError::SpacingEdge {
+                            i: i + 1,
+                            j: j + 1,
+                            reason: "given twice".into(),
+                        });
+                    }
+                    values[k] = d;
+                }
+                if let Some(k) = values.iter().position(|v| v.is_nan()) {
+                    let e = topology.edges()[k];
+                    return Err(SimError::SpacingEdge {
+                        i: e.i + 1,
+                        j: e.j + 1,
+                        reason: "the graph has this edge but no spacing is given for it".into(),
+                    });
+                }
+                match admissibility(topology, &values) {
+                    Admissibility::Admissible(d) => (radii.clone(), d, Some(values)),
+                    Admissibility::Inadmissible { cycle, mismatch } => {
+                        return Err(SimError::Inadmissible {
+                            cycle: cycle.agents.iter().map(|a| a + 1).collect(),
+                            mismatch,
+                        });
+                    }
+                }
+            }
+        };
+        let spacing = given.unwrap_or_else(|| {
+            topology
+                .edges()
+                .iter()
+                .map(|e| wrap_to_two_pi(angles[e.j] - angles[e.i]))
+                .collect()
+        });
+        Ok(Formation {
+            radii,
+            angles,
+            spacing,
+        })
+    }
+
+    /// `R_i`, the desired distances to the target.
+    pub fn radii(&self) -> &[f64] {
+        &self.radii
+    }
+
+    /// `d_i` in `[0, 2pi)`: absolute angles reproducing the spacings (for a
+    /// spec given by spacings, one solution, each component's smallest agent
+    /// at 0).
+    pub fn angles(&self) -> &[f64] {
+        &self.angles
+    }
+
+    /// `d_ij` per edge, indexed like [`Topology::edges`].
+    pub fn spacing(&self) -> &[f64] {
+        &self.spacing
+    }
+
+    /// `R = max_i R_i` (Theorem 2).
+    pub fn r_max(&self) -> f64 {
+        self.radii.iter().copied().fold(0.0, f64::max)
+    }
+
+    /// The desired positions relative to the target, `R_i (cos d_i, sin d_i)`.
+    pub fn points(&self) -> Vec<Vec2> {
+        self.radii
+            .iter()
+            .zip(&self.angles)
+            .map(|(r, a)| Vec2::new(r * a.cos(), r * a.sin()))
+            .collect()
+    }
+}

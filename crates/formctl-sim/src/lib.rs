@@ -1,0 +1,25 @@
+//! # formctl-sim
+//!
+//! The formctl library: the model of a formation problem (formation, graph,
+//! gains), the paper's conditions and bounds, and the closed-loop engines.
+//! It reports through an observer trait and knows nothing of files,
+//! terminals or plots.
+//!
+//! Agents are indexed `0..N` in this API; files, messages and the paper
+//! number them `1..N` (the target is 0), and every error names agents by
+//! that number.
+#![warn(missing_docs)]
+
+pub mod bounds;
+pub mod cycles;
+pub mod error;
+pub mod formation;
+pub mod presets;
+pub mod problem;
+pub mod topology;
+
+pub use bounds::TheoremBounds;
+pub use error::SimError;
+pub use formation::{Admissibility, Formation, FormationSpec, admissibility};
+pub use problem::Problem;
+pub use topology::{Edge, SpanningTree, Topology, TopologyPreset};

@@ -1,0 +1,2 @@
+//! formctl-sim tests, one binary.
+mod model;
