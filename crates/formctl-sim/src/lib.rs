@@ -11,11 +11,14 @@
 #![warn(missing_docs)]
 
 pub mod bounds;
+pub mod config;
 pub mod cycles;
 pub mod error;
 pub mod formation;
+pub mod initial;
 pub mod presets;
 pub mod problem;
+pub mod target;
 pub mod topology;
 
 pub use bounds::TheoremBounds;
@@ -23,3 +26,6 @@ pub use error::SimError;
 pub use formation::{Admissibility, Formation, FormationSpec, admissibility};
 pub use problem::Problem;
 pub use topology::{Edge, SpanningTree, Topology, TopologyPreset};
+pub use initial::{InitialSpec, Region, initial_positions};
+pub use target::{Target, TargetMotion};
+pub use config::{Mode, SimulationConfig};
