@@ -10,8 +10,10 @@
 //! that number.
 #![warn(missing_docs)]
 
+pub mod analysis;
 pub mod bounds;
 pub mod config;
+pub mod engine;
 pub mod cycles;
 pub mod error;
 pub mod formation;
@@ -29,3 +31,4 @@ pub use topology::{Edge, SpanningTree, Topology, TopologyPreset};
 pub use initial::{InitialSpec, Region, initial_positions};
 pub use target::{Target, TargetMotion};
 pub use config::{Mode, SimulationConfig};
+pub use engine::{Observer, Recording, RunReport, Simulation, StateView};

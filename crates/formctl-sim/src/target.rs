@@ -199,9 +199,6 @@ impl Target {
 
     fn segment(&self, t: f64) -> usize {
         // Index k of the segment [times[k], times[k+1]) holding t.
-        match self.times.iter().rposition(|&tk| tk <= t) {
-            Some(k) => k,
-            None => 0,
-        }
+        self.times.iter().rposition(|&tk| tk <= t).unwrap_or(0)
     }
 }

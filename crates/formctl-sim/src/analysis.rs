@@ -1,0 +1,334 @@
+//! What the paper leaves open or gets wrong, computed.
+//!
+//! * [`winding`]: whether the formation is reachable at all from given
+//!   initial positions. With `alphahat_ij` continuous in time, the signed sum
+//!   of `alphahat` around any cycle of the graph is constant (a whole number
+//!   of turns fixed at `t = 0`); at the formation it must equal the signed
+//!   sum of the `d_ij`. When the two differ, Theorem 1's conclusion cannot
+//!   hold from that start: the loop settles with spacing errors left on the
+//!   cycle.
+//! * [`sampled_equilibrium`]: the relative equilibrium of the *true* hold
+//!   map. `rho_i = R_i` is not a fixed point of the sampled loop when
+//!   `mu != 0`; the settled radius is larger.
+//! * [`hold_map_stability`] and [`stability_boundary`]: the local stability
+//!   of that equilibrium, from the eigenvalues of the hold map's
+//!   linearisation, and the largest period for which it holds — a different
+//!   number from Theorem 2's sufficient `h_max`.
+
+use crate::cycles::Forest;
+use crate::problem::Problem;
+use formctl_core::{TWO_PI, Vec2, alphahat};
+use nalgebra::DMatrix;
+
+/// One fundamental cycle whose initial winding differs from the formation's.
+#[derive(Debug, Clone, PartialEq)]
+pub struct WindingMismatch {
+    /// The agents of the cycle in order (1-based); it closes back to the
+    /// first. Edges are run from measuring to measured agent where the
+    /// cycle follows them, against where it does not.
+    pub cycle: Vec<usize>,
+    /// Signed sum of `alphahat_ij(0)` around the cycle, in turns.
+    pub initial_turns: i64,
+    /// Signed sum of `d_ij` around the cycle, in turns.
+    pub desired_turns: i64,
+}
+
+/// The winding check of a problem from initial positions.
+#[derive(Debug, Clone, PartialEq)]
+pub struct WindingReport {
+    /// Whether every cycle's winding matches (always true on a graph
+    /// without cycles, such as a chain or a star).
+    pub consistent: bool,
+    /// The fundamental cycles that do not match (at most `limit` of them).
+    pub mismatches: Vec<WindingMismatch>,
+    /// How many fundamental cycles were checked.
+    pub cycles_checked: usize,
+}
+
+impl WindingReport {
+    /// A sentence for a user.
+    pub fn explain(&self) -> String {
+        if self.consistent {
+            return format!(
+                "every cycle's initial winding matches the formation ({} independent cycle(s) checked)",
+                self.cycles_checked
+            );
+        }
+        let m = &self.mismatches[0];
+        let cycle: Vec<String> = m.cycle.iter().chain(m.cycle.first()).map(|a| a.to_string()).collect();
+        format!(
+            "the formation cannot be reached from these initial positions: around the cycle {} the spacings alphahat start at {} turn(s) in all, the formation needs {}; with alphahat continuous in time that sum never changes, so the loop will settle with spacing errors on this cycle{}",
+            cycle.join(" -> "),
+            m.initial_turns,
+            m.desired_turns,
+            if self.mismatches.len() > 1 {
+                format!(" ({} mismatched cycles in all)", self.mismatches.len())
+            } else {
+                String::new()
+            }
+        )
+    }
+}
+
+/// Checks every fundamental cycle: the whole turns of `alphahat_ij(0)`
+/// (read from the initial positions around the target's start, in
+/// `[0, 2pi)`) against those of `d_ij`. `O(N + E)`; at most `limit`
+/// mismatches are listed.
+pub fn winding(problem: &Problem, initial: &[Vec2], target_start: Vec2, limit: usize) -> WindingReport {
+    let topology = problem.topology();
+    let spacing = problem.formation().spacing();
+    let angle = |p: Vec2| {
+        let r = p - target_start;
+        r.y.atan2(r.x)
+    };
+    // Per edge: alphahat_ij(0) = theta_j - theta_i + 2 pi k_ij and
+    // d_ij = d_j - d_i + 2 pi m_ij; the cycle sums are 2 pi sum(k) and
+    // 2 pi sum(m), so compare the integers k - m around every cycle.
+    let d = problem.formation().angles();
+    let mut alpha0 = Vec::with_capacity(topology.edges().len());
+    let mut turns = Vec::with_capacity(topology.edges().len());
+    for (e, &d_ij) in topology.edges().iter().zip(spacing) {
+        let (pi, pj) = (initial[e.i], initial[e.j]);
+        let frame = formctl_core::LocalFrame::of_agent(pi, target_start);
+        let a = match frame {
+            Ok(f) => alphahat(f.measure_point(pi, target_start), f.measure_point(pi, pj)),
+            Err(_) => 0.0,
+        };
+        alpha0.push(a);
+        let k = ((a - (angle(pj) - angle(pi))) / TWO_PI).round();
+        let m = ((d_ij - (d[e.j] - d[e.i])) / TWO_PI).round();
+        turns.push(k - m);
+    }
+    let forest = Forest::new(topology);
+    let phi = forest.potentials(&turns);
+    let mut mismatches = Vec::new();
+    let mut checked = 0;
+    let mut consistent = true;
+    for (k, e) in topology.edges().iter().enumerate() {
+        if forest.is_tree_edge(k) {
+            continue;
+        }
+        checked += 1;
+        let residual = turns[k] - (phi[e.j] - phi[e.i]);
+        if residual.round() != 0.0 {
+            consistent = false;
+            if mismatches.len() < limit {
+                let cycle = forest.cycle(topology, k);
+                let sum = |v: &[f64]| cycle.edges.iter().map(|&(q, s)| s * v[q]).sum::<f64>() / TWO_PI;
+                mismatches.push(WindingMismatch {
+                    cycle: cycle.agents.iter().map(|a| a + 1).collect(),
+                    initial_turns: sum(&alpha0).round() as i64,
+                    desired_turns: sum(spacing).round() as i64,
+                });
+            }
+        }
+    }
+    WindingReport {
+        consistent,
+        mismatches,
+        cycles_checked: checked,
+    }
+}
+
+/// The relative equilibrium of the true zero-order-hold map, static target.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SampledEquilibrium {
+    /// The sampling period `h` (s).
+    pub period: f64,
+    /// The settled radius of each agent, `rho*_i`.
+    pub radii: Vec<f64>,
+    /// `rho*_i - R_i`.
+    pub radial_offset: Vec<f64>,
+    /// The angle the pattern turns per sample, `asin(h lambda mu c)` (rad).
+    pub angle_per_sample: f64,
+    /// The pattern's mean angular velocity, `asin(h lambda mu c) / h`
+    /// (rad/s), against the continuous `lambda mu c`.
+    pub rotation_rate: f64,
+}
+
+/// The settled state of the sampled loop at the formation (every spacing at
+/// `d_ij`, so `f_i = c`), static target.
+///
+/// One hold moves agent i by `h u_i`, with `u_i = lambda rho f [gamma (R^2 -
+/// rho^2) e_r + mu e_t]` in the radial/tangential basis, so
+/// `rho_{k+1}^2 = rho_k^2 [(1 + a)^2 + b^2]` with `a = h lambda gamma c (R^2 -
+/// rho_k^2)`, `b = h lambda mu c`. The radius is fixed when `(1 + a)^2 + b^2
+/// = 1`, i.e. `1 + a = sqrt(1 - b^2)`:
+///
+/// ```text
+/// rho*^2 = R^2 + (1 - sqrt(1 - (h lambda mu c)^2)) / (h lambda gamma c)
+/// ```
+///
+/// larger than `R^2` whenever `mu != 0`; each hold then turns the agent by
+/// `atan2(b, 1 + a) = asin(b)`, the same for every agent, so the spacings
+/// stay at `d_ij`. `None` when `|h lambda mu c| >= 1` or `c <= 0` (no such
+/// equilibrium).
+pub fn sampled_equilibrium(problem: &Problem, period: f64) -> Option<SampledEquilibrium> {
+    let g = problem.gains();
+    let b = period * g.lambda() * g.mu() * g.c();
+    if b.abs() >= 1.0 || g.c() <= 0.0 || period <= 0.0 {
+        return None;
+    }
+    let kappa = period * g.lambda() * g.gamma() * g.c();
+    // 1 - sqrt(1 - b^2) = b^2 / (1 + sqrt(1 - b^2)), without cancellation.
+    let lift = b * b / (1.0 + (1.0 - b * b).sqrt()) / kappa;
+    let radii: Vec<f64> = problem.formation().radii().iter().map(|r| (r * r + lift).sqrt()).collect();
+    let radial_offset = radii.iter().zip(problem.formation().radii()).map(|(a, r)| a - r).collect();
+    Some(SampledEquilibrium {
+        period,
+        radii,
+        radial_offset,
+        angle_per_sample: b.asin(),
+        rotation_rate: b.asin() / period,
+    })
+}
+
+/// The local stability of the sampled loop's relative equilibrium.
+#[derive(Debug, Clone, PartialEq)]
+pub struct HoldMapStability {
+    /// The sampling period (s).
+    pub period: f64,
+    /// The largest modulus among the eigenvalues of the hold map's
+    /// linearisation, the neutral rotation mode (eigenvalue 1) excluded.
+    pub spectral_radius: f64,
+    /// Whether it is below 1: the equilibrium is locally exponentially stable.
+    pub stable: bool,
+}
+
+/// The hold map in polar coordinates `(s_i = rho_i^2, alpha_i)`, static
+/// target, spacings taken continuous around the formation:
+/// `s' = s [(1 + kappa_i (R_i^2 - s))^2 + b_i^2]`,
+/// `alpha' = alpha + atan2(b_i, 1 + kappa_i (R_i^2 - s))` with
+/// `kappa_i = h lambda gamma f_i`, `b_i = h lambda mu f_i` and
+/// `f_i = c + mu sum_j a_ij tanh(alpha_j - alpha_i - (d_j - d_i))`.
+/// This is exact: a straight hold of a single integrator, written in polar form.
+fn hold_map(problem: &Problem, period: f64, state: &[f64], out: &mut [f64]) {
+    let g = problem.gains();
+    let n = problem.agents();
+    let d = problem.formation().angles();
+    let radii = problem.formation().radii();
+    for i in 0..n {
+        let (s, a) = (state[i], state[n + i]);
+        let mut sum = 0.0;
+        for e in problem.topology().measured_by(i) {
+            let err = (state[n + e.j] - a) - (d[e.j] - d[i]);
+            sum += e.weight * err.tanh();
+        }
+        let f = g.c() + g.mu() * sum;
+        let one_plus_a = 1.0 + period * g.lambda() * g.gamma() * f * (radii[i] * radii[i] - s);
+        let b = period * g.lambda() * g.mu() * f;
+        out[i] = s * (one_plus_a * one_plus_a + b * b);
+        out[n + i] = a + b.atan2(one_plus_a);
+    }
+}
+
+/// Linearises the hold map at its relative equilibrium (central
+/// differences of the exact map, step `1e-6` relative) and returns the
+/// spectral radius without the neutral mode. `None` when no equilibrium
+/// exists for this period (or, in theory, when the eigenvalue iteration
+/// does not converge).
+pub fn hold_map_stability(problem: &Problem, period: f64) -> Option<HoldMapStability> {
+    let eq = sampled_equilibrium(problem, period)?;
+    let n = problem.agents();
+    let mut x0 = vec![0.0; 2 * n];
+    for i in 0..n {
+        x0[i] = eq.radii[i] * eq.radii[i];
+        x0[n + i] = problem.formation().angles()[i];
+    }
+    let mut jac = DMatrix::<f64>::zeros(2 * n, 2 * n);
+    let mut plus = vec![0.0; 2 * n];
+    let mut minus = vec![0.0; 2 * n];
+    let mut x = x0.clone();
+    for c in 0..2 * n {
+        let step = 1e-6 * x0[c].abs().max(1.0);
+        x[c] = x0[c] + step;
+        hold_map(problem, period, &x, &mut plus);
+        x[c] = x0[c] - step;
+        hold_map(problem, period, &x, &mut minus);
+        x[c] = x0[c];
+        for r in 0..2 * n {
+            jac[(r, c)] = (plus[r] - minus[r]) / (2.0 * step);
+        }
+    }
+    // Eigenvalues of J = I + h K from those of K = (J - I) / h, which is
+    // well scaled however small h is (J itself is then nearly the identity,
+    // where the QR iteration stalls). Bounded iteration: nalgebra's default
+    // has no limit.
+    // K has the neutral rotation mode's eigenvalue at 0, where the relative
+    // convergence test of the QR iteration can stall; shifting by sigma
+    // moves it away (eigenvalues of K are those of K + sigma I minus sigma).
+    let identity = DMatrix::<f64>::identity(2 * n, 2 * n);
+    let k = (jac - &identity) / period;
+    let sigma = 1.0 + k.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    let shifted = nalgebra::linalg::Schur::try_new(k + identity * sigma, 1e-13, 100_000)?;
+    let eig: Vec<nalgebra::Complex<f64>> =
+        shifted.complex_eigenvalues().iter().map(|z| z - nalgebra::Complex::new(sigma, 0.0)).collect();
+    let one = nalgebra::Complex::new(1.0, 0.0);
+    let mut moduli: Vec<(f64, f64)> = eig
+        .iter()
+        .map(|z| {
+            let lambda = one + *z * period;
+            (lambda.norm(), z.norm())
+        })
+        .collect();
+    // Drop the one eigenvalue nearest 1: the common rotation of the pattern.
+    if let Some(k) = moduli
+        .iter()
+        .enumerate()
+        .min_by(|a, b| a.1.1.total_cmp(&b.1.1))
+        .map(|(k, _)| k)
+    {
+        moduli.remove(k);
+    }
+    let spectral_radius = moduli.iter().map(|m| m.0).fold(0.0, f64::max);
+    Some(HoldMapStability {
+        period,
+        spectral_radius,
+        stable: spectral_radius < 1.0,
+    })
+}
+
+/// The largest `h` such that the sampled loop's relative equilibrium is
+/// locally stable for every period in `(0, h]`: scans periods geometrically
+/// up to where the equilibrium ceases to exist (`|h lambda mu c| = 1`), then
+/// bisects the first loss of stability to a relative precision of `1e-6`.
+/// `None` when even the smallest period scanned is unstable or no
+/// equilibrium exists.
+pub fn stability_boundary(problem: &Problem) -> Option<f64> {
+    let g = problem.gains();
+    if g.c() <= 0.0 {
+        return None;
+    }
+    let h_exist = 1.0 / (g.lambda() * g.mu().abs() * g.c());
+    let stable = |h: f64| hold_map_stability(problem, h).is_some_and(|s| s.stable);
+    let lo0 = h_exist * 1e-4;
+    if !stable(lo0) {
+        return None;
+    }
+    let steps = 400;
+    let ratio = (h_exist / lo0).powf(1.0 / steps as f64);
+    let mut lo = lo0;
+    let mut hi = None;
+    for k in 1..=steps {
+        let h = (lo0 * ratio.powi(k)).min(h_exist * (1.0 - 1e-9));
+        if stable(h) {
+            lo = h;
+        } else {
+            hi = Some(h);
+            break;
+        }
+    }
+    let Some(mut hi) = hi else {
+        // Stable all the way to where the equilibrium ceases to exist.
+        return Some(lo);
+    };
+    while (hi - lo) > 1e-6 * lo {
+        let mid = 0.5 * (lo + hi);
+        if stable(mid) {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    Some(lo)
+}

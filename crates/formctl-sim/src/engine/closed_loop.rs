@@ -1,0 +1,104 @@
+//! The law as the engines evaluate it: each agent's command from its own
+//! local measurements, rotated back to the global frame.
+
+use crate::problem::Problem;
+use formctl_core::{ContinuousAngle, Gains, LocalFrame, LocalMeasurement, Vec2, alphahat, law};
+
+/// The problem flattened into structure-of-arrays form for the engines:
+/// agent i's edges are `offsets[i]..offsets[i + 1]`, each with its measured
+/// agent, weight and desired spacing.
+#[derive(Debug, Clone)]
+pub(crate) struct ClosedLoop {
+    pub gains: Gains,
+    pub radii: Vec<f64>,
+    pub offsets: Vec<usize>,
+    pub measured: Vec<usize>,
+    pub weight: Vec<f64>,
+    pub spacing: Vec<f64>,
+}
+
+/// Agent `agent` sits on the target: its local frame is undefined.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct OnTarget {
+    pub agent: usize,
+}
+
+impl ClosedLoop {
+    pub fn new(problem: &Problem) -> Self {
+        let t = problem.topology();
+        let n = t.agents();
+        ClosedLoop {
+            gains: *problem.gains(),
+            radii: problem.formation().radii().to_vec(),
+            offsets: (0..=n).map(|i| if i < n { t.edge_range(i).start } else { t.edges().len() }).collect(),
+            measured: t.edges().iter().map(|e| e.j).collect(),
+            weight: t.edges().iter().map(|e| e.weight).collect(),
+            spacing: problem.formation().spacing().to_vec(),
+        }
+    }
+
+    pub fn agents(&self) -> usize {
+        self.radii.len()
+    }
+
+    pub fn edges(&self) -> usize {
+        self.measured.len()
+    }
+
+    /// Agent i's global velocity command at positions `(xs, ys)`, target at
+    /// `p0` moving with `v0`.
+    ///
+    /// Everything the law sees is local: the engine builds agent i's frame,
+    /// expresses `p_0`, `v_0` and each neighbour in it, computes the raw
+    /// `alphahat_ij` in `[0, 2pi)` from those local vectors, and lets `track`
+    /// turn it into the continuous `alphahat_ij` (edge index, raw reading ->
+    /// continuous value). The command `u_i^i` is rotated back to the global
+    /// frame as the agent's actuators would.
+    #[inline]
+    pub fn command<F>(&self, i: usize, xs: &[f64], ys: &[f64], p0: Vec2, v0: Vec2, mut track: F) -> Result<Vec2, OnTarget>
+    where
+        F: FnMut(usize, f64) -> f64,
+    {
+        let me = Vec2::new(xs[i], ys[i]);
+        let frame = LocalFrame::of_agent(me, p0).map_err(|_| OnTarget { agent: i })?;
+        let measurement = LocalMeasurement {
+            target: frame.measure_point(me, p0),
+            target_velocity: frame.to_local(v0),
+        };
+        let range = self.offsets[i]..self.offsets[i + 1];
+        let f = law::spacing_factor(
+            &self.gains,
+            range.map(|k| {
+                let j = self.measured[k];
+                let local = frame.measure_point(me, Vec2::new(xs[j], ys[j]));
+                let a = track(k, alphahat(measurement.target, local));
+                (self.weight[k], a - self.spacing[k])
+            }),
+        );
+        let u_local = law::command(&self.gains, self.radii[i], &measurement, f);
+        Ok(frame.to_global(u_local))
+    }
+
+    /// The raw `alphahat_ij` in `[0, 2pi)` of every edge, from local
+    /// measurements at positions `(xs, ys)` with the target at `p0`.
+    pub fn raw_alphahat(&self, xs: &[f64], ys: &[f64], p0: Vec2, out: &mut [f64]) -> Result<(), OnTarget> {
+        for i in 0..self.agents() {
+            let me = Vec2::new(xs[i], ys[i]);
+            let frame = LocalFrame::of_agent(me, p0).map_err(|_| OnTarget { agent: i })?;
+            let target = frame.measure_point(me, p0);
+            let range = self.offsets[i]..self.offsets[i + 1];
+            for (slot, &j) in out[range.clone()].iter_mut().zip(&self.measured[range]) {
+                *slot = alphahat(target, frame.measure_point(me, Vec2::new(xs[j], ys[j])));
+            }
+        }
+        Ok(())
+    }
+
+    /// Continuous `alphahat` from raw readings and references: the branch of
+    /// each raw reading nearest its reference.
+    pub fn track_all(raw: &[f64], reference: impl Fn(usize) -> f64, out: &mut [f64]) {
+        for (k, (o, &r)) in out.iter_mut().zip(raw).enumerate() {
+            *o = ContinuousAngle::track_near(r, reference(k));
+        }
+    }
+}
