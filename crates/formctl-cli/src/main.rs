@@ -1,7 +1,390 @@
-//! The `formctl` binary.
+//! The `formctl` binary: a thin layer over `formctl-io` and `formctl-sim`.
+//!
+//! Exit codes: 0 success (warnings allowed), 1 bad input or a failed write
+//! (nothing was run), 2 usage errors (clap), 3 the simulation diverged (its
+//! outputs up to the divergence are written).
+
+use anyhow::Result;
+use clap::{Parser, Subcommand, ValueEnum};
+use formctl_io::check::{check_scenario, check_text};
+use formctl_io::output::{DataFormat, OutputError, prepare_directory};
+use formctl_io::reproduce::reproduce;
+use formctl_io::runner::{RunError, RunOptions, run_scenario, summary};
+use formctl_io::scenario::{SHIPPED, parse_scenario_with_overrides};
+use formctl_sim::{Observer, StateView, TopologyPreset, presets};
+use indicatif::{ProgressBar, ProgressStyle};
+use std::io::IsTerminal;
+use std::ops::ControlFlow;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
+#[derive(Parser)]
+#[command(
+    name = "formctl",
+    version,
+    about = "Distributed formation control with local measurements (Wang et al.): check, simulate, reproduce."
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum ModeArg {
+    Continuous,
+    Sampled,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum FormatArg {
+    Csv,
+    Parquet,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Validate a scenario and check it against the paper's conditions.
+    Check {
+        /// The scenario file (TOML).
+        file: PathBuf,
+        /// Print the report as JSON.
+        #[arg(long)]
+        json: bool,
+        /// Treat warnings (c <= c_min, period >= h_max, unreachable winding) as errors.
+        #[arg(long)]
+        strict: bool,
+        /// Override a key before validation, e.g. --set simulation.duration=30.
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        sets: Vec<String>,
+    },
+    /// Run a scenario and write its data and figures.
+    Run {
+        /// The scenario file (TOML).
+        file: PathBuf,
+        /// Output directory [default: runs/<name>].
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Override the file's simulation mode.
+        #[arg(long, value_enum)]
+        mode: Option<ModeArg>,
+        /// Override a key before validation, e.g. --set controller.mu=-2.
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        sets: Vec<String>,
+        /// Trajectory format.
+        #[arg(long, value_enum, default_value = "csv")]
+        format: FormatArg,
+        /// Do not draw the figures.
+        #[arg(long)]
+        no_plots: bool,
+        /// No progress bar and no summary.
+        #[arg(long)]
+        quiet: bool,
+        /// Refuse to run when a warning is raised.
+        #[arg(long)]
+        strict: bool,
+    },
+    /// Reproduce the paper's Section V (continuous and sampled, h = 0.1).
+    Reproduce {
+        /// Output directory.
+        #[arg(long, default_value = "reproduce")]
+        out: PathBuf,
+        /// Do not draw the figures.
+        #[arg(long)]
+        no_plots: bool,
+        /// No progress bars.
+        #[arg(long)]
+        quiet: bool,
+    },
+    /// Print a commented starter scenario.
+    Init {
+        /// Which shipped scenario to start from (see `formctl presets`).
+        #[arg(long, default_value = "paper-continuous")]
+        preset: String,
+    },
+    /// List the shapes, graphs, target motions and starter scenarios.
+    Presets,
+}
+
+/// A progress bar on a terminal, nothing otherwise.
+struct Progress {
+    bar: Option<ProgressBar>,
+    duration: f64,
+}
+
+impl Progress {
+    fn new(label: &str, duration: f64, quiet: bool) -> Self {
+        let bar = (!quiet && std::io::stderr().is_terminal()).then(|| {
+            let b = ProgressBar::new(1000);
+            b.set_style(
+                ProgressStyle::with_template("{prefix:>12} [{bar:40}] {msg} ({elapsed})")
+                    .unwrap_or_else(|_| ProgressStyle::default_bar())
+                    .progress_chars("=> "),
+            );
+            b.set_prefix(label.to_string());
+            b
+        });
+        Progress { bar, duration }
+    }
+
+    fn finish(&self) {
+        if let Some(b) = &self.bar {
+            b.finish_and_clear();
+        }
+    }
+}
+
+impl Observer for Progress {
+    fn observe(&mut self, s: &StateView<'_>) -> ControlFlow<()> {
+        if let Some(b) = &self.bar {
+            b.set_position((1000.0 * s.t / self.duration).clamp(0.0, 1000.0) as u64);
+            b.set_message(format!("t = {:.2} s", s.t));
+        }
+        ControlFlow::Continue(())
+    }
+}
+
+fn read_file(path: &Path) -> Result<String, String> {
+    std::fs::read_to_string(path)
+        .map_err(|e| format!("file: cannot read scenario file `{}`: {e}", path.display()))
+}
+
+fn fail(message: impl std::fmt::Display) -> ExitCode {
+    eprintln!("formctl: {message}");
+    ExitCode::from(1)
+}
+
+fn run_failed(e: RunError) -> ExitCode {
+    match e {
+        RunError::Output(OutputError::Io { path, message }) => fail(format!(
+            "output: cannot write `{}`: {message}",
+            path.display()
+        )),
+        other => fail(other),
+    }
+}
+
 fn main() -> ExitCode {
-    eprintln!("formctl: the command line is not built yet; see the README");
-    ExitCode::from(2)
+    let cli = Cli::parse();
+    match cli.command {
+        Command::Check {
+            file,
+            json,
+            strict,
+            sets,
+        } => {
+            let text = match read_file(&file) {
+                Ok(t) => t,
+                Err(e) => {
+                    if json {
+                        println!(
+                            "{}",
+                            serde_json::json!({"ok": false, "errors": [{"field": "file", "message": e}], "warnings": [], "admissible": null, "spanning_tree": null, "bounds": null})
+                        );
+                        return ExitCode::from(1);
+                    }
+                    return fail(e);
+                }
+            };
+            let report = check_text(&text, &sets, strict);
+            if json {
+                println!(
+                    "{}",
+                    serde_json::to_string_pretty(&report.to_json()).unwrap_or_default()
+                );
+            } else {
+                print!("{}", report.to_text());
+            }
+            if report.ok() {
+                ExitCode::SUCCESS
+            } else {
+                ExitCode::from(1)
+            }
+        }
+        Command::Run {
+            file,
+            out,
+            mode,
+            mut sets,
+            format,
+            no_plots,
+            quiet,
+            strict,
+        } => {
+            let text = match read_file(&file) {
+                Ok(t) => t,
+                Err(e) => return fail(e),
+            };
+            if let Some(m) = mode {
+                sets.push(format!(
+                    "simulation.mode={}",
+                    match m {
+                        ModeArg::Continuous => "continuous",
+                        ModeArg::Sampled => "sampled",
+                    }
+                ));
+            }
+            let scenario = match parse_scenario_with_overrides(&text, &sets) {
+                Ok(s) => s,
+                Err(errors) => {
+                    eprint!(
+                        "formctl: `{}` is not a valid scenario:\n{errors}",
+                        file.display()
+                    );
+                    if !errors.to_string().ends_with('\n') {
+                        eprintln!();
+                    }
+                    return ExitCode::from(1);
+                }
+            };
+            let report = check_scenario(&scenario, strict);
+            if !report.ok() {
+                for e in &report.errors {
+                    eprintln!("formctl: {}: {}", e.field, e.message);
+                }
+                return ExitCode::from(1);
+            }
+            if !quiet {
+                for w in &report.warnings {
+                    eprintln!("warning: {w}");
+                }
+            }
+            let data_format = match format {
+                FormatArg::Csv => DataFormat::Csv,
+                FormatArg::Parquet => {
+                    if !cfg!(feature = "parquet") {
+                        return fail(
+                            "--format parquet: this formctl was built without Parquet support; rebuild with `--features parquet`",
+                        );
+                    }
+                    DataFormat::Parquet
+                }
+            };
+            let out = out.unwrap_or_else(|| PathBuf::from("runs").join(scenario.name()));
+            if let Err(e) = prepare_directory(&out) {
+                return fail(format!("--out: {e}"));
+            }
+            let mut progress = Progress::new(
+                scenario.simulation().mode.name(),
+                scenario.simulation().duration,
+                quiet,
+            );
+            let result = run_scenario(
+                &scenario,
+                &RunOptions {
+                    out,
+                    format: data_format,
+                    plots: !no_plots,
+                },
+                &mut progress,
+            );
+            progress.finish();
+            match result {
+                Ok(outcome) => {
+                    if !quiet {
+                        print!("{}", summary(&scenario, &outcome));
+                    }
+                    if outcome.report.divergence.is_some() {
+                        ExitCode::from(3)
+                    } else {
+                        ExitCode::SUCCESS
+                    }
+                }
+                Err(e) => run_failed(e),
+            }
+        }
+        Command::Reproduce {
+            out,
+            no_plots,
+            quiet,
+        } => {
+            if let Err(e) = prepare_directory(&out) {
+                return fail(format!("--out: {e}"));
+            }
+            let mut bars: Vec<Progress> = Vec::new();
+            let result = reproduce(&out, DataFormat::Csv, !no_plots, &mut |label| {
+                if let Some(b) = bars.last() {
+                    b.finish();
+                }
+                let p = Progress::new(label, 60.0, quiet);
+                bars.push(Progress {
+                    bar: p.bar.clone(),
+                    duration: 60.0,
+                });
+                Box::new(p)
+            });
+            for b in &bars {
+                b.finish();
+            }
+            match result {
+                Ok(rep) => {
+                    if !quiet {
+                        print!(
+                            "{}",
+                            summary(
+                                &formctl_io::scenario::paper_scenario(false),
+                                &rep.continuous
+                            )
+                        );
+                        print!(
+                            "{}",
+                            summary(&formctl_io::scenario::paper_scenario(true), &rep.sampled)
+                        );
+                        println!("summary: {}", rep.summary_path.display());
+                    }
+                    ExitCode::SUCCESS
+                }
+                Err(e) => run_failed(e),
+            }
+        }
+        Command::Init { preset } => {
+            let wanted = format!("{preset}.toml");
+            match SHIPPED
+                .iter()
+                .find(|(name, _)| *name == wanted || *name == preset)
+            {
+                Some((_, text)) => {
+                    print!("{text}");
+                    ExitCode::SUCCESS
+                }
+                None => {
+                    let names: Vec<&str> = SHIPPED
+                        .iter()
+                        .map(|(n, _)| n.trim_end_matches(".toml"))
+                        .collect();
+                    fail(format!(
+                        "--preset: unknown starter `{preset}`; known: {}",
+                        names.join(", ")
+                    ))
+                }
+            }
+        }
+        Command::Presets => {
+            println!("shapes ([formation] preset):");
+            for (name, about) in presets::SHAPES {
+                println!("  {name:<12} {about}");
+            }
+            println!("graphs ([topology] preset):");
+            for (_, name, about) in TopologyPreset::ALL {
+                println!("  {name:<12} {about}");
+            }
+            println!("target motions ([target] motion):");
+            for (name, about) in [
+                ("static", "start"),
+                ("linear", "start, velocity"),
+                (
+                    "sine",
+                    "start, speed, amplitude, omega: p0(t) = start + (speed t, amplitude sin(omega t))",
+                ),
+                ("circle", "center, radius, omega, phase"),
+                ("waypoints", "points, speed: a polyline at constant speed"),
+            ] {
+                println!("  {name:<12} {about}");
+            }
+            println!("starter scenarios (formctl init --preset NAME):");
+            for (name, _) in SHIPPED {
+                println!("  {}", name.trim_end_matches(".toml"));
+            }
+            ExitCode::SUCCESS
+        }
+    }
 }

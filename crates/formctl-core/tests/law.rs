@@ -20,7 +20,12 @@ fn angle_gap(a: f64, b: f64) -> f64 {
 }
 
 fn gains() -> impl Strategy<Value = Gains> {
-    (0.05..3.0f64, 0.05..3.0f64, prop_oneof![-3.0..-0.05f64, 0.05..3.0f64], -3.0..3.0f64)
+    (
+        0.05..3.0f64,
+        0.05..3.0f64,
+        prop_oneof![-3.0..-0.05f64, 0.05..3.0f64],
+        -3.0..3.0f64,
+    )
         .prop_map(|(l, g, m, c)| Gains::new(l, g, m, c).unwrap())
 }
 
@@ -148,7 +153,10 @@ fn alphahat_follows_the_papers_sign_rule() {
     // Negative cross product: 2 pi minus the inner-product angle.
     assert_abs_diff_eq!(alphahat(p0, down), 3.0 * PI / 2.0, epsilon = 1e-14);
     // Same ray: 0, not 2 pi.
-    assert_eq!(alphahat(p0, frame.measure_point(i, target + Vec2::new(7.0, 0.0))), 0.0);
+    assert_eq!(
+        alphahat(p0, frame.measure_point(i, target + Vec2::new(7.0, 0.0))),
+        0.0
+    );
 }
 
 #[test]
@@ -172,13 +180,19 @@ fn gains_refuse_what_the_paper_excludes() {
     assert_eq!(g, Gains::paper());
     assert_abs_diff_eq!(g.rotation_rate(), -0.55, epsilon = 1e-15);
     assert_eq!(g.direction(), Some(Direction::Clockwise));
-    assert_eq!(Gains::new(0.5, 1.0, 2.0, 1.0).unwrap().direction(), Some(Direction::Counterclockwise));
+    assert_eq!(
+        Gains::new(0.5, 1.0, 2.0, 1.0).unwrap().direction(),
+        Some(Direction::Counterclockwise)
+    );
 }
 
 #[test]
 fn frame_refuses_an_agent_on_the_target() {
     let p = Vec2::new(3.0, -1.0);
-    assert!(matches!(LocalFrame::of_agent(p, p), Err(CoreError::AgentOnTarget { .. })));
+    assert!(matches!(
+        LocalFrame::of_agent(p, p),
+        Err(CoreError::AgentOnTarget { .. })
+    ));
     assert!(matches!(
         LocalFrame::of_agent(Vec2::new(f64::NAN, 0.0), p),
         Err(CoreError::NonFinite { .. })
@@ -199,7 +213,16 @@ fn spacing_factor_is_c_at_the_formation_and_bounded_by_m() {
 #[test]
 fn agent_controller_matches_the_free_functions_and_unwraps() {
     let g = Gains::paper();
-    let specs = [NeighbourSpec { weight: 1.0, spacing: 0.5 }, NeighbourSpec { weight: 2.0, spacing: 6.0 }];
+    let specs = [
+        NeighbourSpec {
+            weight: 1.0,
+            spacing: 0.5,
+        },
+        NeighbourSpec {
+            weight: 2.0,
+            spacing: 6.0,
+        },
+    ];
     let mut slots = [ContinuousAngle::start(0.0); 2];
     let mut ctl = AgentController::new(g, 2.0, &specs, &mut slots).unwrap();
     let target = Vec2::ZERO;
@@ -211,9 +234,15 @@ fn agent_controller_matches_the_free_functions_and_unwraps() {
     for k in 0..5 {
         let a2 = -0.2 + 0.1 * k as f64; // global angle of neighbour 2
         let n2 = Vec2::new(3.0 * a2.cos(), 3.0 * a2.sin());
-        let m = LocalMeasurement { target: frame.measure_point(me, target), target_velocity: Vec2::ZERO };
+        let m = LocalMeasurement {
+            target: frame.measure_point(me, target),
+            target_velocity: Vec2::ZERO,
+        };
         let cmd = ctl
-            .command(&m, &[frame.measure_point(me, n1), frame.measure_point(me, n2)])
+            .command(
+                &m,
+                &[frame.measure_point(me, n1), frame.measure_point(me, n2)],
+            )
             .unwrap();
         let cont2 = TWO_PI + a2; // continuous from its start near 2 pi
         assert_abs_diff_eq!(ctl.alphahat()[1].value(), cont2, epsilon = 1e-12);
@@ -224,21 +253,42 @@ fn agent_controller_matches_the_free_functions_and_unwraps() {
     }
     assert!(last > TWO_PI, "the tracker must not re-wrap into [0, 2 pi)");
     // Wrong number of measurements.
-    let m = LocalMeasurement { target: Vec2::new(-2.0, 0.0), target_velocity: Vec2::ZERO };
-    assert!(matches!(ctl.command(&m, &[Vec2::ZERO]), Err(CoreError::LengthMismatch { .. })));
-    let on = LocalMeasurement { target: Vec2::ZERO, target_velocity: Vec2::ZERO };
-    assert!(matches!(ctl.command(&on, &[Vec2::ZERO, Vec2::ZERO]), Err(CoreError::AgentOnTarget { .. })));
+    let m = LocalMeasurement {
+        target: Vec2::new(-2.0, 0.0),
+        target_velocity: Vec2::ZERO,
+    };
+    assert!(matches!(
+        ctl.command(&m, &[Vec2::ZERO]),
+        Err(CoreError::LengthMismatch { .. })
+    ));
+    let on = LocalMeasurement {
+        target: Vec2::ZERO,
+        target_velocity: Vec2::ZERO,
+    };
+    assert!(matches!(
+        ctl.command(&on, &[Vec2::ZERO, Vec2::ZERO]),
+        Err(CoreError::AgentOnTarget { .. })
+    ));
 }
 
 #[test]
 fn agent_controller_refuses_bad_configuration() {
     let g = Gains::paper();
     let mut slots = [ContinuousAngle::start(0.0); 1];
-    let spec = [NeighbourSpec { weight: 1.0, spacing: 0.5 }];
+    let spec = [NeighbourSpec {
+        weight: 1.0,
+        spacing: 0.5,
+    }];
     assert!(AgentController::new(g, 0.0, &spec, &mut slots).is_err());
-    let spec_bad_w = [NeighbourSpec { weight: 0.0, spacing: 0.5 }];
+    let spec_bad_w = [NeighbourSpec {
+        weight: 0.0,
+        spacing: 0.5,
+    }];
     assert!(AgentController::new(g, 1.0, &spec_bad_w, &mut slots).is_err());
-    let spec_bad_d = [NeighbourSpec { weight: 1.0, spacing: TWO_PI }];
+    let spec_bad_d = [NeighbourSpec {
+        weight: 1.0,
+        spacing: TWO_PI,
+    }];
     assert!(AgentController::new(g, 1.0, &spec_bad_d, &mut slots).is_err());
     let mut two = [ContinuousAngle::start(0.0); 2];
     assert!(matches!(

@@ -55,7 +55,12 @@ impl WindingReport {
             );
         }
         let m = &self.mismatches[0];
-        let cycle: Vec<String> = m.cycle.iter().chain(m.cycle.first()).map(|a| a.to_string()).collect();
+        let cycle: Vec<String> = m
+            .cycle
+            .iter()
+            .chain(m.cycle.first())
+            .map(|a| a.to_string())
+            .collect();
         format!(
             "the formation cannot be reached from these initial positions: around the cycle {} the spacings alphahat start at {} turn(s) in all, the formation needs {}; with alphahat continuous in time that sum never changes, so the loop will settle with spacing errors on this cycle{}",
             cycle.join(" -> "),
@@ -74,7 +79,12 @@ impl WindingReport {
 /// (read from the initial positions around the target's start, in
 /// `[0, 2pi)`) against those of `d_ij`. `O(N + E)`; at most `limit`
 /// mismatches are listed.
-pub fn winding(problem: &Problem, initial: &[Vec2], target_start: Vec2, limit: usize) -> WindingReport {
+pub fn winding(
+    problem: &Problem,
+    initial: &[Vec2],
+    target_start: Vec2,
+    limit: usize,
+) -> WindingReport {
     let topology = problem.topology();
     let spacing = problem.formation().spacing();
     let angle = |p: Vec2| {
@@ -114,7 +124,8 @@ pub fn winding(problem: &Problem, initial: &[Vec2], target_start: Vec2, limit: u
             consistent = false;
             if mismatches.len() < limit {
                 let cycle = forest.cycle(topology, k);
-                let sum = |v: &[f64]| cycle.edges.iter().map(|&(q, s)| s * v[q]).sum::<f64>() / TWO_PI;
+                let sum =
+                    |v: &[f64]| cycle.edges.iter().map(|&(q, s)| s * v[q]).sum::<f64>() / TWO_PI;
                 mismatches.push(WindingMismatch {
                     cycle: cycle.agents.iter().map(|a| a + 1).collect(),
                     initial_turns: sum(&alpha0).round() as i64,
@@ -172,8 +183,17 @@ pub fn sampled_equilibrium(problem: &Problem, period: f64) -> Option<SampledEqui
     let kappa = period * g.lambda() * g.gamma() * g.c();
     // 1 - sqrt(1 - b^2) = b^2 / (1 + sqrt(1 - b^2)), without cancellation.
     let lift = b * b / (1.0 + (1.0 - b * b).sqrt()) / kappa;
-    let radii: Vec<f64> = problem.formation().radii().iter().map(|r| (r * r + lift).sqrt()).collect();
-    let radial_offset = radii.iter().zip(problem.formation().radii()).map(|(a, r)| a - r).collect();
+    let radii: Vec<f64> = problem
+        .formation()
+        .radii()
+        .iter()
+        .map(|r| (r * r + lift).sqrt())
+        .collect();
+    let radial_offset = radii
+        .iter()
+        .zip(problem.formation().radii())
+        .map(|(a, r)| a - r)
+        .collect();
     Some(SampledEquilibrium {
         period,
         radii,
@@ -261,8 +281,11 @@ pub fn hold_map_stability(problem: &Problem, period: f64) -> Option<HoldMapStabi
     let k = (jac - &identity) / period;
     let sigma = 1.0 + k.iter().fold(0.0f64, |m, v| m.max(v.abs()));
     let shifted = nalgebra::linalg::Schur::try_new(k + identity * sigma, 1e-13, 100_000)?;
-    let eig: Vec<nalgebra::Complex<f64>> =
-        shifted.complex_eigenvalues().iter().map(|z| z - nalgebra::Complex::new(sigma, 0.0)).collect();
+    let eig: Vec<nalgebra::Complex<f64>> = shifted
+        .complex_eigenvalues()
+        .iter()
+        .map(|z| z - nalgebra::Complex::new(sigma, 0.0))
+        .collect();
     let one = nalgebra::Complex::new(1.0, 0.0);
     let mut moduli: Vec<(f64, f64)> = eig
         .iter()

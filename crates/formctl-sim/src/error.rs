@@ -101,7 +101,9 @@ pub enum SimError {
         unreachable: Vec<usize>,
     },
     /// An agent starts on the target.
-    #[error("agent {agent} starts on the target (distance {distance:e}): its local frame is undefined")]
+    #[error(
+        "agent {agent} starts on the target (distance {distance:e}): its local frame is undefined"
+    )]
     AgentOnTarget {
         /// The agent (1-based).
         agent: usize,

@@ -134,7 +134,10 @@ impl Formation {
                     }
                 }
                 let radii: Vec<f64> = points.iter().map(|p| p.norm()).collect();
-                let angles = points.iter().map(|p| wrap_to_two_pi(p.y.atan2(p.x))).collect();
+                let angles = points
+                    .iter()
+                    .map(|p| wrap_to_two_pi(p.y.atan2(p.x)))
+                    .collect();
                 (radii, angles, None)
             }
             FormationSpec::Polar { radii, angles } => {
@@ -149,7 +152,11 @@ impl Formation {
                 for (k, &a) in angles.iter().enumerate() {
                     crate::error::require_finite(&format!("formation.angles[{k}]"), a)?;
                 }
-                (radii.clone(), angles.iter().map(|&a| wrap_to_two_pi(a)).collect(), None)
+                (
+                    radii.clone(),
+                    angles.iter().map(|&a| wrap_to_two_pi(a)).collect(),
+                    None,
+                )
             }
             FormationSpec::Spacings { radii, spacing } => {
                 check_radii(radii, n)?;

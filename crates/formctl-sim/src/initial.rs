@@ -45,7 +45,11 @@ pub enum InitialSpec {
 /// `x, y` uniform in `[-w, w)`, a disk takes `r = radius sqrt(u)`,
 /// `theta = 2 pi v` (uniform in area). Every position is refused if it lies on
 /// the target (distance 0), where the agent's local frame is undefined.
-pub fn initial_positions(spec: &InitialSpec, agents: usize, target_start: Vec2) -> Result<Vec<Vec2>, SimError> {
+pub fn initial_positions(
+    spec: &InitialSpec,
+    agents: usize,
+    target_start: Vec2,
+) -> Result<Vec<Vec2>, SimError> {
     let positions = match spec {
         InitialSpec::Positions(p) => {
             if p.len() != agents {
@@ -66,7 +70,11 @@ pub fn initial_positions(spec: &InitialSpec, agents: usize, target_start: Vec2) 
             }
             p.clone()
         }
-        InitialSpec::Random { region, seed, stream } => {
+        InitialSpec::Random {
+            region,
+            seed,
+            stream,
+        } => {
             let mut rng = ChaCha8Rng::seed_from_u64(*seed);
             rng.set_stream(*stream);
             match *region {
@@ -98,7 +106,10 @@ pub fn initial_positions(spec: &InitialSpec, agents: usize, target_start: Vec2) 
     for (k, p) in positions.iter().enumerate() {
         let distance = (*p - target_start).norm();
         if distance == 0.0 {
-            return Err(SimError::AgentOnTarget { agent: k + 1, distance });
+            return Err(SimError::AgentOnTarget {
+                agent: k + 1,
+                distance,
+            });
         }
     }
     Ok(positions)

@@ -13,8 +13,8 @@
 pub mod analysis;
 pub mod bounds;
 pub mod config;
-pub mod engine;
 pub mod cycles;
+pub mod engine;
 pub mod error;
 pub mod formation;
 pub mod initial;
@@ -24,11 +24,11 @@ pub mod target;
 pub mod topology;
 
 pub use bounds::TheoremBounds;
-pub use error::SimError;
-pub use formation::{Admissibility, Formation, FormationSpec, admissibility};
-pub use problem::Problem;
-pub use topology::{Edge, SpanningTree, Topology, TopologyPreset};
-pub use initial::{InitialSpec, Region, initial_positions};
-pub use target::{Target, TargetMotion};
 pub use config::{Mode, SimulationConfig};
 pub use engine::{Observer, Recording, RunReport, Simulation, StateView};
+pub use error::SimError;
+pub use formation::{Admissibility, Formation, FormationSpec, admissibility};
+pub use initial::{InitialSpec, Region, initial_positions};
+pub use problem::Problem;
+pub use target::{Target, TargetMotion};
+pub use topology::{Edge, SpanningTree, Topology, TopologyPreset};

@@ -37,13 +37,41 @@ const fn dec(d: f64, m: f64, s: f64) -> f64 {
 /// | 6 | Mizar  | zeta UMa  | 13 23 55.54 | +54 55 31.3 |
 /// | 7 | Alkaid | eta UMa   | 13 47 32.44 | +49 18 47.8 |
 pub const BIG_DIPPER_STARS: [Star; 7] = [
-    Star { name: "Dubhe", ra_hours: ra(11.0, 3.0, 43.67), dec_degrees: dec(61.0, 45.0, 3.7) },
-    Star { name: "Merak", ra_hours: ra(11.0, 1.0, 50.47), dec_degrees: dec(56.0, 22.0, 56.7) },
-    Star { name: "Phecda", ra_hours: ra(11.0, 53.0, 49.85), dec_degrees: dec(53.0, 41.0, 41.1) },
-    Star { name: "Megrez", ra_hours: ra(12.0, 15.0, 25.56), dec_degrees: dec(57.0, 1.0, 57.4) },
-    Star { name: "Alioth", ra_hours: ra(12.0, 54.0, 1.75), dec_degrees: dec(55.0, 57.0, 35.4) },
-    Star { name: "Mizar", ra_hours: ra(13.0, 23.0, 55.54), dec_degrees: dec(54.0, 55.0, 31.3) },
-    Star { name: "Alkaid", ra_hours: ra(13.0, 47.0, 32.44), dec_degrees: dec(49.0, 18.0, 47.8) },
+    Star {
+        name: "Dubhe",
+        ra_hours: ra(11.0, 3.0, 43.67),
+        dec_degrees: dec(61.0, 45.0, 3.7),
+    },
+    Star {
+        name: "Merak",
+        ra_hours: ra(11.0, 1.0, 50.47),
+        dec_degrees: dec(56.0, 22.0, 56.7),
+    },
+    Star {
+        name: "Phecda",
+        ra_hours: ra(11.0, 53.0, 49.85),
+        dec_degrees: dec(53.0, 41.0, 41.1),
+    },
+    Star {
+        name: "Megrez",
+        ra_hours: ra(12.0, 15.0, 25.56),
+        dec_degrees: dec(57.0, 1.0, 57.4),
+    },
+    Star {
+        name: "Alioth",
+        ra_hours: ra(12.0, 54.0, 1.75),
+        dec_degrees: dec(55.0, 57.0, 35.4),
+    },
+    Star {
+        name: "Mizar",
+        ra_hours: ra(13.0, 23.0, 55.54),
+        dec_degrees: dec(54.0, 55.0, 31.3),
+    },
+    Star {
+        name: "Alkaid",
+        ra_hours: ra(13.0, 47.0, 32.44),
+        dec_degrees: dec(49.0, 18.0, 47.8),
+    },
 ];
 
 /// The largest desired radius of the [`big_dipper`] preset, `2 sqrt(pi)`.
@@ -72,8 +100,14 @@ pub fn big_dipper_r_max() -> f64 {
 /// 3. Scaled so that the farthest star (Alkaid) is at [`big_dipper_r_max`].
 pub fn big_dipper() -> Vec<Vec2> {
     let deg = std::f64::consts::PI / 180.0;
-    let ras: Vec<f64> = BIG_DIPPER_STARS.iter().map(|s| s.ra_hours * 15.0 * deg).collect();
-    let decs: Vec<f64> = BIG_DIPPER_STARS.iter().map(|s| s.dec_degrees * deg).collect();
+    let ras: Vec<f64> = BIG_DIPPER_STARS
+        .iter()
+        .map(|s| s.ra_hours * 15.0 * deg)
+        .collect();
+    let decs: Vec<f64> = BIG_DIPPER_STARS
+        .iter()
+        .map(|s| s.dec_degrees * deg)
+        .collect();
     let a0 = ras.iter().sum::<f64>() / 7.0;
     let d0 = decs.iter().sum::<f64>() / 7.0;
     let projected: Vec<Vec2> = ras
@@ -87,7 +121,12 @@ pub fn big_dipper() -> Vec<Vec2> {
         })
         .collect();
     let (min_x, max_x, min_y, max_y) = projected.iter().fold(
-        (f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY),
+        (
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+        ),
         |(a, b, c, d), p| (a.min(p.x), b.max(p.x), c.min(p.y), d.max(p.y)),
     );
     let centre = Vec2::new(0.5 * (min_x + max_x), 0.5 * (min_y + max_y));
@@ -114,6 +153,12 @@ pub fn polygon(count: usize, radius: f64) -> Result<Vec<Vec2>, SimError> {
 
 /// The shape presets with a one-line description.
 pub const SHAPES: [(&str, &str); 2] = [
-    ("big-dipper", "the seven stars of Ursa Major around the target (the paper's Sec. V); R_max = 2 sqrt(pi)"),
-    ("polygon", "a regular polygon: `count` agents at `radius`, agent 1 on the x-axis"),
+    (
+        "big-dipper",
+        "the seven stars of Ursa Major around the target (the paper's Sec. V); R_max = 2 sqrt(pi)",
+    ),
+    (
+        "polygon",
+        "a regular polygon: `count` agents at `radius`, agent 1 on the x-axis",
+    ),
 ];

@@ -18,7 +18,11 @@ pub struct Problem {
 impl Problem {
     /// Validates the formation against the graph and requires a spanning
     /// tree (the paper's standing assumption).
-    pub fn new(gains: Gains, topology: Topology, formation: &FormationSpec) -> Result<Self, SimError> {
+    pub fn new(
+        gains: Gains,
+        topology: Topology,
+        formation: &FormationSpec,
+    ) -> Result<Self, SimError> {
         let formation = Formation::resolve(formation, &topology)?;
         topology.require_spanning_tree()?;
         Ok(Problem {

@@ -76,13 +76,23 @@ impl Target {
                 fin("target.start", *start)?;
                 fin("target.velocity", *velocity)?;
             }
-            TargetMotion::Sine { start, speed, amplitude, omega } => {
+            TargetMotion::Sine {
+                start,
+                speed,
+                amplitude,
+                omega,
+            } => {
                 fin("target.start", *start)?;
                 require_finite("target.speed", *speed)?;
                 require_finite("target.amplitude", *amplitude)?;
                 require_finite("target.omega", *omega)?;
             }
-            TargetMotion::Circle { center, radius, omega, phase } => {
+            TargetMotion::Circle {
+                center,
+                radius,
+                omega,
+                phase,
+            } => {
                 fin("target.center", *center)?;
                 require_positive("target.radius", *radius)?;
                 require_finite("target.omega", *omega)?;
@@ -131,9 +141,12 @@ impl Target {
         match &self.motion {
             TargetMotion::Static { .. } => true,
             TargetMotion::Linear { velocity, .. } => *velocity == Vec2::ZERO,
-            TargetMotion::Sine { speed, amplitude, omega, .. } => {
-                *speed == 0.0 && (*amplitude == 0.0 || *omega == 0.0)
-            }
+            TargetMotion::Sine {
+                speed,
+                amplitude,
+                omega,
+                ..
+            } => *speed == 0.0 && (*amplitude == 0.0 || *omega == 0.0),
             TargetMotion::Circle { omega, .. } => *omega == 0.0,
             TargetMotion::Waypoints { .. } => false,
         }
@@ -144,10 +157,18 @@ impl Target {
         match &self.motion {
             TargetMotion::Static { start } => *start,
             TargetMotion::Linear { start, velocity } => *start + t * *velocity,
-            TargetMotion::Sine { start, speed, amplitude, omega } => {
-                *start + Vec2::new(speed * t, amplitude * (omega * t).sin())
-            }
-            TargetMotion::Circle { center, radius, omega, phase } => {
+            TargetMotion::Sine {
+                start,
+                speed,
+                amplitude,
+                omega,
+            } => *start + Vec2::new(speed * t, amplitude * (omega * t).sin()),
+            TargetMotion::Circle {
+                center,
+                radius,
+                omega,
+                phase,
+            } => {
                 let a = phase + omega * t;
                 *center + Vec2::new(radius * a.cos(), radius * a.sin())
             }
@@ -169,10 +190,18 @@ impl Target {
         match &self.motion {
             TargetMotion::Static { .. } => Vec2::ZERO,
             TargetMotion::Linear { velocity, .. } => *velocity,
-            TargetMotion::Sine { speed, amplitude, omega, .. } => {
-                Vec2::new(*speed, amplitude * omega * (omega * t).cos())
-            }
-            TargetMotion::Circle { radius, omega, phase, .. } => {
+            TargetMotion::Sine {
+                speed,
+                amplitude,
+                omega,
+                ..
+            } => Vec2::new(*speed, amplitude * omega * (omega * t).cos()),
+            TargetMotion::Circle {
+                radius,
+                omega,
+                phase,
+                ..
+            } => {
                 let a = phase + omega * t;
                 Vec2::new(-radius * omega * a.sin(), radius * omega * a.cos())
             }

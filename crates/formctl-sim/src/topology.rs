@@ -42,15 +42,34 @@ pub enum TopologyPreset {
 impl TopologyPreset {
     /// Every preset with its name and a one-line description.
     pub const ALL: [(TopologyPreset, &'static str, &'static str); 4] = [
-        (TopologyPreset::Ring, "ring", "agent k measures k+1, agent N measures 1 (the paper's directed loop)"),
-        (TopologyPreset::Chain, "chain", "agent k measures k+1 for k < N; agent N is the root"),
-        (TopologyPreset::Star, "star", "every agent measures agent 1, the root"),
-        (TopologyPreset::Complete, "complete", "every agent measures every other"),
+        (
+            TopologyPreset::Ring,
+            "ring",
+            "agent k measures k+1, agent N measures 1 (the paper's directed loop)",
+        ),
+        (
+            TopologyPreset::Chain,
+            "chain",
+            "agent k measures k+1 for k < N; agent N is the root",
+        ),
+        (
+            TopologyPreset::Star,
+            "star",
+            "every agent measures agent 1, the root",
+        ),
+        (
+            TopologyPreset::Complete,
+            "complete",
+            "every agent measures every other",
+        ),
     ];
 
     /// The preset of a name (`ring`, `chain`, `star`, `complete`).
     pub fn from_name(name: &str) -> Option<Self> {
-        Self::ALL.iter().find(|(_, n, _)| *n == name).map(|(p, _, _)| *p)
+        Self::ALL
+            .iter()
+            .find(|(_, n, _)| *n == name)
+            .map(|(p, _, _)| *p)
     }
 }
 
@@ -261,7 +280,9 @@ impl Topology {
             let unreachable: Vec<usize> = (0..self.agents).filter(|&k| !seen[k]).collect();
             let better = match &best {
                 None => true,
-                Some((r, u)) => unreachable.len() < u.len() || (unreachable.len() == u.len() && root < *r),
+                Some((r, u)) => {
+                    unreachable.len() < u.len() || (unreachable.len() == u.len() && root < *r)
+                }
             };
             if better {
                 best = Some((root, unreachable));

@@ -5,8 +5,8 @@ use formctl_core::{Gains, TWO_PI, Vec2, wrap_to_two_pi};
 use formctl_sim::analysis;
 use formctl_sim::engine::{NoObserver, Recording, output_times};
 use formctl_sim::{
-    Edge, FormationSpec, Mode, Problem, Simulation, SimulationConfig, Target, TargetMotion, Topology, TopologyPreset,
-    presets,
+    Edge, FormationSpec, Mode, Problem, Simulation, SimulationConfig, Target, TargetMotion,
+    Topology, TopologyPreset, presets,
 };
 
 fn continuous(rtol: f64, atol: f64) -> Mode {
@@ -15,10 +15,22 @@ fn continuous(rtol: f64, atol: f64) -> Mode {
 
 fn polygon_problem(n: usize, preset: TopologyPreset, gains: Gains) -> Problem {
     let t = Topology::preset(preset, n).unwrap();
-    Problem::new(gains, t, &FormationSpec::Points(presets::polygon(n, 2.0).unwrap())).unwrap()
+    Problem::new(
+        gains,
+        t,
+        &FormationSpec::Points(presets::polygon(n, 2.0).unwrap()),
+    )
+    .unwrap()
 }
 
-fn run(problem: &Problem, target: Target, initial: Vec<Vec2>, mode: Mode, duration: f64, dt: f64) -> (Recording, formctl_sim::RunReport) {
+fn run(
+    problem: &Problem,
+    target: Target,
+    initial: Vec<Vec2>,
+    mode: Mode,
+    duration: f64,
+    dt: f64,
+) -> (Recording, formctl_sim::RunReport) {
     let cfg = SimulationConfig::new(mode, duration, dt).unwrap();
     let sim = Simulation::new(problem.clone(), target, initial, cfg).unwrap();
     let mut rec = Recording::default();
@@ -33,11 +45,34 @@ fn run(problem: &Problem, target: Target, initial: Vec<Vec2>, mode: Mode, durati
 #[test]
 fn lone_agent_follows_the_closed_form() {
     let g = Gains::new(0.7, 1.3, 0.9, 1.2).unwrap();
-    let t = Topology::new(2, [Edge { i: 0, j: 1, weight: 1.0 }]).unwrap();
+    let t = Topology::new(
+        2,
+        [Edge {
+            i: 0,
+            j: 1,
+            weight: 1.0,
+        }],
+    )
+    .unwrap();
     let radii = vec![1.5, 2.0];
-    let p = Problem::new(g, t, &FormationSpec::Polar { radii: radii.clone(), angles: vec![0.0, 1.0] }).unwrap();
+    let p = Problem::new(
+        g,
+        t,
+        &FormationSpec::Polar {
+            radii: radii.clone(),
+            angles: vec![0.0, 1.0],
+        },
+    )
+    .unwrap();
     for start in [Vec2::new(0.3, -0.2), Vec2::new(3.5, 1.0)] {
-        let (rec, report) = run(&p, Target::fixed(Vec2::ZERO), vec![Vec2::new(-1.0, 0.5), start], continuous(1e-11, 1e-13), 8.0, 0.25);
+        let (rec, report) = run(
+            &p,
+            Target::fixed(Vec2::ZERO),
+            vec![Vec2::new(-1.0, 0.5), start],
+            continuous(1e-11, 1e-13),
+            8.0,
+            0.25,
+        );
         assert!(report.divergence.is_none());
         let s0 = start.norm_squared();
         let a0 = start.y.atan2(start.x);
@@ -64,27 +99,52 @@ fn continuous_engine_matches_the_polar_system() {
     let n = 5;
     let topology = Topology::new(
         n,
-        [(0, 1), (1, 2), (2, 3), (3, 4), (4, 0), (2, 0)].map(|(i, j)| Edge { i, j, weight: 1.0 + 0.1 * i as f64 }),
+        [(0, 1), (1, 2), (2, 3), (3, 4), (4, 0), (2, 0)].map(|(i, j)| Edge {
+            i,
+            j,
+            weight: 1.0 + 0.1 * i as f64,
+        }),
     )
     .unwrap();
     let radii = vec![1.0, 1.5, 2.0, 1.2, 0.8];
     let angles = vec![0.3, 1.7, 2.9, 4.0, 5.5];
     let g2 = Gains::new(g.lambda(), g.gamma(), g.mu(), 2.5).unwrap();
-    let p = Problem::new(g2, topology.clone(), &FormationSpec::Polar { radii: radii.clone(), angles: angles.clone() }).unwrap();
-    let init: Vec<Vec2> = (0..n).map(|i| {
-        let a = 0.9 * i as f64 + 0.2;
-        let r = 0.5 + 0.4 * i as f64;
-        Vec2::new(r * a.cos(), r * a.sin())
-    }).collect();
-    let (rec, _) = run(&p, Target::fixed(Vec2::ZERO), init.clone(), continuous(1e-11, 1e-13), 10.0, 0.5);
+    let p = Problem::new(
+        g2,
+        topology.clone(),
+        &FormationSpec::Polar {
+            radii: radii.clone(),
+            angles: angles.clone(),
+        },
+    )
+    .unwrap();
+    let init: Vec<Vec2> = (0..n)
+        .map(|i| {
+            let a = 0.9 * i as f64 + 0.2;
+            let r = 0.5 + 0.4 * i as f64;
+            Vec2::new(r * a.cos(), r * a.sin())
+        })
+        .collect();
+    let (rec, _) = run(
+        &p,
+        Target::fixed(Vec2::ZERO),
+        init.clone(),
+        continuous(1e-11, 1e-13),
+        10.0,
+        0.5,
+    );
 
     // Polar state: rho_i, alpha_i (continuous). alphahat_ij = alpha_j - alpha_i + 2 pi n_ij,
     // n_ij fixed so alphahat starts in [0, 2 pi).
     let alpha0: Vec<f64> = init.iter().map(|q| q.y.atan2(q.x)).collect();
-    let branch: Vec<f64> = topology.edges().iter().map(|e| {
-        let d = alpha0[e.j] - alpha0[e.i];
-        wrap_to_two_pi(d) - d
-    }).collect();
+    let branch: Vec<f64> = topology
+        .edges()
+        .iter()
+        .map(|e| {
+            let d = alpha0[e.j] - alpha0[e.i];
+            wrap_to_two_pi(d) - d
+        })
+        .collect();
     let spacing = p.formation().spacing().to_vec();
     let rhs = |x: &[f64], dx: &mut [f64]| {
         for i in 0..n {
@@ -99,11 +159,21 @@ fn continuous_engine_matches_the_polar_system() {
             dx[n + i] = g2.lambda() * g2.mu() * f;
         }
     };
-    let mut x: Vec<f64> = init.iter().map(|q| q.norm()).chain(alpha0.iter().copied()).collect();
+    let mut x: Vec<f64> = init
+        .iter()
+        .map(|q| q.norm())
+        .chain(alpha0.iter().copied())
+        .collect();
     let h = 1e-3;
     let mut t = 0.0;
     let mut r = 0;
-    let (mut k1, mut k2, mut k3, mut k4, mut tmp) = (vec![0.0; 2 * n], vec![0.0; 2 * n], vec![0.0; 2 * n], vec![0.0; 2 * n], vec![0.0; 2 * n]);
+    let (mut k1, mut k2, mut k3, mut k4, mut tmp) = (
+        vec![0.0; 2 * n],
+        vec![0.0; 2 * n],
+        vec![0.0; 2 * n],
+        vec![0.0; 2 * n],
+        vec![0.0; 2 * n],
+    );
     while r < rec.len() {
         if (t - rec.t[r]).abs() < 1e-9 {
             for i in 0..n {
@@ -115,13 +185,21 @@ fn continuous_engine_matches_the_polar_system() {
             r += 1;
         }
         rhs(&x, &mut k1);
-        for q in 0..2 * n { tmp[q] = x[q] + 0.5 * h * k1[q]; }
+        for q in 0..2 * n {
+            tmp[q] = x[q] + 0.5 * h * k1[q];
+        }
         rhs(&tmp, &mut k2);
-        for q in 0..2 * n { tmp[q] = x[q] + 0.5 * h * k2[q]; }
+        for q in 0..2 * n {
+            tmp[q] = x[q] + 0.5 * h * k2[q];
+        }
         rhs(&tmp, &mut k3);
-        for q in 0..2 * n { tmp[q] = x[q] + h * k3[q]; }
+        for q in 0..2 * n {
+            tmp[q] = x[q] + h * k3[q];
+        }
         rhs(&tmp, &mut k4);
-        for q in 0..2 * n { x[q] += h / 6.0 * (k1[q] + 2.0 * k2[q] + 2.0 * k3[q] + k4[q]); }
+        for q in 0..2 * n {
+            x[q] += h / 6.0 * (k1[q] + 2.0 * k2[q] + 2.0 * k3[q] + k4[q]);
+        }
         t = ((t / h).round() + 1.0) * h;
     }
 }
@@ -132,12 +210,33 @@ fn continuous_engine_matches_the_polar_system() {
 #[test]
 fn moving_target_with_feed_forward_gives_the_static_relative_motion() {
     let p = polygon_problem(4, TopologyPreset::Ring, Gains::paper());
-    let init = [Vec2::new(1.0, 0.2), Vec2::new(-0.5, 1.4), Vec2::new(-2.5, -0.3), Vec2::new(0.4, -1.9)];
+    let init = [
+        Vec2::new(1.0, 0.2),
+        Vec2::new(-0.5, 1.4),
+        Vec2::new(-2.5, -0.3),
+        Vec2::new(0.4, -1.9),
+    ];
     let start = Vec2::new(1.0, -2.0);
     let shifted: Vec<Vec2> = init.iter().map(|&q| q + start).collect();
     let cases = [
-        (Target::new(TargetMotion::Sine { start, speed: 0.3, amplitude: 1.5, omega: 0.7 }).unwrap(), continuous(1e-12, 1e-14)),
-        (Target::new(TargetMotion::Linear { start, velocity: Vec2::new(0.4, -0.3) }).unwrap(), Mode::Sampled { period: 0.05 }),
+        (
+            Target::new(TargetMotion::Sine {
+                start,
+                speed: 0.3,
+                amplitude: 1.5,
+                omega: 0.7,
+            })
+            .unwrap(),
+            continuous(1e-12, 1e-14),
+        ),
+        (
+            Target::new(TargetMotion::Linear {
+                start,
+                velocity: Vec2::new(0.4, -0.3),
+            })
+            .unwrap(),
+            Mode::Sampled { period: 0.05 },
+        ),
     ];
     for (moving, mode) in cases {
         let (a, _) = run(&p, Target::fixed(start), shifted.clone(), mode, 20.0, 0.5);
@@ -147,7 +246,14 @@ fn moving_target_with_feed_forward_gives_the_static_relative_motion() {
             for i in 0..4 {
                 let ra = a.position(r, i) - a.target[r];
                 let rb = b.position(r, i) - b.target[r];
-                assert!((ra - rb).norm() < 1e-9, "{:?} t = {}: {:?} vs {:?}", mode, a.t[r], ra, rb);
+                assert!(
+                    (ra - rb).norm() < 1e-9,
+                    "{:?} t = {}: {:?} vs {:?}",
+                    mode,
+                    a.t[r],
+                    ra,
+                    rb
+                );
             }
         }
     }
@@ -158,22 +264,51 @@ fn moving_target_with_feed_forward_gives_the_static_relative_motion() {
 #[test]
 fn sampled_engine_converges_to_continuous_at_first_order() {
     let p = polygon_problem(3, TopologyPreset::Ring, Gains::paper());
-    let init = vec![Vec2::new(1.5, 0.5), Vec2::new(-1.0, 1.0), Vec2::new(0.2, -2.4)];
-    let target = Target::new(TargetMotion::Sine { start: Vec2::ZERO, speed: 0.2, amplitude: 1.0, omega: 0.2 }).unwrap();
+    let init = vec![
+        Vec2::new(1.5, 0.5),
+        Vec2::new(-1.0, 1.0),
+        Vec2::new(0.2, -2.4),
+    ];
+    let target = Target::new(TargetMotion::Sine {
+        start: Vec2::ZERO,
+        speed: 0.2,
+        amplitude: 1.0,
+        omega: 0.2,
+    })
+    .unwrap();
     let duration = 4.0;
-    let (exact, _) = run(&p, target.clone(), init.clone(), continuous(1e-12, 1e-14), duration, duration);
+    let (exact, _) = run(
+        &p,
+        target.clone(),
+        init.clone(),
+        continuous(1e-12, 1e-14),
+        duration,
+        duration,
+    );
     let last = exact.len() - 1;
     let errors: Vec<f64> = [0.02, 0.01, 0.005, 0.0025]
         .iter()
         .map(|&h| {
-            let (s, _) = run(&p, target.clone(), init.clone(), Mode::Sampled { period: h }, duration, duration);
+            let (s, _) = run(
+                &p,
+                target.clone(),
+                init.clone(),
+                Mode::Sampled { period: h },
+                duration,
+                duration,
+            );
             assert_eq!(s.t.last(), exact.t.last());
-            (0..3).map(|i| (s.position(s.len() - 1, i) - exact.position(last, i)).norm()).fold(0.0, f64::max)
+            (0..3)
+                .map(|i| (s.position(s.len() - 1, i) - exact.position(last, i)).norm())
+                .fold(0.0, f64::max)
         })
         .collect();
     for w in errors.windows(2) {
         let order = (w[0] / w[1]).log2();
-        assert!((order - 1.0).abs() < 0.1, "observed order {order} from errors {errors:?}");
+        assert!(
+            (order - 1.0).abs() < 0.1,
+            "observed order {order} from errors {errors:?}"
+        );
     }
 }
 
@@ -185,20 +320,41 @@ fn sampled_loop_settles_on_the_hold_maps_equilibrium() {
     let t = Topology::preset(TopologyPreset::Ring, 3).unwrap();
     let radii = vec![1.0, 1.6, 2.2];
     let angles = vec![0.0, 2.0, 4.0];
-    let p = Problem::new(g, t, &FormationSpec::Polar { radii: radii.clone(), angles: angles.clone() }).unwrap();
+    let p = Problem::new(
+        g,
+        t,
+        &FormationSpec::Polar {
+            radii: radii.clone(),
+            angles: angles.clone(),
+        },
+    )
+    .unwrap();
     let h = 0.1;
     let eq = analysis::sampled_equilibrium(&p, h).unwrap();
-    let init: Vec<Vec2> = (0..3).map(|i| {
-        let a = angles[i] + 0.3;
-        Vec2::new(1.2 * radii[i] * a.cos(), 1.2 * radii[i] * a.sin())
-    }).collect();
-    let (rec, _) = run(&p, Target::fixed(Vec2::ZERO), init, Mode::Sampled { period: h }, 300.0, 0.1);
+    let init: Vec<Vec2> = (0..3)
+        .map(|i| {
+            let a = angles[i] + 0.3;
+            Vec2::new(1.2 * radii[i] * a.cos(), 1.2 * radii[i] * a.sin())
+        })
+        .collect();
+    let (rec, _) = run(
+        &p,
+        Target::fixed(Vec2::ZERO),
+        init,
+        Mode::Sampled { period: h },
+        300.0,
+        0.1,
+    );
     let last = rec.len() - 1;
     for i in 0..3 {
         let rho = rec.position(last, i).norm();
         assert_abs_diff_eq!(rho, eq.radii[i], epsilon = 1e-10);
         // And the offset is real: far above the tolerance of the check.
-        assert!(rho - radii[i] > 1e-3, "agent {i}: offset {}", rho - radii[i]);
+        assert!(
+            rho - radii[i] > 1e-3,
+            "agent {i}: offset {}",
+            rho - radii[i]
+        );
     }
     // Angle per sample at the equilibrium.
     let (a0, a1) = (rec.position(last - 1, 0), rec.position(last, 0));
@@ -214,26 +370,66 @@ fn sampled_loop_settles_on_the_hold_maps_equilibrium() {
 fn stability_boundary_separates_settling_from_not() {
     let g = Gains::paper();
     let t = Topology::preset(TopologyPreset::Ring, 3).unwrap();
-    let p = Problem::new(g, t, &FormationSpec::Points(presets::polygon(3, 2.0).unwrap())).unwrap();
+    let p = Problem::new(
+        g,
+        t,
+        &FormationSpec::Points(presets::polygon(3, 2.0).unwrap()),
+    )
+    .unwrap();
     let h_star = analysis::stability_boundary(&p).unwrap();
-    assert!(h_star > p.bounds().h_max, "Theorem 2's bound is sufficient, so smaller");
+    assert!(
+        h_star > p.bounds().h_max,
+        "Theorem 2's bound is sufficient, so smaller"
+    );
     let eq_below = analysis::sampled_equilibrium(&p, 0.95 * h_star).unwrap();
-    let start: Vec<Vec2> = eq_below.radii.iter().enumerate().map(|(i, r)| {
-        let a = p.formation().angles()[i] + 0.01;
-        Vec2::new((r + 0.01) * a.cos(), (r + 0.01) * a.sin())
-    }).collect();
-    let (below, _) = run(&p, Target::fixed(Vec2::ZERO), start.clone(), Mode::Sampled { period: 0.95 * h_star }, 400.0, 1.0);
+    let start: Vec<Vec2> = eq_below
+        .radii
+        .iter()
+        .enumerate()
+        .map(|(i, r)| {
+            let a = p.formation().angles()[i] + 0.01;
+            Vec2::new((r + 0.01) * a.cos(), (r + 0.01) * a.sin())
+        })
+        .collect();
+    let (below, _) = run(
+        &p,
+        Target::fixed(Vec2::ZERO),
+        start.clone(),
+        Mode::Sampled {
+            period: 0.95 * h_star,
+        },
+        400.0,
+        1.0,
+    );
     // The last record is at t = 400, inside a hold (400 is not a whole
     // number of periods); the one before is a sample instant.
     let l = below.len() - 2;
     for i in 0..3 {
-        assert_abs_diff_eq!(below.position(l, i).norm(), eq_below.radii[i], epsilon = 1e-6);
+        assert_abs_diff_eq!(
+            below.position(l, i).norm(),
+            eq_below.radii[i],
+            epsilon = 1e-6
+        );
     }
     let eq_above = analysis::sampled_equilibrium(&p, 1.05 * h_star).unwrap();
-    let (above, _) = run(&p, Target::fixed(Vec2::ZERO), start, Mode::Sampled { period: 1.05 * h_star }, 400.0, 1.0);
+    let (above, _) = run(
+        &p,
+        Target::fixed(Vec2::ZERO),
+        start,
+        Mode::Sampled {
+            period: 1.05 * h_star,
+        },
+        400.0,
+        1.0,
+    );
     let l = above.len() - 2;
-    let off = (0..3).map(|i| (above.position(l, i).norm() - eq_above.radii[i]).abs()).fold(0.0, f64::max);
-    assert!(off > 1e-3, "above the boundary the equilibrium must not attract (off by {off})");
+    let off = (0..3)
+        .map(|i| (above.position(l, i).norm() - eq_above.radii[i]).abs())
+        .fold(0.0, f64::max);
+    assert!(
+        off > 1e-3,
+        "above the boundary the equilibrium must not attract (off by {off})"
+    );
 }
 
 /// With `alphahat` continuous, its sum around the ring stays the whole number
@@ -241,11 +437,29 @@ fn stability_boundary_separates_settling_from_not() {
 #[test]
 fn winding_around_the_ring_is_conserved() {
     let p = polygon_problem(6, TopologyPreset::Ring, Gains::paper());
-    let init: Vec<Vec2> = (0..6).map(|i| {
-        let a = 2.3 * i as f64;
-        Vec2::new((1.0 + 0.3 * i as f64) * a.cos(), (1.0 + 0.3 * i as f64) * a.sin())
-    }).collect();
-    let (rec, _) = run(&p, Target::new(TargetMotion::Circle { center: Vec2::new(-1.0, 0.0), radius: 1.0, omega: 0.3, phase: 0.0 }).unwrap(), init, continuous(1e-9, 1e-12), 40.0, 0.1);
+    let init: Vec<Vec2> = (0..6)
+        .map(|i| {
+            let a = 2.3 * i as f64;
+            Vec2::new(
+                (1.0 + 0.3 * i as f64) * a.cos(),
+                (1.0 + 0.3 * i as f64) * a.sin(),
+            )
+        })
+        .collect();
+    let (rec, _) = run(
+        &p,
+        Target::new(TargetMotion::Circle {
+            center: Vec2::new(-1.0, 0.0),
+            radius: 1.0,
+            omega: 0.3,
+            phase: 0.0,
+        })
+        .unwrap(),
+        init,
+        continuous(1e-9, 1e-12),
+        40.0,
+        0.1,
+    );
     let sum0: f64 = (0..6).map(|k| rec.alphahat(0, k)).sum();
     assert_abs_diff_eq!((sum0 / TWO_PI).round() * TWO_PI, sum0, epsilon = 1e-12);
     for r in 0..rec.len() {
@@ -260,16 +474,38 @@ fn winding_around_the_ring_is_conserved() {
 #[test]
 fn a_mismatched_winding_is_detected_and_really_does_not_converge() {
     let p = polygon_problem(3, TopologyPreset::Ring, Gains::paper());
-    let good = vec![Vec2::new(1.0, 0.0), Vec2::new(-0.5, 0.8), Vec2::new(-0.5, -0.8)];
-    let bad = vec![Vec2::new(1.0, 0.0), Vec2::new(-0.5, -0.8), Vec2::new(-0.5, 0.8)];
+    let good = vec![
+        Vec2::new(1.0, 0.0),
+        Vec2::new(-0.5, 0.8),
+        Vec2::new(-0.5, -0.8),
+    ];
+    let bad = vec![
+        Vec2::new(1.0, 0.0),
+        Vec2::new(-0.5, -0.8),
+        Vec2::new(-0.5, 0.8),
+    ];
     assert!(analysis::winding(&p, &good, Vec2::ZERO, 4).consistent);
     let w = analysis::winding(&p, &bad, Vec2::ZERO, 4);
     assert!(!w.consistent);
     assert_eq!(w.mismatches[0].initial_turns, 2);
     assert_eq!(w.mismatches[0].desired_turns, 1);
     assert!(w.explain().contains("cannot be reached"));
-    let (_, ok) = run(&p, Target::fixed(Vec2::ZERO), good, continuous(1e-9, 1e-12), 60.0, 0.5);
-    let (_, stuck) = run(&p, Target::fixed(Vec2::ZERO), bad, continuous(1e-9, 1e-12), 60.0, 0.5);
+    let (_, ok) = run(
+        &p,
+        Target::fixed(Vec2::ZERO),
+        good,
+        continuous(1e-9, 1e-12),
+        60.0,
+        0.5,
+    );
+    let (_, stuck) = run(
+        &p,
+        Target::fixed(Vec2::ZERO),
+        bad,
+        continuous(1e-9, 1e-12),
+        60.0,
+        0.5,
+    );
     assert!(ok.metrics.convergence_time.is_some());
     assert!(stuck.metrics.convergence_time.is_none());
     // The spacing errors around the cycle add up to one whole turn.
@@ -283,15 +519,32 @@ fn a_mismatched_winding_is_detected_and_really_does_not_converge() {
 fn waypoint_target_is_followed_exactly() {
     let p = polygon_problem(3, TopologyPreset::Star, Gains::paper());
     let pts = vec![Vec2::ZERO, Vec2::new(3.0, 0.0), Vec2::new(3.0, 4.0)];
-    let target = Target::new(TargetMotion::Waypoints { points: pts, speed: 0.5 }).unwrap();
+    let target = Target::new(TargetMotion::Waypoints {
+        points: pts,
+        speed: 0.5,
+    })
+    .unwrap();
     assert_eq!(target.breakpoints(100.0), vec![6.0, 14.0]);
     assert_eq!(target.position(11.0), Vec2::new(3.0, 2.5));
-    let init = vec![Vec2::new(1.0, 0.5), Vec2::new(-1.0, 1.0), Vec2::new(0.5, -2.0)];
-    let (a, _) = run(&p, Target::fixed(Vec2::ZERO), init.clone(), continuous(1e-12, 1e-14), 20.0, 1.0);
+    let init = vec![
+        Vec2::new(1.0, 0.5),
+        Vec2::new(-1.0, 1.0),
+        Vec2::new(0.5, -2.0),
+    ];
+    let (a, _) = run(
+        &p,
+        Target::fixed(Vec2::ZERO),
+        init.clone(),
+        continuous(1e-12, 1e-14),
+        20.0,
+        1.0,
+    );
     let (b, _) = run(&p, target, init, continuous(1e-12, 1e-14), 20.0, 1.0);
     for r in 0..a.len() {
         for i in 0..3 {
-            assert!(((a.position(r, i) - a.target[r]) - (b.position(r, i) - b.target[r])).norm() < 1e-9);
+            assert!(
+                ((a.position(r, i) - a.target[r]) - (b.position(r, i) - b.target[r])).norm() < 1e-9
+            );
         }
     }
 }
@@ -302,9 +555,20 @@ fn waypoint_target_is_followed_exactly() {
 fn runaway_is_reported_with_time_and_agent() {
     let g = Gains::new(0.5, 1.0, -1.0, -0.5).unwrap();
     let p = polygon_problem(3, TopologyPreset::Ring, g);
-    let init = vec![Vec2::new(3.0, 0.0), Vec2::new(-1.0, 2.0), Vec2::new(0.0, -2.5)];
+    let init = vec![
+        Vec2::new(3.0, 0.0),
+        Vec2::new(-1.0, 2.0),
+        Vec2::new(0.0, -2.5),
+    ];
     for mode in [continuous(1e-9, 1e-12), Mode::Sampled { period: 0.1 }] {
-        let (rec, report) = run(&p, Target::fixed(Vec2::ZERO), init.clone(), mode, 100.0, 0.1);
+        let (rec, report) = run(
+            &p,
+            Target::fixed(Vec2::ZERO),
+            init.clone(),
+            mode,
+            100.0,
+            0.1,
+        );
         let d = report.divergence.expect("must diverge");
         assert!(d.t > 0.0 && d.t < 100.0);
         assert!(report.t_end <= d.t + 1e-12);
@@ -316,7 +580,10 @@ fn runaway_is_reported_with_time_and_agent() {
 #[test]
 fn output_times_end_exactly_at_the_duration() {
     assert_eq!(output_times(1.0, 0.25), vec![0.0, 0.25, 0.5, 0.75, 1.0]);
-    assert_eq!(output_times(1.0, 0.3), vec![0.0, 0.3, 0.6, 0.8999999999999999, 1.0]);
+    assert_eq!(
+        output_times(1.0, 0.3),
+        vec![0.0, 0.3, 0.6, 0.8999999999999999, 1.0]
+    );
     let t = output_times(60.0, 0.05);
     assert_eq!(t.len(), 1201);
     assert_eq!(*t.last().unwrap(), 60.0);
@@ -326,12 +593,43 @@ fn output_times_end_exactly_at_the_duration() {
 fn bad_run_parameters_are_refused() {
     use formctl_sim::SimError;
     let cases = [
-        (Mode::Continuous { rtol: 0.0, atol: 1e-12 }, 1.0, 0.1, "simulation.rtol"),
-        (Mode::Continuous { rtol: 1e-9, atol: -1.0 }, 1.0, 0.1, "simulation.atol"),
+        (
+            Mode::Continuous {
+                rtol: 0.0,
+                atol: 1e-12,
+            },
+            1.0,
+            0.1,
+            "simulation.rtol",
+        ),
+        (
+            Mode::Continuous {
+                rtol: 1e-9,
+                atol: -1.0,
+            },
+            1.0,
+            0.1,
+            "simulation.atol",
+        ),
         (Mode::Sampled { period: 0.0 }, 1.0, 0.1, "simulation.period"),
-        (Mode::Sampled { period: f64::NAN }, 1.0, 0.1, "simulation.period"),
-        (Mode::Sampled { period: 0.1 }, -1.0, 0.1, "simulation.duration"),
-        (Mode::Sampled { period: 0.1 }, 1.0, 0.0, "simulation.output_interval"),
+        (
+            Mode::Sampled { period: f64::NAN },
+            1.0,
+            0.1,
+            "simulation.period",
+        ),
+        (
+            Mode::Sampled { period: 0.1 },
+            -1.0,
+            0.1,
+            "simulation.duration",
+        ),
+        (
+            Mode::Sampled { period: 0.1 },
+            1.0,
+            0.0,
+            "simulation.output_interval",
+        ),
     ];
     for (mode, d, dt, field) in cases {
         match SimulationConfig::new(mode, d, dt) {
@@ -341,17 +639,49 @@ fn bad_run_parameters_are_refused() {
     }
     let p = polygon_problem(3, TopologyPreset::Ring, Gains::paper());
     let cfg = SimulationConfig::new(Mode::Sampled { period: 0.1 }, 1.0, 0.1).unwrap();
-    let on = vec![Vec2::new(1.0, 0.0), Vec2::new(2.0, 2.0), Vec2::new(1.0, 0.0)];
+    let on = vec![
+        Vec2::new(1.0, 0.0),
+        Vec2::new(2.0, 2.0),
+        Vec2::new(1.0, 0.0),
+    ];
     let start = Vec2::new(2.0, 2.0);
     match Simulation::new(p.clone(), Target::fixed(start), on, cfg) {
         Err(SimError::AgentOnTarget { agent, .. }) => assert_eq!(agent, 2),
         other => panic!("{other:?}"),
     }
     assert!(Simulation::new(p, Target::fixed(Vec2::ZERO), vec![Vec2::new(1.0, 0.0)], cfg).is_err());
-    assert!(Target::new(TargetMotion::Circle { center: Vec2::ZERO, radius: 0.0, omega: 1.0, phase: 0.0 }).is_err());
-    assert!(Target::new(TargetMotion::Waypoints { points: vec![Vec2::ZERO], speed: 1.0 }).is_err());
-    assert!(Target::new(TargetMotion::Waypoints { points: vec![Vec2::ZERO, Vec2::ZERO], speed: 1.0 }).is_err());
-    assert!(Target::new(TargetMotion::Sine { start: Vec2::ZERO, speed: f64::INFINITY, amplitude: 1.0, omega: 1.0 }).is_err());
+    assert!(
+        Target::new(TargetMotion::Circle {
+            center: Vec2::ZERO,
+            radius: 0.0,
+            omega: 1.0,
+            phase: 0.0
+        })
+        .is_err()
+    );
+    assert!(
+        Target::new(TargetMotion::Waypoints {
+            points: vec![Vec2::ZERO],
+            speed: 1.0
+        })
+        .is_err()
+    );
+    assert!(
+        Target::new(TargetMotion::Waypoints {
+            points: vec![Vec2::ZERO, Vec2::ZERO],
+            speed: 1.0
+        })
+        .is_err()
+    );
+    assert!(
+        Target::new(TargetMotion::Sine {
+            start: Vec2::ZERO,
+            speed: f64::INFINITY,
+            amplitude: 1.0,
+            omega: 1.0
+        })
+        .is_err()
+    );
 }
 
 /// Solver statistics of the paper's scenario: a change to stepping shows as
@@ -359,14 +689,29 @@ fn bad_run_parameters_are_refused() {
 #[test]
 fn paper_scenario_solver_statistics() {
     let t = Topology::preset(TopologyPreset::Ring, 7).unwrap();
-    let p = Problem::new(Gains::paper(), t, &FormationSpec::Points(presets::big_dipper())).unwrap();
+    let p = Problem::new(
+        Gains::paper(),
+        t,
+        &FormationSpec::Points(presets::big_dipper()),
+    )
+    .unwrap();
     let init = formctl_sim::initial_positions(
-        &formctl_sim::InitialSpec::Random { region: formctl_sim::Region::Square { half_width: 3.0 }, seed: 1, stream: 0 },
+        &formctl_sim::InitialSpec::Random {
+            region: formctl_sim::Region::Square { half_width: 3.0 },
+            seed: 1,
+            stream: 0,
+        },
         7,
         Vec2::ZERO,
     )
     .unwrap();
-    let target = Target::new(TargetMotion::Sine { start: Vec2::ZERO, speed: 0.2, amplitude: 1.0, omega: 0.2 }).unwrap();
+    let target = Target::new(TargetMotion::Sine {
+        start: Vec2::ZERO,
+        speed: 0.2,
+        amplitude: 1.0,
+        omega: 0.2,
+    })
+    .unwrap();
     let mut stats = Vec::new();
     for mode in [continuous(1e-9, 1e-12), Mode::Sampled { period: 0.1 }] {
         let cfg = SimulationConfig::new(mode, 60.0, 0.05).unwrap();
@@ -374,7 +719,12 @@ fn paper_scenario_solver_statistics() {
         let r = sim.run(&mut NoObserver).unwrap();
         stats.push(format!(
             "{}: steps {} rejected {} rhs {} records {} diverged {}",
-            r.mode, r.solver.steps, r.solver.rejected, r.solver.rhs_evaluations, r.metrics.records, r.divergence.is_some()
+            r.mode,
+            r.solver.steps,
+            r.solver.rejected,
+            r.solver.rhs_evaluations,
+            r.metrics.records,
+            r.divergence.is_some()
         ));
     }
     insta::assert_snapshot!(stats.join("\n"));

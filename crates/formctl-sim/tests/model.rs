@@ -19,7 +19,11 @@ fn presets_have_the_roots_they_should() {
     let ring = Topology::preset(TopologyPreset::Ring, n).unwrap();
     assert_eq!(ring.spanning_tree().roots, (0..n).collect::<Vec<_>>());
     let chain = Topology::preset(TopologyPreset::Chain, n).unwrap();
-    assert_eq!(chain.spanning_tree().roots, vec![n - 1], "chain: root at its end");
+    assert_eq!(
+        chain.spanning_tree().roots,
+        vec![n - 1],
+        "chain: root at its end"
+    );
     let star = Topology::preset(TopologyPreset::Star, n).unwrap();
     assert_eq!(star.spanning_tree().roots, vec![0], "star: root 1");
     let complete = Topology::preset(TopologyPreset::Complete, n).unwrap();
@@ -43,7 +47,12 @@ fn every_shape_preset_is_admissible_on_every_graph_preset() {
             // and reproduce themselves.
             let spec = FormationSpec::Spacings {
                 radii: f.radii().to_vec(),
-                spacing: t.edges().iter().zip(f.spacing()).map(|(e, &d)| (e.i, e.j, d)).collect(),
+                spacing: t
+                    .edges()
+                    .iter()
+                    .zip(f.spacing())
+                    .map(|(e, &d)| (e.i, e.j, d))
+                    .collect(),
             };
             let again = Formation::resolve(&spec, &t).unwrap_or_else(|err| panic!("{name}: {err}"));
             assert_eq!(again.spacing(), f.spacing());
@@ -70,7 +79,9 @@ fn big_dipper_is_the_documented_shape() {
     assert!(p[0].x > 0.0 && p[1].x > 0.0 && p[6].x < 0.0);
     assert!(p[0].y > p[1].y);
     // Centred on the box: extreme x and y are symmetric about the target.
-    let (min_x, max_x) = p.iter().fold((f64::MAX, f64::MIN), |(a, b), q| (a.min(q.x), b.max(q.x)));
+    let (min_x, max_x) = p
+        .iter()
+        .fold((f64::MAX, f64::MIN), |(a, b), q| (a.min(q.x), b.max(q.x)));
     assert_abs_diff_eq!(min_x + max_x, 0.0, epsilon = 1e-12);
     // No star on the target, and the nearest is Megrez.
     let near = radii.iter().cloned().fold(f64::MAX, f64::min);
@@ -88,10 +99,17 @@ fn theorem_two_gives_the_papers_number() {
     assert!(b.c_satisfied);
     assert_abs_diff_eq!(b.m, 2.1, epsilon = 1e-15);
     // 1 / (2 * 1 * 0.5 * 4 pi * 2.1) = 0.037894...
-    assert_abs_diff_eq!(b.h_max, 1.0 / (4.0 * std::f64::consts::PI * 2.1), epsilon = 1e-15);
+    assert_abs_diff_eq!(
+        b.h_max,
+        1.0 / (4.0 * std::f64::consts::PI * 2.1),
+        epsilon = 1e-15
+    );
     assert_eq!(format!("{:.4}", b.h_max), "0.0379");
     assert_abs_diff_eq!(b.h_max_spacing, 2.0, epsilon = 1e-15);
-    assert!(!b.period_within_h_max(0.1), "the paper runs h = 0.1 > h_max");
+    assert!(
+        !b.period_within_h_max(0.1),
+        "the paper runs h = 0.1 > h_max"
+    );
     assert!(b.period_within_h_max(0.03));
     assert_abs_diff_eq!(b.rotation_rate, -0.55, epsilon = 1e-15);
     assert_eq!(b.direction, Some(Direction::Clockwise));
@@ -120,7 +138,11 @@ fn inadmissible_spacings_are_refused_with_their_cycle() {
     // 2 pi / 3 each: admissible (one turn).
     let ok = FormationSpec::Spacings {
         radii: vec![1.0; 3],
-        spacing: vec![(0, 1, TWO_PI / 3.0), (1, 2, TWO_PI / 3.0), (2, 0, TWO_PI / 3.0)],
+        spacing: vec![
+            (0, 1, TWO_PI / 3.0),
+            (1, 2, TWO_PI / 3.0),
+            (2, 0, TWO_PI / 3.0),
+        ],
     };
     assert!(Formation::resolve(&ok, &t).is_ok());
 }
@@ -156,45 +178,102 @@ fn inconsistent_triangle_in_a_larger_graph_names_that_cycle() {
 
 #[test]
 fn bad_graphs_are_refused_by_name() {
-    assert!(matches!(Topology::new(1, []), Err(SimError::TooFewAgents { count: 1 })));
+    assert!(matches!(
+        Topology::new(1, []),
+        Err(SimError::TooFewAgents { count: 1 })
+    ));
     assert!(matches!(
         Topology::new(3, [e(0, 3)]),
-        Err(SimError::AgentOutOfRange { agent: 4, count: 3, .. })
+        Err(SimError::AgentOutOfRange {
+            agent: 4,
+            count: 3,
+            ..
+        })
     ));
-    assert!(matches!(Topology::new(3, [e(1, 1)]), Err(SimError::SelfLoop { agent: 2 })));
+    assert!(matches!(
+        Topology::new(3, [e(1, 1)]),
+        Err(SimError::SelfLoop { agent: 2 })
+    ));
     assert!(matches!(
         Topology::new(3, [e(0, 1), e(0, 1)]),
         Err(SimError::DuplicateEdge { i: 1, j: 2 })
     ));
-    let w = Edge { i: 0, j: 1, weight: -1.0 };
-    assert!(matches!(Topology::new(3, [w]), Err(SimError::InvalidValue { .. })));
-    let nan = Edge { i: 0, j: 1, weight: f64::NAN };
-    assert!(matches!(Topology::new(3, [nan]), Err(SimError::InvalidValue { .. })));
+    let w = Edge {
+        i: 0,
+        j: 1,
+        weight: -1.0,
+    };
+    assert!(matches!(
+        Topology::new(3, [w]),
+        Err(SimError::InvalidValue { .. })
+    ));
+    let nan = Edge {
+        i: 0,
+        j: 1,
+        weight: f64::NAN,
+    };
+    assert!(matches!(
+        Topology::new(3, [nan]),
+        Err(SimError::InvalidValue { .. })
+    ));
     // Two agents both measuring agent 3, and agent 4 measuring nobody and
     // measured by nobody: no spanning tree; from 3, agent 4 is unreachable.
     let t = Topology::new(4, [e(0, 2), e(1, 2)]).unwrap();
     match t.require_spanning_tree() {
-        Err(SimError::NoSpanningTree { best_root, unreachable }) => {
+        Err(SimError::NoSpanningTree {
+            best_root,
+            unreachable,
+        }) => {
             assert_eq!(best_root, 3);
             assert_eq!(unreachable, vec![4]);
         }
         other => panic!("{other:?}"),
     }
     let spec = FormationSpec::Points(presets::polygon(4, 1.0).unwrap());
-    assert!(matches!(Problem::new(Gains::paper(), t, &spec), Err(SimError::NoSpanningTree { .. })));
+    assert!(matches!(
+        Problem::new(Gains::paper(), t, &spec),
+        Err(SimError::NoSpanningTree { .. })
+    ));
 }
 
 #[test]
 fn bad_formations_are_refused_by_name() {
     let t = Topology::preset(TopologyPreset::Ring, 3).unwrap();
     let cases: Vec<(FormationSpec, &str)> = vec![
-        (FormationSpec::Points(vec![Vec2::new(1.0, 0.0); 2]), "formation.points"),
-        (FormationSpec::Points(vec![Vec2::new(1.0, 0.0), Vec2::ZERO, Vec2::new(0.0, 1.0)]), "formation.points[1]"),
-        (FormationSpec::Polar { radii: vec![1.0, -1.0, 1.0], angles: vec![0.0; 3] }, "formation.radii[1]"),
-        (FormationSpec::Polar { radii: vec![1.0; 3], angles: vec![0.0, f64::NAN, 0.0] }, "formation.angles[1]"),
-        (FormationSpec::Polar { radii: vec![1.0; 3], angles: vec![0.0; 4] }, "formation.angles"),
         (
-            FormationSpec::Spacings { radii: vec![1.0; 3], spacing: vec![(0, 1, TWO_PI), (1, 2, 0.0), (2, 0, 0.0)] },
+            FormationSpec::Points(vec![Vec2::new(1.0, 0.0); 2]),
+            "formation.points",
+        ),
+        (
+            FormationSpec::Points(vec![Vec2::new(1.0, 0.0), Vec2::ZERO, Vec2::new(0.0, 1.0)]),
+            "formation.points[1]",
+        ),
+        (
+            FormationSpec::Polar {
+                radii: vec![1.0, -1.0, 1.0],
+                angles: vec![0.0; 3],
+            },
+            "formation.radii[1]",
+        ),
+        (
+            FormationSpec::Polar {
+                radii: vec![1.0; 3],
+                angles: vec![0.0, f64::NAN, 0.0],
+            },
+            "formation.angles[1]",
+        ),
+        (
+            FormationSpec::Polar {
+                radii: vec![1.0; 3],
+                angles: vec![0.0; 4],
+            },
+            "formation.angles",
+        ),
+        (
+            FormationSpec::Spacings {
+                radii: vec![1.0; 3],
+                spacing: vec![(0, 1, TWO_PI), (1, 2, 0.0), (2, 0, 0.0)],
+            },
             "formation.spacing d_12",
         ),
     ];
@@ -203,19 +282,33 @@ fn bad_formations_are_refused_by_name() {
         let text = err.to_string();
         assert!(text.contains(field), "{field}: {text}");
     }
-    let missing = FormationSpec::Spacings { radii: vec![1.0; 3], spacing: vec![(0, 1, 1.0), (1, 2, 1.0)] };
-    assert!(matches!(Formation::resolve(&missing, &t), Err(SimError::SpacingEdge { i: 3, j: 1, .. })));
+    let missing = FormationSpec::Spacings {
+        radii: vec![1.0; 3],
+        spacing: vec![(0, 1, 1.0), (1, 2, 1.0)],
+    };
+    assert!(matches!(
+        Formation::resolve(&missing, &t),
+        Err(SimError::SpacingEdge { i: 3, j: 1, .. })
+    ));
     let extra = FormationSpec::Spacings {
         radii: vec![1.0; 3],
         spacing: vec![(0, 1, 1.0), (1, 2, 1.0), (2, 0, 1.0), (0, 2, 1.0)],
     };
-    assert!(matches!(Formation::resolve(&extra, &t), Err(SimError::SpacingEdge { i: 1, j: 3, .. })));
+    assert!(matches!(
+        Formation::resolve(&extra, &t),
+        Err(SimError::SpacingEdge { i: 1, j: 3, .. })
+    ));
     assert!(presets::polygon(1, 1.0).is_err());
     assert!(presets::polygon(3, 0.0).is_err());
 }
 
 fn random_graph() -> impl Strategy<Value = (usize, Vec<(usize, usize)>)> {
-    (2usize..9).prop_flat_map(|n| (Just(n), proptest::collection::vec((0..n, 0..n), 0..(2 * n + 2))))
+    (2usize..9).prop_flat_map(|n| {
+        (
+            Just(n),
+            proptest::collection::vec((0..n, 0..n), 0..(2 * n + 2)),
+        )
+    })
 }
 
 proptest! {

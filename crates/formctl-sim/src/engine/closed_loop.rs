@@ -30,7 +30,15 @@ impl ClosedLoop {
         ClosedLoop {
             gains: *problem.gains(),
             radii: problem.formation().radii().to_vec(),
-            offsets: (0..=n).map(|i| if i < n { t.edge_range(i).start } else { t.edges().len() }).collect(),
+            offsets: (0..=n)
+                .map(|i| {
+                    if i < n {
+                        t.edge_range(i).start
+                    } else {
+                        t.edges().len()
+                    }
+                })
+                .collect(),
             measured: t.edges().iter().map(|e| e.j).collect(),
             weight: t.edges().iter().map(|e| e.weight).collect(),
             spacing: problem.formation().spacing().to_vec(),
@@ -55,7 +63,15 @@ impl ClosedLoop {
     /// continuous value). The command `u_i^i` is rotated back to the global
     /// frame as the agent's actuators would.
     #[inline]
-    pub fn command<F>(&self, i: usize, xs: &[f64], ys: &[f64], p0: Vec2, v0: Vec2, mut track: F) -> Result<Vec2, OnTarget>
+    pub fn command<F>(
+        &self,
+        i: usize,
+        xs: &[f64],
+        ys: &[f64],
+        p0: Vec2,
+        v0: Vec2,
+        mut track: F,
+    ) -> Result<Vec2, OnTarget>
     where
         F: FnMut(usize, f64) -> f64,
     {
@@ -81,7 +97,13 @@ impl ClosedLoop {
 
     /// The raw `alphahat_ij` in `[0, 2pi)` of every edge, from local
     /// measurements at positions `(xs, ys)` with the target at `p0`.
-    pub fn raw_alphahat(&self, xs: &[f64], ys: &[f64], p0: Vec2, out: &mut [f64]) -> Result<(), OnTarget> {
+    pub fn raw_alphahat(
+        &self,
+        xs: &[f64],
+        ys: &[f64],
+        p0: Vec2,
+        out: &mut [f64],
+    ) -> Result<(), OnTarget> {
         for i in 0..self.agents() {
             let me = Vec2::new(xs[i], ys[i]);
             let frame = LocalFrame::of_agent(me, p0).map_err(|_| OnTarget { agent: i })?;

@@ -110,7 +110,10 @@ impl Reporter<'_> {
                 self.divergence = Some(Divergence {
                     t,
                     agent: Some(i + 1),
-                    reason: format!("ran away: distance {d:.6e} to the target exceeds {:.6e}", self.runaway),
+                    reason: format!(
+                        "ran away: distance {d:.6e} to the target exceeds {:.6e}",
+                        self.runaway
+                    ),
                 });
                 return ControlFlow::Break(());
             }
@@ -175,7 +178,11 @@ impl StepSink for Reporter<'_> {
 
 /// Runs the continuous closed loop with `integrator`, reporting to
 /// `observer` at `t = 0`, every output interval and the end.
-pub fn run(sim: &Simulation, integrator: &mut dyn Integrator, observer: &mut dyn Observer) -> Result<RunReport, SimError> {
+pub fn run(
+    sim: &Simulation,
+    integrator: &mut dyn Integrator,
+    observer: &mut dyn Observer,
+) -> Result<RunReport, SimError> {
     let law = ClosedLoop::new(sim.problem());
     let n = law.agents();
     let cfg = sim.config();
@@ -191,7 +198,10 @@ pub fn run(sim: &Simulation, integrator: &mut dyn Integrator, observer: &mut dyn
     // the local reading alphahat_ij(0) in [0, 2pi).
     let mut raw = vec![0.0; law.edges()];
     law.raw_alphahat(&y[..n], &y[n..2 * n], p0, &mut raw)
-        .map_err(|OnTarget { agent }| SimError::AgentOnTarget { agent: agent + 1, distance: 0.0 })?;
+        .map_err(|OnTarget { agent }| SimError::AgentOnTarget {
+            agent: agent + 1,
+            distance: 0.0,
+        })?;
     let mut branch = vec![0.0; law.edges()];
     for i in 0..n {
         for k in law.offsets[i]..law.offsets[i + 1] {
@@ -242,7 +252,10 @@ pub fn run(sim: &Simulation, integrator: &mut dyn Integrator, observer: &mut dyn
                 reporter.divergence = Some(Divergence {
                     t: reporter.last_t.max(at),
                     agent: None,
-                    reason: format!("the integrator failed after t = {}: {reason}", reporter.last_t.max(at)),
+                    reason: format!(
+                        "the integrator failed after t = {}: {reason}",
+                        reporter.last_t.max(at)
+                    ),
                 });
                 break;
             }
@@ -260,7 +273,11 @@ pub fn run(sim: &Simulation, integrator: &mut dyn Integrator, observer: &mut dyn
     }
     Ok(RunReport {
         mode: "continuous",
-        t_end: if reporter.divergence.is_some() || reporter.observer_stopped { t } else { cfg.duration },
+        t_end: if reporter.divergence.is_some() || reporter.observer_stopped {
+            t
+        } else {
+            cfg.duration
+        },
         metrics: reporter.metrics.finish(),
         solver: stats,
         divergence: reporter.divergence,

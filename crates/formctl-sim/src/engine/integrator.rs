@@ -159,7 +159,10 @@ impl Integrator for DormandPrince {
         sink: &mut dyn StepSink,
     ) -> Result<IntegrationEnd, SimError> {
         let first = outputs.partition_point(|&t| t <= t0);
-        let mut method = ExplicitRungeKutta::dopri5().rtol(self.rtol).atol(self.atol).max_steps(self.max_steps);
+        let mut method = ExplicitRungeKutta::dopri5()
+            .rtol(self.rtol)
+            .atol(self.atol)
+            .max_steps(self.max_steps);
         let ode = Wrapped(system);
         let y0v = y0.to_vec();
         let mut s = Sink {
@@ -169,9 +172,11 @@ impl Integrator for DormandPrince {
             stopped: false,
             last: None,
         };
-        let solution = solve_ode(&mut method, &ode, t0, t1, &y0v, &mut s).map_err(|e| SimError::Integrator {
-            t: t0,
-            reason: describe(&e),
+        let solution = solve_ode(&mut method, &ode, t0, t1, &y0v, &mut s).map_err(|e| {
+            SimError::Integrator {
+                t: t0,
+                reason: describe(&e),
+            }
         })?;
         let stats = IntegrationStats {
             accepted: solution.steps.accepted as u64,
@@ -191,7 +196,12 @@ impl Integrator for DormandPrince {
                 }
             }
         }
-        Ok(IntegrationEnd { t, y, stopped, stats })
+        Ok(IntegrationEnd {
+            t,
+            y,
+            stopped,
+            stats,
+        })
     }
 }
 

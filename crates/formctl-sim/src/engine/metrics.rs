@@ -73,7 +73,9 @@ impl MetricsTracker {
     pub fn max_errors(s: &StateView<'_>) -> (f64, f64) {
         let n = s.xs.len();
         let radial = (0..n).map(|i| s.radial_error(i).abs()).fold(0.0, f64::max);
-        let spacing = (0..s.alphahat.len()).map(|k| s.spacing_error(k).abs()).fold(0.0, f64::max);
+        let spacing = (0..s.alphahat.len())
+            .map(|k| s.spacing_error(k).abs())
+            .fold(0.0, f64::max);
         (radial, spacing)
     }
 

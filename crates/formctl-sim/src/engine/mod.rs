@@ -143,7 +143,8 @@ impl Observer for Recording {
         self.edges = s.alphahat.len();
         self.t.push(s.t);
         self.target.push(s.target);
-        self.positions.extend(s.xs.iter().zip(s.ys).map(|(&x, &y)| Vec2::new(x, y)));
+        self.positions
+            .extend(s.xs.iter().zip(s.ys).map(|(&x, &y)| Vec2::new(x, y)));
         self.alphahat.extend_from_slice(s.alphahat);
         ControlFlow::Continue(())
     }
@@ -219,7 +220,12 @@ pub struct Simulation {
 impl Simulation {
     /// Validates the initial positions against the problem (one per agent,
     /// finite, none on the target's start) and the configuration.
-    pub fn new(problem: Problem, target: Target, initial: Vec<Vec2>, config: SimulationConfig) -> Result<Self, SimError> {
+    pub fn new(
+        problem: Problem,
+        target: Target,
+        initial: Vec<Vec2>,
+        config: SimulationConfig,
+    ) -> Result<Self, SimError> {
         config.validate()?;
         if initial.len() != problem.agents() {
             return Err(SimError::LengthMismatch {
@@ -239,7 +245,10 @@ impl Simulation {
             }
             let d = (*p - p0).norm();
             if d == 0.0 {
-                return Err(SimError::AgentOnTarget { agent: k + 1, distance: d });
+                return Err(SimError::AgentOnTarget {
+                    agent: k + 1,
+                    distance: d,
+                });
             }
         }
         Ok(Simulation {
@@ -282,16 +291,22 @@ impl Simulation {
     /// `runaway_factor * max(R_max, max_i |p_i(0) - p_0(0)|)`.
     pub fn runaway_distance(&self) -> f64 {
         let p0 = self.target.position(0.0);
-        let start = self.initial.iter().map(|p| (*p - p0).norm()).fold(0.0, f64::max);
+        let start = self
+            .initial
+            .iter()
+            .map(|p| (*p - p0).norm())
+            .fold(0.0, f64::max);
         self.config.runaway_factor * start.max(self.problem.formation().r_max())
     }
 
     /// Runs the configured engine, reporting to `observer`.
     pub fn run(&self, observer: &mut dyn Observer) -> Result<RunReport, SimError> {
         match self.config.mode {
-            Mode::Continuous { rtol, atol } => {
-                continuous::run(self, &mut integrator::DormandPrince::new(rtol, atol), observer)
-            }
+            Mode::Continuous { rtol, atol } => continuous::run(
+                self,
+                &mut integrator::DormandPrince::new(rtol, atol),
+                observer,
+            ),
             Mode::Sampled { period } => sampled::run(self, period, observer),
         }
     }
@@ -301,7 +316,10 @@ impl Simulation {
 /// exactly at `duration`. Computed as `k dt`, never accumulated.
 pub fn output_times(duration: f64, dt: f64) -> Vec<f64> {
     let count = (duration / dt * (1.0 + 1e-12)).floor() as u64;
-    let mut times: Vec<f64> = (0..=count).map(|k| k as f64 * dt).filter(|&t| t <= duration).collect();
+    let mut times: Vec<f64> = (0..=count)
+        .map(|k| k as f64 * dt)
+        .filter(|&t| t <= duration)
+        .collect();
     match times.last() {
         Some(&last) if duration - last <= 1e-9 * dt => {
             let n = times.len();

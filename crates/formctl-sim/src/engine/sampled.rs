@@ -38,7 +38,10 @@ pub fn run(sim: &Simulation, h: f64, observer: &mut dyn Observer) -> Result<RunR
     let mut uy = vec![0.0; n];
     let mut alphahat = vec![0.0; law.edges()];
     law.raw_alphahat(&xs, &ys, sim.target().position(0.0), &mut alphahat)
-        .map_err(|OnTarget { agent }| SimError::AgentOnTarget { agent: agent + 1, distance: 0.0 })?;
+        .map_err(|OnTarget { agent }| SimError::AgentOnTarget {
+            agent: agent + 1,
+            distance: 0.0,
+        })?;
     let runaway = sim.runaway_distance();
     let mut metrics = MetricsTracker::new(cfg.tolerance);
     let mut stats = SolverStats::default();
@@ -118,7 +121,9 @@ pub fn run(sim: &Simulation, h: f64, observer: &mut dyn Observer) -> Result<RunR
                 divergence = Some(Divergence {
                     t: t + dt,
                     agent: Some(i + 1),
-                    reason: format!("ran away: distance {d:.6e} to the target exceeds {runaway:.6e}"),
+                    reason: format!(
+                        "ran away: distance {d:.6e} to the target exceeds {runaway:.6e}"
+                    ),
                 });
                 break;
             }

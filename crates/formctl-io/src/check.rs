@@ -1,0 +1,250 @@
+//! `formctl check`: the scenario against the paper's conditions, as a report
+//! for people and as JSON.
+
+use crate::scenario::{Scenario, ScenarioError, inspect_scenario, parse_scenario_with_overrides};
+use formctl_sim::analysis::{self, SampledEquilibrium, WindingReport};
+use formctl_sim::{SpanningTree, TheoremBounds};
+use serde_json::{Value, json};
+
+/// Everything `check` found.
+#[derive(Debug, Clone)]
+pub struct CheckReport {
+    /// The scenario's name, when it validated.
+    pub name: Option<String>,
+    /// Every validation error (and, under `--strict`, every warning).
+    pub errors: Vec<ScenarioError>,
+    /// Conditions of the paper that fail without making the scenario
+    /// unrunnable.
+    pub warnings: Vec<String>,
+    /// Definition 1 (`None` when the formation or graph could not be read).
+    pub admissible: Option<bool>,
+    /// The spanning-tree check (`None` when the graph could not be read).
+    pub spanning_tree: Option<SpanningTree>,
+    /// The theorems' bounds (valid scenarios only).
+    pub bounds: Option<TheoremBounds>,
+    /// The sampling period, in sampled mode.
+    pub period: Option<f64>,
+    /// The winding check from the initial positions.
+    pub winding: Option<WindingReport>,
+    /// The largest period for which the true hold map's relative equilibrium
+    /// is locally stable.
+    pub stability_boundary: Option<f64>,
+    /// The hold map's relative equilibrium at `period`.
+    pub equilibrium: Option<SampledEquilibrium>,
+}
+
+impl CheckReport {
+    /// Whether the scenario can run (warnings allowed).
+    pub fn ok(&self) -> bool {
+        self.errors.is_empty()
+    }
+}
+
+/// Checks a scenario text with `--set` overrides; `strict` turns every
+/// warning into an error.
+pub fn check_text(text: &str, sets: &[String], strict: bool) -> CheckReport {
+    match parse_scenario_with_overrides(text, sets) {
+        Ok(s) => check_scenario(&s, strict),
+        Err(errors) => {
+            let inspection = inspect_scenario(text, sets);
+            CheckReport {
+                name: None,
+                errors: errors.0,
+                warnings: Vec::new(),
+                admissible: inspection.as_ref().and_then(|i| i.admissible),
+                spanning_tree: inspection.and_then(|i| i.spanning_tree),
+                bounds: None,
+                period: None,
+                winding: None,
+                stability_boundary: None,
+                equilibrium: None,
+            }
+        }
+    }
+}
+
+/// Checks a validated scenario.
+pub fn check_scenario(s: &Scenario, strict: bool) -> CheckReport {
+    let problem = s.problem();
+    let bounds = problem.bounds();
+    let period = s.simulation().mode.period();
+    let mut warnings = s.warnings();
+    let winding = analysis::winding(problem, s.initial_positions(), s.target().position(0.0), 8);
+    if !winding.consistent {
+        warnings.push(format!("initial: {}", winding.explain()));
+    }
+    let stability_boundary = analysis::stability_boundary(problem);
+    let equilibrium = period.and_then(|h| analysis::sampled_equilibrium(problem, h));
+    if let Some(h) = period {
+        match stability_boundary {
+            Some(hb) if h > hb => warnings.push(format!(
+                "simulation.period: h = {h:?} is beyond the true local stability boundary of the sampled loop, h* = {hb:.6} (from the eigenvalues of the exact hold map at its relative equilibrium): the formation is unstable at this period"
+            )),
+            _ => {}
+        }
+    }
+    let mut errors = Vec::new();
+    if strict {
+        for w in &warnings {
+            let field = w.split(':').next().unwrap_or("warning").to_string();
+            errors.push(ScenarioError::new(field, format!("--strict: {w}")));
+        }
+    }
+    CheckReport {
+        name: Some(s.name().to_string()),
+        errors,
+        warnings,
+        admissible: Some(true),
+        spanning_tree: Some(problem.topology().spanning_tree()),
+        bounds: Some(bounds),
+        period,
+        winding: Some(winding),
+        stability_boundary,
+        equilibrium,
+    }
+}
+
+fn num(v: f64) -> Value {
+    if v.is_finite() { json!(v) } else { Value::Null }
+}
+
+impl CheckReport {
+    /// The JSON of `check --json`, with exactly the documented keys.
+    pub fn to_json(&self) -> Value {
+        let spanning_tree = self.spanning_tree.as_ref().map(|st| {
+            json!({
+                "exists": st.exists,
+                "roots": st.roots.iter().map(|r| r + 1).collect::<Vec<_>>(),
+                "unreachable": st.best_root.as_ref().map(|(_, u)| u.iter().map(|k| k + 1).collect::<Vec<_>>()).unwrap_or_default(),
+            })
+        });
+        let bounds = self.bounds.as_ref().map(|b| {
+            json!({
+                "c": num(b.c),
+                "c_min": num(b.c_min),
+                "c_satisfied": b.c_satisfied,
+                "M": num(b.m),
+                "h_max_paper": num(b.h_max),
+                "period": self.period.map(num),
+                "period_within_h_max": self.period.map(|h| b.period_within_h_max(h)),
+                "rotation_rate": num(b.rotation_rate),
+                "direction": b.direction.map(|d| d.as_str()),
+            })
+        });
+        json!({
+            "ok": self.ok(),
+            "errors": self.errors.iter().map(|e| json!({"field": e.field, "message": e.message})).collect::<Vec<_>>(),
+            "warnings": self.warnings,
+            "admissible": self.admissible,
+            "spanning_tree": spanning_tree,
+            "bounds": bounds,
+        })
+    }
+
+    /// The report for a terminal.
+    pub fn to_text(&self) -> String {
+        let mut out = String::new();
+        let mut line = |s: String| {
+            out.push_str(&s);
+            out.push('\n');
+        };
+        match &self.name {
+            Some(n) => line(format!("scenario `{n}`")),
+            None => line("scenario: invalid".to_string()),
+        }
+        for e in &self.errors {
+            line(format!("  error   {}: {}", e.field, e.message));
+        }
+        if let Some(a) = self.admissible {
+            line(format!(
+                "  formation      {}",
+                if a {
+                    "admissible (Definition 1)"
+                } else {
+                    "NOT admissible (Definition 1)"
+                }
+            ));
+        }
+        if let Some(st) = &self.spanning_tree {
+            if st.exists {
+                let roots: Vec<String> = st.roots.iter().map(|r| (r + 1).to_string()).collect();
+                line(format!(
+                    "  spanning tree  yes; possible roots: {}",
+                    roots.join(", ")
+                ));
+            } else if let Some((root, unreachable)) = &st.best_root {
+                let u: Vec<String> = unreachable.iter().map(|k| (k + 1).to_string()).collect();
+                line(format!(
+                    "  spanning tree  NONE: from agent {} (the best root) agents {} are unreachable",
+                    root + 1,
+                    u.join(", ")
+                ));
+            }
+        }
+        if let Some(b) = &self.bounds {
+            line(format!(
+                "  Theorem 1      c = {} {} c_min = |mu| d_max = {}  ({}); M = {}",
+                b.c,
+                if b.c_satisfied { ">" } else { "<=" },
+                b.c_min,
+                if b.c_satisfied {
+                    "satisfied"
+                } else {
+                    "NOT satisfied"
+                },
+                b.m
+            ));
+            line(format!(
+                "  Theorem 2      h_max = min(1/(2 gamma lambda R^2 M), 1/(lambda mu^2 d_max)) = min({:.6}, {:.6}) = {:.6}",
+                b.h_max_radial, b.h_max_spacing, b.h_max
+            ));
+            if let Some(h) = self.period {
+                line(format!(
+                    "  period         h = {h} {} h_max{}",
+                    if b.period_within_h_max(h) { "<" } else { ">=" },
+                    if b.period_within_h_max(h) {
+                        " (within Theorem 2)"
+                    } else {
+                        " (outside Theorem 2's sufficient bound)"
+                    }
+                ));
+            }
+            if let Some(hb) = self.stability_boundary {
+                line(format!(
+                    "  true boundary  the exact hold map's relative equilibrium is locally stable for h < {hb:.6} (Theorem 2's bound is {:.1}x smaller)",
+                    hb / b.h_max
+                ));
+            }
+            if let Some(eq) = &self.equilibrium {
+                let worst = eq.radial_offset.iter().cloned().fold(0.0, f64::max);
+                line(format!(
+                    "  sampled loop   settles at rho*_i > R_i, not at R_i (largest offset {worst:.3e}); turns {:.6} rad per sample, {:.6} rad/s",
+                    eq.angle_per_sample, eq.rotation_rate
+                ));
+            }
+            line(format!(
+                "  rotation       lambda mu c = {} rad/s, {}",
+                b.rotation_rate,
+                b.direction
+                    .map(|d| d.as_str())
+                    .unwrap_or("not turning (c = 0)")
+            ));
+        }
+        if let Some(w) = &self.winding {
+            line(format!("  winding        {}", w.explain()));
+        }
+        for w in &self.warnings {
+            line(format!("  warning {w}"));
+        }
+        line(if self.ok() {
+            if self.warnings.is_empty() {
+                "ok".into()
+            } else {
+                format!("ok, with {} warning(s)", self.warnings.len())
+            }
+        } else {
+            format!("{} error(s)", self.errors.len())
+        });
+        out
+    }
+}

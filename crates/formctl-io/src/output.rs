@@ -1,0 +1,425 @@
+//! What a run writes: the resolved scenario, the trajectory and error
+//! tables, the metrics, the figures.
+//!
+//! Every number is written in Rust's shortest round-trip form, so the same
+//! scenario and seed give the same bytes (`metrics.json`'s `wall_time_s`
+//! excepted, which measures this machine).
+
+use crate::plot::{self, ErrorFigure, ImageFormat, TopologyFigure, TrajectoryFigure};
+use crate::scenario::Scenario;
+use formctl_sim::engine::metrics::PAIRWISE_LIMIT;
+use formctl_sim::{Recording, RunReport};
+use serde_json::{Value, json};
+use std::fs::File;
+use std::io::{BufWriter, Write};
+use std::path::{Path, PathBuf};
+
+/// A failure to write an output.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum OutputError {
+    /// A file or directory could not be written.
+    #[error("cannot write `{path}`: {message}")]
+    Io {
+        /// The path.
+        path: PathBuf,
+        /// What the system said.
+        message: String,
+    },
+    /// A figure could not be drawn.
+    #[error(transparent)]
+    Plot(#[from] plot::PlotError),
+    /// The format was not compiled in.
+    #[error("{0}")]
+    Unsupported(String),
+}
+
+fn io_err(path: &Path) -> impl Fn(std::io::Error) -> OutputError + '_ {
+    move |e| OutputError::Io {
+        path: path.to_path_buf(),
+        message: e.to_string(),
+    }
+}
+
+/// The trajectory table's format.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum DataFormat {
+    /// `trajectory.csv`.
+    Csv,
+    /// `trajectory.parquet` (feature `parquet`).
+    Parquet,
+}
+
+/// Creates `dir` (and parents) and checks that a file can be written in it,
+/// before anything runs.
+pub fn prepare_directory(dir: &Path) -> Result<(), OutputError> {
+    std::fs::create_dir_all(dir).map_err(io_err(dir))?;
+    let probe = dir.join(".formctl-write-test");
+    File::create(&probe).map_err(io_err(dir))?;
+    std::fs::remove_file(&probe).map_err(io_err(&probe))?;
+    Ok(())
+}
+
+/// `t,agent,x,y`, one row per agent per record, agent 0 the target.
+pub fn write_trajectory_csv(path: &Path, rec: &Recording) -> Result<(), OutputError> {
+    let file = File::create(path).map_err(io_err(path))?;
+    let mut w = BufWriter::new(file);
+    let e = io_err(path);
+    writeln!(w, "t,agent,x,y").map_err(&e)?;
+    for r in 0..rec.len() {
+        let t = rec.t[r];
+        let p0 = rec.target[r];
+        writeln!(w, "{t},0,{},{}", p0.x, p0.y).map_err(&e)?;
+        for i in 0..rec.agents {
+            let p = rec.position(r, i);
+            writeln!(w, "{t},{},{},{}", i + 1, p.x, p.y).map_err(&e)?;
+        }
+    }
+    w.flush().map_err(&e)
+}
+
+/// The minimum pairwise distance of record r (`None` above the pairwise
+/// limit).
+fn min_pair(rec: &Recording, r: usize) -> Option<f64> {
+    if rec.agents > PAIRWISE_LIMIT {
+        return None;
+    }
+    let mut m = f64::INFINITY;
+    for i in 0..rec.agents {
+        for j in (i + 1)..rec.agents {
+            m = m.min((rec.position(r, i) - rec.position(r, j)).norm());
+        }
+    }
+    Some(m)
+}
+
+/// `t`, `radial_error_<i>` per agent, `spacing_error_<i>_<j>` per edge,
+/// `min_pair_distance` (empty above the pairwise limit).
+pub fn write_errors_csv(
+    path: &Path,
+    rec: &Recording,
+    scenario: &Scenario,
+) -> Result<(), OutputError> {
+    let file = File::create(path).map_err(io_err(path))?;
+    let mut w = BufWriter::new(file);
+    let e = io_err(path);
+    let problem = scenario.problem();
+    let radii = problem.formation().radii();
+    let spacing = problem.formation().spacing();
+    let edges = problem.topology().edges();
+    let mut header = String::from("t");
+    for i in 0..rec.agents {
+        header.push_str(&format!(",radial_error_{}", i + 1));
+    }
+    for ed in edges {
+        header.push_str(&format!(",spacing_error_{}_{}", ed.i + 1, ed.j + 1));
+    }
+    header.push_str(",min_pair_distance");
+    writeln!(w, "{header}").map_err(&e)?;
+    let mut line = String::new();
+    for r in 0..rec.len() {
+        line.clear();
+        line.push_str(&rec.t[r].to_string());
+        let p0 = rec.target[r];
+        for (i, radius) in radii.iter().enumerate() {
+            line.push(',');
+            line.push_str(&((rec.position(r, i) - p0).norm() - radius).to_string());
+        }
+        for (k, d) in spacing.iter().enumerate() {
+            line.push(',');
+            line.push_str(&(rec.alphahat(r, k) - d).to_string());
+        }
+        line.push(',');
+        if let Some(m) = min_pair(rec, r) {
+            line.push_str(&m.to_string());
+        }
+        writeln!(w, "{line}").map_err(&e)?;
+    }
+    w.flush().map_err(&e)
+}
+
+/// A finite number, or JSON `null`.
+fn num(v: f64) -> Value {
+    if v.is_finite() { json!(v) } else { Value::Null }
+}
+
+/// `metrics.json`, with exactly the documented keys.
+pub fn metrics_json(scenario: &Scenario, report: &RunReport, wall_time_s: f64) -> Value {
+    let m = &report.metrics;
+    let edges = scenario.problem().topology().edges();
+    let spacing: Vec<Value> = edges
+        .iter()
+        .zip(&m.final_spacing_error)
+        .map(|(e, v)| json!({"i": e.i + 1, "j": e.j + 1, "value": num(*v)}))
+        .collect();
+    let min_pair = match &m.min_pair_distance {
+        Some(p) => {
+            json!({"value": num(p.value), "t": num(p.t), "agents": [p.agents.0, p.agents.1]})
+        }
+        None => Value::Null,
+    };
+    let diverged = match &report.divergence {
+        None => json!(false),
+        Some(d) => json!({"t": num(d.t), "agent": d.agent, "reason": d.reason}),
+    };
+    json!({
+        "formctl_version": env!("CARGO_PKG_VERSION"),
+        "scenario": scenario.name(),
+        "mode": report.mode,
+        "agents": scenario.agents(),
+        "edges": edges.len(),
+        "duration": num(scenario.simulation().duration),
+        "seed": scenario.seed(),
+        "final": {
+            "t": num(m.final_t),
+            "radius": m.final_radius.iter().map(|v| num(*v)).collect::<Vec<_>>(),
+            "radial_error": m.final_radial_error.iter().map(|v| num(*v)).collect::<Vec<_>>(),
+            "spacing_error": spacing,
+            "radial_error_max": num(m.radial_error_max),
+            "spacing_error_max": num(m.spacing_error_max),
+        },
+        "min_pair_distance": min_pair,
+        "convergence_time": m.convergence_time.map(num),
+        "tolerance": num(m.tolerance),
+        "diverged": diverged,
+        "solver": {
+            "steps": report.solver.steps,
+            "rejected": report.solver.rejected,
+            "rhs_evaluations": report.solver.rhs_evaluations,
+        },
+        "wall_time_s": num(wall_time_s),
+    })
+}
+
+/// Writes a JSON value, pretty-printed, with a final newline.
+pub fn write_json(path: &Path, value: &Value) -> Result<(), OutputError> {
+    let mut text = serde_json::to_string_pretty(value).unwrap_or_else(|_| "null".into());
+    text.push('\n');
+    std::fs::write(path, text).map_err(io_err(path))
+}
+
+/// The trajectory as Parquet: columns `t` (double), `agent` (int32), `x`,
+/// `y` (double), one row per agent per record, agent 0 the target.
+#[cfg(feature = "parquet")]
+pub fn write_trajectory_parquet(path: &Path, rec: &Recording) -> Result<(), OutputError> {
+    use parquet::data_type::{DoubleType, Int32Type};
+    use parquet::file::properties::WriterProperties;
+    use parquet::file::writer::SerializedFileWriter;
+    use parquet::schema::parser::parse_message_type;
+    use std::sync::Arc;
+    let schema = Arc::new(
+        parse_message_type("message trajectory { REQUIRED DOUBLE t; REQUIRED INT32 agent; REQUIRED DOUBLE x; REQUIRED DOUBLE y; }")
+            .map_err(|e| OutputError::Unsupported(e.to_string()))?,
+    );
+    let perr = |e: parquet::errors::ParquetError| OutputError::Io {
+        path: path.to_path_buf(),
+        message: e.to_string(),
+    };
+    let file = File::create(path).map_err(io_err(path))?;
+    let mut writer =
+        SerializedFileWriter::new(file, schema, Arc::new(WriterProperties::builder().build()))
+            .map_err(perr)?;
+    let rows = rec.len() * (rec.agents + 1);
+    let mut t = Vec::with_capacity(rows);
+    let mut agent = Vec::with_capacity(rows);
+    let mut x = Vec::with_capacity(rows);
+    let mut y = Vec::with_capacity(rows);
+    for r in 0..rec.len() {
+        t.push(rec.t[r]);
+        agent.push(0i32);
+        x.push(rec.target[r].x);
+        y.push(rec.target[r].y);
+        for i in 0..rec.agents {
+            let p = rec.position(r, i);
+            t.push(rec.t[r]);
+            agent.push(i as i32 + 1);
+            x.push(p.x);
+            y.push(p.y);
+        }
+    }
+    let mut group = writer.next_row_group().map_err(perr)?;
+    let mut col = 0;
+    while let Some(mut c) = group.next_column().map_err(perr)? {
+        match col {
+            1 => c
+                .typed::<Int32Type>()
+                .write_batch(&agent, None, None)
+                .map_err(perr)?,
+            k => c
+                .typed::<DoubleType>()
+                .write_batch(
+                    match k {
+                        0 => &t,
+                        2 => &x,
+                        _ => &y,
+                    },
+                    None,
+                    None,
+                )
+                .map_err(perr)?,
+        };
+        c.close().map_err(perr)?;
+        col += 1;
+    }
+    group.close().map_err(perr)?;
+    writer.close().map_err(perr)?;
+    Ok(())
+}
+
+/// Without the `parquet` feature: a clear error.
+#[cfg(not(feature = "parquet"))]
+pub fn write_trajectory_parquet(_path: &Path, _rec: &Recording) -> Result<(), OutputError> {
+    Err(OutputError::Unsupported(
+        "this formctl was built without Parquet support: rebuild with `--features parquet` (cargo install --path crates/formctl-cli --features parquet)".into(),
+    ))
+}
+
+/// Draws the three figures (`trajectories`, `errors`, `topology`) as PNG
+/// and SVG into `dir`; returns the paths written.
+pub fn write_figures(
+    dir: &Path,
+    scenario: &Scenario,
+    rec: &Recording,
+    title: &str,
+) -> Result<Vec<PathBuf>, OutputError> {
+    let n = rec.agents;
+    let problem = scenario.problem();
+    let agents: Vec<Vec<(f64, f64)>> = (0..n)
+        .map(|i| {
+            (0..rec.len())
+                .map(|r| {
+                    let p = rec.position(r, i);
+                    (p.x, p.y)
+                })
+                .collect()
+        })
+        .collect();
+    let target: Vec<(f64, f64)> = rec.target.iter().map(|p| (p.x, p.y)).collect();
+    let last_target = rec.target.last().copied().unwrap_or_default();
+    let desired: Vec<(f64, f64)> = problem
+        .formation()
+        .points()
+        .iter()
+        .map(|q| (q.x + last_target.x, q.y + last_target.y))
+        .collect();
+    // The pattern turns: place the desired shape where the agents settled,
+    // rotated like them (agent 1's angle), so the reader compares shapes.
+    let desired = if let (Some(first), Some(r)) = (
+        problem.formation().points().first(),
+        rec.len().checked_sub(1),
+    ) {
+        let p = rec.position(r, 0) - last_target;
+        let turn = p.y.atan2(p.x) - first.y.atan2(first.x);
+        let (s, c) = turn.sin_cos();
+        problem
+            .formation()
+            .points()
+            .iter()
+            .map(|q| {
+                (
+                    last_target.x + c * q.x - s * q.y,
+                    last_target.y + s * q.x + c * q.y,
+                )
+            })
+            .collect()
+    } else {
+        desired
+    };
+    let radial: Vec<(String, Vec<f64>)> = (0..n)
+        .map(|i| {
+            let r_i = problem.formation().radii()[i];
+            (
+                format!("agent {}", i + 1),
+                (0..rec.len())
+                    .map(|r| (rec.position(r, i) - rec.target[r]).norm() - r_i)
+                    .collect(),
+            )
+        })
+        .collect();
+    let spacing: Vec<(String, Vec<f64>)> = problem
+        .topology()
+        .edges()
+        .iter()
+        .enumerate()
+        .map(|(k, e)| {
+            let d = problem.formation().spacing()[k];
+            (
+                format!("{}→{}", e.i + 1, e.j + 1),
+                (0..rec.len()).map(|r| rec.alphahat(r, k) - d).collect(),
+            )
+        })
+        .collect();
+    let mut pairs: Vec<(String, Vec<f64>)> = Vec::new();
+    let mut min_pair_series: Vec<f64> = Vec::new();
+    if n <= 64 {
+        for i in 0..n {
+            for j in (i + 1)..n {
+                pairs.push((
+                    format!("{}–{}", i + 1, j + 1),
+                    (0..rec.len())
+                        .map(|r| (rec.position(r, i) - rec.position(r, j)).norm())
+                        .collect(),
+                ));
+            }
+        }
+    } else {
+        min_pair_series = (0..rec.len())
+            .map(|r| min_pair(rec, r).unwrap_or(f64::NAN))
+            .collect();
+    }
+    let edges: Vec<(usize, usize, f64)> = problem
+        .topology()
+        .edges()
+        .iter()
+        .map(|e| (e.i, e.j, e.weight))
+        .collect();
+    let layout: Vec<(f64, f64)> = problem
+        .formation()
+        .points()
+        .iter()
+        .map(|q| (q.x, q.y))
+        .collect();
+    let mut written = Vec::new();
+    for format in [ImageFormat::Png, ImageFormat::Svg] {
+        let ext = format.extension();
+        let p = dir.join(format!("trajectories.{ext}"));
+        plot::draw_trajectories(
+            &TrajectoryFigure {
+                title,
+                agents: &agents,
+                target: &target,
+                desired_final: &desired,
+            },
+            &p,
+            format,
+        )?;
+        written.push(p);
+        let p = dir.join(format!("errors.{ext}"));
+        plot::draw_errors(
+            &ErrorFigure {
+                title,
+                t: &rec.t,
+                radial: &radial,
+                spacing: &spacing,
+                pairs: &pairs,
+                min_pair: &min_pair_series,
+            },
+            &p,
+            format,
+        )?;
+        written.push(p);
+        let p = dir.join(format!("topology.{ext}"));
+        plot::draw_topology(
+            &TopologyFigure {
+                title: &format!("{} — who measures whom", scenario.name()),
+                positions: &layout,
+                target: (0.0, 0.0),
+                edges: &edges,
+            },
+            &p,
+            format,
+        )?;
+        written.push(p);
+    }
+    Ok(written)
+}

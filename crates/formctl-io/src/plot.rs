@@ -1,0 +1,439 @@
+//! Figures in the style of the paper's Fig. 2, written as PNG or SVG.
+//!
+//! Three figures, each described by a plain-data struct (no simulator types):
+//!
+//! * [`TrajectoryFigure`]: trajectories in the plane (Fig. 2(a)/(c)), drawn
+//!   with equal axes;
+//! * [`ErrorFigure`]: radial errors, spacing errors and pairwise distances
+//!   against time, three stacked panels sharing the time axis
+//!   (Fig. 2(b)/(d));
+//! * [`TopologyFigure`]: the measurement graph, an arrow per edge in the
+//!   direction information flows (from the measured agent to the measuring
+//!   one).
+//!
+//! [`draw_trajectories`], [`draw_errors`] and [`draw_topology`] write a file
+//! at the default size ([`TRAJECTORY_SIZE`], [`ERROR_SIZE`],
+//! [`TOPOLOGY_SIZE`]); the `render_*_rgb` and `render_*_svg` functions draw
+//! into memory at any size instead.
+//!
+//! Text is drawn with DejaVu Sans, embedded in the crate and registered with
+//! plotters' `ab_glyph` font support on first use, so no system font library
+//! is involved. PNG files contain the rasterised text; SVG files contain
+//! `<text>` elements with `font-family="sans-serif"`, laid out with DejaVu's
+//! metrics and rendered by the viewer's sans-serif font.
+//!
+//! Data are taken as given: non-finite values (NaN, ±inf) are skipped (a
+//! polyline is broken at them), and long series are decimated for drawing to
+//! at most [`MAX_DRAWN_POINTS`] points each (time series keep each bucket's
+//! minimum and maximum, so peaks survive).
+
+mod axes;
+mod common;
+mod errors;
+mod glyphs;
+mod paint;
+mod topology;
+mod trajectory;
+
+use std::path::{Path, PathBuf};
+use std::sync::OnceLock;
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use plotters::style::FontStyle;
+
+pub use common::{MAX_DRAWN_POINTS, PALETTE};
+
+/// Pixel size (width, height) of the trajectory figure written by [`draw_trajectories`].
+pub const TRAJECTORY_SIZE: (u32, u32) = (900, 900);
+/// Pixel size (width, height) of the error figure written by [`draw_errors`].
+pub const ERROR_SIZE: (u32, u32) = (1000, 1100);
+/// Pixel size (width, height) of the topology figure written by [`draw_topology`].
+pub const TOPOLOGY_SIZE: (u32, u32) = (700, 700);
+
+/// The embedded DejaVu Sans font (see `assets/DejaVu-LICENSE.txt`).
+static DEJAVU_SANS: &[u8] = include_bytes!("../assets/DejaVuSans.ttf");
+
+/// Output formats written for each figure.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum ImageFormat {
+    /// Portable Network Graphics, a raster image (RGB, 8 bits per channel).
+    Png,
+    /// Scalable Vector Graphics; text stays text.
+    Svg,
+}
+
+impl ImageFormat {
+    /// Both formats, PNG first.
+    pub const ALL: [ImageFormat; 2] = [ImageFormat::Png, ImageFormat::Svg];
+
+    /// The usual file extension, without the dot: `"png"` or `"svg"`.
+    pub fn extension(self) -> &'static str {
+        match self {
+            ImageFormat::Png => "png",
+            ImageFormat::Svg => "svg",
+        }
+    }
+}
+
+/// Fig. 2(a)/(c) of the paper: trajectories in the plane.
+#[derive(Debug, Clone, Copy)]
+pub struct TrajectoryFigure<'a> {
+    /// Title drawn above the plot (may be empty).
+    pub title: &'a str,
+    /// One polyline per agent (agent k+1 is index k), global frame, in time order.
+    pub agents: &'a [Vec<(f64, f64)>],
+    /// The target's path (agent 0).
+    pub target: &'a [(f64, f64)],
+    /// Desired formation positions placed around the target's final position
+    /// (absolute coordinates), one per agent (index k is agent k+1); drawn as
+    /// hollow markers so the reader sees where agents should be. May be empty.
+    pub desired_final: &'a [(f64, f64)],
+}
+
+/// Fig. 2(b)/(d): three stacked panels against time.
+///
+/// Every series (and `min_pair` when non-empty) must have one value per
+/// entry of `t`.
+#[derive(Debug, Clone, Copy)]
+pub struct ErrorFigure<'a> {
+    /// Title drawn above the panels (may be empty).
+    pub title: &'a str,
+    /// Sample times (s), shared by every series.
+    pub t: &'a [f64],
+    /// Radial errors `rho_i - R_i`, one series per agent (label e.g. "agent 3").
+    pub radial: &'a [(String, Vec<f64>)],
+    /// Spacing errors `alphahat_ij - d_ij` (radians), one per edge (label e.g. "1→2").
+    pub spacing: &'a [(String, Vec<f64>)],
+    /// Pairwise distances `|p_i - p_j|`, one per pair (label e.g. "1–2"); may
+    /// be empty for large swarms, then the panel shows `min_pair` only.
+    pub pairs: &'a [(String, Vec<f64>)],
+    /// The minimum pairwise distance at each time. When empty and `pairs` is
+    /// not, it is computed from `pairs`; it is drawn as a bold black line and
+    /// its smallest value is quoted in the panel's caption.
+    pub min_pair: &'a [f64],
+}
+
+/// The measurement graph.
+///
+/// Agents are drawn at `positions` (e.g. the desired formation, target at
+/// the origin), an arrow for each edge drawn FROM the measured agent j TO the
+/// measuring agent i (information flow, the paper's edge (j, i)), with weight
+/// labels when the weights are not all 1, and the target (agent 0) as a
+/// distinct marker at `target`.
+#[derive(Debug, Clone, Copy)]
+pub struct TopologyFigure<'a> {
+    /// Title drawn above the plot (may be empty).
+    pub title: &'a str,
+    /// Position of agent k+1 at index k.
+    pub positions: &'a [(f64, f64)],
+    /// Position of the target (agent 0).
+    pub target: (f64, f64),
+    /// `(i, j, a_ij)` with 0-based indices into `positions`: agent i measures agent j.
+    pub edges: &'a [(usize, usize, f64)],
+}
+
+/// Why a figure could not be drawn or written.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum PlotError {
+    /// The output file could not be written.
+    #[error("cannot write figure {}: {message}", .path.display())]
+    Io {
+        /// The file being written.
+        path: PathBuf,
+        /// The underlying error.
+        message: String,
+    },
+    /// The plotting library reported an error while drawing.
+    #[error("drawing the {figure} figure failed: {message}")]
+    Drawing {
+        /// Which figure ("trajectories", "errors" or "topology").
+        figure: &'static str,
+        /// The underlying error.
+        message: String,
+    },
+    /// There is nothing to draw.
+    #[error("the {figure} figure has nothing to draw: {what}")]
+    EmptyData {
+        /// Which figure ("trajectories", "errors" or "topology").
+        figure: &'static str,
+        /// What is missing.
+        what: String,
+    },
+    /// The data are inconsistent (mismatched lengths, indices out of range, zero size).
+    #[error("invalid data for the {figure} figure: {message}")]
+    InvalidInput {
+        /// Which figure ("trajectories", "errors" or "topology").
+        figure: &'static str,
+        /// What is wrong.
+        message: String,
+    },
+    /// The embedded font could not be registered with plotters.
+    #[error("the embedded DejaVu Sans font could not be registered with plotters")]
+    Font,
+}
+
+/// Registers the embedded DejaVu Sans as plotters' "sans-serif" family, once per process.
+fn ensure_font() -> Result<(), PlotError> {
+    static REGISTERED: OnceLock<bool> = OnceLock::new();
+    let ok = *REGISTERED.get_or_init(|| {
+        plotters::style::register_font("sans-serif", FontStyle::Normal, DEJAVU_SANS).is_ok()
+    });
+    if ok { Ok(()) } else { Err(PlotError::Font) }
+}
+
+/// Which kind of back end a figure is drawn on.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Surface {
+    /// A bitmap (PNG): lines, discs and polygons are anti-aliased by
+    /// [`paint::Painter`], text is placed glyph by glyph
+    /// ([`common::draw_text`]).
+    Raster,
+    /// SVG: shapes and text are written as such; the viewer renders them.
+    Vector,
+}
+
+/// Draws a figure on a back end whose lifetime is chosen by the caller.
+type RgbDraw<'f> =
+    dyn for<'b> Fn(&DrawingArea<BitMapBackend<'b>, Shift>, Surface) -> Result<(), PlotError> + 'f;
+/// Draws a figure on an SVG back end whose lifetime is chosen by the caller.
+type SvgDraw<'f> =
+    dyn for<'b> Fn(&DrawingArea<SVGBackend<'b>, Shift>, Surface) -> Result<(), PlotError> + 'f;
+
+fn check_size(figure: &'static str, width: u32, height: u32) -> Result<(), PlotError> {
+    if width < 100 || height < 100 || width > 20_000 || height > 20_000 {
+        return Err(PlotError::InvalidInput {
+            figure,
+            message: format!("image size {width}x{height} outside 100..=20000 pixels"),
+        });
+    }
+    Ok(())
+}
+
+fn render_rgb(
+    figure: &'static str,
+    (width, height): (u32, u32),
+    draw: &RgbDraw<'_>,
+) -> Result<Vec<u8>, PlotError> {
+    check_size(figure, width, height)?;
+    ensure_font()?;
+    let mut buf = vec![255u8; width as usize * height as usize * 3];
+    {
+        let backend = BitMapBackend::with_buffer(&mut buf, (width, height));
+        let root = backend.into_drawing_area();
+        draw(&root, Surface::Raster)?;
+        root.present().map_err(|e| common::drawing(figure, e))?;
+    }
+    Ok(buf)
+}
+
+/// SVG coordinates are integers in plotters; figures are drawn this many
+/// times larger and scaled back by the `viewBox`, so positions have a
+/// quarter-pixel resolution.
+const SVG_OVERSAMPLING: u32 = 4;
+
+fn render_svg(
+    figure: &'static str,
+    (width, height): (u32, u32),
+    draw: &SvgDraw<'_>,
+) -> Result<String, PlotError> {
+    check_size(figure, width, height)?;
+    ensure_font()?;
+    let (w, h) = (width * SVG_OVERSAMPLING, height * SVG_OVERSAMPLING);
+    let mut out = String::new();
+    {
+        let backend = SVGBackend::with_string(&mut out, (w, h));
+        let root = backend.into_drawing_area();
+        draw(&root, Surface::Vector)?;
+        root.present().map_err(|e| common::drawing(figure, e))?;
+    }
+    let drawn = format!("<svg width=\"{w}\" height=\"{h}\"");
+    if !out.starts_with(&drawn) {
+        return Err(common::drawing(figure, "unexpected SVG header"));
+    }
+    Ok(format!(
+        "<svg width=\"{width}\" height=\"{height}\"{}",
+        &out[drawn.len()..]
+    ))
+}
+
+fn io_error(path: &Path, e: impl std::fmt::Display) -> PlotError {
+    PlotError::Io {
+        path: path.to_path_buf(),
+        message: e.to_string(),
+    }
+}
+
+/// Encodes an RGB buffer as PNG at `path`. The image is first written to a
+/// temporary `.png` file next to `path` (the encoder picks the format from
+/// the extension) and then renamed, so `path` never holds a partial image.
+fn write_png(
+    figure: &'static str,
+    path: &Path,
+    (width, height): (u32, u32),
+    rgb: &[u8],
+) -> Result<(), PlotError> {
+    let file_name = path
+        .file_name()
+        .ok_or_else(|| io_error(path, "the path has no file name"))?;
+    let dir = path.parent().filter(|p| !p.as_os_str().is_empty());
+    if let Some(dir) = dir
+        && !dir.is_dir()
+    {
+        return Err(io_error(path, "the parent directory does not exist"));
+    }
+    static COUNTER: AtomicUsize = AtomicUsize::new(0);
+    let tmp_name = format!(
+        ".{}.{}-{}.tmp.png",
+        file_name.to_string_lossy(),
+        std::process::id(),
+        COUNTER.fetch_add(1, Ordering::Relaxed)
+    );
+    let tmp = match dir {
+        Some(dir) => dir.join(tmp_name),
+        None => PathBuf::from(tmp_name),
+    };
+    let result = (|| {
+        let mut backend = BitMapBackend::new(&tmp, (width, height));
+        backend
+            .blit_bitmap((0, 0), (width, height), rgb)
+            .map_err(|e| common::drawing(figure, e))?;
+        backend.present().map_err(|e| io_error(path, e))?;
+        drop(backend);
+        std::fs::rename(&tmp, path).map_err(|e| io_error(path, e))
+    })();
+    if result.is_err() {
+        let _ = std::fs::remove_file(&tmp);
+    }
+    result
+}
+
+fn write_figure(
+    figure: &'static str,
+    path: &Path,
+    format: ImageFormat,
+    size: (u32, u32),
+    rgb: impl FnOnce() -> Result<Vec<u8>, PlotError>,
+    svg: impl FnOnce() -> Result<String, PlotError>,
+) -> Result<(), PlotError> {
+    match format {
+        ImageFormat::Png => write_png(figure, path, size, &rgb()?),
+        ImageFormat::Svg => std::fs::write(path, svg()?).map_err(|e| io_error(path, e)),
+    }
+}
+
+/// Draws the trajectory figure into an RGB buffer (`width * height * 3`
+/// bytes, rows top to bottom), as it would be written to a PNG file.
+pub fn render_trajectories_rgb(
+    fig: &TrajectoryFigure,
+    width: u32,
+    height: u32,
+) -> Result<Vec<u8>, PlotError> {
+    render_rgb(trajectory::FIGURE, (width, height), &|root, mode| {
+        trajectory::draw(fig, root, mode)
+    })
+}
+
+/// Draws the trajectory figure as an SVG document.
+pub fn render_trajectories_svg(
+    fig: &TrajectoryFigure,
+    width: u32,
+    height: u32,
+) -> Result<String, PlotError> {
+    render_svg(trajectory::FIGURE, (width, height), &|root, mode| {
+        trajectory::draw(fig, root, mode)
+    })
+}
+
+/// Writes the trajectory figure (Fig. 2(a)/(c)) to `path` at [`TRAJECTORY_SIZE`].
+///
+/// The file is written at exactly `path`, whatever its extension.
+pub fn draw_trajectories(
+    fig: &TrajectoryFigure,
+    path: &Path,
+    format: ImageFormat,
+) -> Result<(), PlotError> {
+    let (w, h) = TRAJECTORY_SIZE;
+    write_figure(
+        trajectory::FIGURE,
+        path,
+        format,
+        TRAJECTORY_SIZE,
+        || render_trajectories_rgb(fig, w, h),
+        || render_trajectories_svg(fig, w, h),
+    )
+}
+
+/// Draws the error figure into an RGB buffer (`width * height * 3` bytes,
+/// rows top to bottom), as it would be written to a PNG file.
+pub fn render_errors_rgb(fig: &ErrorFigure, width: u32, height: u32) -> Result<Vec<u8>, PlotError> {
+    render_rgb(errors::FIGURE, (width, height), &|root, mode| {
+        errors::draw(fig, root, mode)
+    })
+}
+
+/// Draws the error figure as an SVG document.
+pub fn render_errors_svg(fig: &ErrorFigure, width: u32, height: u32) -> Result<String, PlotError> {
+    render_svg(errors::FIGURE, (width, height), &|root, mode| {
+        errors::draw(fig, root, mode)
+    })
+}
+
+/// Writes the error figure (Fig. 2(b)/(d)) to `path` at [`ERROR_SIZE`].
+///
+/// The file is written at exactly `path`, whatever its extension.
+pub fn draw_errors(fig: &ErrorFigure, path: &Path, format: ImageFormat) -> Result<(), PlotError> {
+    let (w, h) = ERROR_SIZE;
+    write_figure(
+        errors::FIGURE,
+        path,
+        format,
+        ERROR_SIZE,
+        || render_errors_rgb(fig, w, h),
+        || render_errors_svg(fig, w, h),
+    )
+}
+
+/// Draws the topology figure into an RGB buffer (`width * height * 3`
+/// bytes, rows top to bottom), as it would be written to a PNG file.
+pub fn render_topology_rgb(
+    fig: &TopologyFigure,
+    width: u32,
+    height: u32,
+) -> Result<Vec<u8>, PlotError> {
+    render_rgb(topology::FIGURE, (width, height), &|root, mode| {
+        topology::draw(fig, root, mode)
+    })
+}
+
+/// Draws the topology figure as an SVG document.
+pub fn render_topology_svg(
+    fig: &TopologyFigure,
+    width: u32,
+    height: u32,
+) -> Result<String, PlotError> {
+    render_svg(topology::FIGURE, (width, height), &|root, mode| {
+        topology::draw(fig, root, mode)
+    })
+}
+
+/// Writes the measurement-graph figure to `path` at [`TOPOLOGY_SIZE`].
+///
+/// The file is written at exactly `path`, whatever its extension.
+pub fn draw_topology(
+    fig: &TopologyFigure,
+    path: &Path,
+    format: ImageFormat,
+) -> Result<(), PlotError> {
+    let (w, h) = TOPOLOGY_SIZE;
+    write_figure(
+        topology::FIGURE,
+        path,
+        format,
+        TOPOLOGY_SIZE,
+        || render_topology_rgb(fig, w, h),
+        || render_topology_svg(fig, w, h),
+    )
+}

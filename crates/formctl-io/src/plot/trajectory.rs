@@ -1,0 +1,178 @@
+//! Fig. 2(a)/(c): trajectories in the plane, equal axes.
+
+use plotters::coord::Shift;
+use plotters::prelude::*;
+
+use super::axes::{Axes, draw_axes, draw_frame, nice_step};
+use super::common::{
+    Bounds, LegendEntry, MAX_DRAWN_POINTS, Mapper, Marker, PixelRect, Swatch, colour, dash_pattern,
+    decimate_path, draw_legend, draw_marker, equal_aspect, sample_pixels, scaled, titled,
+};
+use super::paint::Painter;
+use super::{PlotError, Surface, TrajectoryFigure};
+
+pub(super) const FIGURE: &str = "trajectories";
+
+/// Agents listed one by one in the legend up to this many; beyond, one
+/// "agents 1–N" entry.
+const MAX_LEGEND_AGENTS: usize = 12;
+
+/// Draws the figure on `root` (the whole image).
+pub(super) fn draw<DB: DrawingBackend>(
+    fig: &TrajectoryFigure,
+    root: &DrawingArea<DB, Shift>,
+    mode: Surface,
+) -> Result<(), PlotError> {
+    if fig.agents.iter().all(Vec::is_empty) && fig.target.is_empty() {
+        return Err(PlotError::EmptyData {
+            figure: FIGURE,
+            what: "no agent or target positions".into(),
+        });
+    }
+    let mut bounds = Bounds::default();
+    fig.agents.iter().flatten().for_each(|&p| bounds.include(p));
+    fig.target.iter().for_each(|&p| bounds.include(p));
+    if bounds.is_empty() {
+        return Err(PlotError::EmptyData {
+            figure: FIGURE,
+            what: "no finite agent or target position".into(),
+        });
+    }
+    fig.desired_final.iter().for_each(|&p| bounds.include(p));
+
+    let agent_runs: Vec<_> = fig
+        .agents
+        .iter()
+        .map(|a| decimate_path(a, MAX_DRAWN_POINTS))
+        .collect();
+    let target_runs = decimate_path(fig.target, MAX_DRAWN_POINTS);
+
+    let (w, h) = root.dim_in_pixel();
+    let s = (f64::from(w.min(h)) / 900.0).max(0.4);
+    let area = titled(root, FIGURE, fig.title, scaled(26.0, s), mode)?;
+
+    // Equal axes: one scale and one tick step for x and y.
+    let plot = PixelRect::of(&area).inner(
+        (100.0 * s) as i32,
+        (8.0 * s) as i32,
+        (30.0 * s) as i32,
+        (72.0 * s) as i32,
+    );
+    let (xr, yr) = equal_aspect(&bounds, 0.06, plot.width(), plot.height());
+    let map = Mapper::new(plot, xr, yr);
+    let step = nice_step((xr.1 - xr.0).max(yr.1 - yr.0), 10);
+    let paint = Painter::new(root, FIGURE, mode, s);
+    let clipped = paint.clipped(plot);
+    draw_axes(
+        &paint,
+        plot,
+        &map,
+        &Axes {
+            x: xr,
+            y: yr,
+            x_step: step,
+            y_step: step,
+            x_labels: true,
+            x_name: Some("x"),
+            y_name: Some("y"),
+            label_size: scaled(18.0, s),
+            name_size: scaled(22.0, s),
+            scale: s,
+        },
+    )?;
+    let mut occupied = Vec::new();
+    let line_w = (2.0 * s).max(1.5);
+    for (k, runs) in agent_runs.iter().enumerate() {
+        for run in runs {
+            let px = map.map_all(run);
+            clipped.polyline(&px, colour(k), line_w, None)?;
+            sample_pixels(&px, 6.0, &mut occupied);
+        }
+    }
+    for run in &target_runs {
+        let px = map.map_all(run);
+        clipped.polyline(&px, BLACK, line_w, Some(dash_pattern(line_w)))?;
+        sample_pixels(&px, 6.0, &mut occupied);
+    }
+
+    // Markers on top of all lines: desired positions, then ends and starts.
+    let (r_start, r_end, r_desired) = (5.5 * s, 4.5 * s, 10.0 * s);
+    for (k, p) in fig.desired_final.iter().enumerate() {
+        if p.0.is_finite() && p.1.is_finite() {
+            let at = map.map(*p);
+            draw_marker(&clipped, at, Marker::Ring, colour(k), r_desired)?;
+            occupied.push((at.0 as i32, at.1 as i32));
+        }
+    }
+    let ends = |runs: &[Vec<(f64, f64)>]| {
+        let first = runs.first().and_then(|r| r.first()).copied();
+        let last = runs.last().and_then(|r| r.last()).copied();
+        (first, last)
+    };
+    let mut has_start = false;
+    for (k, runs) in agent_runs.iter().enumerate() {
+        let (first, last) = ends(runs);
+        if let Some(p) = last {
+            draw_marker(&clipped, map.map(p), Marker::Square, colour(k), r_end)?;
+        }
+        if let Some(p) = first {
+            draw_marker(&clipped, map.map(p), Marker::Disc, colour(k), r_start)?;
+            has_start = true;
+        }
+    }
+    let (first, last) = ends(&target_runs);
+    if let Some(p) = last {
+        draw_marker(&clipped, map.map(p), Marker::Square, BLACK, r_end)?;
+    }
+    if let Some(p) = first {
+        draw_marker(&clipped, map.map(p), Marker::Disc, BLACK, r_start)?;
+        has_start = true;
+    }
+
+    // Frame, then the legend.
+    draw_frame(&paint, plot)?;
+
+    let n = fig.agents.len();
+    let mut entries = Vec::new();
+    if n <= MAX_LEGEND_AGENTS {
+        for k in 0..n {
+            entries.push(LegendEntry::new(
+                format!("agent {}", k + 1),
+                Swatch::Line {
+                    colour: colour(k),
+                    width: line_w,
+                    dashed: false,
+                },
+            ));
+        }
+    } else {
+        entries.push(LegendEntry::new(format!("agents 1–{n}"), Swatch::Palette));
+    }
+    if !fig.target.is_empty() {
+        entries.push(LegendEntry::new(
+            "target",
+            Swatch::Line {
+                colour: BLACK,
+                width: line_w,
+                dashed: true,
+            },
+        ));
+    }
+    if has_start {
+        entries.push(LegendEntry::new(
+            "start",
+            Swatch::Marker(Marker::Disc, BLACK),
+        ));
+        entries.push(LegendEntry::new(
+            "final",
+            Swatch::Marker(Marker::Square, BLACK),
+        ));
+    }
+    if !fig.desired_final.is_empty() {
+        entries.push(LegendEntry::new(
+            "desired",
+            Swatch::Marker(Marker::Ring, BLACK),
+        ));
+    }
+    draw_legend(&paint, plot, &entries, &occupied, scaled(17.0, s))
+}

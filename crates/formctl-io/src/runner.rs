@@ -1,0 +1,198 @@
+//! `formctl run`: one scenario through its engine, every output written.
+
+use crate::output::{self, DataFormat, OutputError};
+use crate::scenario::Scenario;
+use formctl_sim::engine::Both;
+use formctl_sim::{Observer, Recording, RunReport, SimError, Simulation};
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// A run that could not be carried out.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum RunError {
+    /// The library refused the simulation.
+    #[error(transparent)]
+    Sim(#[from] SimError),
+    /// An output could not be written.
+    #[error(transparent)]
+    Output(#[from] OutputError),
+}
+
+/// What to write.
+#[derive(Debug, Clone)]
+pub struct RunOptions {
+    /// The output directory (created if missing).
+    pub out: PathBuf,
+    /// The trajectory's format.
+    pub format: DataFormat,
+    /// Whether to draw the figures.
+    pub plots: bool,
+}
+
+/// A finished run.
+#[derive(Debug, Clone)]
+pub struct RunOutcome {
+    /// The engine's report.
+    pub report: RunReport,
+    /// Every recorded state.
+    pub recording: Recording,
+    /// Wall-clock time of the simulation alone (s).
+    pub wall_time_s: f64,
+    /// The files written.
+    pub files: Vec<PathBuf>,
+}
+
+/// The simulation a scenario describes.
+pub fn simulation(s: &Scenario) -> Result<Simulation, SimError> {
+    Simulation::new(
+        s.problem().clone(),
+        s.target().clone(),
+        s.initial_positions().to_vec(),
+        *s.simulation(),
+    )
+}
+
+/// Runs the scenario, reporting every recorded state to `observer` as well,
+/// and writes into `opts.out`: `scenario.toml` (resolved), the trajectory,
+/// `errors.csv`, `metrics.json` and (unless disabled) the figures.
+pub fn run_scenario(
+    s: &Scenario,
+    opts: &RunOptions,
+    observer: &mut dyn Observer,
+) -> Result<RunOutcome, RunError> {
+    output::prepare_directory(&opts.out)?;
+    let sim = simulation(s)?;
+    let mut files = Vec::new();
+    let path = opts.out.join("scenario.toml");
+    std::fs::write(&path, s.to_resolved_toml()).map_err(|e| OutputError::Io {
+        path: path.clone(),
+        message: e.to_string(),
+    })?;
+    files.push(path);
+    let mut recording = Recording::default();
+    let started = Instant::now();
+    let report = sim.run(&mut Both(&mut recording, observer))?;
+    let wall_time_s = started.elapsed().as_secs_f64();
+    files.extend(write_outputs(s, &report, &recording, wall_time_s, opts)?);
+    Ok(RunOutcome {
+        report,
+        recording,
+        wall_time_s,
+        files,
+    })
+}
+
+fn write_outputs(
+    s: &Scenario,
+    report: &RunReport,
+    rec: &Recording,
+    wall: f64,
+    opts: &RunOptions,
+) -> Result<Vec<PathBuf>, OutputError> {
+    let dir: &Path = &opts.out;
+    let mut files = Vec::new();
+    let path = match opts.format {
+        DataFormat::Csv => {
+            let p = dir.join("trajectory.csv");
+            output::write_trajectory_csv(&p, rec)?;
+            p
+        }
+        DataFormat::Parquet => {
+            let p = dir.join("trajectory.parquet");
+            output::write_trajectory_parquet(&p, rec)?;
+            p
+        }
+    };
+    files.push(path);
+    let p = dir.join("errors.csv");
+    output::write_errors_csv(&p, rec, s)?;
+    files.push(p);
+    let p = dir.join("metrics.json");
+    output::write_json(&p, &output::metrics_json(s, report, wall))?;
+    files.push(p);
+    if opts.plots && !rec.is_empty() {
+        let title = format!("{} ({})", s.name(), report.mode);
+        files.extend(output::write_figures(dir, s, rec, &title)?);
+    }
+    Ok(files)
+}
+
+/// The one-screen summary of a run.
+pub fn summary(s: &Scenario, o: &RunOutcome) -> String {
+    let m = &o.report.metrics;
+    let b = s.problem().bounds();
+    let mut out = String::new();
+    let mut line = |t: String| {
+        out.push_str(&t);
+        out.push('\n');
+    };
+    line(format!(
+        "{}: {} run, {} agents, {} edges, {} s{}",
+        s.name(),
+        o.report.mode,
+        s.agents(),
+        s.topology().edges().len(),
+        s.simulation().duration,
+        s.seed().map(|k| format!(", seed {k}")).unwrap_or_default()
+    ));
+    line(format!(
+        "  c = {} vs c_min = {} ({}); h_max (Theorem 2) = {:.6}{}",
+        b.c,
+        b.c_min,
+        if b.c_satisfied {
+            "Theorem 1 holds"
+        } else {
+            "Theorem 1 does NOT hold"
+        },
+        b.h_max,
+        s.simulation()
+            .mode
+            .period()
+            .map(|h| format!("; period h = {h}"))
+            .unwrap_or_default()
+    ));
+    if let Some(d) = &o.report.divergence {
+        line(format!(
+            "  DIVERGED at t = {:.6}{}: {}",
+            d.t,
+            d.agent.map(|a| format!(" (agent {a})")).unwrap_or_default(),
+            d.reason
+        ));
+    }
+    line(format!(
+        "  at t = {}: max |rho_i - R_i| = {:.3e}, max |alphahat_ij - d_ij| = {:.3e} rad",
+        m.final_t, m.radial_error_max, m.spacing_error_max
+    ));
+    match m.convergence_time {
+        Some(t) => line(format!(
+            "  converged (both errors < {}) from t = {t}",
+            m.tolerance
+        )),
+        None => line(format!(
+            "  not converged to tolerance {} by the end",
+            m.tolerance
+        )),
+    }
+    if let Some(p) = &m.min_pair_distance {
+        line(format!(
+            "  closest approach: agents {} and {} at {:.4} (t = {})",
+            p.agents.0, p.agents.1, p.value, p.t
+        ));
+    }
+    line(format!(
+        "  solver: {} steps, {} rejected, {} evaluations; {:.3} s wall",
+        o.report.solver.steps,
+        o.report.solver.rejected,
+        o.report.solver.rhs_evaluations,
+        o.wall_time_s
+    ));
+    if let Some(dir) = o.files.first().and_then(|f| f.parent()) {
+        line(format!(
+            "  wrote {} files to {}",
+            o.files.len(),
+            dir.display()
+        ));
+    }
+    out
+}

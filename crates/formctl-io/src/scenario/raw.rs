@@ -1,0 +1,158 @@
+//! The scenario file as serde reads it: every key optional, every list a
+//! plain list, so that nothing but TOML syntax, unknown keys and the basic
+//! type of a value (number, string, array, table) is refused here. The
+//! meaning of every value is checked afterwards, all at once, by
+//! [`Scenario::from_raw`](super::Scenario::from_raw).
+//!
+//! Agent numbers are kept as numbers (`f64`) so that `0`, `-1` or `2.5` reach
+//! the validation step and are refused there with the key and the reason.
+
+use serde::Deserialize;
+
+/// A whole scenario file.
+#[derive(Debug, Clone, Default, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawScenario {
+    /// `name`.
+    pub name: Option<String>,
+    /// `[controller]`.
+    pub controller: Option<RawController>,
+    /// `[formation]`.
+    pub formation: Option<RawFormation>,
+    /// `[topology]`.
+    pub topology: Option<RawTopology>,
+    /// `[target]`.
+    pub target: Option<RawTarget>,
+    /// `[initial]`.
+    pub initial: Option<RawInitial>,
+    /// `[simulation]`.
+    pub simulation: Option<RawSimulation>,
+}
+
+/// `[controller]`: the gains.
+#[derive(Debug, Clone, Default, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawController {
+    /// `lambda`.
+    pub lambda: Option<f64>,
+    /// `gamma`.
+    pub gamma: Option<f64>,
+    /// `mu`.
+    pub mu: Option<f64>,
+    /// `c`.
+    pub c: Option<f64>,
+}
+
+/// `[formation]`: one of preset, points, radii + angles, radii + spacing.
+#[derive(Debug, Clone, Default, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawFormation {
+    /// `preset`: `"big-dipper"` or `"polygon"`.
+    pub preset: Option<String>,
+    /// `count` (polygon).
+    pub count: Option<i64>,
+    /// `radius` (polygon).
+    pub radius: Option<f64>,
+    /// `scale` (presets).
+    pub scale: Option<f64>,
+    /// `rotation` (presets, radians).
+    pub rotation: Option<f64>,
+    /// `points = [[x, y], ...]`.
+    pub points: Option<Vec<Vec<f64>>>,
+    /// `radii = [R_1, ...]`.
+    pub radii: Option<Vec<f64>>,
+    /// `angles = [d_1, ...]` (radians).
+    pub angles: Option<Vec<f64>>,
+    /// `spacing = [[i, j, d_ij], ...]`.
+    pub spacing: Option<Vec<Vec<f64>>>,
+}
+
+/// `[topology]`: a preset or explicit measurements.
+#[derive(Debug, Clone, Default, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawTopology {
+    /// `preset`: `"ring"`, `"chain"`, `"star"` or `"complete"`.
+    pub preset: Option<String>,
+    /// `measures = [[i, j], [i, j, a_ij], ...]`.
+    pub measures: Option<Vec<Vec<f64>>>,
+}
+
+/// `[target]`: the motion and its parameters.
+#[derive(Debug, Clone, Default, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawTarget {
+    /// `motion`.
+    pub motion: Option<String>,
+    /// `start = [x, y]` (static, linear, sine).
+    pub start: Option<Vec<f64>>,
+    /// `velocity = [vx, vy]` (linear).
+    pub velocity: Option<Vec<f64>>,
+    /// `speed` (sine, waypoints).
+    pub speed: Option<f64>,
+    /// `amplitude` (sine).
+    pub amplitude: Option<f64>,
+    /// `omega` (sine, circle).
+    pub omega: Option<f64>,
+    /// `center = [x, y]` (circle).
+    pub center: Option<Vec<f64>>,
+    /// `radius` (circle).
+    pub radius: Option<f64>,
+    /// `phase` (circle).
+    pub phase: Option<f64>,
+    /// `points = [[x, y], ...]` (waypoints).
+    pub points: Option<Vec<Vec<f64>>>,
+}
+
+/// `[initial]`: random or explicit positions.
+#[derive(Debug, Clone, Default, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawInitial {
+    /// `random = { region, half_width | radius, seed, stream }`.
+    pub random: Option<RawRandom>,
+    /// `positions = [[x, y], ...]`.
+    pub positions: Option<Vec<Vec<f64>>>,
+    /// `seed`: informational, next to `positions` only.
+    pub seed: Option<i64>,
+    /// `generated_from = { region, ..., seed, stream }`: informational, next
+    /// to `positions` only.
+    pub generated_from: Option<RawRandom>,
+}
+
+/// A random draw: `{ region = "square", half_width, seed, stream }` or
+/// `{ region = "disk", radius, seed, stream }`.
+#[derive(Debug, Clone, Default, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawRandom {
+    /// `region`: `"square"` or `"disk"`.
+    pub region: Option<String>,
+    /// `half_width` (square).
+    pub half_width: Option<f64>,
+    /// `radius` (disk).
+    pub radius: Option<f64>,
+    /// `seed` (required).
+    pub seed: Option<i64>,
+    /// `stream` (default 0).
+    pub stream: Option<i64>,
+}
+
+/// `[simulation]`.
+#[derive(Debug, Clone, Default, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawSimulation {
+    /// `mode`: `"continuous"` or `"sampled"`.
+    pub mode: Option<String>,
+    /// `duration` (s).
+    pub duration: Option<f64>,
+    /// `period` (s).
+    pub period: Option<f64>,
+    /// `output_interval` (s).
+    pub output_interval: Option<f64>,
+    /// `rtol`.
+    pub rtol: Option<f64>,
+    /// `atol`.
+    pub atol: Option<f64>,
+    /// `tolerance`.
+    pub tolerance: Option<f64>,
+    /// `runaway_factor`.
+    pub runaway_factor: Option<f64>,
+}

@@ -1,0 +1,206 @@
+//! The resolved scenario as TOML.
+//!
+//! Written by hand rather than through serde so that the layout is fixed
+//! (one point per line, sections in file order) and every float goes out in
+//! Rust's shortest round-trip form (`{:?}`), which TOML reads back to the
+//! same bits. The output depends only on what the scenario holds, so
+//! resolving a resolved file reproduces it byte for byte.
+
+use std::fmt::Write as _;
+
+use formctl_core::Vec2;
+use formctl_sim::{FormationSpec, Mode, Region, TargetMotion};
+
+use super::{RandomSpec, Scenario};
+
+/// A finite float as TOML (the scenario holds no others).
+fn float(x: f64) -> String {
+    format!("{x:?}")
+}
+
+/// A TOML basic string.
+fn string(s: &str) -> String {
+    let mut out = String::with_capacity(s.len() + 2);
+    out.push('"');
+    for ch in s.chars() {
+        match ch {
+            '"' => out.push_str("\\\""),
+            '\\' => out.push_str("\\\\"),
+            '\n' => out.push_str("\\n"),
+            '\t' => out.push_str("\\t"),
+            '\r' => out.push_str("\\r"),
+            c if c.is_control() => {
+                let _ = write!(out, "\\u{:04X}", c as u32);
+            }
+            c => out.push(c),
+        }
+    }
+    out.push('"');
+    out
+}
+
+fn point(p: Vec2) -> String {
+    format!("[{}, {}]", float(p.x), float(p.y))
+}
+
+fn floats(v: &[f64]) -> String {
+    let items: Vec<String> = v.iter().map(|&x| float(x)).collect();
+    format!("[{}]", items.join(", "))
+}
+
+/// A multi-line array, one entry per line.
+fn lines(key: &str, items: impl IntoIterator<Item = String>) -> String {
+    let mut out = format!("{key} = [\n");
+    for item in items {
+        let _ = writeln!(out, "    {item},");
+    }
+    out.push_str("]\n");
+    out
+}
+
+fn random(r: &RandomSpec) -> String {
+    let region = match r.region {
+        Region::Square { half_width } => {
+            format!("region = \"square\", half_width = {}", float(half_width))
+        }
+        Region::Disk { radius } => format!("region = \"disk\", radius = {}", float(radius)),
+    };
+    format!("{{ {region}, seed = {}, stream = {} }}", r.seed, r.stream)
+}
+
+pub(super) fn resolved_toml(s: &Scenario) -> String {
+    let mut o = String::new();
+    let _ = writeln!(
+        o,
+        "# Scenario {} resolved by formctl: formation presets as points, the graph",
+        string(s.name())
+    );
+    o.push_str("# as explicit measures, initial positions and every default written out.\n");
+    if let Some(g) = s.generated_from() {
+        let _ = writeln!(o, "# Initial positions drawn from {}.", random(&g));
+    }
+    o.push('\n');
+    let _ = writeln!(o, "name = {}", string(s.name()));
+
+    let g = s.gains();
+    let _ = write!(
+        o,
+        "\n[controller]\nlambda = {}\ngamma = {}\nmu = {}\nc = {}\n",
+        float(g.lambda()),
+        float(g.gamma()),
+        float(g.mu()),
+        float(g.c())
+    );
+
+    o.push_str("\n[formation]\n");
+    match s.formation_spec() {
+        FormationSpec::Points(points) => {
+            o.push_str(&lines("points", points.iter().map(|&p| point(p))))
+        }
+        FormationSpec::Polar { radii, angles } => {
+            let _ = writeln!(o, "radii = {}", floats(radii));
+            let _ = writeln!(o, "angles = {}", floats(angles));
+        }
+        FormationSpec::Spacings { radii, spacing } => {
+            let _ = writeln!(o, "radii = {}", floats(radii));
+            o.push_str(&lines(
+                "spacing",
+                spacing
+                    .iter()
+                    .map(|&(i, j, d)| format!("[{}, {}, {}]", i + 1, j + 1, float(d))),
+            ));
+        }
+    }
+
+    o.push_str(
+        "\n[topology]\n# [i, j, a_ij]: agent i measures agent j with weight a_ij (agents 1..N).\n",
+    );
+    o.push_str(&lines(
+        "measures",
+        s.topology()
+            .edges()
+            .iter()
+            .map(|e| format!("[{}, {}, {}]", e.i + 1, e.j + 1, float(e.weight))),
+    ));
+
+    o.push_str("\n[target]\n");
+    match s.target().motion() {
+        TargetMotion::Static { start } => {
+            let _ = write!(o, "motion = \"static\"\nstart = {}\n", point(*start));
+        }
+        TargetMotion::Linear { start, velocity } => {
+            let _ = write!(
+                o,
+                "motion = \"linear\"\nstart = {}\nvelocity = {}\n",
+                point(*start),
+                point(*velocity)
+            );
+        }
+        TargetMotion::Sine {
+            start,
+            speed,
+            amplitude,
+            omega,
+        } => {
+            let _ = write!(
+                o,
+                "motion = \"sine\"\nstart = {}\nspeed = {}\namplitude = {}\nomega = {}\n",
+                point(*start),
+                float(*speed),
+                float(*amplitude),
+                float(*omega)
+            );
+        }
+        TargetMotion::Circle {
+            center,
+            radius,
+            omega,
+            phase,
+        } => {
+            let _ = write!(
+                o,
+                "motion = \"circle\"\ncenter = {}\nradius = {}\nomega = {}\nphase = {}\n",
+                point(*center),
+                float(*radius),
+                float(*omega),
+                float(*phase)
+            );
+        }
+        TargetMotion::Waypoints { points, speed } => {
+            o.push_str("motion = \"waypoints\"\n");
+            o.push_str(&lines("points", points.iter().map(|&p| point(p))));
+            let _ = writeln!(o, "speed = {}", float(*speed));
+        }
+    }
+
+    o.push_str("\n[initial]\n");
+    o.push_str(&lines(
+        "positions",
+        s.initial_positions().iter().map(|&p| point(p)),
+    ));
+    if let Some(seed) = s.seed() {
+        let _ = writeln!(o, "seed = {seed}");
+    }
+    if let Some(g) = s.generated_from() {
+        let _ = writeln!(o, "generated_from = {}", random(&g));
+    }
+
+    let sim = s.simulation();
+    o.push_str("\n[simulation]\n");
+    let _ = writeln!(o, "mode = {}", string(sim.mode.name()));
+    let _ = writeln!(o, "duration = {}", float(sim.duration));
+    if let Some(h) = s.period() {
+        let note = if matches!(sim.mode, Mode::Continuous { .. }) {
+            "  # used when the mode is switched to sampled"
+        } else {
+            ""
+        };
+        let _ = writeln!(o, "period = {}{note}", float(h));
+    }
+    let _ = writeln!(o, "output_interval = {}", float(sim.output_interval));
+    let _ = writeln!(o, "rtol = {}", float(s.rtol()));
+    let _ = writeln!(o, "atol = {}", float(s.atol()));
+    let _ = writeln!(o, "tolerance = {}", float(sim.tolerance));
+    let _ = writeln!(o, "runaway_factor = {}", float(sim.runaway_factor));
+    o
+}

@@ -1,0 +1,3 @@
+//! formctl-io tests, one binary.
+mod plot;
+mod scenario;
