@@ -42,10 +42,13 @@ impl Vec2 {
         self.dot(self)
     }
 
-    /// Euclidean norm, computed without overflow or underflow (`hypot`).
+    /// Euclidean norm `sqrt(x^2 + y^2)`. (Not `hypot`: it is several times
+    /// slower, and its protection against overflow matters only beyond
+    /// `1e154`, far outside any formation; the simulators stop a run that
+    /// runs away long before.)
     #[inline]
     pub fn norm(self) -> f64 {
-        libm::hypot(self.x, self.y)
+        libm::sqrt(self.norm_squared())
     }
 
     /// The vector turned 90 degrees counter-clockwise.

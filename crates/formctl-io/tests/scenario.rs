@@ -1041,7 +1041,7 @@ fn paper_scenarios() {
         ));
         assert_eq!(
             sc.generated_from().map(|g| g.region),
-            Some(Region::Square { half_width: 6.0 })
+            Some(Region::Square { half_width: 3.0 })
         );
         assert_eq!(sc.simulation().duration, 60.0);
     }
@@ -1220,7 +1220,7 @@ fn resolved_toml_records_the_random_origin() {
     assert!(text.starts_with("# "));
     assert!(text.contains("seed = 7\n"), "{text}");
     assert!(text.contains(
-        "generated_from = { region = \"square\", half_width = 6.0, seed = 7, stream = 0 }"
+        "generated_from = { region = \"square\", half_width = 3.0, seed = 7, stream = 0 }"
     ));
     assert!(text.contains("positions = [\n"));
     // Positions edited by hand no longer match their recorded origin.

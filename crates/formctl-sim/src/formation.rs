@@ -133,7 +133,9 @@ impl Formation {
                         });
                     }
                 }
-                let radii: Vec<f64> = points.iter().map(|p| p.norm()).collect();
+                // hypot, not sqrt(x^2 + y^2): exact to the last bit for axis-aligned and
+                // symmetric points (a polygon of radius 2 has R_i = 2 exactly).
+                let radii: Vec<f64> = points.iter().map(|p| p.x.hypot(p.y)).collect();
                 let angles = points
                     .iter()
                     .map(|p| wrap_to_two_pi(p.y.atan2(p.x)))

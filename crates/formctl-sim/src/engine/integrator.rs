@@ -100,7 +100,18 @@ struct Sink<'a> {
     next: usize,
     sink: &'a mut dyn StepSink,
     stopped: bool,
-    last: Option<(f64, Vec<f64>)>,
+    /// The last accepted (or reported) time and state; the state buffer is
+    /// reused, so stepping allocates nothing here.
+    last_t: Option<f64>,
+    last_y: Vec<f64>,
+}
+
+impl Sink<'_> {
+    fn remember(&mut self, t: f64, y: &[f64]) {
+        self.last_t = Some(t);
+        self.last_y.clear();
+        self.last_y.extend_from_slice(y);
+    }
 }
 
 impl Solout<f64, Vec<f64>> for Sink<'_> {
@@ -127,23 +138,22 @@ impl Solout<f64, Vec<f64>> for Sink<'_> {
             let y = if t == t_curr {
                 y_curr.clone()
             } else {
-                match interpolator.interpolate(t) {
-                    Ok(y) => y,
-                    Err(_) => y_curr.clone(),
-                }
+                // Outside the step only by rounding: the step's end is exact.
+                interpolator
+                    .interpolate(t)
+                    .unwrap_or_else(|_| y_curr.clone())
             };
             if self.sink.output(t, &y).is_break() {
                 self.stopped = true;
-                self.last = Some((t, y));
+                self.remember(t, &y);
                 return ControlFlag::Terminate;
             }
         }
+        self.remember(t_curr, y_curr);
         if self.sink.accepted(t_curr, y_curr).is_break() {
             self.stopped = true;
-            self.last = Some((t_curr, y_curr.clone()));
             return ControlFlag::Terminate;
         }
-        self.last = Some((t_curr, y_curr.clone()));
         ControlFlag::Continue
     }
 }
@@ -170,7 +180,8 @@ impl Integrator for DormandPrince {
             next: 0,
             sink,
             stopped: false,
-            last: None,
+            last_t: None,
+            last_y: Vec::with_capacity(y0.len()),
         };
         let solution = solve_ode(&mut method, &ode, t0, t1, &y0v, &mut s).map_err(|e| {
             SimError::Integrator {
@@ -183,7 +194,10 @@ impl Integrator for DormandPrince {
             rejected: solution.steps.rejected as u64,
             evaluations: solution.evals.function as u64,
         };
-        let (t, y) = s.last.take().unwrap_or((t0, y0v));
+        let (t, y) = match s.last_t {
+            Some(t) => (t, std::mem::take(&mut s.last_y)),
+            None => (t0, y0v),
+        };
         // Outputs at t1 itself that rounding left unreported.
         let mut stopped = s.stopped;
         if !stopped {

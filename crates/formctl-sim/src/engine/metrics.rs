@@ -47,14 +47,20 @@ pub struct Metrics {
     pub records: u64,
 }
 
-/// Accumulates [`Metrics`] state by state.
+/// Accumulates [`Metrics`] state by state; allocation-free after the first
+/// state (the per-agent and per-edge buffers are reused).
 #[derive(Debug, Clone)]
 pub struct MetricsTracker {
     tolerance: f64,
     streak_start: Option<f64>,
     min_pair: Option<MinPairDistance>,
-    last: Option<Metrics>,
     records: u64,
+    final_t: f64,
+    radius: Vec<f64>,
+    radial_error: Vec<f64>,
+    spacing_error: Vec<f64>,
+    radial_max: f64,
+    spacing_max: f64,
 }
 
 impl MetricsTracker {
@@ -64,26 +70,43 @@ impl MetricsTracker {
             tolerance,
             streak_start: None,
             min_pair: None,
-            last: None,
             records: 0,
+            final_t: 0.0,
+            radius: Vec::new(),
+            radial_error: Vec::new(),
+            spacing_error: Vec::new(),
+            radial_max: f64::NAN,
+            spacing_max: f64::NAN,
         }
-    }
-
-    /// The largest radial and spacing errors of a state.
-    pub fn max_errors(s: &StateView<'_>) -> (f64, f64) {
-        let n = s.xs.len();
-        let radial = (0..n).map(|i| s.radial_error(i).abs()).fold(0.0, f64::max);
-        let spacing = (0..s.alphahat.len())
-            .map(|k| s.spacing_error(k).abs())
-            .fold(0.0, f64::max);
-        (radial, spacing)
     }
 
     /// Takes one recorded state.
     pub fn update(&mut self, s: &StateView<'_>) {
         self.records += 1;
+        self.final_t = s.t;
         let n = s.xs.len();
-        let (radial_max, spacing_max) = Self::max_errors(s);
+        let radii = s.problem.formation().radii();
+        self.radius.resize(n, 0.0);
+        self.radial_error.resize(n, 0.0);
+        self.spacing_error.resize(s.alphahat.len(), 0.0);
+        let mut radial_max = 0.0f64;
+        for (i, (rho, err)) in self
+            .radius
+            .iter_mut()
+            .zip(self.radial_error.iter_mut())
+            .enumerate()
+        {
+            *rho = s.radius(i);
+            *err = *rho - radii[i];
+            radial_max = radial_max.max(err.abs());
+        }
+        let mut spacing_max = 0.0f64;
+        for (k, slot) in self.spacing_error.iter_mut().enumerate() {
+            *slot = s.spacing_error(k);
+            spacing_max = spacing_max.max(slot.abs());
+        }
+        self.radial_max = radial_max;
+        self.spacing_max = spacing_max;
         if radial_max < self.tolerance && spacing_max < self.tolerance {
             if self.streak_start.is_none() {
                 self.streak_start = Some(s.t);
@@ -92,51 +115,42 @@ impl MetricsTracker {
             self.streak_start = None;
         }
         if n <= PAIRWISE_LIMIT {
+            let mut best: Option<(f64, usize, usize)> = None;
             for i in 0..n {
+                let (xi, yi) = (s.xs[i], s.ys[i]);
                 for j in (i + 1)..n {
-                    let d = (s.position(i) - s.position(j)).norm();
-                    if self.min_pair.is_none_or(|m| d < m.value) {
-                        self.min_pair = Some(MinPairDistance {
-                            value: d,
-                            t: s.t,
-                            agents: (i + 1, j + 1),
-                        });
+                    let d2 = (s.xs[j] - xi) * (s.xs[j] - xi) + (s.ys[j] - yi) * (s.ys[j] - yi);
+                    if best.is_none_or(|b| d2 < b.0) {
+                        best = Some((d2, i, j));
                     }
                 }
             }
+            if let Some((d2, i, j)) = best {
+                let d = d2.sqrt();
+                if self.min_pair.is_none_or(|m| d < m.value) {
+                    self.min_pair = Some(MinPairDistance {
+                        value: d,
+                        t: s.t,
+                        agents: (i + 1, j + 1),
+                    });
+                }
+            }
         }
-        let final_radius: Vec<f64> = (0..n).map(|i| s.radius(i)).collect();
-        self.last = Some(Metrics {
-            final_t: s.t,
-            final_radial_error: (0..n).map(|i| s.radial_error(i)).collect(),
-            final_radius,
-            final_spacing_error: (0..s.alphahat.len()).map(|k| s.spacing_error(k)).collect(),
-            radial_error_max: radial_max,
-            spacing_error_max: spacing_max,
-            min_pair_distance: None,
-            convergence_time: None,
-            tolerance: self.tolerance,
-            records: 0,
-        });
     }
 
     /// The metrics over everything taken so far.
     pub fn finish(&self) -> Metrics {
-        let mut m = self.last.clone().unwrap_or(Metrics {
-            final_t: 0.0,
-            final_radius: Vec::new(),
-            final_radial_error: Vec::new(),
-            final_spacing_error: Vec::new(),
-            radial_error_max: f64::NAN,
-            spacing_error_max: f64::NAN,
-            min_pair_distance: None,
-            convergence_time: None,
+        Metrics {
+            final_t: self.final_t,
+            final_radius: self.radius.clone(),
+            final_radial_error: self.radial_error.clone(),
+            final_spacing_error: self.spacing_error.clone(),
+            radial_error_max: self.radial_max,
+            spacing_error_max: self.spacing_max,
+            min_pair_distance: self.min_pair,
+            convergence_time: self.streak_start,
             tolerance: self.tolerance,
-            records: 0,
-        });
-        m.min_pair_distance = self.min_pair;
-        m.convergence_time = self.streak_start;
-        m.records = self.records;
-        m
+            records: self.records,
+        }
     }
 }
