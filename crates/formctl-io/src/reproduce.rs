@@ -23,8 +23,10 @@ pub struct Survey {
     pub seeds: u64,
     /// Half-widths of the squares tried.
     pub half_widths: Vec<f64>,
-    /// Per half-width: seeds whose ring winding matches the Big Dipper's.
-    pub winding_consistent: Vec<u64>,
+    /// Seeds whose ring winding matches the Big Dipper's. (The same for
+    /// every half-width: a seed's draws are only scaled by the square's
+    /// size, so the agents' directions from the target do not change.)
+    pub winding_consistent: u64,
     /// Per half-width: seeds for which the sampled loop (h = 0.1) did not
     /// diverge within the scenario's duration.
     pub sampled_survived: Vec<u64>,
@@ -126,9 +128,9 @@ fn survey(s: &Scenario, h: f64) -> Result<Survey, RunError> {
     let problem = s.problem();
     let start = s.target().position(0.0);
     let half_widths = vec![3.0, 6.0];
-    let mut winding_consistent = Vec::new();
+    let mut winding_consistent = 0;
     let mut sampled_survived = Vec::new();
-    for &hw in &half_widths {
+    for (k, &hw) in half_widths.iter().enumerate() {
         let (mut w, mut ok) = (0, 0);
         for seed in 0..SURVEY_SEEDS {
             let init = initial_positions(
@@ -153,7 +155,9 @@ fn survey(s: &Scenario, h: f64) -> Result<Survey, RunError> {
                 ok += 1;
             }
         }
-        winding_consistent.push(w);
+        if k == 0 {
+            winding_consistent = w;
+        }
         sampled_survived.push(ok);
     }
     Ok(Survey {
@@ -178,7 +182,7 @@ fn case_line(o: &RunOutcome) -> (String, bool) {
         return (format!("diverged at t = {:.3}: {}", d.t, d.reason), false);
     }
     let conv = match m.convergence_time {
-        Some(t) => format!("errors below {} from t = {t} s", m.tolerance),
+        Some(t) => format!("errors below {} from t = {t:.2} s", m.tolerance),
         None => format!("errors not below {} by t = {}", m.tolerance, m.final_t),
     };
     (
@@ -238,7 +242,7 @@ pub fn summary_markdown(cont: &Scenario, samp: &Scenario, r: &Reproduction) -> S
     let pair = |o: &RunOutcome| match &o.report.metrics.min_pair_distance {
         Some(p) => (
             format!(
-                "{:.4} (agents {} and {}, t = {})",
+                "{:.4} (agents {} and {}, t = {:.2} s)",
                 p.value, p.agents.0, p.agents.1, p.t
             ),
             p.value > 0.0,
@@ -275,11 +279,22 @@ pub fn summary_markdown(cont: &Scenario, samp: &Scenario, r: &Reproduction) -> S
         }
     }
     let sv = &r.survey;
+    let _ = writeln!(
+        s,
+        "- **Not every start can reach the formation.** With alphahat continuous, the sum of alphahat around the ring keeps its initial number of turns, and the Big Dipper needs its own: of seeds 0..{}, {} start with the right winding (the others settle with spacing errors; `formctl check` says which case a file is in). This depends only on the agents' directions from the target, not on the square's size.",
+        sv.seeds, sv.winding_consistent
+    );
     for (k, hw) in sv.half_widths.iter().enumerate() {
         let _ = writeln!(
             s,
-            "- **Random starts, square of half-width {hw}, seeds 0..{}:** {} of {} start with a ring winding from which the Big Dipper can be reached (with alphahat continuous, the sum of alphahat around the ring stays at its initial number of turns; the formation needs its own number); the sampled loop at h = 0.1 survived {} of {} (the hold map is only locally stable: far-off agents overshoot and run away).",
-            sv.seeds, sv.winding_consistent[k], sv.seeds, sv.sampled_survived[k], sv.seeds
+            "- **Random starts in a square of half-width {hw}:** the sampled loop at h = 0.1 survived {} of {} seeds{}.",
+            sv.sampled_survived[k],
+            sv.seeds,
+            if sv.sampled_survived[k] < sv.seeds {
+                " (the hold map is only locally stable: agents that start far off overshoot and run away)"
+            } else {
+                ""
+            }
         );
     }
     let _ = writeln!(

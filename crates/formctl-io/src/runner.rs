@@ -176,7 +176,7 @@ pub fn summary(s: &Scenario, o: &RunOutcome) -> String {
     }
     if let Some(p) = &m.min_pair_distance {
         line(format!(
-            "  closest approach: agents {} and {} at {:.4} (t = {})",
+            "  closest approach: agents {} and {} at {:.4} (t = {:.2} s)",
             p.agents.0, p.agents.1, p.value, p.t
         ));
     }

@@ -1191,7 +1191,8 @@ fn resolved_toml_round_trips_other_forms() {
         "measures = [[1, 2, 0.3], [2, 3, 1e-5], [3, 1, 7.25], [1, 3]]\n",
     ));
     round_trip(&doc(&[
-        ("name", Some("name = \"quote \\\" and \\\\ and \\u00e9\"\n")),
+        // A backslash would be a path separator on Windows: names refuse it.
+        ("name", Some("name = \"quote \\\" and # and \\u00e9\"\n")),
         (
             "formation",
             Some("preset = \"polygon\"\ncount = 3\nradius = 0.7\nscale = 3.3\nrotation = -2.1\n"),

@@ -30,8 +30,12 @@ use rand_chacha::ChaCha8Rng;
 use std::hint::black_box;
 use std::time::{Duration, Instant};
 
-/// Half-width of the paper scenario's random start square (seed 1).
+/// Half-width of the paper scenario's random start square, as in
+/// `scenarios/paper-*.toml`.
 const PAPER_HALF_WIDTH: f64 = 3.0;
+/// The shipped paper scenarios' seed (one whose ring winding can reach the
+/// Big Dipper; seed 1 cannot, and its continuous run needs 1.8x the steps).
+const PAPER_SEED: u64 = 7;
 
 /// Baseline-matched cases: (N, T) per engine. The NumPy baseline is run
 /// with exactly these N, T and h by `bench/run-baseline.sh`: change both
@@ -62,7 +66,7 @@ fn paper_simulation(mode: Mode) -> Simulation {
         region: Region::Square {
             half_width: PAPER_HALF_WIDTH,
         },
-        seed: 1,
+        seed: PAPER_SEED,
         stream: 0,
     };
     let initial = initial_positions(&init, 7, Vec2::ZERO).unwrap();

@@ -151,6 +151,17 @@ impl Forest {
             }
             edges.push((kk, s));
         }
+        // Start the listing at the cycle's smallest agent, for the reader;
+        // edge k still runs from agents[k] to agents[k + 1].
+        if let Some(r) = agents
+            .iter()
+            .enumerate()
+            .min_by_key(|(_, a)| **a)
+            .map(|(r, _)| r)
+        {
+            agents.rotate_left(r);
+            edges.rotate_left(r);
+        }
         Cycle { agents, edges }
     }
 }

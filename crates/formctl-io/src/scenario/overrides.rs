@@ -177,6 +177,12 @@ pub fn apply_override(doc: &mut Table, set: &str) -> Result<(), ScenarioError> {
     };
     let path = path.trim();
     let value = value.trim();
+    if path.is_empty() {
+        return Err(ScenarioError::new(
+            "--set",
+            format!("`{set}` has no key before `=`: the form is key.path=value"),
+        ));
+    }
     if value.is_empty() {
         return Err(ScenarioError::new(path, "no value after `=`"));
     }

@@ -184,6 +184,23 @@ pub(super) fn from_raw(raw: RawScenario) -> Result<Scenario, ScenarioErrors> {
             e.push("name", "must not be empty");
             None
         }
+        // The name is the default output directory `runs/<name>`: it must
+        // stay a single plain path component.
+        Some(s)
+            if s == "."
+                || s == ".."
+                || s.chars()
+                    .any(|c| matches!(c, '/' | '\\' | ':') || c.is_control()) =>
+        {
+            e.push(
+                "name",
+                format!(
+                    "`{}` cannot name the output directory runs/<name>: no `/`, `\\`, `:` or control characters, and not `.` or `..`",
+                    s.escape_debug()
+                ),
+            );
+            None
+        }
         Some(s) => Some(s),
     };
     let gains = controller(&mut e, raw.controller.as_ref());

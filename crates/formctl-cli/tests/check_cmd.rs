@@ -1,0 +1,281 @@
+//! `formctl check` on the shipped scenarios: the text and JSON reports, the
+//! paper's bounds, `--strict`.
+
+use crate::common::*;
+use serde_json::Value;
+
+const TOP_KEYS: &[&str] = &[
+    "ok",
+    "errors",
+    "warnings",
+    "admissible",
+    "spanning_tree",
+    "bounds",
+];
+const TREE_KEYS: &[&str] = &["exists", "roots", "unreachable"];
+const BOUND_KEYS: &[&str] = &[
+    "c",
+    "c_min",
+    "c_satisfied",
+    "M",
+    "h_max_paper",
+    "period",
+    "period_within_h_max",
+    "rotation_rate",
+    "direction",
+];
+
+/// Every `.toml` in `scenarios/`.
+fn shipped_files() -> Vec<std::path::PathBuf> {
+    let mut files: Vec<_> = std::fs::read_dir(scenarios_dir())
+        .expect("cannot list scenarios/")
+        .map(|e| e.expect("cannot read scenarios/").path())
+        .filter(|p| p.extension().is_some_and(|e| e == "toml"))
+        .collect();
+    files.sort();
+    files
+}
+
+fn check_json(path: &std::path::Path) -> Value {
+    let out = formctl(&["check".as_ref(), "--json".as_ref(), path.as_os_str()]);
+    out.expect_code(0);
+    out.json()
+}
+
+#[test]
+fn every_shipped_scenario_checks_ok() {
+    let files = shipped_files();
+    let stems: Vec<String> = files
+        .iter()
+        .map(|p| p.file_stem().unwrap().to_string_lossy().into_owned())
+        .collect();
+    for want in [
+        "paper-continuous",
+        "paper-sampled",
+        "polygon-chain",
+        "star",
+        "circling-target",
+        "waypoints",
+    ] {
+        assert!(
+            stems.iter().any(|s| s == want),
+            "{want}.toml is not in scenarios/"
+        );
+    }
+    for file in &files {
+        let text = formctl(&["check".as_ref(), file.as_os_str()]);
+        text.expect_code(0);
+        assert!(
+            text.stdout.lines().last().unwrap_or("").starts_with("ok"),
+            "{}: the text report does not end with ok:\n{}",
+            file.display(),
+            text.stdout
+        );
+
+        let j = check_json(file);
+        let what = file.display().to_string();
+        assert_keys(&j, TOP_KEYS, &what);
+        assert_eq!(j["ok"], true, "{what}");
+        assert_eq!(j["errors"], Value::Array(vec![]), "{what}");
+        assert!(j["warnings"].is_array(), "{what}");
+        assert_eq!(j["admissible"], true, "{what}");
+        assert_keys(
+            &j["spanning_tree"],
+            TREE_KEYS,
+            &format!("{what} spanning_tree"),
+        );
+        assert_eq!(j["spanning_tree"]["exists"], true, "{what}");
+        assert!(
+            !j["spanning_tree"]["roots"].as_array().unwrap().is_empty(),
+            "{what}: a spanning tree has a root"
+        );
+        assert_eq!(
+            j["spanning_tree"]["unreachable"],
+            Value::Array(vec![]),
+            "{what}"
+        );
+        assert_keys(&j["bounds"], BOUND_KEYS, &format!("{what} bounds"));
+        let b = &j["bounds"];
+        assert!(f(&b["h_max_paper"], "h_max_paper") > 0.0, "{what}");
+        assert!(f(&b["M"], "M") > 0.0, "{what}");
+        assert!(b["c_satisfied"].is_boolean(), "{what}");
+        assert_eq!(
+            b["c_satisfied"].as_bool().unwrap(),
+            f(&b["c"], "c") > f(&b["c_min"], "c_min"),
+            "{what}: c_satisfied is c > c_min"
+        );
+        let rate = f(&b["rotation_rate"], "rotation_rate");
+        let expected = if rate < 0.0 {
+            "clockwise"
+        } else {
+            "counterclockwise"
+        };
+        assert_eq!(
+            b["direction"], expected,
+            "{what}: direction against rotation rate {rate}"
+        );
+    }
+}
+
+#[test]
+fn check_paper_sampled_json() {
+    let j = check_json(&shipped("paper-sampled"));
+    let b = &j["bounds"];
+    assert_eq!(f(&b["period"], "period"), 0.1);
+    assert_eq!(b["period_within_h_max"], false);
+    assert_eq!(
+        format!("{:.4}", f(&b["h_max_paper"], "h_max_paper")),
+        "0.0379"
+    );
+    assert_eq!(b["direction"], "clockwise");
+    // The paper's gains: c = 1.1, c_min = |mu| max in-degree = 1 on the ring,
+    // rotation lambda mu c = -0.55 rad/s.
+    assert!(close(f(&b["c"], "c"), 1.1));
+    assert!(close(f(&b["c_min"], "c_min"), 1.0));
+    assert_eq!(b["c_satisfied"], true);
+    assert!(close(f(&b["rotation_rate"], "rotation_rate"), -0.55));
+    assert_eq!(
+        j["spanning_tree"]["roots"],
+        serde_json::json!([1, 2, 3, 4, 5, 6, 7])
+    );
+    let warnings = j["warnings"].as_array().unwrap();
+    assert!(
+        warnings
+            .iter()
+            .any(|w| w.as_str().is_some_and(|s| s.contains("h_max"))),
+        "no warning mentions h_max: {warnings:?}"
+    );
+}
+
+#[test]
+fn check_paper_continuous_json() {
+    let j = check_json(&shipped("paper-continuous"));
+    let b = &j["bounds"];
+    assert_eq!(b["period"], Value::Null);
+    assert_eq!(b["period_within_h_max"], Value::Null);
+    assert_eq!(
+        format!("{:.4}", f(&b["h_max_paper"], "h_max_paper")),
+        "0.0379"
+    );
+    assert_eq!(b["direction"], "clockwise");
+    assert_eq!(
+        j["warnings"],
+        Value::Array(vec![]),
+        "the continuous case has no warning"
+    );
+}
+
+#[test]
+fn counter_clockwise_when_mu_positive() {
+    // polygon-chain has mu = 1.
+    let j = check_json(&shipped("polygon-chain"));
+    assert!(f(&j["bounds"]["rotation_rate"], "rotation_rate") > 0.0);
+    assert_eq!(j["bounds"]["direction"], "counterclockwise");
+    // The chain's only root is agent 6.
+    assert_eq!(j["spanning_tree"]["roots"], serde_json::json!([6]));
+}
+
+#[test]
+fn strict_turns_the_h_max_warning_into_an_error() {
+    let file = shipped("paper-sampled");
+    let out = formctl(&["check".as_ref(), "--strict".as_ref(), file.as_os_str()]);
+    out.expect_code(1);
+    assert!(out.stdout.contains("h_max"), "{}", out.stdout);
+
+    let out = formctl(&[
+        "check".as_ref(),
+        "--strict".as_ref(),
+        "--json".as_ref(),
+        file.as_os_str(),
+    ]);
+    out.expect_code(1);
+    let j = out.json();
+    assert_keys(&j, TOP_KEYS, "check --strict --json");
+    assert_eq!(j["ok"], false);
+    let fields: Vec<&str> = j["errors"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|e| e["field"].as_str().unwrap())
+        .collect();
+    assert!(fields.contains(&"simulation.period"), "{fields:?}");
+
+    // The continuous case has no warning: --strict changes nothing.
+    let out = formctl(&[
+        "check".as_ref(),
+        "--strict".as_ref(),
+        shipped("paper-continuous").as_os_str(),
+    ]);
+    out.expect_code(0);
+}
+
+#[test]
+fn run_strict_refuses_paper_sampled_before_running() {
+    let s = Scratch::new("run_strict");
+    let out_dir = s.path("out");
+    let out = formctl(&[
+        "run".as_ref(),
+        shipped("paper-sampled").as_os_str(),
+        "--strict".as_ref(),
+        "--out".as_ref(),
+        out_dir.as_os_str(),
+    ]);
+    out.expect_code(1)
+        .stderr_has(&["simulation.period", "h_max"]);
+    assert!(
+        !out_dir.exists(),
+        "--strict refused, yet {} exists",
+        out_dir.display()
+    );
+}
+
+#[test]
+fn check_set_overrides_are_applied() {
+    // c = 0.5 <= c_min = 1: a Theorem 1 warning, c_satisfied false.
+    let out = formctl(&[
+        "check".as_ref(),
+        "--json".as_ref(),
+        shipped("paper-continuous").as_os_str(),
+        "--set".as_ref(),
+        "controller.c=0.5".as_ref(),
+    ]);
+    out.expect_code(0);
+    let j = out.json();
+    assert_eq!(j["bounds"]["c_satisfied"], false);
+    assert!(close(f(&j["bounds"]["c"], "c"), 0.5));
+    assert!(
+        j["warnings"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .any(|w| w.as_str().unwrap().starts_with("controller.c")),
+        "{:#}",
+        j["warnings"]
+    );
+    // --mode is not a check flag, but --set simulation.mode is.
+    let out = formctl(&[
+        "check".as_ref(),
+        "--json".as_ref(),
+        shipped("paper-continuous").as_os_str(),
+        "--set".as_ref(),
+        "simulation.mode=sampled".as_ref(),
+    ]);
+    out.expect_code(0);
+    assert_eq!(f(&out.json()["bounds"]["period"], "period"), 0.1);
+}
+
+#[test]
+fn usage_errors_exit_2() {
+    formctl::<&str>(&[]).expect_code(2);
+    formctl(&["check"]).expect_code(2);
+    formctl(&["frobnicate"]).expect_code(2);
+    let f = shipped("polygon-chain");
+    formctl(&[
+        "run".as_ref(),
+        f.as_os_str(),
+        "--mode".as_ref(),
+        "hybrid".as_ref(),
+    ])
+    .expect_code(2);
+    formctl(&["check".as_ref(), f.as_os_str(), "--bogus".as_ref()]).expect_code(2);
+}
