@@ -729,3 +729,112 @@ fn paper_scenario_solver_statistics() {
     }
     insta::assert_snapshot!(stats.join("\n"));
 }
+
+/// The robot's path: every agent runs its own `formctl_core::AgentController`
+/// on what it measures in its local frame, under a zero-order hold written
+/// here. The sampled engine must produce the same trajectory.
+#[test]
+fn sampled_engine_matches_agents_running_their_own_controllers() {
+    use formctl_core::{
+        AgentController, ContinuousAngle, LocalFrame, LocalMeasurement, NeighbourSpec,
+    };
+    let g = Gains::new(0.6, 1.2, 0.8, 2.5).unwrap();
+    let n = 5;
+    let topology = Topology::new(
+        n,
+        [(0, 1), (1, 2), (2, 3), (3, 4), (4, 0), (1, 3), (2, 0)].map(|(i, j)| Edge {
+            i,
+            j,
+            weight: 0.5 + 0.2 * j as f64,
+        }),
+    )
+    .unwrap();
+    let p = Problem::new(
+        g,
+        topology.clone(),
+        &FormationSpec::Points(presets::polygon(n, 1.5).unwrap()),
+    )
+    .unwrap();
+    let target = Target::new(TargetMotion::Circle {
+        center: Vec2::new(0.5, 0.5),
+        radius: 1.0,
+        omega: 0.4,
+        phase: 1.0,
+    })
+    .unwrap();
+    let p0 = target.position(0.0);
+    let init: Vec<Vec2> = (0..n)
+        .map(|i| p0 + Vec2::new(0.3 + 0.5 * i as f64, 1.0 - 0.45 * i as f64))
+        .collect();
+    let h = 0.05;
+    let (rec, _) = run(
+        &p,
+        target.clone(),
+        init.clone(),
+        Mode::Sampled { period: h },
+        10.0,
+        h,
+    );
+
+    let specs: Vec<Vec<NeighbourSpec>> = (0..n)
+        .map(|i| {
+            topology
+                .edge_range(i)
+                .map(|k| NeighbourSpec {
+                    weight: topology.edges()[k].weight,
+                    spacing: p.formation().spacing()[k],
+                })
+                .collect()
+        })
+        .collect();
+    let mut slots: Vec<Vec<ContinuousAngle>> = specs
+        .iter()
+        .map(|s| vec![ContinuousAngle::start(0.0); s.len()])
+        .collect();
+    let mut controllers: Vec<AgentController<'_>> = specs
+        .iter()
+        .zip(slots.iter_mut())
+        .enumerate()
+        .map(|(i, (s, a))| AgentController::new(g, p.formation().radii()[i], s, a).unwrap())
+        .collect();
+    let mut pos = init;
+    for r in 0..rec.len() {
+        let t = r as f64 * h;
+        assert_abs_diff_eq!(rec.t[r], t, epsilon = 1e-12);
+        for i in 0..n {
+            assert!(
+                (rec.position(r, i) - pos[i]).norm() < 1e-12,
+                "agent {i} at t = {t}"
+            );
+        }
+        let target_now = target.position(t);
+        let v0 = target.velocity(t);
+        let mut velocities = Vec::with_capacity(n);
+        for (i, ctl) in controllers.iter_mut().enumerate() {
+            // What agent i's sensors report, in its own frame.
+            let frame = LocalFrame::of_agent(pos[i], target_now).unwrap();
+            let m = LocalMeasurement {
+                target: frame.measure_point(pos[i], target_now),
+                target_velocity: frame.to_local(v0),
+            };
+            let neighbours: Vec<Vec2> = topology
+                .measured_by(i)
+                .iter()
+                .map(|e| frame.measure_point(pos[i], pos[e.j]))
+                .collect();
+            let u = ctl.command(&m, &neighbours).unwrap();
+            // Its actuators hold that velocity (turned back to the world) for h.
+            velocities.push(frame.to_global(u.velocity));
+            for (q, k) in topology.edge_range(i).enumerate() {
+                assert_abs_diff_eq!(
+                    ctl.alphahat()[q].value(),
+                    rec.alphahat(r, k),
+                    epsilon = 1e-12
+                );
+            }
+        }
+        for i in 0..n {
+            pos[i] += h * velocities[i];
+        }
+    }
+}
