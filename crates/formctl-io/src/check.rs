@@ -6,6 +6,10 @@ use formctl_sim::analysis::{self, SampledEquilibrium, WindingReport};
 use formctl_sim::{SpanningTree, TheoremBounds};
 use serde_json::{Value, json};
 
+/// Above this many agents `check` skips the true stability boundary of the
+/// sampled loop (its cost grows as `N^3`).
+pub const STABILITY_ANALYSIS_LIMIT: usize = 256;
+
 /// Everything `check` found.
 #[derive(Debug, Clone)]
 pub struct CheckReport {
@@ -27,7 +31,7 @@ pub struct CheckReport {
     /// The winding check from the initial positions.
     pub winding: Option<WindingReport>,
     /// The largest period for which the true hold map's relative equilibrium
-    /// is locally stable.
+    /// is locally stable (`None` above [`STABILITY_ANALYSIS_LIMIT`] agents).
     pub stability_boundary: Option<f64>,
     /// The hold map's relative equilibrium at `period`.
     pub equilibrium: Option<SampledEquilibrium>,
@@ -73,7 +77,13 @@ pub fn check_scenario(s: &Scenario, strict: bool) -> CheckReport {
     if !winding.consistent {
         warnings.push(format!("initial: {}", winding.explain()));
     }
-    let stability_boundary = analysis::stability_boundary(problem);
+    // The boundary takes a few hundred dense eigenvalue problems of size 2N:
+    // worth it for the formations people study, not for swarms.
+    let stability_boundary = if problem.agents() <= STABILITY_ANALYSIS_LIMIT {
+        analysis::stability_boundary(problem)
+    } else {
+        None
+    };
     let equilibrium = period.and_then(|h| analysis::sampled_equilibrium(problem, h));
     if let Some(h) = period {
         match stability_boundary {

@@ -316,7 +316,8 @@ pub fn hold_map_stability(problem: &Problem, period: f64) -> Option<HoldMapStabi
 /// up to where the equilibrium ceases to exist (`|h lambda mu c| = 1`), then
 /// bisects the first loss of stability to a relative precision of `1e-6`.
 /// `None` when even the smallest period scanned is unstable or no
-/// equilibrium exists.
+/// equilibrium exists. Cost: a few hundred eigenvalue problems of size
+/// `2N`, i.e. `O(N^3)` each — meant for formations, not swarms.
 pub fn stability_boundary(problem: &Problem) -> Option<f64> {
     let g = problem.gains();
     if g.c() <= 0.0 {
