@@ -165,6 +165,20 @@ fn paper(c: &mut Criterion) {
     g.bench_function("continuous", |b| {
         b.iter(|| black_box(&continuous).run(&mut NoObserver).unwrap())
     });
+    // The same run through our allocation-free Dormand-Prince 5(4) (the
+    // CLI uses the differential-equations one above).
+    g.bench_function("continuous-inplace", |b| {
+        b.iter(|| {
+            let mut integrator =
+                formctl_sim::engine::dopri5::DormandPrinceInPlace::new(1e-9, 1e-12);
+            formctl_sim::engine::continuous::run(
+                black_box(&continuous),
+                &mut integrator,
+                &mut NoObserver,
+            )
+            .unwrap()
+        })
+    });
     g.throughput(Throughput::Elements(es));
     g.bench_function("sampled", |b| {
         b.iter(|| black_box(&sampled).run(&mut NoObserver).unwrap())

@@ -28,7 +28,7 @@ fn main() {
     })
     .unwrap();
     let init = InitialSpec::Random {
-        region: Region::Square { half_width: 6.0 },
+        region: Region::Square { half_width: 3.0 },
         seed,
         stream: 0,
     };
@@ -61,4 +61,23 @@ fn main() {
         let report = sim.run(&mut NoObserver).unwrap();
         println!("{} in {:?}: {:?}", report.mode, t0.elapsed(), report);
     }
+    // The same continuous run through our allocation-free integrator.
+    let cfg = SimulationConfig::new(
+        Mode::Continuous {
+            rtol: 1e-9,
+            atol: 1e-12,
+        },
+        60.0,
+        0.05,
+    )
+    .unwrap();
+    let sim = Simulation::new(problem, target, initial, cfg).unwrap();
+    let mut dp = formctl_sim::engine::dopri5::DormandPrinceInPlace::new(1e-9, 1e-12);
+    let t0 = std::time::Instant::now();
+    let report = formctl_sim::engine::continuous::run(&sim, &mut dp, &mut NoObserver).unwrap();
+    println!(
+        "continuous (in-place integrator) in {:?}: {:?}",
+        t0.elapsed(),
+        report.solver
+    );
 }

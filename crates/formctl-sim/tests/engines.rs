@@ -838,3 +838,118 @@ fn sampled_engine_matches_agents_running_their_own_controllers() {
         }
     }
 }
+
+/// Both Dormand-Prince implementations behind the `Integrator` trait (the
+/// `differential-equations` one and our allocation-free one) on the
+/// reference problems: each meets the closed form, and they agree with each
+/// other on the paper's scenario.
+#[test]
+fn both_integrators_meet_the_references() {
+    use formctl_sim::engine::continuous;
+    use formctl_sim::engine::dopri5::DormandPrinceInPlace;
+    use formctl_sim::engine::integrator::{DormandPrince, Integrator};
+    type Make = Box<dyn Fn() -> Box<dyn Integrator>>;
+    let integrators: [(&str, Make); 2] = [
+        (
+            "differential-equations",
+            Box::new(|| Box::new(DormandPrince::new(1e-11, 1e-13))),
+        ),
+        (
+            "in-place",
+            Box::new(|| Box::new(DormandPrinceInPlace::new(1e-11, 1e-13))),
+        ),
+    ];
+    // The lone agent's closed form.
+    let g = Gains::new(0.7, 1.3, 0.9, 1.2).unwrap();
+    let t = Topology::new(
+        2,
+        [Edge {
+            i: 0,
+            j: 1,
+            weight: 1.0,
+        }],
+    )
+    .unwrap();
+    let p = Problem::new(
+        g,
+        t,
+        &FormationSpec::Polar {
+            radii: vec![1.5, 2.0],
+            angles: vec![0.0, 1.0],
+        },
+    )
+    .unwrap();
+    let start = Vec2::new(0.3, -0.2);
+    let cfg = SimulationConfig::new(continuous(1e-11, 1e-13), 8.0, 0.25).unwrap();
+    let sim = Simulation::new(
+        p,
+        Target::fixed(Vec2::ZERO),
+        vec![Vec2::new(-1.0, 0.5), start],
+        cfg,
+    )
+    .unwrap();
+    let s0 = start.norm_squared();
+    let k = 2.0 * g.lambda() * g.gamma() * g.c() * 4.0;
+    for (name, make) in &integrators {
+        let mut rec = Recording::default();
+        let report = continuous::run(&sim, make().as_mut(), &mut rec).unwrap();
+        assert!(report.solver.steps > 10, "{name}");
+        for (r, &tt) in rec.t.iter().enumerate() {
+            let s = 4.0 * s0 / (s0 + (4.0 - s0) * (-k * tt).exp());
+            assert_abs_diff_eq!(rec.position(r, 1).norm(), s.sqrt(), epsilon = 1e-8);
+        }
+    }
+    // The paper's scenario: the two implementations agree at every output.
+    let topo = Topology::preset(TopologyPreset::Ring, 7).unwrap();
+    let p = Problem::new(
+        Gains::paper(),
+        topo,
+        &FormationSpec::Points(presets::big_dipper()),
+    )
+    .unwrap();
+    let init = formctl_sim::initial_positions(
+        &formctl_sim::InitialSpec::Random {
+            region: formctl_sim::Region::Square { half_width: 3.0 },
+            seed: 7,
+            stream: 0,
+        },
+        7,
+        Vec2::ZERO,
+    )
+    .unwrap();
+    let target = Target::new(TargetMotion::Sine {
+        start: Vec2::ZERO,
+        speed: 0.2,
+        amplitude: 1.0,
+        omega: 0.2,
+    })
+    .unwrap();
+    let cfg = SimulationConfig::new(continuous(1e-11, 1e-13), 60.0, 0.5).unwrap();
+    let sim = Simulation::new(p, target, init, cfg).unwrap();
+    let recs: Vec<Recording> = integrators
+        .iter()
+        .map(|(_, make)| {
+            let mut rec = Recording::default();
+            continuous::run(&sim, make().as_mut(), &mut rec).unwrap();
+            rec
+        })
+        .collect();
+    assert_eq!(recs[0].t, recs[1].t);
+    for r in 0..recs[0].len() {
+        for i in 0..7 {
+            let gap = (recs[0].position(r, i) - recs[1].position(r, i)).norm();
+            assert!(
+                gap < 1e-7,
+                "t = {}: agent {i} differs by {gap}",
+                recs[0].t[r]
+            );
+        }
+        for k in 0..7 {
+            assert_abs_diff_eq!(
+                recs[0].alphahat(r, k),
+                recs[1].alphahat(r, k),
+                epsilon = 1e-7
+            );
+        }
+    }
+}

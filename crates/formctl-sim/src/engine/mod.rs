@@ -15,6 +15,7 @@
 
 pub(crate) mod closed_loop;
 pub mod continuous;
+pub mod dopri5;
 pub mod integrator;
 pub mod metrics;
 pub mod sampled;

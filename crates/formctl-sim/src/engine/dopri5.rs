@@ -1,0 +1,343 @@
+//! An allocation-free Dormand-Prince 5(4) of our own, behind the same
+//! [`Integrator`] trait as the `differential-equations` one.
+//!
+//! The method, its error estimate, its dense output and its step-size
+//! control are those of Hairer, Norsett and Wanner's `DOPRI5` (Solving
+//! Ordinary Differential Equations I, Sec. II.4 and II.5). All buffers are
+//! allocated once per call of [`Integrator::integrate`]; a step allocates
+//! nothing. It exists for two reasons: an independent second implementation
+//! to check the first against (the engine tests run both), and an inner loop
+//! that is allocation-free, as a robot-scale or swarm-scale run wants.
+
+// The stage loops index several arrays at once; index loops read like the
+// method's formulas.
+#![allow(clippy::needless_range_loop)]
+
+use super::integrator::{IntegrationEnd, IntegrationStats, Integrator, OdeSystem, StepSink};
+use crate::error::SimError;
+
+// Butcher tableau of Dormand and Prince (1980).
+const C2: f64 = 1.0 / 5.0;
+const C3: f64 = 3.0 / 10.0;
+const C4: f64 = 4.0 / 5.0;
+const C5: f64 = 8.0 / 9.0;
+const A21: f64 = 1.0 / 5.0;
+const A31: f64 = 3.0 / 40.0;
+const A32: f64 = 9.0 / 40.0;
+const A41: f64 = 44.0 / 45.0;
+const A42: f64 = -56.0 / 15.0;
+const A43: f64 = 32.0 / 9.0;
+const A51: f64 = 19372.0 / 6561.0;
+const A52: f64 = -25360.0 / 2187.0;
+const A53: f64 = 64448.0 / 6561.0;
+const A54: f64 = -212.0 / 729.0;
+const A61: f64 = 9017.0 / 3168.0;
+const A62: f64 = -355.0 / 33.0;
+const A63: f64 = 46732.0 / 5247.0;
+const A64: f64 = 49.0 / 176.0;
+const A65: f64 = -5103.0 / 18656.0;
+// The 5th-order weights (also the last stage: first same as last).
+const A71: f64 = 35.0 / 384.0;
+const A73: f64 = 500.0 / 1113.0;
+const A74: f64 = 125.0 / 192.0;
+const A75: f64 = -2187.0 / 6784.0;
+const A76: f64 = 11.0 / 84.0;
+// Differences between the 5th- and 4th-order weights: the error estimate.
+const E1: f64 = 71.0 / 57600.0;
+const E3: f64 = -71.0 / 16695.0;
+const E4: f64 = 71.0 / 1920.0;
+const E5: f64 = -17253.0 / 339200.0;
+const E6: f64 = 22.0 / 525.0;
+const E7: f64 = -1.0 / 40.0;
+// Dense output of order 4 (Shampine's, as in DOPRI5's CONTD5).
+const D1: f64 = -12715105075.0 / 11282082432.0;
+const D3: f64 = 87487479700.0 / 32700410799.0;
+const D4: f64 = -10690763975.0 / 1880347072.0;
+const D5: f64 = 701980252875.0 / 199316789632.0;
+const D6: f64 = -1453857185.0 / 822651844.0;
+const D7: f64 = 69997945.0 / 29380423.0;
+
+/// Dormand-Prince 5(4) with dense output, allocation-free stepping.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DormandPrinceInPlace {
+    /// Relative tolerance.
+    pub rtol: f64,
+    /// Absolute tolerance.
+    pub atol: f64,
+    /// The most steps (accepted and rejected) one integration may take.
+    pub max_steps: u64,
+}
+
+impl DormandPrinceInPlace {
+    /// With the given tolerances (`max_steps` 50 million).
+    pub fn new(rtol: f64, atol: f64) -> Self {
+        DormandPrinceInPlace {
+            rtol,
+            atol,
+            max_steps: 50_000_000,
+        }
+    }
+
+    /// `sqrt(mean((v_i / (atol + rtol max(|a_i|, |b_i|)))^2))`.
+    fn norm(&self, v: &[f64], a: &[f64], b: &[f64]) -> f64 {
+        let mut sum = 0.0;
+        for ((&vi, &ai), &bi) in v.iter().zip(a).zip(b) {
+            let sk = self.atol + self.rtol * ai.abs().max(bi.abs());
+            sum += (vi / sk) * (vi / sk);
+        }
+        (sum / v.len().max(1) as f64).sqrt()
+    }
+}
+
+/// The stage and dense-output storage of one integration.
+struct Work {
+    k: [Vec<f64>; 7],
+    y_stage: Vec<f64>,
+    y_new: Vec<f64>,
+    err: Vec<f64>,
+    /// `rcont1..rcont5` of the last accepted step.
+    cont: [Vec<f64>; 5],
+    dense: Vec<f64>,
+}
+
+impl Work {
+    fn new(n: usize) -> Self {
+        let v = || vec![0.0; n];
+        Work {
+            k: [v(), v(), v(), v(), v(), v(), v()],
+            y_stage: v(),
+            y_new: v(),
+            err: v(),
+            cont: [v(), v(), v(), v(), v()],
+            dense: v(),
+        }
+    }
+
+    /// The dense output at fraction `theta` of the last accepted step.
+    fn interpolate(&mut self, theta: f64) {
+        let t1 = 1.0 - theta;
+        let [c1, c2, c3, c4, c5] = &self.cont;
+        for (i, out) in self.dense.iter_mut().enumerate() {
+            *out = c1[i] + theta * (c2[i] + t1 * (c3[i] + theta * (c4[i] + t1 * c5[i])));
+        }
+    }
+}
+
+impl Integrator for DormandPrinceInPlace {
+    fn integrate(
+        &mut self,
+        system: &dyn OdeSystem,
+        t0: f64,
+        y0: &[f64],
+        t1: f64,
+        outputs: &[f64],
+        sink: &mut dyn StepSink,
+    ) -> Result<IntegrationEnd, SimError> {
+        let n = y0.len();
+        let mut w = Work::new(n);
+        let mut y = y0.to_vec();
+        let mut stats = IntegrationStats::default();
+        let mut next = outputs.partition_point(|&t| t <= t0);
+        let mut t = t0;
+        system.rhs(t, &y, &mut w.k[0]);
+        stats.evaluations += 1;
+        let mut h = self.initial_step(system, t0, &y, t1, &mut w, &mut stats);
+        let mut fac_old: f64 = 1e-4;
+        let mut last_rejected = false;
+        let mut steps = 0u64;
+        while t < t1 {
+            steps += 1;
+            if steps > self.max_steps {
+                return Err(SimError::Integrator {
+                    t,
+                    reason: format!("more than {} steps", self.max_steps),
+                });
+            }
+            if h < 1e-14 * t.abs().max(1.0) || !h.is_finite() {
+                return Err(SimError::Integrator {
+                    t,
+                    reason: format!("step size underflow (h = {h:e})"),
+                });
+            }
+            let last = t + 1.01 * h >= t1;
+            if last {
+                h = t1 - t;
+            }
+            self.stages(system, t, h, &y, &mut w);
+            stats.evaluations += 6;
+            for i in 0..n {
+                w.err[i] = h
+                    * (E1 * w.k[0][i]
+                        + E3 * w.k[2][i]
+                        + E4 * w.k[3][i]
+                        + E5 * w.k[4][i]
+                        + E6 * w.k[5][i]
+                        + E7 * w.k[6][i]);
+            }
+            let err = self.norm(&w.err, &y, &w.y_new);
+            if !err.is_finite() {
+                stats.rejected += 1;
+                last_rejected = true;
+                h *= 0.2;
+                continue;
+            }
+            // Hairer's step control with Lund's stabilisation (beta = 0.04).
+            let fac11 = err.powf(0.17);
+            let fac = (fac11 / fac_old.powf(0.04) / 0.9).clamp(0.1, 5.0);
+            let h_new = h / fac;
+            if err <= 1.0 {
+                fac_old = err.max(1e-4);
+                stats.accepted += 1;
+                // Dense output of this step, then accept it.
+                for i in 0..n {
+                    let ydiff = w.y_new[i] - y[i];
+                    let bspl = h * w.k[0][i] - ydiff;
+                    w.cont[0][i] = y[i];
+                    w.cont[1][i] = ydiff;
+                    w.cont[2][i] = bspl;
+                    w.cont[3][i] = ydiff - h * w.k[6][i] - bspl;
+                    w.cont[4][i] = h
+                        * (D1 * w.k[0][i]
+                            + D3 * w.k[2][i]
+                            + D4 * w.k[3][i]
+                            + D5 * w.k[4][i]
+                            + D6 * w.k[5][i]
+                            + D7 * w.k[6][i]);
+                }
+                let t_new = if last { t1 } else { t + h };
+                std::mem::swap(&mut y, &mut w.y_new);
+                w.k.swap(0, 6);
+                while next < outputs.len() && outputs[next] <= t_new {
+                    let to = outputs[next];
+                    next += 1;
+                    let flow = if to == t_new {
+                        sink.output(to, &y)
+                    } else {
+                        w.interpolate((to - t) / h);
+                        sink.output(to, &w.dense)
+                    };
+                    if flow.is_break() {
+                        let yo = if to == t_new {
+                            y.clone()
+                        } else {
+                            w.dense.clone()
+                        };
+                        return Ok(IntegrationEnd {
+                            t: to,
+                            y: yo,
+                            stopped: true,
+                            stats,
+                        });
+                    }
+                }
+                t = t_new;
+                if sink.accepted(t, &y).is_break() {
+                    return Ok(IntegrationEnd {
+                        t,
+                        y,
+                        stopped: true,
+                        stats,
+                    });
+                }
+                h = if last_rejected { h_new.min(h) } else { h_new };
+                last_rejected = false;
+            } else {
+                stats.rejected += 1;
+                last_rejected = true;
+                h /= (fac11 / 0.9).min(5.0);
+            }
+        }
+        Ok(IntegrationEnd {
+            t,
+            y,
+            stopped: false,
+            stats,
+        })
+    }
+}
+
+impl DormandPrinceInPlace {
+    /// The six new stages of a step from `(t, y)` with size `h` (`k[0]` is
+    /// `f(t, y)` already); leaves the 5th-order solution in `w.y_new` and
+    /// `f(t + h, y_new)` in `k[6]`.
+    fn stages(&self, system: &dyn OdeSystem, t: f64, h: f64, y: &[f64], w: &mut Work) {
+        let n = y.len();
+        let Work {
+            k, y_stage, y_new, ..
+        } = w;
+        for i in 0..n {
+            y_stage[i] = y[i] + h * A21 * k[0][i];
+        }
+        system.rhs(t + C2 * h, y_stage, &mut k[1]);
+        for i in 0..n {
+            y_stage[i] = y[i] + h * (A31 * k[0][i] + A32 * k[1][i]);
+        }
+        system.rhs(t + C3 * h, y_stage, &mut k[2]);
+        for i in 0..n {
+            y_stage[i] = y[i] + h * (A41 * k[0][i] + A42 * k[1][i] + A43 * k[2][i]);
+        }
+        system.rhs(t + C4 * h, y_stage, &mut k[3]);
+        for i in 0..n {
+            y_stage[i] = y[i] + h * (A51 * k[0][i] + A52 * k[1][i] + A53 * k[2][i] + A54 * k[3][i]);
+        }
+        system.rhs(t + C5 * h, y_stage, &mut k[4]);
+        for i in 0..n {
+            y_stage[i] = y[i]
+                + h * (A61 * k[0][i]
+                    + A62 * k[1][i]
+                    + A63 * k[2][i]
+                    + A64 * k[3][i]
+                    + A65 * k[4][i]);
+        }
+        system.rhs(t + h, y_stage, &mut k[5]);
+        for i in 0..n {
+            y_new[i] = y[i]
+                + h * (A71 * k[0][i]
+                    + A73 * k[2][i]
+                    + A74 * k[3][i]
+                    + A75 * k[4][i]
+                    + A76 * k[5][i]);
+        }
+        system.rhs(t + h, y_new, &mut k[6]);
+    }
+
+    /// Hairer's HINIT: a first step from the sizes of `y`, `f` and an
+    /// estimate of the second derivative. Uses `k[1]` and `y_stage` as
+    /// scratch.
+    fn initial_step(
+        &self,
+        system: &dyn OdeSystem,
+        t0: f64,
+        y: &[f64],
+        t1: f64,
+        w: &mut Work,
+        stats: &mut IntegrationStats,
+    ) -> f64 {
+        let span = t1 - t0;
+        let dnf = self.norm(&w.k[0], y, y);
+        let dny = self.norm(y, y, y);
+        let mut h = if dnf <= 1e-10 || dny <= 1e-10 {
+            1e-6
+        } else {
+            0.01 * dny / dnf
+        };
+        h = h.min(span);
+        for i in 0..y.len() {
+            w.y_stage[i] = y[i] + h * w.k[0][i];
+        }
+        let (k0, rest) = w.k.split_at_mut(1);
+        system.rhs(t0 + h, &w.y_stage, &mut rest[0]);
+        stats.evaluations += 1;
+        for i in 0..y.len() {
+            w.err[i] = rest[0][i] - k0[0][i];
+        }
+        let der2 = self.norm(&w.err, y, y) / h;
+        let der = der2.max(dnf);
+        let h1 = if der <= 1e-15 {
+            (h * 1e-3).max(1e-6)
+        } else {
+            (0.01 / der).powf(0.2)
+        };
+        (100.0 * h).min(h1).min(span)
+    }
+}
