@@ -61,7 +61,7 @@ enum Command {
     Run {
         /// The scenario file (TOML).
         file: PathBuf,
-        /// Output directory [default: runs/<name>].
+        /// Output directory [default: runs/NAME, NAME the scenario's name].
         #[arg(long)]
         out: Option<PathBuf>,
         /// Override the file's simulation mode.

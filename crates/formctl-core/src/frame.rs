@@ -1,4 +1,4 @@
-//! Agent i's local frame and the rotation `Phi(alpha_i)` [def:rotateM].
+//! Agent i's local frame and the rotation `Phi(alpha_i)` \[def:rotateM\].
 //!
 //! The frame is fixed on agent i: origin at the agent, x-axis along the ray
 //! from the target through the agent (pointing *away* from the target), y-axis

@@ -21,7 +21,7 @@ impl Direction {
     }
 }
 
-/// The gains of the law [control:local] with [eq:u_f].
+/// The gains of the law \[control:local\] with \[eq:u_f\].
 ///
 /// ```text
 /// u_i^i = lambda |p_0^i| f_i [ gamma (R_i^2 - |p_0^i|^2) ; mu ] + v_0^i
@@ -29,7 +29,7 @@ impl Direction {
 /// ```
 ///
 /// In polar form the closed loop is `rho' = lambda gamma rho (R^2 - rho^2) f`,
-/// `alpha' = lambda mu f` [system:rho], [system:alpha]: so `lambda` scales
+/// `alpha' = lambda mu f` \[system:rho\], \[system:alpha\]: so `lambda` scales
 /// both motions, `gamma` the radial one alone, `mu` the angular one (and the
 /// coupling through `f`), and `c` the angular speed at the formation.
 ///

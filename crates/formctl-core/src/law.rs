@@ -1,5 +1,5 @@
-//! The control law itself: continuous [control:local] with [eq:u_f], and the
-//! zero-order-hold sampled version [control:local_sd] with [eq:u_f_sd].
+//! The control law itself: continuous \[control:local\] with \[eq:u_f\], and the
+//! zero-order-hold sampled version \[control:local_sd\] with \[eq:u_f_sd\].
 
 use crate::{CoreError, Gains, Vec2};
 
@@ -24,7 +24,7 @@ pub struct LocalCommand {
     pub spacing_factor: f64,
 }
 
-/// The spacing factor [eq:u_f]
+/// The spacing factor \[eq:u_f\]
 /// `f_i = c + mu sum_{j in N_i} a_ij tanh(alphahat_ij - d_ij)`
 /// from `(a_ij, alphahat_ij - d_ij)` pairs, one per neighbour.
 ///
@@ -42,7 +42,7 @@ where
     gains.c() + gains.mu() * sum
 }
 
-/// The command [control:local] in agent i's local frame:
+/// The command \[control:local\] in agent i's local frame:
 ///
 /// ```text
 /// u_i^i = lambda |p_0^i| f_i [ gamma (R_i^2 - |p_0^i|^2) ; mu ] + v_0^i
@@ -50,7 +50,7 @@ where
 ///
 /// `radius` is `R_i`, `f` the spacing factor. The first component points away
 /// from the target (grow the radius when `|p_0^i| < R_i`), the second is the
-/// tangential, counter-clockwise direction. The sampled law [control:local_sd]
+/// tangential, counter-clockwise direction. The sampled law \[control:local_sd\]
 /// is this same evaluation on the measurements taken at `t = kh`, then held.
 #[inline]
 pub fn command(gains: &Gains, radius: f64, measurement: &LocalMeasurement, f: f64) -> Vec2 {
@@ -63,7 +63,7 @@ pub fn command(gains: &Gains, radius: f64, measurement: &LocalMeasurement, f: f6
     ) + measurement.target_velocity
 }
 
-/// The zero-order hold of the sampled-data law [control:local_sd].
+/// The zero-order hold of the sampled-data law \[control:local_sd\].
 ///
 /// Every agent samples at `t = k h` (`k = 0, 1, 2, ...`), computes its
 /// command from the measurements of that instant, and holds it until

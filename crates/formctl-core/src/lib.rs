@@ -10,13 +10,13 @@
 //!
 //! * [`Vec2`] and [`LocalFrame`]: the agent's local frame (origin at the
 //!   agent, x-axis along the ray from the target through the agent, y-axis
-//!   90 degrees counter-clockwise) and the rotation `Phi(alpha_i)` [def:rotateM].
+//!   90 degrees counter-clockwise) and the rotation `Phi(alpha_i)` \[def:rotateM\].
 //! * [`alphahat`]: the counter-clockwise angle from the ray target->i to the
 //!   ray target->j, computed from local measurements only (Sec. II-A).
 //! * [`ContinuousAngle`]: keeps `alphahat_ij(t)` continuous in time, as the
 //!   paper requires: it starts in `[0, 2pi)` and is unwrapped afterwards.
-//! * [`Gains`] and [`law`]: the spacing factor `f_i` [eq:u_f] and the command
-//!   `u_i^i` [control:local]; the sampled law [control:local_sd] is the same
+//! * [`Gains`] and [`law`]: the spacing factor `f_i` \[eq:u_f\] and the command
+//!   `u_i^i` \[control:local\]; the sampled law \[control:local_sd\] is the same
 //!   evaluation taken at the sampling instants and held ([`law::HeldCommand`]).
 //! * [`AgentController`]: all of the above for one agent, borrowing its
 //!   configuration and tracker storage from the caller.

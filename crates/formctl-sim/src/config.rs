@@ -5,7 +5,7 @@ use crate::error::{SimError, require_positive};
 /// Which closed loop to simulate.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Mode {
-    /// The continuous-time law [control:local], integrated by adaptive
+    /// The continuous-time law \[control:local\], integrated by adaptive
     /// Dormand-Prince 5(4).
     Continuous {
         /// Relative tolerance of the integrator (default `1e-9`: the paper's
@@ -14,7 +14,7 @@ pub enum Mode {
         /// Absolute tolerance (default `1e-12`, in length units and radians).
         atol: f64,
     },
-    /// The sampled-data law [control:local_sd] under zero-order hold,
+    /// The sampled-data law \[control:local_sd\] under zero-order hold,
     /// simulated exactly: `p_i(kh + h) = p_i(kh) + h u_i(kh)`.
     Sampled {
         /// The sampling period `h` (s, > 0).

@@ -89,8 +89,8 @@ fn lone_agent_follows_the_closed_form() {
     }
 }
 
-/// An independent integration of the paper's polar system [system:rho],
-/// [system:alpha] (classical RK4, fixed step, written here) agrees with the
+/// An independent integration of the paper's polar system \[system:rho\],
+/// \[system:alpha\] (classical RK4, fixed step, written here) agrees with the
 /// continuous engine, which integrates the global closed loop from local
 /// measurements.
 #[test]

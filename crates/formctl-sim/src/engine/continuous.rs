@@ -1,4 +1,4 @@
-//! The continuous-time closed loop [control:local] with [eq:u_f].
+//! The continuous-time closed loop \[control:local\] with \[eq:u_f\].
 //!
 //! State, in structure-of-arrays form: `y = [x_1..x_N, y_1..y_N,
 //! theta_1..theta_N]`, global positions and each agent's *unwrapped* global

@@ -1,11 +1,11 @@
-//! The sampled-data closed loop [control:local_sd] under the true
+//! The sampled-data closed loop \[control:local_sd\] under the true
 //! zero-order hold.
 //!
 //! Every agent samples at `t_k = k h`, computes its command from that
 //! instant's local measurements, and holds its global velocity until
 //! `t_{k+1}`: the hold map is `p_i(t_{k+1}) = p_i(t_k) + (t_{k+1} - t_k)
 //! u_i(t_k)`, exact, while the target follows its own trajectory in between.
-//! (The paper's polar equations [control:rho_sd], [control:alpha_sd] drop
+//! (The paper's polar equations \[control:rho_sd\], \[control:alpha_sd\] drop
 //! the second-order terms of this map; they are *not* what is simulated.)
 //! `alphahat_ij` is tracked from sample to sample as an agent would: each
 //! raw local reading takes the branch nearest the previous sample's value.
