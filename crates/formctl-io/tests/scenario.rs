@@ -1409,3 +1409,28 @@ fn every_key_is_documented() {
         }
     }
 }
+
+/// Every shipped scenario but the paper's sampled case (which runs, as the
+/// paper does, at h > h_max) passes the whole `check`: no warning at all,
+/// the winding from its initial positions included.
+#[test]
+fn shipped_scenarios_pass_the_whole_check() {
+    for (name, text) in SHIPPED {
+        let report = formctl_io::check::check_text(text, &[], false);
+        assert!(report.ok(), "{name}: {:?}", report.errors);
+        let w = report
+            .winding
+            .as_ref()
+            .expect("a valid scenario has a winding check");
+        assert!(w.consistent, "{name}: {}", w.explain());
+        if name != "paper-sampled.toml" {
+            assert!(report.warnings.is_empty(), "{name}: {:?}", report.warnings);
+        } else {
+            assert_eq!(report.warnings.len(), 1, "{:?}", report.warnings);
+            assert!(
+                report.stability_boundary.unwrap() > 0.1,
+                "the paper's h = 0.1 is inside the true boundary"
+            );
+        }
+    }
+}

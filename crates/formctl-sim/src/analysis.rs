@@ -209,7 +209,7 @@ pub struct HoldMapStability {
     /// The sampling period (s).
     pub period: f64,
     /// The largest modulus among the eigenvalues of the hold map's
-    /// linearisation, the neutral rotation mode (eigenvalue 1) excluded.
+    /// linearisation, the neutral rotation mode (eigenvalue 1) factored out.
     pub spectral_radius: f64,
     /// Whether it is below 1: the equilibrium is locally exponentially stable.
     pub stable: bool,
@@ -242,68 +242,93 @@ fn hold_map(problem: &Problem, period: f64, state: &[f64], out: &mut [f64]) {
     }
 }
 
+/// The hold map with the common rotation factored out: the state is
+/// `(s_1..s_N, alpha_2 - alpha_1, .., alpha_N - alpha_1)`. The map commutes
+/// with rotations about the target, so this reduced map is exact, and its
+/// Jacobian has the full one's eigenvalues except the neutral rotation mode.
+fn reduced_hold_map(problem: &Problem, period: f64, z: &[f64], full: &mut [f64], out: &mut [f64]) {
+    let n = problem.agents();
+    let mut x = vec![0.0; 2 * n];
+    x[..n].copy_from_slice(&z[..n]);
+    x[n] = 0.0;
+    x[n + 1..].copy_from_slice(&z[n..]);
+    hold_map(problem, period, &x, full);
+    out[..n].copy_from_slice(&full[..n]);
+    for i in 1..n {
+        out[n + i - 1] = full[n + i] - full[n];
+    }
+}
+
+/// The spectral radius of `a` by Gelfand's formula, `lim ||A^k||^(1/k)`,
+/// with `k = 2^40` reached by normalised repeated squaring: slower than an
+/// eigenvalue solver but it cannot fail to converge. Accurate to about
+/// `ln(k C) / k`, far below what a stability verdict needs.
+fn spectral_radius_gelfand(a: &DMatrix<f64>) -> f64 {
+    let mut m = a.clone();
+    let mut log_scale = 0.0f64;
+    let mut power = 1.0f64;
+    for _ in 0..40 {
+        let norm = m.norm();
+        if norm == 0.0 || !norm.is_finite() {
+            return if norm == 0.0 { 0.0 } else { f64::INFINITY };
+        }
+        m /= norm;
+        log_scale += norm.ln() / power;
+        m = &m * &m;
+        power *= 2.0;
+    }
+    let norm = m.norm();
+    if norm == 0.0 {
+        return 0.0;
+    }
+    (log_scale + norm.ln() / power).exp()
+}
+
 /// Linearises the hold map at its relative equilibrium (central
-/// differences of the exact map, step `1e-6` relative) and returns the
-/// spectral radius without the neutral mode. `None` when no equilibrium
-/// exists for this period (or, in theory, when the eigenvalue iteration
-/// does not converge).
+/// differences of the exact map with the rotation factored out, step `1e-6`
+/// relative) and returns its spectral radius. `None` when no equilibrium
+/// exists for this period.
 pub fn hold_map_stability(problem: &Problem, period: f64) -> Option<HoldMapStability> {
     let eq = sampled_equilibrium(problem, period)?;
     let n = problem.agents();
-    let mut x0 = vec![0.0; 2 * n];
+    let m = 2 * n - 1;
+    let d = problem.formation().angles();
+    let mut z0 = vec![0.0; m];
     for i in 0..n {
-        x0[i] = eq.radii[i] * eq.radii[i];
-        x0[n + i] = problem.formation().angles()[i];
+        z0[i] = eq.radii[i] * eq.radii[i];
     }
-    let mut jac = DMatrix::<f64>::zeros(2 * n, 2 * n);
-    let mut plus = vec![0.0; 2 * n];
-    let mut minus = vec![0.0; 2 * n];
-    let mut x = x0.clone();
-    for c in 0..2 * n {
-        let step = 1e-6 * x0[c].abs().max(1.0);
-        x[c] = x0[c] + step;
-        hold_map(problem, period, &x, &mut plus);
-        x[c] = x0[c] - step;
-        hold_map(problem, period, &x, &mut minus);
-        x[c] = x0[c];
-        for r in 0..2 * n {
+    for i in 1..n {
+        z0[n + i - 1] = d[i] - d[0];
+    }
+    let mut jac = DMatrix::<f64>::zeros(m, m);
+    let (mut plus, mut minus, mut full) = (vec![0.0; m], vec![0.0; m], vec![0.0; 2 * n]);
+    let mut z = z0.clone();
+    for c in 0..m {
+        let step = 1e-6 * z0[c].abs().max(1.0);
+        z[c] = z0[c] + step;
+        reduced_hold_map(problem, period, &z, &mut full, &mut plus);
+        z[c] = z0[c] - step;
+        reduced_hold_map(problem, period, &z, &mut full, &mut minus);
+        z[c] = z0[c];
+        for r in 0..m {
             jac[(r, c)] = (plus[r] - minus[r]) / (2.0 * step);
         }
     }
-    // Eigenvalues of J = I + h K from those of K = (J - I) / h, which is
-    // well scaled however small h is (J itself is then nearly the identity,
-    // where the QR iteration stalls). Bounded iteration: nalgebra's default
-    // has no limit.
-    // K has the neutral rotation mode's eigenvalue at 0, where the relative
-    // convergence test of the QR iteration can stall; shifting by sigma
-    // moves it away (eigenvalues of K are those of K + sigma I minus sigma).
-    let identity = DMatrix::<f64>::identity(2 * n, 2 * n);
-    let k = (jac - &identity) / period;
-    let sigma = 1.0 + k.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-    let shifted = nalgebra::linalg::Schur::try_new(k + identity * sigma, 1e-13, 100_000)?;
-    let eig: Vec<nalgebra::Complex<f64>> = shifted
-        .complex_eigenvalues()
-        .iter()
-        .map(|z| z - nalgebra::Complex::new(sigma, 0.0))
-        .collect();
-    let one = nalgebra::Complex::new(1.0, 0.0);
-    let mut moduli: Vec<(f64, f64)> = eig
-        .iter()
-        .map(|z| {
-            let lambda = one + *z * period;
-            (lambda.norm(), z.norm())
-        })
-        .collect();
-    // Drop the one eigenvalue nearest 1: the common rotation of the pattern.
-    if let Some(k) = moduli
-        .iter()
-        .enumerate()
-        .min_by(|a, b| a.1.1.total_cmp(&b.1.1))
-        .map(|(k, _)| k)
-    {
-        moduli.remove(k);
-    }
-    let spectral_radius = moduli.iter().map(|m| m.0).fold(0.0, f64::max);
+    // Eigenvalues of J = I + h K from those of K = (J - I) / h, well scaled
+    // however small h is (J itself is then nearly the identity). The QR
+    // iteration is bounded (nalgebra's default has no limit); where it does
+    // not converge (highly symmetric formations have repeated eigenvalues),
+    // Gelfand's formula on J decides.
+    let identity = DMatrix::<f64>::identity(m, m);
+    let k = (&jac - &identity) / period;
+    let spectral_radius = match nalgebra::linalg::Schur::try_new(k, 1e-13, 10_000) {
+        Some(schur) => schur
+            .complex_eigenvalues()
+            .iter()
+            .map(|z| (nalgebra::Complex::new(1.0, 0.0) + *z * period).norm())
+            .fold(0.0, f64::max),
+        None => spectral_radius_gelfand(&jac),
+    };
     Some(HoldMapStability {
         period,
         spectral_radius,
@@ -355,4 +380,24 @@ pub fn stability_boundary(problem: &Problem) -> Option<f64> {
         }
     }
     Some(lo)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::spectral_radius_gelfand;
+    use nalgebra::DMatrix;
+
+    #[test]
+    fn gelfand_spectral_radius_matches_known_spectra() {
+        // A rotation-scaling block: eigenvalues a +- ib.
+        let m = DMatrix::from_row_slice(2, 2, &[0.6, -0.7, 0.7, 0.6]);
+        assert!((spectral_radius_gelfand(&m) - (0.6f64.hypot(0.7))).abs() < 1e-9);
+        // A Jordan block: non-normal, still 0.9.
+        let j = DMatrix::from_row_slice(2, 2, &[0.9, 5.0, 0.0, 0.9]);
+        assert!((spectral_radius_gelfand(&j) - 0.9).abs() < 1e-9);
+        // Triangular, negative dominant eigenvalue, repeated entries.
+        let t = DMatrix::from_row_slice(3, 3, &[0.5, 2.0, -1.0, 0.0, -0.95, 3.0, 0.0, 0.0, 0.5]);
+        assert!((spectral_radius_gelfand(&t) - 0.95).abs() < 1e-9);
+        assert_eq!(spectral_radius_gelfand(&DMatrix::zeros(3, 3)), 0.0);
+    }
 }

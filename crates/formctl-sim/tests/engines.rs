@@ -953,3 +953,66 @@ fn both_integrators_meet_the_references() {
         }
     }
 }
+
+/// Where the radial mode limits stability (equal radii, weak angular gain),
+/// the boundary has a closed form: the radial multiplier of the hold map,
+/// `1 - 2 kappa s* sqrt(1 - b^2)` with `kappa = h lambda gamma c`,
+/// `b = h lambda mu c`, `s* = rho*^2`, reaches -1. The analysis must find it,
+/// also on a complete graph, whose repeated eigenvalues defeat a plain QR
+/// iteration.
+#[test]
+fn stability_boundary_matches_the_radial_closed_form() {
+    for (g, preset, n, radius) in [
+        (
+            Gains::new(0.5, 1.0, -0.2, 1.1).unwrap(),
+            TopologyPreset::Complete,
+            6,
+            1.5,
+        ),
+        (Gains::paper(), TopologyPreset::Ring, 3, 2.0),
+        (
+            Gains::new(0.8, 2.0, 0.3, 0.7).unwrap(),
+            TopologyPreset::Star,
+            4,
+            1.0,
+        ),
+    ] {
+        let t = Topology::preset(preset, n).unwrap();
+        let p = Problem::new(
+            g,
+            t,
+            &FormationSpec::Points(presets::polygon(n, radius).unwrap()),
+        )
+        .unwrap();
+        let multiplier = |h: f64| {
+            let kappa = h * g.lambda() * g.gamma() * g.c();
+            let b = h * g.lambda() * g.mu() * g.c();
+            let root = (1.0 - b * b).sqrt();
+            let s_star = radius * radius + (1.0 - root) / kappa;
+            1.0 - 2.0 * kappa * s_star * root
+        };
+        // The first crossing of -1, bracketed on a fine geometric grid.
+        let (mut lo, mut hi) = (1e-4, 1e-4);
+        while multiplier(hi) > -1.0 {
+            lo = hi;
+            hi *= 1.001;
+            assert!(
+                hi * g.lambda() * g.mu().abs() * g.c() < 1.0,
+                "{preset:?}: no crossing"
+            );
+        }
+        while hi - lo > 1e-12 {
+            let mid = 0.5 * (lo + hi);
+            if multiplier(mid) > -1.0 {
+                lo = mid
+            } else {
+                hi = mid
+            }
+        }
+        let found = analysis::stability_boundary(&p).unwrap();
+        assert!(
+            (found - lo).abs() < 1e-5 * lo,
+            "{preset:?}: boundary {found} vs closed form {lo}"
+        );
+    }
+}
