@@ -294,8 +294,8 @@ pub fn hold_map_stability(problem: &Problem, period: f64) -> Option<HoldMapStabi
     let m = 2 * n - 1;
     let d = problem.formation().angles();
     let mut z0 = vec![0.0; m];
-    for i in 0..n {
-        z0[i] = eq.radii[i] * eq.radii[i];
+    for (slot, r) in z0.iter_mut().zip(&eq.radii) {
+        *slot = r * r;
     }
     for i in 1..n {
         z0[n + i - 1] = d[i] - d[0];
