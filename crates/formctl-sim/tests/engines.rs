@@ -698,7 +698,7 @@ fn paper_scenario_solver_statistics() {
     let init = formctl_sim::initial_positions(
         &formctl_sim::InitialSpec::Random {
             region: formctl_sim::Region::Square { half_width: 3.0 },
-            seed: 1,
+            seed: 7,
             stream: 0,
         },
         7,
@@ -727,6 +727,19 @@ fn paper_scenario_solver_statistics() {
             r.divergence.is_some()
         ));
     }
+    // And through our allocation-free integrator.
+    let cfg = SimulationConfig::new(continuous(1e-9, 1e-12), 60.0, 0.05).unwrap();
+    let sim = Simulation::new(p.clone(), target.clone(), init.clone(), cfg).unwrap();
+    let mut dp = formctl_sim::engine::dopri5::DormandPrinceInPlace::new(1e-9, 1e-12);
+    let r = formctl_sim::engine::continuous::run(&sim, &mut dp, &mut NoObserver).unwrap();
+    stats.push(format!(
+        "continuous (in-place): steps {} rejected {} rhs {} records {} diverged {}",
+        r.solver.steps,
+        r.solver.rejected,
+        r.solver.rhs_evaluations,
+        r.metrics.records,
+        r.divergence.is_some()
+    ));
     insta::assert_snapshot!(stats.join("\n"));
 }
 
