@@ -1434,3 +1434,34 @@ fn shipped_scenarios_pass_the_whole_check() {
         }
     }
 }
+
+/// The library's `formctl_sim::paper` (used by its own tests, benchmarks and
+/// example) is the shipped paper scenario, value for value.
+#[test]
+fn library_paper_scenario_is_the_shipped_one() {
+    for (sampled, mode) in [
+        (
+            false,
+            formctl_sim::Mode::Continuous {
+                rtol: 1e-9,
+                atol: 1e-12,
+            },
+        ),
+        (
+            true,
+            formctl_sim::Mode::Sampled {
+                period: formctl_sim::paper::PERIOD,
+            },
+        ),
+    ] {
+        let file = paper_scenario(sampled);
+        let lib = formctl_sim::paper::simulation(mode);
+        assert_eq!(file.gains(), lib.problem().gains());
+        assert_eq!(file.topology().edges(), lib.problem().topology().edges());
+        assert_eq!(file.formation(), lib.problem().formation());
+        assert_eq!(file.target(), lib.target());
+        assert_eq!(bits(file.initial_positions()), bits(lib.initial()));
+        assert_eq!(file.simulation(), lib.config());
+        assert_eq!(file.seed(), Some(formctl_sim::paper::SEED));
+    }
+}

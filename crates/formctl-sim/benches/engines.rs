@@ -22,20 +22,13 @@ use criterion::{
 use formctl_core::{Gains, TWO_PI, Vec2};
 use formctl_sim::engine::NoObserver;
 use formctl_sim::{
-    FormationSpec, InitialSpec, Mode, Problem, Region, RunReport, Simulation, SimulationConfig,
-    Target, TargetMotion, Topology, TopologyPreset, initial_positions, presets,
+    FormationSpec, Mode, Problem, RunReport, Simulation, SimulationConfig, Target, Topology,
+    TopologyPreset,
 };
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use std::hint::black_box;
 use std::time::{Duration, Instant};
-
-/// Half-width of the paper scenario's random start square, as in
-/// `scenarios/paper-*.toml`.
-const PAPER_HALF_WIDTH: f64 = 3.0;
-/// The shipped paper scenarios' seed (one whose ring winding can reach the
-/// Big Dipper; seed 1 cannot, and its continuous run needs 1.8x the steps).
-const PAPER_SEED: u64 = 7;
 
 /// Baseline-matched cases: (N, T) per engine. The NumPy baseline is run
 /// with exactly these N, T and h by `bench/run-baseline.sh`: change both
@@ -48,30 +41,8 @@ const BASELINE_PERIOD: f64 = 0.1;
 const BASELINE_SEED: u64 = 1;
 
 fn paper_simulation(mode: Mode) -> Simulation {
-    let topology = Topology::preset(TopologyPreset::Ring, 7).unwrap();
-    let problem = Problem::new(
-        Gains::paper(),
-        topology,
-        &FormationSpec::Points(presets::big_dipper()),
-    )
-    .unwrap();
-    let target = Target::new(TargetMotion::Sine {
-        start: Vec2::ZERO,
-        speed: 0.2,
-        amplitude: 1.0,
-        omega: 0.2,
-    })
-    .unwrap();
-    let init = InitialSpec::Random {
-        region: Region::Square {
-            half_width: PAPER_HALF_WIDTH,
-        },
-        seed: PAPER_SEED,
-        stream: 0,
-    };
-    let initial = initial_positions(&init, 7, Vec2::ZERO).unwrap();
-    let cfg = SimulationConfig::new(mode, 60.0, 0.05).unwrap();
-    Simulation::new(problem, target, initial, cfg).unwrap()
+    // The shipped scenario (`scenarios/paper-*.toml`: half-width 3, seed 7).
+    formctl_sim::paper::simulation(mode)
 }
 
 /// The problem of `numpy_baseline.py` with N agents, run for `duration`

@@ -18,6 +18,7 @@ pub mod engine;
 pub mod error;
 pub mod formation;
 pub mod initial;
+pub mod paper;
 pub mod presets;
 pub mod problem;
 pub mod target;

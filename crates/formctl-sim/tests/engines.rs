@@ -688,35 +688,11 @@ fn bad_run_parameters_are_refused() {
 /// a snapshot diff.
 #[test]
 fn paper_scenario_solver_statistics() {
-    let t = Topology::preset(TopologyPreset::Ring, 7).unwrap();
-    let p = Problem::new(
-        Gains::paper(),
-        t,
-        &FormationSpec::Points(presets::big_dipper()),
-    )
-    .unwrap();
-    let init = formctl_sim::initial_positions(
-        &formctl_sim::InitialSpec::Random {
-            region: formctl_sim::Region::Square { half_width: 3.0 },
-            seed: 7,
-            stream: 0,
-        },
-        7,
-        Vec2::ZERO,
-    )
-    .unwrap();
-    let target = Target::new(TargetMotion::Sine {
-        start: Vec2::ZERO,
-        speed: 0.2,
-        amplitude: 1.0,
-        omega: 0.2,
-    })
-    .unwrap();
     let mut stats = Vec::new();
     for mode in [continuous(1e-9, 1e-12), Mode::Sampled { period: 0.1 }] {
-        let cfg = SimulationConfig::new(mode, 60.0, 0.05).unwrap();
-        let sim = Simulation::new(p.clone(), target.clone(), init.clone(), cfg).unwrap();
-        let r = sim.run(&mut NoObserver).unwrap();
+        let r = formctl_sim::paper::simulation(mode)
+            .run(&mut NoObserver)
+            .unwrap();
         stats.push(format!(
             "{}: steps {} rejected {} rhs {} records {} diverged {}",
             r.mode,
@@ -728,8 +704,7 @@ fn paper_scenario_solver_statistics() {
         ));
     }
     // And through our allocation-free integrator.
-    let cfg = SimulationConfig::new(continuous(1e-9, 1e-12), 60.0, 0.05).unwrap();
-    let sim = Simulation::new(p.clone(), target.clone(), init.clone(), cfg).unwrap();
+    let sim = formctl_sim::paper::simulation(continuous(1e-9, 1e-12));
     let mut dp = formctl_sim::engine::dopri5::DormandPrinceInPlace::new(1e-9, 1e-12);
     let r = formctl_sim::engine::continuous::run(&sim, &mut dp, &mut NoObserver).unwrap();
     stats.push(format!(
@@ -913,32 +888,7 @@ fn both_integrators_meet_the_references() {
         }
     }
     // The paper's scenario: the two implementations agree at every output.
-    let topo = Topology::preset(TopologyPreset::Ring, 7).unwrap();
-    let p = Problem::new(
-        Gains::paper(),
-        topo,
-        &FormationSpec::Points(presets::big_dipper()),
-    )
-    .unwrap();
-    let init = formctl_sim::initial_positions(
-        &formctl_sim::InitialSpec::Random {
-            region: formctl_sim::Region::Square { half_width: 3.0 },
-            seed: 7,
-            stream: 0,
-        },
-        7,
-        Vec2::ZERO,
-    )
-    .unwrap();
-    let target = Target::new(TargetMotion::Sine {
-        start: Vec2::ZERO,
-        speed: 0.2,
-        amplitude: 1.0,
-        omega: 0.2,
-    })
-    .unwrap();
-    let cfg = SimulationConfig::new(continuous(1e-11, 1e-13), 60.0, 0.5).unwrap();
-    let sim = Simulation::new(p, target, init, cfg).unwrap();
+    let sim = formctl_sim::paper::simulation(continuous(1e-11, 1e-13));
     let recs: Vec<Recording> = integrators
         .iter()
         .map(|(_, make)| {
