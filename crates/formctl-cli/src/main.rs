@@ -4,7 +4,6 @@
 //! (nothing was run), 2 usage errors (clap), 3 the simulation diverged (its
 //! outputs up to the divergence are written).
 
-use anyhow::Result;
 use clap::{Parser, Subcommand, ValueEnum};
 use formctl_io::check::{check_scenario, check_text};
 use formctl_io::output::{DataFormat, OutputError, prepare_directory};
@@ -125,8 +124,11 @@ impl Progress {
         });
         Progress { bar, duration }
     }
+}
 
-    fn finish(&self) {
+/// A bar clears itself when its run is over (its observer is dropped).
+impl Drop for Progress {
+    fn drop(&mut self) {
         if let Some(b) = &self.bar {
             b.finish_and_clear();
         }
@@ -277,7 +279,7 @@ fn main() -> ExitCode {
                 },
                 &mut progress,
             );
-            progress.finish();
+            drop(progress);
             match result {
                 Ok(outcome) => {
                     if !quiet {
@@ -300,21 +302,9 @@ fn main() -> ExitCode {
             if let Err(e) = prepare_directory(&out) {
                 return fail(format!("--out: {e}"));
             }
-            let mut bars: Vec<Progress> = Vec::new();
             let result = reproduce(&out, DataFormat::Csv, !no_plots, &mut |label| {
-                if let Some(b) = bars.last() {
-                    b.finish();
-                }
-                let p = Progress::new(label, 60.0, quiet);
-                bars.push(Progress {
-                    bar: p.bar.clone(),
-                    duration: 60.0,
-                });
-                Box::new(p)
+                Box::new(Progress::new(label, formctl_sim::paper::DURATION, quiet))
             });
-            for b in &bars {
-                b.finish();
-            }
             match result {
                 Ok(rep) => {
                     if !quiet {
