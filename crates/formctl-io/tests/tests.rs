@@ -1,3 +1,4 @@
 //! formctl-io tests, one binary.
+mod output;
 mod plot;
 mod scenario;

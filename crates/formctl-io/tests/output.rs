@@ -1,0 +1,106 @@
+//! The writers: what they write reads back as the recording.
+
+use formctl_io::output::{write_errors_csv, write_trajectory_csv};
+use formctl_io::scenario::paper_scenario;
+use formctl_sim::Recording;
+
+fn recorded() -> (formctl_io::scenario::Scenario, Recording) {
+    let s = paper_scenario(true);
+    let sim = formctl_io::runner::simulation(&s).unwrap();
+    let mut rec = Recording::default();
+    sim.run(&mut rec).unwrap();
+    (s, rec)
+}
+
+fn scratch(name: &str) -> std::path::PathBuf {
+    let dir = std::env::temp_dir().join(format!("formctl-io-{}-{name}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+#[test]
+fn trajectory_csv_reads_back_bit_for_bit() {
+    let (_, rec) = recorded();
+    let dir = scratch("csv");
+    let path = dir.join("trajectory.csv");
+    write_trajectory_csv(&path, &rec).unwrap();
+    let text = std::fs::read_to_string(&path).unwrap();
+    let mut lines = text.lines();
+    assert_eq!(lines.next(), Some("t,agent,x,y"));
+    let rows: Vec<Vec<f64>> = lines
+        .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
+        .collect();
+    assert_eq!(rows.len(), rec.len() * (rec.agents + 1));
+    for (k, row) in rows.iter().enumerate() {
+        let (r, a) = (k / (rec.agents + 1), k % (rec.agents + 1));
+        assert_eq!(row[0].to_bits(), rec.t[r].to_bits());
+        assert_eq!(row[1] as usize, a);
+        let p = if a == 0 {
+            rec.target[r]
+        } else {
+            rec.position(r, a - 1)
+        };
+        assert_eq!(
+            (row[2].to_bits(), row[3].to_bits()),
+            (p.x.to_bits(), p.y.to_bits())
+        );
+    }
+    std::fs::remove_dir_all(dir).ok();
+}
+
+#[test]
+fn errors_csv_is_the_recording_minus_the_formation() {
+    let (s, rec) = recorded();
+    let dir = scratch("errors");
+    let path = dir.join("errors.csv");
+    write_errors_csv(&path, &rec, &s).unwrap();
+    let text = std::fs::read_to_string(&path).unwrap();
+    let last = text.lines().last().unwrap();
+    let v: Vec<f64> = last.split(',').map(|x| x.parse().unwrap()).collect();
+    let r = rec.len() - 1;
+    let radii = s.problem().formation().radii();
+    for i in 0..rec.agents {
+        let expected = (rec.position(r, i) - rec.target[r]).norm() - radii[i];
+        assert_eq!(v[1 + i].to_bits(), expected.to_bits());
+    }
+    let spacing = s.problem().formation().spacing();
+    for (k, d) in spacing.iter().enumerate() {
+        assert_eq!(
+            v[1 + rec.agents + k].to_bits(),
+            (rec.alphahat(r, k) - d).to_bits()
+        );
+    }
+    std::fs::remove_dir_all(dir).ok();
+}
+
+/// Only with `--features parquet`: the Parquet trajectory holds the same
+/// rows as the CSV one.
+#[cfg(feature = "parquet")]
+#[test]
+fn trajectory_parquet_reads_back() {
+    use parquet::file::reader::{FileReader, SerializedFileReader};
+    use parquet::record::Field;
+    let (_, rec) = recorded();
+    let dir = scratch("parquet");
+    let path = dir.join("trajectory.parquet");
+    formctl_io::output::write_trajectory_parquet(&path, &rec).unwrap();
+    let reader = SerializedFileReader::new(std::fs::File::open(&path).unwrap()).unwrap();
+    let mut count = 0;
+    for (k, row) in reader.get_row_iter(None).unwrap().enumerate() {
+        let row = row.unwrap();
+        let (r, a) = (k / (rec.agents + 1), k % (rec.agents + 1));
+        let cols: Vec<&Field> = row.get_column_iter().map(|(_, f)| f).collect();
+        let p = if a == 0 {
+            rec.target[r]
+        } else {
+            rec.position(r, a - 1)
+        };
+        assert_eq!(cols[0], &Field::Double(rec.t[r]));
+        assert_eq!(cols[1], &Field::Int(a as i32));
+        assert_eq!(cols[2], &Field::Double(p.x));
+        assert_eq!(cols[3], &Field::Double(p.y));
+        count += 1;
+    }
+    assert_eq!(count, rec.len() * (rec.agents + 1));
+    std::fs::remove_dir_all(dir).ok();
+}
