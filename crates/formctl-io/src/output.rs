@@ -7,7 +7,7 @@
 
 use crate::plot::{self, ErrorFigure, ImageFormat, TopologyFigure, TrajectoryFigure};
 use crate::scenario::Scenario;
-use formctl_sim::engine::metrics::PAIRWISE_LIMIT;
+use formctl_sim::engine::metrics::closest_pair;
 use formctl_sim::{Recording, RunReport};
 use serde_json::{Value, json};
 use std::fs::File;
@@ -81,16 +81,7 @@ pub fn write_trajectory_csv(path: &Path, rec: &Recording) -> Result<(), OutputEr
 /// The minimum pairwise distance of record r (`None` above the pairwise
 /// limit).
 fn min_pair(rec: &Recording, r: usize) -> Option<f64> {
-    if rec.agents > PAIRWISE_LIMIT {
-        return None;
-    }
-    let mut m = f64::INFINITY;
-    for i in 0..rec.agents {
-        for j in (i + 1)..rec.agents {
-            m = m.min((rec.position(r, i) - rec.position(r, j)).norm());
-        }
-    }
-    Some(m)
+    closest_pair(rec.agents, |i| rec.position(r, i)).map(|(d, _, _)| d)
 }
 
 /// `t`, `radial_error_<i>` per agent, `spacing_error_<i>_<j>` per edge,
@@ -296,35 +287,27 @@ pub fn write_figures(
         .collect();
     let target: Vec<(f64, f64)> = rec.target.iter().map(|p| (p.x, p.y)).collect();
     let last_target = rec.target.last().copied().unwrap_or_default();
-    let desired: Vec<(f64, f64)> = problem
-        .formation()
-        .points()
-        .iter()
-        .map(|q| (q.x + last_target.x, q.y + last_target.y))
-        .collect();
-    // The pattern turns: place the desired shape where the agents settled,
-    // rotated like them (agent 1's angle), so the reader compares shapes.
-    let desired = if let (Some(first), Some(r)) = (
-        problem.formation().points().first(),
-        rec.len().checked_sub(1),
-    ) {
-        let p = rec.position(r, 0) - last_target;
-        let turn = p.y.atan2(p.x) - first.y.atan2(first.x);
-        let (s, c) = turn.sin_cos();
-        problem
-            .formation()
-            .points()
-            .iter()
-            .map(|q| {
-                (
-                    last_target.x + c * q.x - s * q.y,
-                    last_target.y + s * q.x + c * q.y,
-                )
-            })
-            .collect()
-    } else {
-        desired
+    // The pattern turns: place the desired shape around the target's final
+    // position, rotated as the agents settled (agent 1's angle), so the
+    // reader compares shapes.
+    let points = problem.formation().points();
+    let turn = match (points.first(), rec.len().checked_sub(1)) {
+        (Some(first), Some(r)) => {
+            let p = rec.position(r, 0) - last_target;
+            p.y.atan2(p.x) - first.y.atan2(first.x)
+        }
+        _ => 0.0,
     };
+    let (s, c) = turn.sin_cos();
+    let desired: Vec<(f64, f64)> = points
+        .iter()
+        .map(|q| {
+            (
+                last_target.x + c * q.x - s * q.y,
+                last_target.y + s * q.x + c * q.y,
+            )
+        })
+        .collect();
     let radial: Vec<(String, Vec<f64>)> = (0..n)
         .map(|i| {
             let r_i = problem.formation().radii()[i];
@@ -373,12 +356,7 @@ pub fn write_figures(
         .iter()
         .map(|e| (e.i, e.j, e.weight))
         .collect();
-    let layout: Vec<(f64, f64)> = problem
-        .formation()
-        .points()
-        .iter()
-        .map(|q| (q.x, q.y))
-        .collect();
+    let layout: Vec<(f64, f64)> = points.iter().map(|q| (q.x, q.y)).collect();
     let mut written = Vec::new();
     for format in [ImageFormat::Png, ImageFormat::Svg] {
         let ext = format.extension();

@@ -42,8 +42,9 @@ fn run(
 /// logistic law in `s = rho^2`: `s' = 2 lambda gamma c s (R^2 - s)`, i.e.
 /// `s(t) = R^2 s0 / (s0 + (R^2 - s0) exp(-2 lambda gamma c R^2 t))`, while
 /// `alpha(t) = alpha0 + lambda mu c t`.
-#[test]
-fn lone_agent_follows_the_closed_form() {
+/// The lone-agent reference problem: agent 1 measures agent 2, agent 2
+/// measures nobody; radii 1.5 and 2.
+fn lone_agent_problem() -> (Gains, Problem, Vec<f64>) {
     let g = Gains::new(0.7, 1.3, 0.9, 1.2).unwrap();
     let t = Topology::new(
         2,
@@ -64,6 +65,12 @@ fn lone_agent_follows_the_closed_form() {
         },
     )
     .unwrap();
+    (g, p, radii)
+}
+
+#[test]
+fn lone_agent_follows_the_closed_form() {
+    let (g, p, radii) = lone_agent_problem();
     for start in [Vec2::new(0.3, -0.2), Vec2::new(3.5, 1.0)] {
         let (rec, report) = run(
             &p,
@@ -848,25 +855,7 @@ fn both_integrators_meet_the_references() {
         ),
     ];
     // The lone agent's closed form.
-    let g = Gains::new(0.7, 1.3, 0.9, 1.2).unwrap();
-    let t = Topology::new(
-        2,
-        [Edge {
-            i: 0,
-            j: 1,
-            weight: 1.0,
-        }],
-    )
-    .unwrap();
-    let p = Problem::new(
-        g,
-        t,
-        &FormationSpec::Polar {
-            radii: vec![1.5, 2.0],
-            angles: vec![0.0, 1.0],
-        },
-    )
-    .unwrap();
+    let (g, p, _) = lone_agent_problem();
     let start = Vec2::new(0.3, -0.2);
     let cfg = SimulationConfig::new(continuous(1e-11, 1e-13), 8.0, 0.25).unwrap();
     let sim = Simulation::new(

@@ -1,10 +1,31 @@
 //! What the paper plots, measured over the recorded states.
 
 use super::StateView;
+use formctl_core::Vec2;
 
 /// Above this many agents the `O(N^2)` pairwise distances are not computed
 /// (the minimum pair distance is then `None`).
 pub const PAIRWISE_LIMIT: usize = 2048;
+
+/// The closest pair among `n` agents at positions `pos(i)`: `(distance, i,
+/// j)` with `i < j` (0-based, the first such pair on ties); `None` for fewer
+/// than two agents or above [`PAIRWISE_LIMIT`].
+pub fn closest_pair(n: usize, pos: impl Fn(usize) -> Vec2) -> Option<(f64, usize, usize)> {
+    if n > PAIRWISE_LIMIT {
+        return None;
+    }
+    let mut best: Option<(f64, usize, usize)> = None;
+    for i in 0..n {
+        let pi = pos(i);
+        for j in (i + 1)..n {
+            let d2 = (pos(j) - pi).norm_squared();
+            if best.is_none_or(|b| d2 < b.0) {
+                best = Some((d2, i, j));
+            }
+        }
+    }
+    best.map(|(d2, i, j)| (d2.sqrt(), i, j))
+}
 
 /// The smallest distance between two agents over the recorded states (the
 /// paper's collision-avoidance remark: it stays positive).
@@ -114,27 +135,14 @@ impl MetricsTracker {
         } else {
             self.streak_start = None;
         }
-        if n <= PAIRWISE_LIMIT {
-            let mut best: Option<(f64, usize, usize)> = None;
-            for i in 0..n {
-                let (xi, yi) = (s.xs[i], s.ys[i]);
-                for j in (i + 1)..n {
-                    let d2 = (s.xs[j] - xi) * (s.xs[j] - xi) + (s.ys[j] - yi) * (s.ys[j] - yi);
-                    if best.is_none_or(|b| d2 < b.0) {
-                        best = Some((d2, i, j));
-                    }
-                }
-            }
-            if let Some((d2, i, j)) = best {
-                let d = d2.sqrt();
-                if self.min_pair.is_none_or(|m| d < m.value) {
-                    self.min_pair = Some(MinPairDistance {
-                        value: d,
-                        t: s.t,
-                        agents: (i + 1, j + 1),
-                    });
-                }
-            }
+        if let Some((d, i, j)) = closest_pair(n, |k| s.position(k))
+            && self.min_pair.is_none_or(|m| d < m.value)
+        {
+            self.min_pair = Some(MinPairDistance {
+                value: d,
+                t: s.t,
+                agents: (i + 1, j + 1),
+            });
         }
     }
 
