@@ -1,4 +1,5 @@
 //! formctl-sim tests, one binary.
 #![allow(clippy::needless_range_loop)]
+mod batch;
 mod engines;
 mod model;
