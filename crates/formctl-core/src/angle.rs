@@ -28,6 +28,112 @@ pub fn wrap_to_pi(x: f64) -> f64 {
     if r == -PI { PI } else { r }
 }
 
+/// `x` reduced to `[-pi, pi)`: the shortest signed angle, with the half
+/// turn counted as `-pi` (the convention of the `"shortest"` angle error).
+#[inline]
+pub fn wrap_shortest(x: f64) -> f64 {
+    if (-PI..PI).contains(&x) {
+        return x;
+    }
+    let r = wrap_to_two_pi(x + PI) - PI;
+    if r < PI { r } else { -PI }
+}
+
+/// How agent i forms its spacing error `e_ij` from `alphahat_ij` and the
+/// desired `d_ij` (scenario key `controller.angle_error`).
+///
+/// The paper's law is `f_i = c + mu sum_j a_ij tanh(e_ij)`; the paper takes
+/// `e_ij = alphahat_ij - d_ij` with `alphahat_ij` *continuous in time*. The
+/// other two are what implementations do instead, and they behave
+/// differently: the sum of continuous `alphahat` around a cycle of the graph
+/// never changes, so the paper's law cannot reach a formation whose cycles
+/// need another winding; the other two can change it, at the price of a
+/// law that is discontinuous where the error jumps.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
+pub enum AngleError {
+    /// The paper: `e = alphahat - d` with `alphahat` continuous in time
+    /// (any real number).
+    #[default]
+    Continuous,
+    /// The reading as measured, in `[0, 2pi)`, without unwrapping:
+    /// `e = alphahat mod 2pi - d`, in `(-2pi, 2pi)`. What a naive
+    /// implementation on a robot computes. Jumps by `2pi` when agent j
+    /// crosses the ray target->i.
+    Wrapped,
+    /// The shortest signed angle to the desired spacing,
+    /// `e = (alphahat - d)` reduced to `[-pi, pi)`. Jumps by `2pi` when the
+    /// error crosses a half turn.
+    Shortest,
+}
+
+impl AngleError {
+    /// Every mode with its scenario name.
+    pub const ALL: [(AngleError, &'static str); 3] = [
+        (AngleError::Continuous, "continuous"),
+        (AngleError::Wrapped, "wrapped"),
+        (AngleError::Shortest, "shortest"),
+    ];
+
+    /// The scenario name: `"continuous"`, `"wrapped"` or `"shortest"`.
+    pub fn name(self) -> &'static str {
+        match self {
+            AngleError::Continuous => "continuous",
+            AngleError::Wrapped => "wrapped",
+            AngleError::Shortest => "shortest",
+        }
+    }
+
+    /// The mode of a scenario name.
+    pub fn from_name(name: &str) -> Option<Self> {
+        Self::ALL.iter().find(|(_, n)| *n == name).map(|(m, _)| *m)
+    }
+
+    /// The spacing error from the continuous `alphahat_ij` (radians) and
+    /// `d_ij`. For `Wrapped` the reading is `alphahat` reduced to
+    /// `[0, 2pi)`; an agent that has its raw reading at hand should use
+    /// [`AngleError::from_reading`] instead (the two differ only by the
+    /// rounding of the reduction).
+    #[inline]
+    pub fn error(self, continuous: f64, spacing: f64) -> f64 {
+        match self {
+            AngleError::Continuous => continuous - spacing,
+            AngleError::Wrapped => wrap_to_two_pi(continuous) - spacing,
+            AngleError::Shortest => wrap_shortest(continuous - spacing),
+        }
+    }
+
+    /// The spacing error from both readings an agent has: `raw` in
+    /// `[0, 2pi)` as measured now, `continuous` its tracked value.
+    #[inline]
+    pub fn from_reading(self, raw: f64, continuous: f64, spacing: f64) -> f64 {
+        match self {
+            AngleError::Continuous => continuous - spacing,
+            AngleError::Wrapped => raw - spacing,
+            AngleError::Shortest => wrap_shortest(raw - spacing),
+        }
+    }
+
+    /// Whether the error is a continuous function of the continuous
+    /// `alphahat` (only the paper's mode is).
+    pub fn is_continuous(self) -> bool {
+        self == AngleError::Continuous
+    }
+
+    /// The branch of the error: the whole number of turns `m` such that
+    /// `error(alphahat, d) = alphahat - d - 2 pi m` (0 for `Continuous`;
+    /// `floor(alphahat / 2pi)` for `Wrapped`; `floor((alphahat - d + pi) /
+    /// 2pi)` for `Shortest`). An integrator holds `m` fixed over a step, so
+    /// the law is smooth within it, and locates where `m` changes.
+    #[inline]
+    pub fn branch(self, continuous: f64, spacing: f64) -> f64 {
+        match self {
+            AngleError::Continuous => 0.0,
+            AngleError::Wrapped => libm::floor(continuous / TWO_PI),
+            AngleError::Shortest => libm::floor((continuous - spacing + PI) / TWO_PI),
+        }
+    }
+}
+
 /// `alphahat_ij` in `[0, 2pi)`: the counter-clockwise angle from the ray
 /// target->i to the ray target->j, from agent i's local measurements only
 /// (Sec. II-A of the paper):

@@ -2,7 +2,7 @@
 //! and tracker storage are borrowed from the caller, nothing is allocated.
 
 use crate::{
-    ContinuousAngle, CoreError, Gains, Vec2, alphahat,
+    AngleError, ContinuousAngle, CoreError, Gains, Vec2, alphahat,
     law::{self, LocalCommand, LocalMeasurement},
 };
 
@@ -30,6 +30,9 @@ pub struct NeighbourSpec {
 pub struct AgentController<'a> {
     gains: Gains,
     radius: f64,
+    radius_sq: f64,
+    angle_error: AngleError,
+    max_speed: f64,
     neighbours: &'a [NeighbourSpec],
     angles: &'a mut [ContinuousAngle],
     started: bool,
@@ -77,10 +80,48 @@ impl<'a> AgentController<'a> {
         Ok(AgentController {
             gains,
             radius,
+            radius_sq: radius * radius,
+            angle_error: AngleError::Continuous,
+            max_speed: f64::INFINITY,
             neighbours,
             angles,
             started: false,
         })
+    }
+
+    /// Forms the spacing errors the given way (default: the paper's
+    /// [`AngleError::Continuous`]).
+    pub fn with_angle_error(mut self, mode: AngleError) -> Self {
+        self.angle_error = mode;
+        self
+    }
+
+    /// Uses the compensated radius of [`law::compensated_radius_squared`]
+    /// for sampling period `period` (s), so that the sampled loop settles
+    /// at `R_i` itself. Refused when no such radius exists.
+    pub fn with_hold_compensation(mut self, period: f64) -> Result<Self, CoreError> {
+        self.radius_sq = law::compensated_radius_squared(&self.gains, self.radius, period)?;
+        Ok(self)
+    }
+
+    /// Saturates the command (feed-forward included) at `max_speed`
+    /// (length/s, `> 0`, finite).
+    pub fn with_max_speed(mut self, max_speed: f64) -> Result<Self, CoreError> {
+        if !(max_speed.is_finite() && max_speed > 0.0) {
+            return Err(CoreError::InvalidGain {
+                field: "max_speed",
+                value: max_speed,
+                reason: "the speed limit must be a finite number > 0",
+            });
+        }
+        self.max_speed = max_speed;
+        Ok(self)
+    }
+
+    /// The squared radius the radial term uses: `R_i^2`, or `Rtilde_i^2`
+    /// with hold compensation.
+    pub fn radius_squared(&self) -> f64 {
+        self.radius_sq
     }
 
     /// The continuous `alphahat_ij` of each neighbour after the last call.
@@ -115,24 +156,28 @@ impl<'a> AgentController<'a> {
         if rho == 0.0 {
             return Err(CoreError::AgentOnTarget { distance: rho });
         }
-        for (slot, p) in self.angles.iter_mut().zip(neighbour_positions) {
-            let raw = alphahat(measurement.target, *p);
-            if self.started {
-                slot.update(raw);
-            } else {
-                *slot = ContinuousAngle::start(raw);
-            }
-        }
-        self.started = true;
+        let mode = self.angle_error;
+        let started = self.started;
         let f = law::spacing_factor(
             &self.gains,
-            self.neighbours
-                .iter()
-                .zip(self.angles.iter())
-                .map(|(n, a)| (n.weight, a.value() - n.spacing)),
+            self.angles
+                .iter_mut()
+                .zip(neighbour_positions)
+                .zip(self.neighbours)
+                .map(|((slot, p), n)| {
+                    let raw = alphahat(measurement.target, *p);
+                    if started {
+                        slot.update(raw);
+                    } else {
+                        *slot = ContinuousAngle::start(raw);
+                    }
+                    (n.weight, mode.from_reading(raw, slot.value(), n.spacing))
+                }),
         );
+        self.started = true;
+        let velocity = law::command_sq(&self.gains, self.radius_sq, measurement, f);
         Ok(LocalCommand {
-            velocity: law::command(&self.gains, self.radius, measurement, f),
+            velocity: law::saturate(velocity, self.max_speed),
             spacing_factor: f,
         })
     }

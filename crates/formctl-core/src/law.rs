@@ -54,13 +54,90 @@ where
 /// is this same evaluation on the measurements taken at `t = kh`, then held.
 #[inline]
 pub fn command(gains: &Gains, radius: f64, measurement: &LocalMeasurement, f: f64) -> Vec2 {
+    command_sq(gains, radius * radius, measurement, f)
+}
+
+/// [`command`] with the squared radius given: `R_i^2` for the paper's law,
+/// or the compensated `Rtilde_i^2` of [`compensated_radius_squared`] for the
+/// sampled law without the radius bias.
+#[inline]
+pub fn command_sq(gains: &Gains, radius_sq: f64, measurement: &LocalMeasurement, f: f64) -> Vec2 {
     let rho_sq = measurement.target.norm_squared();
     let rho = libm::sqrt(rho_sq);
     let scale = gains.lambda() * rho * f;
     Vec2::new(
-        scale * gains.gamma() * (radius * radius - rho_sq),
+        scale * gains.gamma() * (radius_sq - rho_sq),
         scale * gains.mu(),
     ) + measurement.target_velocity
+}
+
+/// The lift of the sampled loop's settled radius,
+/// `(1 - sqrt(1 - b^2)) / (h lambda gamma c)` with `b = h lambda mu c`
+/// (length^2), computed without cancellation as
+/// `b^2 / (1 + sqrt(1 - b^2)) / (h lambda gamma c)`.
+///
+/// A straight hold of length `h |u|` along the tangent leaves the circle, so
+/// the true zero-order-hold loop settles where `rho*^2 = R^2 + lift` (see
+/// `formctl-sim`'s analysis). Refused (`None`) when `|b| >= 1` (no relative
+/// equilibrium exists), `c <= 0` or `h <= 0`.
+pub fn hold_lift(gains: &Gains, period: f64) -> Option<f64> {
+    let b = period * gains.lambda() * gains.mu() * gains.c();
+    let kappa = period * gains.lambda() * gains.gamma() * gains.c();
+    if !(period > 0.0 && period.is_finite()) || gains.c() <= 0.0 || !(b.abs() < 1.0) {
+        return None;
+    }
+    let lift = b * b / (1.0 + libm::sqrt(1.0 - b * b)) / kappa;
+    lift.is_finite().then_some(lift)
+}
+
+/// The compensated squared radius of the sampled law without the radius
+/// bias (`controller.compensate_hold = true`):
+///
+/// ```text
+/// Rtilde_i^2 = R_i^2 - (1 - sqrt(1 - b^2)) / (h lambda gamma c),   b = h lambda mu c
+/// ```
+///
+/// An agent knows its gains and its period, so using `Rtilde_i^2` in place
+/// of `R_i^2` in the radial term keeps the law local; the hold map's
+/// relative equilibrium is then exactly `rho_i = R_i`. Refused when
+/// [`hold_lift`] is (`|b| >= 1`, `c <= 0`) or when `Rtilde_i^2 <= 0` (the
+/// radius is too small for the period).
+pub fn compensated_radius_squared(
+    gains: &Gains,
+    radius: f64,
+    period: f64,
+) -> Result<f64, CoreError> {
+    let Some(lift) = hold_lift(gains, period) else {
+        return Err(CoreError::InvalidGain {
+            field: "period",
+            value: period,
+            reason: "hold compensation needs c > 0 and |h lambda mu c| < 1",
+        });
+    };
+    let r2 = radius * radius - lift;
+    if r2 > 0.0 {
+        Ok(r2)
+    } else {
+        Err(CoreError::InvalidGain {
+            field: "radius",
+            value: radius,
+            reason: "hold compensation needs R_i^2 > (1 - sqrt(1 - b^2)) / (h lambda gamma c)",
+        })
+    }
+}
+
+/// Actuator saturation: `v` scaled down to norm `max_speed` when longer,
+/// unchanged otherwise (direction kept). The norm is the same in every
+/// frame, so an agent may saturate its local command. `max_speed` is in
+/// length/s, `> 0`; `f64::INFINITY` means no limit.
+#[inline]
+pub fn saturate(v: Vec2, max_speed: f64) -> Vec2 {
+    let n2 = v.norm_squared();
+    if n2 > max_speed * max_speed {
+        (max_speed / libm::sqrt(n2)) * v
+    } else {
+        v
+    }
 }
 
 /// The zero-order hold of the sampled-data law \[control:local_sd\].

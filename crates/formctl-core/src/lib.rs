@@ -38,7 +38,7 @@ pub mod gains;
 pub mod law;
 pub mod vec2;
 
-pub use angle::{ContinuousAngle, alphahat, wrap_to_pi, wrap_to_two_pi};
+pub use angle::{AngleError, ContinuousAngle, alphahat, wrap_shortest, wrap_to_pi, wrap_to_two_pi};
 pub use controller::{AgentController, NeighbourSpec};
 pub use error::CoreError;
 pub use frame::LocalFrame;
