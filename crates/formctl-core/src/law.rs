@@ -83,7 +83,7 @@ pub fn command_sq(gains: &Gains, radius_sq: f64, measurement: &LocalMeasurement,
 pub fn hold_lift(gains: &Gains, period: f64) -> Option<f64> {
     let b = period * gains.lambda() * gains.mu() * gains.c();
     let kappa = period * gains.lambda() * gains.gamma() * gains.c();
-    if !(period > 0.0 && period.is_finite()) || gains.c() <= 0.0 || !(b.abs() < 1.0) {
+    if !(period > 0.0 && period.is_finite() && b.abs() < 1.0) || gains.c() <= 0.0 {
         return None;
     }
     let lift = b * b / (1.0 + libm::sqrt(1.0 - b * b)) / kappa;
