@@ -146,7 +146,8 @@ fn hold_compensation_is_refused_where_it_cannot_exist() {
     let err = compensated_radius_squared(&g, 0.9 * lift.sqrt(), 1.5).unwrap_err();
     assert!(format!("{err}").contains("radius"), "{err}");
     // The lift itself: (1 - sqrt(1 - b^2)) / (h lambda gamma c).
-    let (h, b) = (0.1, 0.1 * 0.5 * -1.0 * 1.1);
+    let (h, mu) = (0.1, -1.0);
+    let b = h * 0.5 * mu * 1.1;
     let direct = (1.0 - (1.0f64 - b * b).sqrt()) / (h * 0.5 * 1.0 * 1.1);
     assert!((hold_lift(&g, h).unwrap() - direct).abs() <= 1e-12 * direct);
 }
