@@ -112,6 +112,9 @@ fn check_run_directory(dir: &Path, n: usize, edges: &[(usize, usize)], plots: bo
             "formctl_version",
             "scenario",
             "mode",
+            "engine",
+            "method",
+            "angle_error",
             "agents",
             "edges",
             "duration",
@@ -121,6 +124,7 @@ fn check_run_directory(dir: &Path, n: usize, edges: &[(usize, usize)], plots: bo
             "convergence_time",
             "tolerance",
             "diverged",
+            "chattering",
             "solver",
             "wall_time_s",
         ],
@@ -145,7 +149,7 @@ fn check_run_directory(dir: &Path, n: usize, edges: &[(usize, usize)], plots: bo
     );
     assert_keys(
         &m["solver"],
-        &["steps", "rejected", "rhs_evaluations"],
+        &["steps", "rejected", "rhs_evaluations", "switches"],
         "metrics.json solver",
     );
     assert_eq!(m["formctl_version"], env!("CARGO_PKG_VERSION"));
@@ -157,6 +161,9 @@ fn check_run_directory(dir: &Path, n: usize, edges: &[(usize, usize)], plots: bo
         assert!(m["solver"][k].is_u64(), "solver.{k}: {}", m["solver"][k]);
     }
     assert!(m["solver"]["steps"].as_u64().unwrap() > 0);
+    // The paper's law is covered by the fast engine, which `auto` picks.
+    assert_eq!(m["engine"], "fast");
+    assert_eq!(m["chattering"], serde_json::Value::Null);
 
     // final: the last row of errors.csv.
     let fin = &m["final"];

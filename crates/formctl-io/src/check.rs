@@ -177,17 +177,17 @@ impl CheckReport {
         }
         if let Some(st) = &self.spanning_tree {
             if st.exists {
-                let roots: Vec<String> = st.roots.iter().map(|r| (r + 1).to_string()).collect();
+                let roots: Vec<usize> = st.roots.iter().map(|r| r + 1).collect();
                 line(format!(
                     "  spanning tree  yes; possible roots: {}",
-                    roots.join(", ")
+                    formctl_sim::error::fmt_list(&roots)
                 ));
             } else if let Some((root, unreachable)) = &st.best_root {
-                let u: Vec<String> = unreachable.iter().map(|k| (k + 1).to_string()).collect();
+                let u: Vec<usize> = unreachable.iter().map(|k| k + 1).collect();
                 line(format!(
                     "  spanning tree  NONE: from agent {} (the best root) agents {} are unreachable",
                     root + 1,
-                    u.join(", ")
+                    formctl_sim::error::fmt_list(&u)
                 ));
             }
         }

@@ -153,10 +153,21 @@ pub fn metrics_json(scenario: &Scenario, report: &RunReport, wall_time_s: f64) -
         None => json!(false),
         Some(d) => json!({"t": num(d.t), "agent": d.agent, "reason": d.reason}),
     };
+    let chattering = match &report.chattering {
+        None => Value::Null,
+        Some(c) => {
+            let e = &edges[c.edge];
+            json!({"t": num(c.t), "edge": [e.i + 1, e.j + 1]})
+        }
+    };
+    let sim = scenario.simulation();
     json!({
         "formctl_version": env!("CARGO_PKG_VERSION"),
         "scenario": scenario.name(),
         "mode": report.mode,
+        "engine": report.engine,
+        "method": if report.mode == "continuous" { json!(sim.method.name()) } else { Value::Null },
+        "angle_error": scenario.variants().law.angle_error.name(),
         "agents": scenario.agents(),
         "edges": edges.len(),
         "duration": num(scenario.simulation().duration),
@@ -173,10 +184,12 @@ pub fn metrics_json(scenario: &Scenario, report: &RunReport, wall_time_s: f64) -
         "convergence_time": m.convergence_time.map(num),
         "tolerance": num(m.tolerance),
         "diverged": diverged,
+        "chattering": chattering,
         "solver": {
             "steps": report.solver.steps,
             "rejected": report.solver.rejected,
             "rhs_evaluations": report.solver.rhs_evaluations,
+            "switches": report.solver.switches,
         },
         "wall_time_s": num(wall_time_s),
     })

@@ -45,12 +45,7 @@ pub struct RunOutcome {
 
 /// The simulation a scenario describes.
 pub fn simulation(s: &Scenario) -> Result<Simulation, SimError> {
-    Simulation::new(
-        s.problem().clone(),
-        s.target().clone(),
-        s.initial_positions().to_vec(),
-        *s.simulation(),
-    )
+    s.simulation_spec()
 }
 
 /// Runs the scenario, reporting every recorded state to `observer` as well,

@@ -31,10 +31,13 @@ mod write;
 
 use std::fmt;
 use std::path::Path;
+use std::sync::Arc;
 
 use formctl_core::{Gains, Vec2};
+use formctl_sim::variants::Variants;
 use formctl_sim::{
-    Formation, FormationSpec, InitialSpec, Problem, Region, SimulationConfig, Target, Topology,
+    Formation, FormationSpec, InitialSpec, Problem, Region, SimError, Simulation, SimulationConfig,
+    Target, Topology,
 };
 
 pub use overrides::{KNOWN_KEYS, apply_override, apply_overrides};
@@ -198,10 +201,11 @@ impl RandomSpec {
 pub struct Scenario {
     name: String,
     formation_spec: FormationSpec,
-    problem: Problem,
+    problem: Arc<Problem>,
     target: Target,
     initial_spec: InitialSpec,
-    initial_positions: Vec<Vec2>,
+    initial_positions: Arc<Vec<Vec2>>,
+    variants: Variants,
     simulation: SimulationConfig,
     rtol: f64,
     atol: f64,
@@ -253,6 +257,24 @@ impl Scenario {
     /// The validated problem: gains, graph and formation.
     pub fn problem(&self) -> &Problem {
         &self.problem
+    }
+
+    /// The law's variants and the stresses of `[controller]` (and, later,
+    /// the robot-side tables).
+    pub fn variants(&self) -> &Variants {
+        &self.variants
+    }
+
+    /// The simulation this scenario describes; it shares the problem and
+    /// the initial positions with the scenario (no copy).
+    pub fn simulation_spec(&self) -> Result<Simulation, SimError> {
+        Simulation::new(
+            Arc::clone(&self.problem),
+            self.target.clone(),
+            Arc::clone(&self.initial_positions),
+            self.simulation,
+        )?
+        .with_variants(self.variants.clone())
     }
 
     /// `N`, the number of agents.

@@ -55,15 +55,9 @@ impl WindingReport {
             );
         }
         let m = &self.mismatches[0];
-        let cycle: Vec<String> = m
-            .cycle
-            .iter()
-            .chain(m.cycle.first())
-            .map(|a| a.to_string())
-            .collect();
         format!(
             "the formation cannot be reached from these initial positions: around the cycle {} the spacings alphahat start at {} turn(s) in all, the formation needs {}; with alphahat continuous in time that sum never changes, so the loop will settle with spacing errors on this cycle{}",
-            cycle.join(" -> "),
+            crate::error::fmt_cycle(&m.cycle),
             m.initial_turns,
             m.desired_turns,
             if self.mismatches.len() > 1 {

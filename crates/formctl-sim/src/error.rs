@@ -126,19 +126,53 @@ pub enum SimError {
     },
 }
 
-fn fmt_cycle(cycle: &[usize]) -> String {
-    let mut s: Vec<String> = cycle.iter().map(|a| a.to_string()).collect();
-    if let Some(first) = cycle.first() {
-        s.push(first.to_string());
+/// Cycles and lists of agents longer than this are shortened in messages.
+pub const LONG_LIST: usize = 12;
+
+/// A cycle of agents (agent numbers, 1-based) for a message, closed back to
+/// its first agent: in full when it has at most [`LONG_LIST`] agents
+/// (`1 -> 2 -> 3 -> 1`), otherwise by its length and its first and last
+/// agents (`1 -> 2 -> 3 -> ... -> 49999 -> 50000 -> 1 (50000 agents)`), so that a swarm's ring does not print a line of hundreds of
+/// kilobytes.
+pub fn fmt_cycle(cycle: &[usize]) -> String {
+    if cycle.len() <= LONG_LIST {
+        let mut s: Vec<String> = cycle.iter().map(|a| a.to_string()).collect();
+        if let Some(first) = cycle.first() {
+            s.push(first.to_string());
+        }
+        return s.join(" -> ");
     }
-    s.join(" -> ")
+    let n = cycle.len();
+    format!(
+        "{} -> {} -> {} -> ... -> {} -> {} -> {} ({n} agents)",
+        cycle[0],
+        cycle[1],
+        cycle[2],
+        cycle[n - 2],
+        cycle[n - 1],
+        cycle[0]
+    )
 }
 
-fn fmt_list(list: &[usize]) -> String {
-    list.iter()
-        .map(|a| a.to_string())
-        .collect::<Vec<_>>()
-        .join(", ")
+/// A list of agents (agent numbers) for a message: in full up to
+/// [`LONG_LIST`] entries, otherwise the first and last few and the count
+/// (`1, 2, 3, 4, 5, ..., 99999, 100000 (100000 agents)`).
+pub fn fmt_list(list: &[usize]) -> String {
+    let show = |v: &[usize]| {
+        v.iter()
+            .map(|a| a.to_string())
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    if list.len() <= LONG_LIST {
+        return show(list);
+    }
+    let n = list.len();
+    format!(
+        "{}, ..., {} ({n} agents)",
+        show(&list[..5]),
+        show(&list[n - 2..])
+    )
 }
 
 /// Refuses a value that is not finite and strictly positive.

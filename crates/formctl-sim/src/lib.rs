@@ -24,9 +24,10 @@ pub mod presets;
 pub mod problem;
 pub mod target;
 pub mod topology;
+pub mod variants;
 
 pub use bounds::TheoremBounds;
-pub use config::{Mode, SimulationConfig};
+pub use config::{EngineChoice, Method, Mode, SimulationConfig};
 pub use engine::{Observer, Recording, RunReport, Simulation, StateView};
 pub use error::SimError;
 pub use formation::{Admissibility, Formation, FormationSpec, admissibility};

@@ -249,7 +249,9 @@ impl Topology {
     /// iff exactly one component receives no arc from another (the "source"
     /// component), and then its members are exactly the roots. `O(N + E)`.
     pub fn spanning_tree(&self) -> SpanningTree {
-        let sccs = petgraph::algo::tarjan_scc(&self.graph);
+        // Kosaraju with an explicit stack: petgraph's `tarjan_scc` recurses as deep
+        // as the longest path, which overflows the stack on a ring of 10^5.
+        let sccs = petgraph::algo::kosaraju_scc(&self.graph);
         let mut component = vec![0usize; self.agents];
         for (c, members) in sccs.iter().enumerate() {
             for m in members {

@@ -691,37 +691,41 @@ fn bad_run_parameters_are_refused() {
     );
 }
 
-/// Solver statistics of the paper's scenario: a change to stepping shows as
-/// a snapshot diff.
+/// Solver statistics of the paper's scenario on every engine and method: a
+/// change to stepping shows as a snapshot diff.
 #[test]
 fn paper_scenario_solver_statistics() {
+    use formctl_sim::Method;
+    use formctl_sim::engine::EngineKind;
     let mut stats = Vec::new();
-    for mode in [continuous(1e-9, 1e-12), Mode::Sampled { period: 0.1 }] {
-        let r = formctl_sim::paper::simulation(mode)
-            .run(&mut NoObserver)
-            .unwrap();
+    let mut line = |label: String, r: &formctl_sim::RunReport| {
         stats.push(format!(
-            "{}: steps {} rejected {} rhs {} records {} diverged {}",
-            r.mode,
+            "{label}: steps {} rejected {} rhs {} records {} diverged {}",
             r.solver.steps,
             r.solver.rejected,
             r.solver.rhs_evaluations,
             r.metrics.records,
             r.divergence.is_some()
-        ));
+        ))
+    };
+    for engine in [EngineKind::Reference, EngineKind::Fast] {
+        for (method, name) in Method::ALL {
+            let mut sim = formctl_sim::paper::simulation(continuous(1e-9, 1e-12));
+            sim = sim
+                .with_config(SimulationConfig {
+                    method,
+                    ..*sim.config()
+                })
+                .unwrap();
+            let r = sim.run_on(engine, &mut NoObserver).unwrap();
+            assert_eq!(r.engine, engine.name());
+            line(format!("continuous {} {name}", engine.name()), &r);
+        }
+        let r = formctl_sim::paper::simulation(Mode::Sampled { period: 0.1 })
+            .run_on(engine, &mut NoObserver)
+            .unwrap();
+        line(format!("sampled {}", engine.name()), &r);
     }
-    // And through our allocation-free integrator.
-    let sim = formctl_sim::paper::simulation(continuous(1e-9, 1e-12));
-    let mut dp = formctl_sim::engine::dopri5::DormandPrinceInPlace::new(1e-9, 1e-12);
-    let r = formctl_sim::engine::continuous::run(&sim, &mut dp, &mut NoObserver).unwrap();
-    stats.push(format!(
-        "continuous (in-place): steps {} rejected {} rhs {} records {} diverged {}",
-        r.solver.steps,
-        r.solver.rejected,
-        r.solver.rhs_evaluations,
-        r.metrics.records,
-        r.divergence.is_some()
-    ));
     insta::assert_snapshot!(stats.join("\n"));
 }
 
@@ -842,12 +846,12 @@ fn sampled_engine_matches_agents_running_their_own_controllers() {
 fn both_integrators_meet_the_references() {
     use formctl_sim::engine::continuous;
     use formctl_sim::engine::dopri5::DormandPrinceInPlace;
-    use formctl_sim::engine::integrator::{DormandPrince, Integrator};
+    use formctl_sim::engine::integrator::{DeMethod, DormandPrince, Integrator};
     type Make = Box<dyn Fn() -> Box<dyn Integrator>>;
     let integrators: [(&str, Make); 2] = [
         (
             "differential-equations",
-            Box::new(|| Box::new(DormandPrince::new(1e-11, 1e-13))),
+            Box::new(|| Box::new(DormandPrince::new(DeMethod::Dopri5, 1e-11, 1e-13))),
         ),
         (
             "in-place",

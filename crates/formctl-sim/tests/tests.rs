@@ -2,4 +2,5 @@
 #![allow(clippy::needless_range_loop)]
 mod batch;
 mod engines;
+mod math;
 mod model;

@@ -24,7 +24,18 @@ pub const KNOWN_KEYS: [(&str, &[&str]); 9] = [
             "simulation",
         ],
     ),
-    ("controller", &["lambda", "gamma", "mu", "c"]),
+    (
+        "controller",
+        &[
+            "lambda",
+            "gamma",
+            "mu",
+            "c",
+            "angle_error",
+            "compensate_hold",
+            "max_speed",
+        ],
+    ),
     (
         "formation",
         &[
@@ -65,6 +76,9 @@ pub const KNOWN_KEYS: [(&str, &[&str]); 9] = [
             "atol",
             "tolerance",
             "runaway_factor",
+            "method",
+            "max_steps",
+            "engine",
         ],
     ),
 ];

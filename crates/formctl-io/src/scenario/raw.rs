@@ -41,6 +41,12 @@ pub struct RawController {
     pub mu: Option<f64>,
     /// `c`.
     pub c: Option<f64>,
+    /// `angle_error`: `"continuous"`, `"wrapped"` or `"shortest"`.
+    pub angle_error: Option<String>,
+    /// `compensate_hold`.
+    pub compensate_hold: Option<bool>,
+    /// `max_speed` (length/s).
+    pub max_speed: Option<f64>,
 }
 
 /// `[formation]`: one of preset, points, radii + angles, radii + spacing.
@@ -155,4 +161,10 @@ pub struct RawSimulation {
     pub tolerance: Option<f64>,
     /// `runaway_factor`.
     pub runaway_factor: Option<f64>,
+    /// `method`: `"dopri5"`, `"dopri5-de"` or `"dop853"`.
+    pub method: Option<String>,
+    /// `max_steps`.
+    pub max_steps: Option<i64>,
+    /// `engine`: `"auto"`, `"fast"` or `"reference"`.
+    pub engine: Option<String>,
 }

@@ -5,9 +5,11 @@ use std::collections::HashMap;
 
 use formctl_core::{Gains, TWO_PI, Vec2};
 use formctl_sim::config::{
-    DEFAULT_ATOL, DEFAULT_CONVERGENCE_TOLERANCE, DEFAULT_RTOL, DEFAULT_RUNAWAY_FACTOR,
+    DEFAULT_ATOL, DEFAULT_CONVERGENCE_TOLERANCE, DEFAULT_MAX_STEPS, DEFAULT_RTOL,
+    DEFAULT_RUNAWAY_FACTOR, EngineChoice, Method,
 };
 use formctl_sim::presets::{SHAPES, big_dipper, polygon};
+use formctl_sim::variants::{AngleError, LawVariant, Variants};
 use formctl_sim::{
     Edge, Formation, FormationSpec, InitialSpec, Mode, Problem, Region, SimError, SimulationConfig,
     Target, TargetMotion, Topology, TopologyPreset, initial_positions,
@@ -204,6 +206,7 @@ pub(super) fn from_raw(raw: RawScenario) -> Result<Scenario, ScenarioErrors> {
         Some(s) => Some(s),
     };
     let gains = controller(&mut e, raw.controller.as_ref());
+    let law = law_variant(&mut e, raw.controller.as_ref());
     let (n, spec) = formation(&mut e, raw.formation.as_ref());
     let topology = topology(&mut e, raw.topology.as_ref(), n);
     let formation = match (&spec, &topology) {
@@ -247,8 +250,9 @@ pub(super) fn from_raw(raw: RawScenario) -> Result<Scenario, ScenarioErrors> {
         Some(init),
         Some(positions),
         Some(sim),
+        Some(law),
     ) = (
-        name, gains, spec, topology, formation, target, initial, positions, sim,
+        name, gains, spec, topology, formation, target, initial, positions, sim, law,
     )
     else {
         // Every `None` above comes with an error; this is a safety net.
@@ -260,13 +264,23 @@ pub(super) fn from_raw(raw: RawScenario) -> Result<Scenario, ScenarioErrors> {
             return Err(ScenarioError::new(sim_field(&err, "formation"), err.to_string()).into());
         }
     };
+    if let Err(err) = law.validate(&problem, &sim.config.mode) {
+        return Err(ScenarioError::new(sim_field(&err, "controller"), err.to_string()).into());
+    }
+    if law.compensate_hold && !matches!(sim.config.mode, Mode::Sampled { .. }) {
+        notes.push(
+            "controller.compensate_hold: the hold compensation applies to the sampled law only; this continuous run ignores it".to_string(),
+        );
+    }
+    let variants = Variants { law };
     Ok(Scenario {
         name,
         formation_spec: spec,
-        problem,
+        problem: problem.into(),
         target,
         initial_spec: init.spec,
-        initial_positions: positions,
+        initial_positions: positions.into(),
+        variants,
         simulation: sim.config,
         rtol: sim.rtol,
         atol: sim.atol,
@@ -289,6 +303,39 @@ fn sim_field(err: &SimError, fallback: &str) -> String {
         SimError::Waypoints { .. } => "target.points".into(),
         _ => fallback.into(),
     }
+}
+
+/// The law's variant keys of `[controller]`.
+fn law_variant(e: &mut Errs, raw: Option<&RawController>) -> Option<LawVariant> {
+    let mut v = LawVariant::default();
+    let Some(c) = raw else {
+        return Some(v);
+    };
+    let mut ok = true;
+    if let Some(name) = &c.angle_error {
+        match AngleError::from_name(name) {
+            Some(m) => v.angle_error = m,
+            None => {
+                let known: Vec<&str> = AngleError::ALL.iter().map(|(_, n)| *n).collect();
+                e.push(
+                    "controller.angle_error",
+                    format!(
+                        "unknown angle error `{name}`: known are {}",
+                        known.join(", ")
+                    ),
+                );
+                ok = false;
+            }
+        }
+    }
+    v.compensate_hold = c.compensate_hold.unwrap_or(false);
+    if let Some(m) = c.max_speed {
+        match e.positive("controller.max_speed", m) {
+            Some(m) => v.max_speed = Some(m),
+            None => ok = false,
+        }
+    }
+    ok.then_some(v)
 }
 
 fn controller(e: &mut Errs, raw: Option<&RawController>) -> Option<Gains> {
@@ -1285,12 +1332,48 @@ fn simulation(e: &mut Errs, raw: Option<&RawSimulation>) -> Option<SimOut> {
         (true, None) => return None,
         (false, _) => Mode::Continuous { rtol, atol },
     };
+    let method = match s.method.as_deref() {
+        None => Some(Method::default()),
+        Some(name) => Method::from_name(name).or_else(|| {
+            let known: Vec<&str> = Method::ALL.iter().map(|(_, n)| *n).collect();
+            e.push(
+                "simulation.method",
+                format!("unknown method `{name}`: known are {}", known.join(", ")),
+            );
+            None
+        }),
+    };
+    let engine = match s.engine.as_deref() {
+        None => Some(EngineChoice::default()),
+        Some(name) => EngineChoice::from_name(name).or_else(|| {
+            let known: Vec<&str> = EngineChoice::ALL.iter().map(|(_, n)| *n).collect();
+            e.push(
+                "simulation.engine",
+                format!("unknown engine `{name}`: known are {}", known.join(", ")),
+            );
+            None
+        }),
+    };
+    let max_steps = match s.max_steps {
+        None => Some(DEFAULT_MAX_STEPS),
+        Some(k) if k >= 1 => Some(k as u64),
+        Some(k) => {
+            e.push(
+                "simulation.max_steps",
+                format!("must be a whole number >= 1, got {k}"),
+            );
+            None
+        }
+    };
     let config = SimulationConfig {
         mode,
         duration: duration?,
         output_interval: output_interval?,
         tolerance: tolerance?,
         runaway_factor: runaway_factor?,
+        method: method?,
+        max_steps: max_steps?,
+        engine: engine?,
     };
     if let Err(err) = config.validate() {
         e.push(sim_field(&err, "simulation"), err.to_string());

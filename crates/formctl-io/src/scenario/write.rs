@@ -91,6 +91,12 @@ pub(super) fn resolved_toml(s: &Scenario) -> String {
         float(g.mu()),
         float(g.c())
     );
+    let law = &s.variants().law;
+    let _ = writeln!(o, "angle_error = {}", string(law.angle_error.name()));
+    let _ = writeln!(o, "compensate_hold = {}", law.compensate_hold);
+    if let Some(v) = law.max_speed {
+        let _ = writeln!(o, "max_speed = {}", float(v));
+    }
 
     o.push_str("\n[formation]\n");
     match s.formation_spec() {
@@ -202,5 +208,8 @@ pub(super) fn resolved_toml(s: &Scenario) -> String {
     let _ = writeln!(o, "atol = {}", float(s.atol()));
     let _ = writeln!(o, "tolerance = {}", float(sim.tolerance));
     let _ = writeln!(o, "runaway_factor = {}", float(sim.runaway_factor));
+    let _ = writeln!(o, "method = {}", string(sim.method.name()));
+    let _ = writeln!(o, "max_steps = {}", sim.max_steps);
+    let _ = writeln!(o, "engine = {}", string(sim.engine.name()));
     o
 }

@@ -2,15 +2,21 @@
 //! local measurements, rotated back to the global frame.
 
 use crate::problem::Problem;
+use crate::variants::{AngleError, LawVariant};
 use formctl_core::{ContinuousAngle, Gains, LocalFrame, LocalMeasurement, Vec2, alphahat, law};
 
-/// The problem flattened into structure-of-arrays form for the engines:
-/// agent i's edges are `offsets[i]..offsets[i + 1]`, each with its measured
-/// agent, weight and desired spacing.
+/// The problem flattened for the reference engines: agent i's edges are
+/// `offsets[i]..offsets[i + 1]`, each with its measured agent, weight and
+/// desired spacing; the law's variant alongside.
 #[derive(Debug, Clone)]
 pub(crate) struct ClosedLoop {
     pub gains: Gains,
-    pub radii: Vec<f64>,
+    /// The squared radius of the radial term (`R_i^2`, or the compensated
+    /// `Rtilde_i^2`).
+    pub radii_sq: Vec<f64>,
+    pub angle_error: AngleError,
+    /// `controller.max_speed`, `INFINITY` without a limit.
+    pub max_speed: f64,
     pub offsets: Vec<usize>,
     pub measured: Vec<usize>,
     pub weight: Vec<f64>,
@@ -24,12 +30,16 @@ pub(crate) struct OnTarget {
 }
 
 impl ClosedLoop {
-    pub fn new(problem: &Problem) -> Self {
+    /// The loop of `problem` with the variant's options; `radii_sq` from
+    /// [`LawVariant::radii_squared`].
+    pub fn new(problem: &Problem, variant: &LawVariant, radii_sq: Vec<f64>) -> Self {
         let t = problem.topology();
         let n = t.agents();
         ClosedLoop {
             gains: *problem.gains(),
-            radii: problem.formation().radii().to_vec(),
+            radii_sq,
+            angle_error: variant.angle_error,
+            max_speed: variant.max_speed.unwrap_or(f64::INFINITY),
             offsets: (0..=n)
                 .map(|i| {
                     if i < n {
@@ -46,7 +56,7 @@ impl ClosedLoop {
     }
 
     pub fn agents(&self) -> usize {
-        self.radii.len()
+        self.radii_sq.len()
     }
 
     pub fn edges(&self) -> usize {
@@ -58,9 +68,11 @@ impl ClosedLoop {
     ///
     /// Everything the law sees is local: the engine builds agent i's frame,
     /// expresses `p_0`, `v_0` and each neighbour in it, computes the raw
-    /// `alphahat_ij` in `[0, 2pi)` from those local vectors, and lets `track`
-    /// turn it into the continuous `alphahat_ij` (edge index, raw reading ->
-    /// continuous value). The command `u_i^i` is rotated back to the global
+    /// `alphahat_ij` in `[0, 2pi)` from those local vectors, and lets
+    /// `error` turn it into the spacing error `e_ij` the law uses (edge
+    /// index, raw reading -> error; the engine tracks the continuous angle
+    /// there and applies the angle-error mode). The command `u_i^i`, with
+    /// the variant's radius and saturation, is rotated back to the global
     /// frame as the agent's actuators would.
     #[inline]
     pub fn command<F>(
@@ -70,7 +82,7 @@ impl ClosedLoop {
         ys: &[f64],
         p0: Vec2,
         v0: Vec2,
-        mut track: F,
+        mut error: F,
     ) -> Result<Vec2, OnTarget>
     where
         F: FnMut(usize, f64) -> f64,
@@ -87,12 +99,14 @@ impl ClosedLoop {
             range.map(|k| {
                 let j = self.measured[k];
                 let local = frame.measure_point(me, Vec2::new(xs[j], ys[j]));
-                let a = track(k, alphahat(measurement.target, local));
-                (self.weight[k], a - self.spacing[k])
+                (
+                    self.weight[k],
+                    error(k, alphahat(measurement.target, local)),
+                )
             }),
         );
-        let u_local = law::command(&self.gains, self.radii[i], &measurement, f);
-        Ok(frame.to_global(u_local))
+        let u_local = law::command_sq(&self.gains, self.radii_sq[i], &measurement, f);
+        Ok(frame.to_global(law::saturate(u_local, self.max_speed)))
     }
 
     /// The raw `alphahat_ij` in `[0, 2pi)` of every edge, from local

@@ -1,4 +1,5 @@
-//! The continuous-time closed loop \[control:local\] with \[eq:u_f\].
+//! The continuous-time closed loop \[control:local\] with \[eq:u_f\]: the
+//! reference engine.
 //!
 //! State, in structure-of-arrays form: `y = [x_1..x_N, y_1..y_N,
 //! theta_1..theta_N]`, global positions and each agent's *unwrapped* global
@@ -9,10 +10,15 @@
 //! `theta_j - theta_i + 2 pi n_ij` (`n_ij` fixed at `t = 0` so that the
 //! branch starts in `[0, 2pi)`). Both describe the same angle, so the branch
 //! is exact; the law itself never sees a global quantity.
+//!
+//! With the wrapped or shortest angle error the law switches branch where
+//! the error jumps; [`super::switching`] locates those switches and the
+//! integrator restarts at each.
 
 use super::closed_loop::{ClosedLoop, OnTarget};
-use super::integrator::{Integrator, OdeSystem, StepSink};
+use super::integrator::{Dense, Integrator, OdeSystem, StepSink, StepVerdict};
 use super::metrics::MetricsTracker;
+use super::switching::{EdgeAngles, Switching};
 use super::{Divergence, Observer, RunReport, Simulation, SolverStats, StateView, output_times};
 use crate::error::SimError;
 use crate::target::Target;
@@ -25,6 +31,8 @@ struct System<'a> {
     target: &'a Target,
     /// `2 pi n_ij` per edge.
     branch: &'a [f64],
+    /// The held branches of the angle-error mode.
+    switching: &'a Switching,
     /// Set when a right-hand-side evaluation found an agent exactly on the
     /// target; the next accepted step then ends the run.
     on_target: &'a Cell<Option<(f64, usize)>>,
@@ -41,12 +49,16 @@ impl OdeSystem for System<'_> {
         let (ys, theta) = rest.split_at(n);
         let p0 = self.target.position(t);
         let v0 = self.target.velocity(t);
+        let bias = self.switching.bias.borrow();
         for i in 0..n {
-            let track = |k: usize, raw: f64| {
+            // e_ij = alphahat_ij - d_ij - 2 pi m_ij, alphahat the branch of
+            // the local reading nearest the auxiliary angles' value.
+            let error = |k: usize, raw: f64| {
                 let j = self.law.measured[k];
                 formctl_core::ContinuousAngle::track_near(raw, theta[j] - theta[i] + self.branch[k])
+                    - bias[k]
             };
-            match self.law.command(i, xs, ys, p0, v0, track) {
+            match self.law.command(i, xs, ys, p0, v0, error) {
                 Ok(u) => {
                     let r = Vec2::new(xs[i], ys[i]) - p0;
                     dy[i] = u.x;
@@ -71,7 +83,9 @@ impl OdeSystem for System<'_> {
 struct Reporter<'a> {
     sim: &'a Simulation,
     law: &'a ClosedLoop,
-    branch: &'a [f64],
+    system: &'a System<'a>,
+    angles: &'a EdgeAngles,
+    switching: &'a Switching,
     raw: Vec<f64>,
     alphahat: Vec<f64>,
     metrics: MetricsTracker,
@@ -127,7 +141,7 @@ impl Reporter<'_> {
         }
         let n = self.law.agents();
         let (xs, rest) = y.split_at(n);
-        let (ys, theta) = rest.split_at(n);
+        let (ys, _) = rest.split_at(n);
         let p0 = self.sim.target().position(t);
         if let Err(OnTarget { agent }) = self.law.raw_alphahat(xs, ys, p0, &mut self.raw) {
             self.divergence = Some(Divergence {
@@ -137,17 +151,8 @@ impl Reporter<'_> {
             });
             return ControlFlow::Break(());
         }
-        let law = self.law;
-        let branch = self.branch;
-        ClosedLoop::track_all(
-            &self.raw,
-            |k| {
-                let e = law.measured[k];
-                let i = law.offsets.partition_point(|&o| o <= k) - 1;
-                theta[e] - theta[i] + branch[k]
-            },
-            &mut self.alphahat,
-        );
+        let angles = self.angles;
+        ClosedLoop::track_all(&self.raw, |k| angles.alphahat(y, k), &mut self.alphahat);
         let view = StateView {
             t,
             target: p0,
@@ -155,6 +160,7 @@ impl Reporter<'_> {
             ys,
             alphahat: &self.alphahat,
             problem: self.sim.problem(),
+            angle_error: self.law.angle_error,
         };
         self.metrics.update(&view);
         self.last_t = t;
@@ -171,9 +177,61 @@ impl StepSink for Reporter<'_> {
         self.report(t, y)
     }
 
-    fn accepted(&mut self, t: f64, y: &[f64]) -> ControlFlow<()> {
-        self.check(t, y)
+    fn step(&mut self, t0: f64, t1: f64, y1: &[f64], dense: &mut dyn Dense) -> StepVerdict {
+        if self.check(t1, y1).is_break() {
+            return StepVerdict::Stop;
+        }
+        match self
+            .switching
+            .after_step(t0, t1, y1, dense, self.angles, self.system)
+        {
+            Some(t) => StepVerdict::Truncate(t),
+            None => StepVerdict::Continue,
+        }
     }
+}
+
+/// `(theta_i(0), alphahat_k(0), 2 pi n_k)`: see [`initial_angles`].
+pub(crate) type InitialAngles = (Vec<f64>, Vec<f64>, Vec<f64>);
+
+/// The unwrapped angles of the initial positions and the branch offsets
+/// `2 pi n_ij` that make `theta_j - theta_i + 2 pi n_ij` equal the local
+/// reading `alphahat_ij(0)` in `[0, 2pi)`: what both continuous engines
+/// start from.
+pub(crate) fn initial_angles(
+    law: &ClosedLoop,
+    xs: &[f64],
+    ys: &[f64],
+    p0: Vec2,
+) -> Result<InitialAngles, SimError> {
+    let n = law.agents();
+    let theta: Vec<f64> = (0..n).map(|i| (ys[i] - p0.y).atan2(xs[i] - p0.x)).collect();
+    let mut raw = vec![0.0; law.edges()];
+    law.raw_alphahat(xs, ys, p0, &mut raw)
+        .map_err(|OnTarget { agent }| SimError::AgentOnTarget {
+            agent: agent + 1,
+            distance: 0.0,
+        })?;
+    let mut branch = vec![0.0; law.edges()];
+    for i in 0..n {
+        for k in law.offsets[i]..law.offsets[i + 1] {
+            let j = law.measured[k];
+            let diff = theta[j] - theta[i];
+            branch[k] = TWO_PI * ((raw[k] - diff) / TWO_PI).round();
+        }
+    }
+    Ok((theta, raw, branch))
+}
+
+/// The measuring agent of every edge.
+pub(crate) fn edge_sources(law: &ClosedLoop) -> Vec<usize> {
+    let mut src = vec![0; law.edges()];
+    for i in 0..law.agents() {
+        for s in &mut src[law.offsets[i]..law.offsets[i + 1]] {
+            *s = i;
+        }
+    }
+    src
 }
 
 /// Runs the continuous closed loop with `integrator`, reporting to
@@ -183,44 +241,43 @@ pub fn run(
     integrator: &mut dyn Integrator,
     observer: &mut dyn Observer,
 ) -> Result<RunReport, SimError> {
-    let law = ClosedLoop::new(sim.problem());
+    let variant = sim.variants().law;
+    let law = ClosedLoop::new(
+        sim.problem(),
+        &variant,
+        variant.radii_squared(sim.problem(), &sim.config().mode)?,
+    );
     let n = law.agents();
     let cfg = sim.config();
     let p0 = sim.target().position(0.0);
-    let mut y = vec![0.0; 3 * n];
-    for (i, p) in sim.initial().iter().enumerate() {
-        y[i] = p.x;
-        y[n + i] = p.y;
-        let r = *p - p0;
-        y[2 * n + i] = r.y.atan2(r.x);
-    }
-    // n_ij: the branch offset that makes theta_j - theta_i + 2 pi n_ij equal
-    // the local reading alphahat_ij(0) in [0, 2pi).
-    let mut raw = vec![0.0; law.edges()];
-    law.raw_alphahat(&y[..n], &y[n..2 * n], p0, &mut raw)
-        .map_err(|OnTarget { agent }| SimError::AgentOnTarget {
-            agent: agent + 1,
-            distance: 0.0,
-        })?;
-    let mut branch = vec![0.0; law.edges()];
-    for i in 0..n {
-        for k in law.offsets[i]..law.offsets[i + 1] {
-            let j = law.measured[k];
-            let diff = y[2 * n + j] - y[2 * n + i];
-            branch[k] = TWO_PI * ((raw[k] - diff) / TWO_PI).round();
-        }
-    }
+    let xs: Vec<f64> = sim.initial().iter().map(|p| p.x).collect();
+    let ys: Vec<f64> = sim.initial().iter().map(|p| p.y).collect();
+    let (theta, raw, branch) = initial_angles(&law, &xs, &ys, p0)?;
+    let mut y = Vec::with_capacity(3 * n);
+    y.extend_from_slice(&xs);
+    y.extend_from_slice(&ys);
+    y.extend_from_slice(&theta);
+    let angles = EdgeAngles {
+        theta: 2 * n,
+        src: edge_sources(&law),
+        dst: law.measured.clone(),
+        offset: branch.clone(),
+    };
+    let switching = Switching::new(law.angle_error, &law.spacing, &angles, &y, cfg.duration);
     let on_target = Cell::new(None);
     let system = System {
         law: &law,
         target: sim.target(),
         branch: &branch,
+        switching: &switching,
         on_target: &on_target,
     };
     let mut reporter = Reporter {
         sim,
         law: &law,
-        branch: &branch,
+        system: &system,
+        angles: &angles,
+        switching: &switching,
         raw,
         alphahat: vec![0.0; law.edges()],
         metrics: MetricsTracker::new(cfg.tolerance),
@@ -231,11 +288,73 @@ pub fn run(
         observer_stopped: false,
         last_t: 0.0,
     };
-    let mut stats = SolverStats::default();
     let outputs = output_times(cfg.duration, cfg.output_interval);
-    let mut stopped = reporter.report(0.0, &y).is_break();
-    // Integrate piecewise between the target's velocity jumps, so no step
-    // straddles a discontinuity of the right-hand side.
+    let mut stats = SolverStats::default();
+    let stopped = reporter.report(0.0, &y).is_break();
+    let t = integrate_piecewise(
+        sim,
+        integrator,
+        &system,
+        &mut y,
+        &outputs,
+        &mut reporter,
+        &mut stats,
+        stopped,
+    )?;
+    let chattering = switching.chattering();
+    let t_end = match &reporter.divergence {
+        Some(d) => d.t,
+        None if reporter.observer_stopped => t,
+        None => cfg.duration,
+    };
+    Ok(RunReport {
+        mode: "continuous",
+        engine: "reference",
+        t_end,
+        metrics: reporter.metrics.finish(),
+        solver: SolverStats {
+            switches: switching.switches(),
+            ..stats
+        },
+        divergence: reporter.divergence,
+        stopped_by_observer: reporter.observer_stopped,
+        chattering,
+    })
+}
+
+/// What the continuous engines' reporters share: where divergence is noted.
+pub(crate) trait Diverges {
+    /// The last recorded time.
+    fn last_t(&self) -> f64;
+    /// Records a divergence.
+    fn diverge(&mut self, d: Divergence);
+}
+
+impl Diverges for Reporter<'_> {
+    fn last_t(&self) -> f64 {
+        self.last_t
+    }
+    fn diverge(&mut self, d: Divergence) {
+        self.divergence = Some(d);
+    }
+}
+
+/// Integrates piecewise between the target's velocity jumps, so no step
+/// straddles a discontinuity of the right-hand side; an integrator failure
+/// (step budget, smallest step) ends the run as a divergence at the time it
+/// happened. Returns the time reached.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn integrate_piecewise<S: StepSink + Diverges>(
+    sim: &Simulation,
+    integrator: &mut dyn Integrator,
+    system: &dyn OdeSystem,
+    y: &mut Vec<f64>,
+    outputs: &[f64],
+    sink: &mut S,
+    stats: &mut SolverStats,
+    mut stopped: bool,
+) -> Result<f64, SimError> {
+    let cfg = sim.config();
     let mut knots = vec![0.0];
     knots.extend(sim.target().breakpoints(cfg.duration));
     knots.push(cfg.duration);
@@ -244,18 +363,13 @@ pub fn run(
         if stopped {
             break;
         }
-        let end = match integrator.integrate(&system, w[0], &y, w[1], &outputs, &mut reporter) {
+        let end = match integrator.integrate(system, w[0], y, w[1], outputs, sink) {
             Ok(end) => end,
             Err(SimError::Integrator { t: at, reason }) => {
-                // A state that blew up within one step makes the step size
-                // collapse: report it as the divergence it is.
-                reporter.divergence = Some(Divergence {
-                    t: reporter.last_t.max(at),
+                sink.diverge(Divergence {
+                    t: at.max(sink.last_t()),
                     agent: None,
-                    reason: format!(
-                        "the integrator failed after t = {}: {reason}",
-                        reporter.last_t.max(at)
-                    ),
+                    reason: format!("the integrator gave up: {reason}"),
                 });
                 break;
             }
@@ -264,23 +378,9 @@ pub fn run(
         stats.steps += end.stats.accepted;
         stats.rejected += end.stats.rejected;
         stats.rhs_evaluations += end.stats.evaluations;
-        y = end.y;
+        *y = end.y;
         t = end.t;
         stopped = end.stopped;
     }
-    if let Some(d) = &reporter.divergence {
-        t = d.t;
-    }
-    Ok(RunReport {
-        mode: "continuous",
-        t_end: if reporter.divergence.is_some() || reporter.observer_stopped {
-            t
-        } else {
-            cfg.duration
-        },
-        metrics: reporter.metrics.finish(),
-        solver: stats,
-        divergence: reporter.divergence,
-        stopped_by_observer: reporter.observer_stopped,
-    })
+    Ok(t)
 }

@@ -13,8 +13,12 @@
 // method's formulas.
 #![allow(clippy::needless_range_loop)]
 
-use super::integrator::{IntegrationEnd, IntegrationStats, Integrator, OdeSystem, StepSink};
+use super::integrator::{
+    Dense, IntegrationEnd, IntegrationStats, Integrator, OdeSystem, StepLimits, StepSink,
+    StepVerdict, min_step_error, step_budget_error,
+};
 use crate::error::SimError;
+use rayon::prelude::*;
 
 // Butcher tableau of Dormand and Prince (1980).
 const C2: f64 = 1.0 / 5.0;
@@ -57,6 +61,12 @@ const D5: f64 = 701980252875.0 / 199316789632.0;
 const D6: f64 = -1453857185.0 / 822651844.0;
 const D7: f64 = 69997945.0 / 29380423.0;
 
+/// State sizes from which the stage loops run in parallel.
+pub const PARALLEL_MIN: usize = 1 << 15;
+/// The fixed chunk of the parallel loops and of the error norm's partial
+/// sums (components).
+pub const CHUNK: usize = 1 << 12;
+
 /// Dormand-Prince 5(4) with dense output, allocation-free stepping.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct DormandPrinceInPlace {
@@ -64,28 +74,59 @@ pub struct DormandPrinceInPlace {
     pub rtol: f64,
     /// Absolute tolerance.
     pub atol: f64,
-    /// The most steps (accepted and rejected) one integration may take.
-    pub max_steps: u64,
+    /// Step budget and smallest step.
+    pub limits: StepLimits,
 }
 
 impl DormandPrinceInPlace {
-    /// With the given tolerances (`max_steps` 50 million).
+    /// With the given tolerances and default limits.
     pub fn new(rtol: f64, atol: f64) -> Self {
         DormandPrinceInPlace {
             rtol,
             atol,
-            max_steps: 50_000_000,
+            limits: StepLimits::default(),
         }
     }
 
-    /// `sqrt(mean((v_i / (atol + rtol max(|a_i|, |b_i|)))^2))`.
+    /// `sqrt(mean((v_i / (atol + rtol max(|a_i|, |b_i|)))^2))`, summed in
+    /// chunks of [`CHUNK`] combined in order.
     fn norm(&self, v: &[f64], a: &[f64], b: &[f64]) -> f64 {
-        let mut sum = 0.0;
-        for ((&vi, &ai), &bi) in v.iter().zip(a).zip(b) {
-            let sk = self.atol + self.rtol * ai.abs().max(bi.abs());
-            sum += (vi / sk) * (vi / sk);
-        }
+        let partial = |c: usize| {
+            let r = c * CHUNK..((c + 1) * CHUNK).min(v.len());
+            let mut sum = 0.0;
+            for ((&vi, &ai), &bi) in v[r.clone()].iter().zip(&a[r.clone()]).zip(&b[r]) {
+                let sk = self.atol + self.rtol * ai.abs().max(bi.abs());
+                sum += (vi / sk) * (vi / sk);
+            }
+            sum
+        };
+        let chunks = v.len().div_ceil(CHUNK);
+        let sum = if v.len() >= PARALLEL_MIN {
+            let parts: Vec<f64> = (0..chunks).into_par_iter().map(partial).collect();
+            parts.iter().fold(0.0, |acc, p| acc + p)
+        } else {
+            (0..chunks).map(partial).fold(0.0, |acc, p| acc + p)
+        };
         (sum / v.len().max(1) as f64).sqrt()
+    }
+}
+
+/// `out[i] = f(i)` for every component, in parallel chunks for large states.
+#[inline]
+fn each(out: &mut [f64], f: impl Fn(usize) -> f64 + Sync) {
+    if out.len() >= PARALLEL_MIN {
+        out.par_chunks_mut(CHUNK)
+            .enumerate()
+            .for_each(|(c, chunk)| {
+                let base = c * CHUNK;
+                for (k, o) in chunk.iter_mut().enumerate() {
+                    *o = f(base + k);
+                }
+            });
+    } else {
+        for (i, o) in out.iter_mut().enumerate() {
+            *o = f(i);
+        }
     }
 }
 
@@ -112,14 +153,35 @@ impl Work {
             dense: v(),
         }
     }
+}
 
-    /// The dense output at fraction `theta` of the last accepted step.
-    fn interpolate(&mut self, theta: f64) {
+/// The dense output of the last accepted step `[t, t + h]`.
+struct StepDense<'a> {
+    cont: &'a [Vec<f64>; 5],
+    t: f64,
+    h: f64,
+}
+
+impl StepDense<'_> {
+    fn write(&self, theta: f64, out: &mut [f64]) {
         let t1 = 1.0 - theta;
-        let [c1, c2, c3, c4, c5] = &self.cont;
-        for (i, out) in self.dense.iter_mut().enumerate() {
-            *out = c1[i] + theta * (c2[i] + t1 * (c3[i] + theta * (c4[i] + t1 * c5[i])));
-        }
+        let [c1, c2, c3, c4, c5] = self.cont;
+        each(out, |i| {
+            c1[i] + theta * (c2[i] + t1 * (c3[i] + theta * (c4[i] + t1 * c5[i])))
+        });
+    }
+}
+
+impl Dense for StepDense<'_> {
+    fn at(&mut self, t: f64, out: &mut [f64]) {
+        self.write(((t - self.t) / self.h).clamp(0.0, 1.0), out);
+    }
+
+    fn component(&mut self, t: f64, i: usize, _scratch: &mut [f64]) -> f64 {
+        let theta = ((t - self.t) / self.h).clamp(0.0, 1.0);
+        let t1 = 1.0 - theta;
+        let [c1, c2, c3, c4, c5] = self.cont;
+        c1[i] + theta * (c2[i] + t1 * (c3[i] + theta * (c4[i] + t1 * c5[i])))
     }
 }
 
@@ -147,32 +209,27 @@ impl Integrator for DormandPrinceInPlace {
         let mut steps = 0u64;
         while t < t1 {
             steps += 1;
-            if steps > self.max_steps {
-                return Err(SimError::Integrator {
-                    t,
-                    reason: format!("more than {} steps", self.max_steps),
-                });
-            }
-            if h < 1e-14 * t.abs().max(1.0) || !h.is_finite() {
-                return Err(SimError::Integrator {
-                    t,
-                    reason: format!("step size underflow (h = {h:e})"),
-                });
+            if steps > self.limits.max_steps {
+                return Err(step_budget_error(t, &self.limits));
             }
             let last = t + 1.01 * h >= t1;
             if last {
                 h = t1 - t;
+            } else if h < self.limits.min_step || !h.is_finite() {
+                return Err(min_step_error(t, h, &self.limits));
             }
             self.stages(system, t, h, &y, &mut w);
             stats.evaluations += 6;
-            for i in 0..n {
-                w.err[i] = h
-                    * (E1 * w.k[0][i]
-                        + E3 * w.k[2][i]
-                        + E4 * w.k[3][i]
-                        + E5 * w.k[4][i]
-                        + E6 * w.k[5][i]
-                        + E7 * w.k[6][i]);
+            {
+                let Work { k, err, .. } = &mut w;
+                each(err, |i| {
+                    h * (E1 * k[0][i]
+                        + E3 * k[2][i]
+                        + E4 * k[3][i]
+                        + E5 * k[4][i]
+                        + E6 * k[5][i]
+                        + E7 * k[6][i])
+                });
             }
             let err = self.norm(&w.err, &y, &w.y_new);
             if !err.is_finite() {
@@ -185,67 +242,95 @@ impl Integrator for DormandPrinceInPlace {
             let fac11 = err.powf(0.17);
             let fac = (fac11 / fac_old.powf(0.04) / 0.9).clamp(0.1, 5.0);
             let h_new = h / fac;
-            if err <= 1.0 {
-                fac_old = err.max(1e-4);
-                stats.accepted += 1;
-                // Dense output of this step, then accept it.
-                for i in 0..n {
-                    let ydiff = w.y_new[i] - y[i];
-                    let bspl = h * w.k[0][i] - ydiff;
-                    w.cont[0][i] = y[i];
-                    w.cont[1][i] = ydiff;
-                    w.cont[2][i] = bspl;
-                    w.cont[3][i] = ydiff - h * w.k[6][i] - bspl;
-                    w.cont[4][i] = h
-                        * (D1 * w.k[0][i]
-                            + D3 * w.k[2][i]
-                            + D4 * w.k[3][i]
-                            + D5 * w.k[4][i]
-                            + D6 * w.k[5][i]
-                            + D7 * w.k[6][i]);
-                }
-                let t_new = if last { t1 } else { t + h };
-                std::mem::swap(&mut y, &mut w.y_new);
-                w.k.swap(0, 6);
-                while next < outputs.len() && outputs[next] <= t_new {
-                    let to = outputs[next];
-                    next += 1;
-                    let flow = if to == t_new {
-                        sink.output(to, &y)
+            if err > 1.0 {
+                stats.rejected += 1;
+                last_rejected = true;
+                h /= (fac11 / 0.9).min(5.0);
+                continue;
+            }
+            fac_old = err.max(1e-4);
+            stats.accepted += 1;
+            // Dense output of this step.
+            {
+                let Work { k, y_new, cont, .. } = &mut w;
+                let [c0, c1, c2, c3, c4] = cont;
+                let yv = &y;
+                each(c0, |i| yv[i]);
+                each(c1, |i| y_new[i] - yv[i]);
+                each(c2, |i| h * k[0][i] - (y_new[i] - yv[i]));
+                each(c3, |i| {
+                    let ydiff = y_new[i] - yv[i];
+                    ydiff - h * k[6][i] - (h * k[0][i] - ydiff)
+                });
+                each(c4, |i| {
+                    h * (D1 * k[0][i]
+                        + D3 * k[2][i]
+                        + D4 * k[3][i]
+                        + D5 * k[4][i]
+                        + D6 * k[5][i]
+                        + D7 * k[6][i])
+                });
+            }
+            let t_new = if last { t1 } else { t + h };
+            let mut dense = StepDense {
+                cont: &w.cont,
+                t,
+                h,
+            };
+            let verdict = sink.step(t, t_new, &w.y_new, &mut dense);
+            let (t_end, truncated) = match verdict {
+                StepVerdict::Truncate(ts) if ts < t_new => (ts.max(t), true),
+                _ => (t_new, false),
+            };
+            // The step's outputs, up to where it ends.
+            while next < outputs.len() && outputs[next] <= t_end {
+                let to = outputs[next];
+                next += 1;
+                let flow = if to == t_new && !truncated {
+                    sink.output(to, &w.y_new)
+                } else {
+                    dense.at(to, &mut w.dense);
+                    sink.output(to, &w.dense)
+                };
+                if flow.is_break() {
+                    let yo = if to == t_new && !truncated {
+                        w.y_new.clone()
                     } else {
-                        w.interpolate((to - t) / h);
-                        sink.output(to, &w.dense)
+                        w.dense.clone()
                     };
-                    if flow.is_break() {
-                        let yo = if to == t_new {
-                            y.clone()
-                        } else {
-                            w.dense.clone()
-                        };
-                        return Ok(IntegrationEnd {
-                            t: to,
-                            y: yo,
-                            stopped: true,
-                            stats,
-                        });
-                    }
-                }
-                t = t_new;
-                if sink.accepted(t, &y).is_break() {
                     return Ok(IntegrationEnd {
-                        t,
-                        y,
+                        t: to,
+                        y: yo,
                         stopped: true,
                         stats,
                     });
                 }
-                h = if last_rejected { h_new.min(h) } else { h_new };
-                last_rejected = false;
-            } else {
-                stats.rejected += 1;
-                last_rejected = true;
-                h /= (fac11 / 0.9).min(5.0);
             }
+            if truncated {
+                // Restart at the switch: the state there, the right-hand
+                // side of the other side of it (no first-same-as-last).
+                dense.at(t_end, &mut w.dense);
+                std::mem::swap(&mut y, &mut w.dense);
+                t = t_end;
+                system.rhs(t, &y, &mut w.k[0]);
+                stats.evaluations += 1;
+                h = h_new.min(h);
+                last_rejected = false;
+                continue;
+            }
+            std::mem::swap(&mut y, &mut w.y_new);
+            w.k.swap(0, 6);
+            t = t_new;
+            if verdict == StepVerdict::Stop {
+                return Ok(IntegrationEnd {
+                    t,
+                    y,
+                    stopped: true,
+                    stats,
+                });
+            }
+            h = if last_rejected { h_new.min(h) } else { h_new };
+            last_rejected = false;
         }
         Ok(IntegrationEnd {
             t,
@@ -261,43 +346,30 @@ impl DormandPrinceInPlace {
     /// `f(t, y)` already); leaves the 5th-order solution in `w.y_new` and
     /// `f(t + h, y_new)` in `k[6]`.
     fn stages(&self, system: &dyn OdeSystem, t: f64, h: f64, y: &[f64], w: &mut Work) {
-        let n = y.len();
         let Work {
             k, y_stage, y_new, ..
         } = w;
-        for i in 0..n {
-            y_stage[i] = y[i] + h * A21 * k[0][i];
-        }
+        each(y_stage, |i| y[i] + h * A21 * k[0][i]);
         system.rhs(t + C2 * h, y_stage, &mut k[1]);
-        for i in 0..n {
-            y_stage[i] = y[i] + h * (A31 * k[0][i] + A32 * k[1][i]);
-        }
+        each(y_stage, |i| y[i] + h * (A31 * k[0][i] + A32 * k[1][i]));
         system.rhs(t + C3 * h, y_stage, &mut k[2]);
-        for i in 0..n {
-            y_stage[i] = y[i] + h * (A41 * k[0][i] + A42 * k[1][i] + A43 * k[2][i]);
-        }
+        each(y_stage, |i| {
+            y[i] + h * (A41 * k[0][i] + A42 * k[1][i] + A43 * k[2][i])
+        });
         system.rhs(t + C4 * h, y_stage, &mut k[3]);
-        for i in 0..n {
-            y_stage[i] = y[i] + h * (A51 * k[0][i] + A52 * k[1][i] + A53 * k[2][i] + A54 * k[3][i]);
-        }
+        each(y_stage, |i| {
+            y[i] + h * (A51 * k[0][i] + A52 * k[1][i] + A53 * k[2][i] + A54 * k[3][i])
+        });
         system.rhs(t + C5 * h, y_stage, &mut k[4]);
-        for i in 0..n {
-            y_stage[i] = y[i]
-                + h * (A61 * k[0][i]
-                    + A62 * k[1][i]
-                    + A63 * k[2][i]
-                    + A64 * k[3][i]
-                    + A65 * k[4][i]);
-        }
+        each(y_stage, |i| {
+            y[i] + h
+                * (A61 * k[0][i] + A62 * k[1][i] + A63 * k[2][i] + A64 * k[3][i] + A65 * k[4][i])
+        });
         system.rhs(t + h, y_stage, &mut k[5]);
-        for i in 0..n {
-            y_new[i] = y[i]
-                + h * (A71 * k[0][i]
-                    + A73 * k[2][i]
-                    + A74 * k[3][i]
-                    + A75 * k[4][i]
-                    + A76 * k[5][i]);
-        }
+        each(y_new, |i| {
+            y[i] + h
+                * (A71 * k[0][i] + A73 * k[2][i] + A74 * k[3][i] + A75 * k[4][i] + A76 * k[5][i])
+        });
         system.rhs(t + h, y_new, &mut k[6]);
     }
 

@@ -1,5 +1,13 @@
-//! Our small integrator trait, and its implementation by the adaptive
-//! Dormand-Prince 5(4) pair of the `differential-equations` crate.
+//! Our small integrator trait, and its implementation by the Runge-Kutta
+//! pairs of the `differential-equations` crate.
+//!
+//! The trait is what the continuous engines need and nothing more: dense
+//! output at requested times, a look at every accepted step (with dense
+//! output inside it) so the engine can check the state and locate where the
+//! law switches branch, the step *truncated* at such a switch (the
+//! integrator restarts there, the right-hand side being different on the
+//! other side), a step budget, and a smallest step relative to the time
+//! scale, so that a stiff or ill-scaled problem stops instead of stalling.
 
 use crate::error::SimError;
 use differential_equations::ode::solve_ode;
@@ -14,12 +22,38 @@ pub trait OdeSystem {
     fn rhs(&self, t: f64, y: &[f64], dy: &mut [f64]);
 }
 
+/// Interpolation inside the step just taken.
+pub trait Dense {
+    /// Writes the state at `t` (within the step) into `out`.
+    fn at(&mut self, t: f64, out: &mut [f64]);
+    /// Component `index` of the state at `t`; `scratch` has the state's
+    /// length (implementations may interpolate just that component).
+    fn component(&mut self, t: f64, index: usize, scratch: &mut [f64]) -> f64 {
+        self.at(t, scratch);
+        scratch[index]
+    }
+}
+
+/// What a [`StepSink`] says of an accepted step.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum StepVerdict {
+    /// Keep the step and go on.
+    Continue,
+    /// Keep the step, report its outputs, then end the integration.
+    Stop,
+    /// End the step at this earlier time in `(t0, t1]` (the state there is
+    /// the dense output); the right-hand side changes there, so the
+    /// integrator restarts from it.
+    Truncate(f64),
+}
+
 /// What the integrator tells its caller while it runs.
 pub trait StepSink {
     /// The (dense, interpolated) state at one of the requested output times.
     fn output(&mut self, t: f64, y: &[f64]) -> ControlFlow<()>;
-    /// The state at the end of every accepted step.
-    fn accepted(&mut self, t: f64, y: &[f64]) -> ControlFlow<()>;
+    /// Every accepted step from `t0` to `t1` (state `y1` there), before any
+    /// of its outputs are reported.
+    fn step(&mut self, t0: f64, t1: f64, y1: &[f64], dense: &mut dyn Dense) -> StepVerdict;
 }
 
 /// Work counts of one integration.
@@ -46,11 +80,63 @@ pub struct IntegrationEnd {
     pub stats: IntegrationStats,
 }
 
+/// Limits that end an integration that cannot finish.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StepLimits {
+    /// The most steps (accepted and rejected) one integration may take.
+    pub max_steps: u64,
+    /// The smallest step allowed (s): below it the problem is declared
+    /// stiff or ill-scaled for an explicit method.
+    pub min_step: f64,
+}
+
+impl StepLimits {
+    /// The engines' limits for a run of `duration` seconds: `max_steps` as
+    /// given, and a smallest step of `1e-12` of the duration (or of 1 s for
+    /// runs shorter than that).
+    pub fn for_run(max_steps: u64, duration: f64) -> Self {
+        StepLimits {
+            max_steps,
+            min_step: 1e-12 * duration.max(1.0),
+        }
+    }
+}
+
+impl Default for StepLimits {
+    fn default() -> Self {
+        StepLimits::for_run(crate::config::DEFAULT_MAX_STEPS, 1.0)
+    }
+}
+
+/// Why an integration gave up (the engines report it as the run's
+/// divergence, with its time).
+pub fn step_budget_error(t: f64, limits: &StepLimits) -> SimError {
+    SimError::Integrator {
+        t,
+        reason: format!(
+            "the step budget of {} steps (simulation.max_steps) ran out at t = {t}: the problem is stiff or ill-scaled for an explicit method (very large gains or distances), or the budget is too small for this duration",
+            limits.max_steps
+        ),
+    }
+}
+
+/// The smallest step was reached.
+pub fn min_step_error(t: f64, h: f64, limits: &StepLimits) -> SimError {
+    SimError::Integrator {
+        t,
+        reason: format!(
+            "the step size fell to {h:e} s, below the smallest allowed {:e} s (1e-12 of the duration), at t = {t}: the problem is stiff or ill-scaled (very large gains or distances), or its state blew up",
+            limits.min_step
+        ),
+    }
+}
+
 /// An adaptive integrator with dense output.
 pub trait Integrator {
-    /// Integrates from `(t0, y0)` to `t1`, reporting the interpolated state
-    /// at each of `outputs` that lies in `(t0, t1]` (ascending), and every
-    /// accepted step. A sink returning `Break` ends the integration there.
+    /// Integrates from `(t0, y0)` to `t1`, reporting every accepted step to
+    /// [`StepSink::step`] and then the interpolated state at each of
+    /// `outputs` that lies in the (possibly truncated) step (ascending). A
+    /// sink that stops ends the integration there.
     fn integrate(
         &mut self,
         system: &dyn OdeSystem,
@@ -62,30 +148,45 @@ pub trait Integrator {
     ) -> Result<IntegrationEnd, SimError>;
 }
 
-/// Dormand-Prince 5(4) with its 4th-order dense output (the `dopri5` of
-/// Hairer, Norsett and Wanner), from `differential-equations`.
+/// Which pair of `differential-equations` to use.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum DeMethod {
+    /// Dormand-Prince 5(4) with its 4th-order dense output (Hairer's
+    /// `dopri5`).
+    Dopri5,
+    /// Dormand-Prince 8(5,3) with its 7th-order dense output (Hairer's
+    /// `dop853`).
+    Dop853,
+}
+
+/// A Runge-Kutta pair of `differential-equations` behind our trait.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct DormandPrince {
+pub struct DeIntegrator {
+    /// The pair.
+    pub method: DeMethod,
     /// Relative tolerance.
     pub rtol: f64,
     /// Absolute tolerance.
     pub atol: f64,
-    /// The most accepted steps one integration may take before it is
-    /// declared failed (default 50 million: far beyond any sane run, it only
-    /// stops a solver that has stalled).
-    pub max_steps: usize,
+    /// Step budget and smallest step.
+    pub limits: StepLimits,
 }
 
-impl DormandPrince {
-    /// With the given tolerances.
-    pub fn new(rtol: f64, atol: f64) -> Self {
-        DormandPrince {
+impl DeIntegrator {
+    /// With the given tolerances and default limits.
+    pub fn new(method: DeMethod, rtol: f64, atol: f64) -> Self {
+        DeIntegrator {
+            method,
             rtol,
             atol,
-            max_steps: 50_000_000,
+            limits: StepLimits::default(),
         }
     }
 }
+
+/// Dormand-Prince 5(4) of `differential-equations` (formctl's integrator
+/// before its own in-place one), kept under its old name.
+pub type DormandPrince = DeIntegrator;
 
 struct Wrapped<'a>(&'a dyn OdeSystem);
 
@@ -95,18 +196,54 @@ impl ODE<f64, Vec<f64>> for Wrapped<'_> {
     }
 }
 
-struct Sink<'a> {
-    outputs: &'a [f64],
-    next: usize,
-    sink: &'a mut dyn StepSink,
-    stopped: bool,
-    /// The last accepted (or reported) time and state; the state buffer is
-    /// reused, so stepping allocates nothing here.
-    last_t: Option<f64>,
-    last_y: Vec<f64>,
+/// What ended one call of the crate's solver.
+enum Ended {
+    /// It reached `t1` (or the sink stopped it).
+    Done,
+    /// The sink truncated a step: restart from this state.
+    Restart(f64, Vec<f64>),
 }
 
-impl Sink<'_> {
+struct Sink<'a, 'b> {
+    outputs: &'a [f64],
+    next: &'a mut usize,
+    sink: &'a mut dyn StepSink,
+    stopped: bool,
+    ended: Option<Ended>,
+    steps: &'b mut u64,
+    limits: StepLimits,
+    failure: Option<SimError>,
+    /// The last accepted (or reported) time and state.
+    last_t: Option<f64>,
+    last_y: Vec<f64>,
+    scratch: Vec<f64>,
+    out: Vec<f64>,
+    t1: f64,
+}
+
+struct CrateDense<'i, I: ?Sized> {
+    interpolator: &'i mut I,
+    t1: f64,
+    y1: &'i [f64],
+}
+
+impl<I> Dense for CrateDense<'_, I>
+where
+    I: Interpolation<f64, Vec<f64>> + ?Sized,
+{
+    fn at(&mut self, t: f64, out: &mut [f64]) {
+        if t >= self.t1 {
+            out.copy_from_slice(self.y1);
+            return;
+        }
+        match self.interpolator.interpolate(t) {
+            Ok(v) => out.copy_from_slice(&v),
+            Err(_) => out.copy_from_slice(self.y1),
+        }
+    }
+}
+
+impl Sink<'_, '_> {
     fn remember(&mut self, t: f64, y: &[f64]) {
         self.last_t = Some(t);
         self.last_y.clear();
@@ -114,7 +251,7 @@ impl Sink<'_> {
     }
 }
 
-impl Solout<f64, Vec<f64>> for Sink<'_> {
+impl Solout<f64, Vec<f64>> for Sink<'_, '_> {
     fn solout<I>(
         &mut self,
         t_curr: f64,
@@ -132,33 +269,62 @@ impl Solout<f64, Vec<f64>> for Sink<'_> {
             // initial state).
             return ControlFlag::Continue;
         }
-        while self.next < self.outputs.len() && self.outputs[self.next] <= t_curr {
-            let t = self.outputs[self.next];
-            self.next += 1;
-            let y = if t == t_curr {
-                y_curr.clone()
-            } else {
-                // Outside the step only by rounding: the step's end is exact.
-                interpolator
-                    .interpolate(t)
-                    .unwrap_or_else(|_| y_curr.clone())
-            };
-            if self.sink.output(t, &y).is_break() {
+        *self.steps += 1;
+        if *self.steps > self.limits.max_steps {
+            self.failure = Some(step_budget_error(t_curr, &self.limits));
+            return ControlFlag::Terminate;
+        }
+        if t_curr - t_prev < self.limits.min_step && t_curr < self.t1 {
+            self.failure = Some(min_step_error(t_prev, t_curr - t_prev, &self.limits));
+            return ControlFlag::Terminate;
+        }
+        let mut dense = CrateDense {
+            interpolator,
+            t1: t_curr,
+            y1: y_curr,
+        };
+        let verdict = self.sink.step(t_prev, t_curr, y_curr, &mut dense);
+        let (t_end, restart) = match verdict {
+            StepVerdict::Truncate(ts) if ts < t_curr => (ts.max(t_prev), true),
+            StepVerdict::Truncate(_) => (t_curr, true),
+            _ => (t_curr, false),
+        };
+        let mut y_end = std::mem::take(&mut self.scratch);
+        y_end.resize(y_curr.len(), 0.0);
+        dense.at(t_end, &mut y_end);
+        let mut out = std::mem::take(&mut self.out);
+        out.resize(y_curr.len(), 0.0);
+        while *self.next < self.outputs.len() && self.outputs[*self.next] <= t_end {
+            let t = self.outputs[*self.next];
+            *self.next += 1;
+            dense.at(t, &mut out);
+            if self.sink.output(t, &out).is_break() {
                 self.stopped = true;
-                self.remember(t, &y);
+                self.remember(t, &out);
+                self.out = out;
+                self.ended = Some(Ended::Done);
+                self.scratch = y_end;
                 return ControlFlag::Terminate;
             }
         }
-        self.remember(t_curr, y_curr);
-        if self.sink.accepted(t_curr, y_curr).is_break() {
+        self.out = out;
+        self.remember(t_end, &y_end);
+        if verdict == StepVerdict::Stop {
             self.stopped = true;
+            self.ended = Some(Ended::Done);
+            self.scratch = y_end;
             return ControlFlag::Terminate;
         }
+        if restart {
+            self.ended = Some(Ended::Restart(t_end, y_end));
+            return ControlFlag::Terminate;
+        }
+        self.scratch = y_end;
         ControlFlag::Continue
     }
 }
 
-impl Integrator for DormandPrince {
+impl Integrator for DeIntegrator {
     fn integrate(
         &mut self,
         system: &dyn OdeSystem,
@@ -169,50 +335,90 @@ impl Integrator for DormandPrince {
         sink: &mut dyn StepSink,
     ) -> Result<IntegrationEnd, SimError> {
         let first = outputs.partition_point(|&t| t <= t0);
-        let mut method = ExplicitRungeKutta::dopri5()
-            .rtol(self.rtol)
-            .atol(self.atol)
-            .max_steps(self.max_steps);
+        let outputs = &outputs[first..];
+        let mut next = 0usize;
+        let mut steps = 0u64;
+        let mut stats = IntegrationStats::default();
         let ode = Wrapped(system);
-        let y0v = y0.to_vec();
-        let mut s = Sink {
-            outputs: &outputs[first..],
-            next: 0,
-            sink,
-            stopped: false,
-            last_t: None,
-            last_y: Vec::with_capacity(y0.len()),
-        };
-        let solution = solve_ode(&mut method, &ode, t0, t1, &y0v, &mut s).map_err(|e| {
-            SimError::Integrator {
-                t: t0,
-                reason: describe(&e),
+        let mut t_start = t0;
+        let mut y_start = y0.to_vec();
+        let mut last = (t0, y0.to_vec());
+        let mut stopped = false;
+        while t_start < t1 {
+            let mut s = Sink {
+                outputs,
+                next: &mut next,
+                sink: &mut *sink,
+                stopped: false,
+                ended: None,
+                steps: &mut steps,
+                limits: self.limits,
+                failure: None,
+                last_t: None,
+                last_y: Vec::with_capacity(y0.len()),
+                scratch: Vec::new(),
+                out: Vec::new(),
+                t1,
+            };
+            let remaining = (self.limits.max_steps.saturating_sub(*s.steps) + 2) as usize;
+            let result = match self.method {
+                DeMethod::Dopri5 => {
+                    let mut m = ExplicitRungeKutta::dopri5()
+                        .rtol(self.rtol)
+                        .atol(self.atol)
+                        .max_steps(remaining);
+                    solve_ode(&mut m, &ode, t_start, t1, &y_start, &mut s)
+                }
+                DeMethod::Dop853 => {
+                    let mut m = ExplicitRungeKutta::dop853()
+                        .rtol(self.rtol)
+                        .atol(self.atol)
+                        .max_steps(remaining);
+                    solve_ode(&mut m, &ode, t_start, t1, &y_start, &mut s)
+                }
+            };
+            if let Some(f) = s.failure.take() {
+                return Err(f);
             }
-        })?;
-        let stats = IntegrationStats {
-            accepted: solution.steps.accepted as u64,
-            rejected: solution.steps.rejected as u64,
-            evaluations: solution.evals.function as u64,
-        };
-        let (t, y) = match s.last_t {
-            Some(t) => (t, std::mem::take(&mut s.last_y)),
-            None => (t0, y0v),
-        };
+            let solution = result.map_err(|e| match &e {
+                differential_equations::error::Error::MaxSteps { t, .. } => {
+                    step_budget_error(*t, &self.limits)
+                }
+                _ => SimError::Integrator {
+                    t: t_start,
+                    reason: describe(&e),
+                },
+            })?;
+            stats.accepted += solution.steps.accepted as u64;
+            stats.rejected += solution.steps.rejected as u64;
+            stats.evaluations += solution.evals.function as u64;
+            stopped = s.stopped;
+            let ended = s.ended.take();
+            if let Some(t) = s.last_t {
+                last = (t, std::mem::take(&mut s.last_y));
+            }
+            match ended {
+                Some(Ended::Restart(t, y)) if !stopped => {
+                    t_start = t;
+                    y_start = y;
+                }
+                _ => break,
+            }
+        }
         // Outputs at t1 itself that rounding left unreported.
-        let mut stopped = s.stopped;
         if !stopped {
-            while s.next < s.outputs.len() && s.outputs[s.next] <= t1 {
-                let to = s.outputs[s.next];
-                s.next += 1;
-                if s.sink.output(to, &y).is_break() {
+            while next < outputs.len() && outputs[next] <= t1 {
+                let to = outputs[next];
+                next += 1;
+                if sink.output(to, &last.1).is_break() {
                     stopped = true;
                     break;
                 }
             }
         }
         Ok(IntegrationEnd {
-            t,
-            y,
+            t: last.0,
+            y: last.1,
             stopped,
             stats,
         })
@@ -222,7 +428,9 @@ impl Integrator for DormandPrince {
 fn describe(e: &differential_equations::error::Error<f64, Vec<f64>>) -> String {
     use differential_equations::error::Error as E;
     match e {
-        E::StepSize { t, .. } => format!("step size underflow at t = {t}"),
+        E::StepSize { t, .. } => format!(
+            "step size underflow at t = {t}: the problem is stiff or ill-scaled (very large gains or distances), or its state blew up"
+        ),
         E::MaxSteps { t, .. } => format!("too many steps (stopped at t = {t})"),
         E::Stiffness { t, .. } => format!("the problem became stiff at t = {t}"),
         E::BadInput { msg } => format!("bad input: {msg}"),

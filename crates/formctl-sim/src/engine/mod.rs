@@ -1,32 +1,48 @@
 //! The closed-loop engines.
 //!
-//! * [`continuous`]: the continuous-time law, integrated by adaptive
-//!   Dormand-Prince 5(4) behind the [`integrator::Integrator`] trait, with
-//!   each agent's unwrapped angle around the target carried as an auxiliary
-//!   state so `alphahat_ij` stays continuous for any step the integrator
-//!   takes.
-//! * [`sampled`]: the sampled-data law under the true zero-order hold,
-//!   `p_i(kh + h) = p_i(kh) + h u_i(kh)`, target on its exact trajectory.
+//! Two engines run each law, the clear one and the fast one, side by side:
 //!
-//! Both build each agent's local measurements from the global state, call
-//! `formctl-core` for the command, and rotate it back: the law never sees a
-//! global quantity. Both report every recorded state to an [`Observer`] and
-//! return a [`RunReport`] with the metrics; they do no I/O.
+//! * The **reference** engine ([`continuous`], [`sampled`]) builds each
+//!   agent's local measurements from the global state, calls
+//!   `formctl-core` for the command, and rotates it back: the law never sees
+//!   a global quantity, exactly as on a robot. It covers every variant.
+//! * The **fast** engine ([`fast`]) evaluates the same law on
+//!   structure-of-arrays state in blocks of lanes that LLVM vectorises
+//!   ([`simd`], [`math`]), in parallel above a size. It covers the paper's
+//!   law, the angle-error modes, the compensated hold and saturation, both
+//!   modes, every target; it is tested against the reference engine.
+//!
+//! [`Simulation::run`] picks the fast engine when it covers the simulation
+//! (`simulation.engine = "auto"`), and [`RunReport::engine`] says which ran.
+//! The continuous law is integrated by an adaptive pair behind the
+//! [`integrator::Integrator`] trait, each agent's unwrapped angle around the
+//! target carried as an auxiliary state so `alphahat_ij` stays continuous
+//! for any step; the sampled law under the true zero-order hold,
+//! `p_i(kh + h) = p_i(kh) + h u_i(kh)`, target on its exact trajectory.
+//! Both report every recorded state to an [`Observer`] and return a
+//! [`RunReport`] with the metrics; they do no I/O.
 
 pub(crate) mod closed_loop;
 pub mod continuous;
 pub mod dopri5;
+pub mod fast;
 pub mod integrator;
+pub mod math;
 pub mod metrics;
 pub mod sampled;
+pub mod simd;
+pub mod switching;
 
-use crate::config::{Mode, SimulationConfig};
+use crate::config::{EngineChoice, Method, Mode, SimulationConfig};
 use crate::error::SimError;
 use crate::problem::Problem;
 use crate::target::Target;
+use crate::variants::{AngleError, Variants};
 use formctl_core::{Vec2, wrap_to_two_pi};
 pub use metrics::{Metrics, MinPairDistance};
 use std::ops::ControlFlow;
+use std::sync::Arc;
+pub use switching::Chattering;
 
 /// One recorded state of the closed loop, as the engines hand it to an
 /// [`Observer`]. Positions are global, in structure-of-arrays form.
@@ -45,6 +61,8 @@ pub struct StateView<'a> {
     pub alphahat: &'a [f64],
     /// The problem being simulated.
     pub problem: &'a Problem,
+    /// How the law forms its spacing errors.
+    pub angle_error: AngleError,
 }
 
 impl StateView<'_> {
@@ -63,10 +81,13 @@ impl StateView<'_> {
         self.radius(i) - self.problem.formation().radii()[i]
     }
 
-    /// The spacing error `alphahat_ij - d_ij` of edge k (radians; the
-    /// continuous angle, so a whole-turn offset shows as such).
+    /// The spacing error of edge k as the law forms it (radians): the
+    /// paper's `alphahat_ij - d_ij` with the continuous angle (so a
+    /// whole-turn offset shows as such), or the wrapped or shortest error
+    /// (see [`AngleError::error`]).
     pub fn spacing_error(&self, k: usize) -> f64 {
-        self.alphahat[k] - self.problem.formation().spacing()[k]
+        self.angle_error
+            .error(self.alphahat[k], self.problem.formation().spacing()[k])
     }
 
     /// Agent i's global angle around the target, in `[0, 2pi)`.
@@ -114,6 +135,8 @@ pub struct Recording {
     pub agents: usize,
     /// Number of edges.
     pub edges: usize,
+    /// How the law formed its spacing errors.
+    pub angle_error: AngleError,
 }
 
 impl Recording {
@@ -142,6 +165,7 @@ impl Observer for Recording {
     fn observe(&mut self, s: &StateView<'_>) -> ControlFlow<()> {
         self.agents = s.xs.len();
         self.edges = s.alphahat.len();
+        self.angle_error = s.angle_error;
         self.t.push(s.t);
         self.target.push(s.target);
         self.positions
@@ -177,6 +201,9 @@ pub struct SolverStats {
     /// Evaluations of the whole closed loop's right-hand side (continuous)
     /// or of every agent's law at a sample (sampled).
     pub rhs_evaluations: u64,
+    /// Branch switches of the wrapped or shortest angle error located by
+    /// the continuous engines (each one truncates a step).
+    pub switches: u64,
 }
 
 /// Why a run stopped before its end.
@@ -195,6 +222,8 @@ pub struct Divergence {
 pub struct RunReport {
     /// `"continuous"` or `"sampled"`.
     pub mode: &'static str,
+    /// Which engine ran it: `"fast"` or `"reference"`.
+    pub engine: &'static str,
     /// The time the run reached (the duration unless it stopped early).
     pub t_end: f64,
     /// The metrics over the recorded states.
@@ -206,27 +235,55 @@ pub struct RunReport {
     pub divergence: Option<Divergence>,
     /// Whether the observer stopped the run.
     pub stopped_by_observer: bool,
+    /// Continuous runs with the wrapped or shortest angle error: the first
+    /// branch switch where the flow slid along the switching surface.
+    pub chattering: Option<Chattering>,
 }
 
 /// A problem with its target, initial positions and run configuration:
 /// everything an engine needs, validated.
 #[derive(Debug, Clone)]
 pub struct Simulation {
-    problem: Problem,
+    problem: Arc<Problem>,
     target: Target,
-    initial: Vec<Vec2>,
+    initial: Arc<Vec<Vec2>>,
     config: SimulationConfig,
+    variants: Variants,
+}
+
+/// The engines a simulation can run on.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum EngineKind {
+    /// [`fast`].
+    Fast,
+    /// [`continuous`] and [`sampled`].
+    Reference,
+}
+
+impl EngineKind {
+    /// `"fast"` or `"reference"`.
+    pub fn name(self) -> &'static str {
+        match self {
+            EngineKind::Fast => "fast",
+            EngineKind::Reference => "reference",
+        }
+    }
 }
 
 impl Simulation {
     /// Validates the initial positions against the problem (one per agent,
-    /// finite, none on the target's start) and the configuration.
+    /// finite, none on the target's start) and the configuration. The
+    /// problem and the positions may be shared (`Arc`), so that many
+    /// simulations of one problem, or a scenario and its simulation, hold
+    /// one copy.
     pub fn new(
-        problem: Problem,
+        problem: impl Into<Arc<Problem>>,
         target: Target,
-        initial: Vec<Vec2>,
+        initial: impl Into<Arc<Vec<Vec2>>>,
         config: SimulationConfig,
     ) -> Result<Self, SimError> {
+        let problem = problem.into();
+        let initial = initial.into();
         config.validate()?;
         if initial.len() != problem.agents() {
             return Err(SimError::LengthMismatch {
@@ -257,7 +314,45 @@ impl Simulation {
             target,
             initial,
             config,
+            variants: Variants::default(),
         })
+    }
+
+    /// The same simulation with the given variants, validated against the
+    /// problem and the mode.
+    pub fn with_variants(mut self, variants: Variants) -> Result<Self, SimError> {
+        variants.law.validate(&self.problem, &self.config.mode)?;
+        self.variants = variants;
+        Ok(self)
+    }
+
+    /// The variants (the paper's setting by default).
+    pub fn variants(&self) -> &Variants {
+        &self.variants
+    }
+
+    /// The shared problem.
+    pub fn problem_arc(&self) -> &Arc<Problem> {
+        &self.problem
+    }
+
+    /// The engine [`Simulation::run`] uses: `simulation.engine` resolved
+    /// against what the fast engine covers. Refused when `"fast"` was asked
+    /// for a simulation it does not cover (the error says what).
+    pub fn engine(&self) -> Result<EngineKind, SimError> {
+        let gap = fast::uncovered(self);
+        match (self.config.engine, gap) {
+            (EngineChoice::Reference, _) => Ok(EngineKind::Reference),
+            (EngineChoice::Auto, None) | (EngineChoice::Fast, None) => Ok(EngineKind::Fast),
+            (EngineChoice::Auto, Some(_)) => Ok(EngineKind::Reference),
+            (EngineChoice::Fast, Some(what)) => Err(SimError::InvalidValue {
+                field: "simulation.engine".into(),
+                value: f64::NAN,
+                reason: format!(
+                    "the fast engine does not cover {what}; use \"auto\" or \"reference\""
+                ),
+            }),
+        }
     }
 
     /// The problem.
@@ -280,11 +375,21 @@ impl Simulation {
         &self.config
     }
 
+    /// The same simulation with another configuration, validated.
+    pub fn with_config(&self, config: SimulationConfig) -> Result<Self, SimError> {
+        let mut s = self.clone();
+        s.config = config;
+        s.config.validate()?;
+        s.variants.law.validate(&s.problem, &s.config.mode)?;
+        Ok(s)
+    }
+
     /// The same simulation in another mode.
     pub fn with_mode(&self, mode: Mode) -> Result<Self, SimError> {
         let mut s = self.clone();
         s.config.mode = mode;
         s.config.validate()?;
+        s.variants.law.validate(&s.problem, &s.config.mode)?;
         Ok(s)
     }
 
@@ -302,13 +407,64 @@ impl Simulation {
 
     /// Runs the configured engine, reporting to `observer`.
     pub fn run(&self, observer: &mut dyn Observer) -> Result<RunReport, SimError> {
-        match self.config.mode {
-            Mode::Continuous { rtol, atol } => continuous::run(
-                self,
-                &mut integrator::DormandPrince::new(rtol, atol),
-                observer,
-            ),
-            Mode::Sampled { period } => sampled::run(self, period, observer),
+        self.run_on(self.engine()?, observer)
+    }
+
+    /// Runs on the given engine (the fast one only where it covers the
+    /// simulation; the reference one always).
+    pub fn run_on(
+        &self,
+        engine: EngineKind,
+        observer: &mut dyn Observer,
+    ) -> Result<RunReport, SimError> {
+        if engine == EngineKind::Fast
+            && let Some(what) = fast::uncovered(self)
+        {
+            return Err(SimError::InvalidValue {
+                field: "simulation.engine".into(),
+                value: f64::NAN,
+                reason: format!("the fast engine does not cover {what}"),
+            });
+        }
+        match (engine, self.config.mode) {
+            (EngineKind::Fast, Mode::Continuous { .. }) => {
+                fast::continuous::run(self, self.integrator().as_mut(), observer)
+            }
+            (EngineKind::Fast, Mode::Sampled { period }) => {
+                fast::sampled::run(self, period, observer)
+            }
+            (EngineKind::Reference, Mode::Continuous { .. }) => {
+                continuous::run(self, self.integrator().as_mut(), observer)
+            }
+            (EngineKind::Reference, Mode::Sampled { period }) => {
+                sampled::run(self, period, observer)
+            }
+        }
+    }
+
+    /// The integrator `simulation.method` names, with this run's
+    /// tolerances and step limits (continuous mode; in sampled mode the
+    /// defaults).
+    pub fn integrator(&self) -> Box<dyn integrator::Integrator> {
+        let (rtol, atol) = match self.config.mode {
+            Mode::Continuous { rtol, atol } => (rtol, atol),
+            Mode::Sampled { .. } => (crate::config::DEFAULT_RTOL, crate::config::DEFAULT_ATOL),
+        };
+        let limits = self.config.step_limits();
+        match self.config.method {
+            Method::Dopri5 => Box::new(dopri5::DormandPrinceInPlace { rtol, atol, limits }),
+            Method::Dopri5De => Box::new(integrator::DeIntegrator {
+                method: integrator::DeMethod::Dopri5,
+                rtol,
+                atol,
+                limits,
+            }),
+            Method::Dop853 => Box::new(integrator::DeIntegrator {
+                method: integrator::DeMethod::Dop853,
+                rtol,
+                atol,
+                limits,
+            }),
         }
     }
 }

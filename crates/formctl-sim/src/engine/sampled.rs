@@ -21,7 +21,13 @@ use formctl_core::{ContinuousAngle, Vec2};
 /// Runs the sampled closed loop with period `h`, reporting to `observer`
 /// at `t = 0`, every `record_every` samples and the end.
 pub fn run(sim: &Simulation, h: f64, observer: &mut dyn Observer) -> Result<RunReport, SimError> {
-    let law = ClosedLoop::new(sim.problem());
+    let variant = sim.variants().law;
+    let law = ClosedLoop::new(
+        sim.problem(),
+        &variant,
+        variant.radii_squared(sim.problem(), &sim.config().mode)?,
+    );
+    let mode = law.angle_error;
     let n = law.agents();
     let cfg = sim.config();
     let record_every = cfg.record_every();
@@ -57,11 +63,11 @@ pub fn run(sim: &Simulation, h: f64, observer: &mut dyn Observer) -> Result<RunR
         // Sample: every agent measures and computes its command.
         let mut failed = None;
         for i in 0..n {
-            let track = |e: usize, raw: f64| {
+            let error = |e: usize, raw: f64| {
                 alphahat[e] = ContinuousAngle::track_near(raw, alphahat[e]);
-                alphahat[e]
+                mode.from_reading(raw, alphahat[e], law.spacing[e])
             };
-            match law.command(i, &xs, &ys, p0, v0, track) {
+            match law.command(i, &xs, &ys, p0, v0, error) {
                 Ok(u) => {
                     ux[i] = u.x;
                     uy[i] = u.y;
@@ -89,6 +95,7 @@ pub fn run(sim: &Simulation, h: f64, observer: &mut dyn Observer) -> Result<RunR
                 ys: &ys,
                 alphahat: &alphahat,
                 problem: sim.problem(),
+                angle_error: mode,
             };
             metrics.update(&view);
             if observer.observe(&view).is_break() {
@@ -135,6 +142,8 @@ pub fn run(sim: &Simulation, h: f64, observer: &mut dyn Observer) -> Result<RunR
     }
     Ok(RunReport {
         mode: "sampled",
+        engine: "reference",
+        chattering: None,
         t_end,
         metrics: metrics.finish(),
         solver: stats,

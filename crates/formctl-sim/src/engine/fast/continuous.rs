@@ -1,0 +1,419 @@
+//! The fast continuous-time engine.
+//!
+//! State `y = [rx_1..rx_N, ry_1..ry_N, theta_1..theta_N]`: each agent's
+//! position relative to the target and its unwrapped angle around it. The
+//! feed-forward term makes the relative motion the static law exactly, so
+//!
+//! ```text
+//! r_i'     = lambda f_i (gamma (R_i^2 - |r_i|^2) r_i + mu r_i^perp)
+//! theta_i' = lambda mu f_i
+//! f_i      = c + mu sum_k a_k tanh(theta_j - theta_i + 2 pi n_k - d_k - 2 pi m_k)
+//! ```
+//!
+//! (`n_k` fixed at `t = 0` so that `alphahat_k(0)` is the local reading in
+//! `[0, 2pi)`; `m_k` the held branch of the angle-error mode, see
+//! [`crate::engine::switching`]). With a speed limit the absolute velocity
+//! `u_i = r_i' + v_0` is clipped and `theta_i' = (r_i x (u_i - v_0)) /
+//! |r_i|^2`. Positions are `p_0(t) + r_i` at the recorded instants.
+
+use super::{
+    PARALLEL_MIN, SoaLaw, chunks, first_readings, split_agents, split_edges, weighted_tanh,
+};
+use crate::engine::continuous::{Diverges, integrate_piecewise};
+use crate::engine::integrator::{Dense, Integrator, OdeSystem, StepSink, StepVerdict};
+use crate::engine::metrics::MetricsTracker;
+use crate::engine::simd::{Kernel, LANES, SimdLevel};
+use crate::engine::switching::{EdgeAngles, Switching};
+use crate::engine::{
+    Divergence, Observer, RunReport, Simulation, SolverStats, StateView, output_times,
+};
+use crate::error::SimError;
+use crate::target::Target;
+use formctl_core::TWO_PI;
+use rayon::prelude::*;
+use std::cell::RefCell;
+use std::ops::ControlFlow;
+
+/// The rates of the agents `a0..a1`.
+struct Rates<'a> {
+    law: &'a SoaLaw,
+    rx: &'a [f64],
+    ry: &'a [f64],
+    theta: &'a [f64],
+    /// `2 pi n_k - d_k - 2 pi m_k` per edge.
+    shift: &'a [f64],
+    /// The target's velocity (only read with a speed limit).
+    v0: (f64, f64),
+    a0: usize,
+    a1: usize,
+    terms: &'a mut [f64],
+    drx: &'a mut [f64],
+    dry: &'a mut [f64],
+    dth: &'a mut [f64],
+}
+
+impl Kernel for Rates<'_> {
+    type Output = ();
+
+    #[inline(always)]
+    fn run(self) {
+        let law = self.law;
+        let k0 = law.offsets[self.a0];
+        let k1 = law.offsets[self.a1];
+        let mut k = k0;
+        while k < k1 {
+            let width = LANES.min(k1 - k);
+            let (mut e, mut w) = ([0.0; LANES], [0.0; LANES]);
+            for l in 0..LANES {
+                let q = if l < width { k + l } else { k };
+                let i = law.src[q] as usize;
+                let j = law.dst[q] as usize;
+                e[l] = (self.theta[j] - self.theta[i]) + self.shift[q];
+                w[l] = law.weight[q];
+            }
+            let t = weighted_tanh(&w, &e);
+            self.terms[k - k0..k - k0 + width].copy_from_slice(&t[..width]);
+            k += width;
+        }
+        let lm = law.lambda * law.mu;
+        let saturate = law.max_speed.is_finite();
+        let vmax2 = law.max_speed * law.max_speed;
+        let mut a = self.a0;
+        while a < self.a1 {
+            let width = LANES.min(self.a1 - a);
+            let f = law.spacing_factors(a, self.terms, k0);
+            let (mut rx, mut ry, mut r2) = ([0.0; LANES], [0.0; LANES], [0.0; LANES]);
+            for l in 0..LANES {
+                let i = if l < width { a + l } else { a };
+                rx[l] = self.rx[i];
+                ry[l] = self.ry[i];
+                r2[l] = law.r2[i];
+            }
+            let (mut vx, mut vy, mut vt) = ([0.0; LANES], [0.0; LANES], [0.0; LANES]);
+            for l in 0..LANES {
+                let rho2 = rx[l] * rx[l] + ry[l] * ry[l];
+                let s = law.lambda * f[l];
+                let radial = law.gamma * (r2[l] - rho2);
+                vx[l] = s * (radial * rx[l] - law.mu * ry[l]);
+                vy[l] = s * (radial * ry[l] + law.mu * rx[l]);
+                vt[l] = lm * f[l];
+            }
+            if saturate {
+                for l in 0..LANES {
+                    let ux = vx[l] + self.v0.0;
+                    let uy = vy[l] + self.v0.1;
+                    let n2 = ux * ux + uy * uy;
+                    if n2 > vmax2 {
+                        let scale = law.max_speed / n2.sqrt();
+                        vx[l] = scale * ux - self.v0.0;
+                        vy[l] = scale * uy - self.v0.1;
+                        let rho2 = rx[l] * rx[l] + ry[l] * ry[l];
+                        vt[l] = (rx[l] * vy[l] - ry[l] * vx[l]) / rho2;
+                    }
+                }
+            }
+            let at = a - self.a0;
+            self.drx[at..at + width].copy_from_slice(&vx[..width]);
+            self.dry[at..at + width].copy_from_slice(&vy[..width]);
+            self.dth[at..at + width].copy_from_slice(&vt[..width]);
+            a += width;
+        }
+    }
+}
+
+struct FastSystem<'a> {
+    law: &'a SoaLaw,
+    target: &'a Target,
+    level: SimdLevel,
+    parts: Vec<(usize, usize)>,
+    offset: &'a [f64],
+    switching: &'a Switching,
+    shift: RefCell<Vec<f64>>,
+    terms: RefCell<Vec<f64>>,
+}
+
+impl OdeSystem for FastSystem<'_> {
+    fn dimension(&self) -> usize {
+        3 * self.law.n
+    }
+
+    fn rhs(&self, t: f64, y: &[f64], dy: &mut [f64]) {
+        let n = self.law.n;
+        let (rx, rest) = y.split_at(n);
+        let (ry, theta) = rest.split_at(n);
+        let (drx, rest) = dy.split_at_mut(n);
+        let (dry, dth) = rest.split_at_mut(n);
+        let v0 = if self.law.max_speed.is_finite() {
+            let v = self.target.velocity(t);
+            (v.x, v.y)
+        } else {
+            (0.0, 0.0)
+        };
+        let mut shift = self.shift.borrow_mut();
+        {
+            let bias = self.switching.bias.borrow();
+            for ((s, o), b) in shift.iter_mut().zip(self.offset).zip(bias.iter()) {
+                *s = o - b;
+            }
+        }
+        let shift = &*shift;
+        let mut terms = self.terms.borrow_mut();
+        let law = self.law;
+        if self.parts.len() == 1 {
+            self.level.run(Rates {
+                law,
+                rx,
+                ry,
+                theta,
+                shift,
+                v0,
+                a0: 0,
+                a1: n,
+                terms: &mut terms,
+                drx,
+                dry,
+                dth,
+            });
+            return;
+        }
+        let term_parts = split_edges(law, &self.parts, &mut terms);
+        let tasks: Vec<Rates<'_>> = self
+            .parts
+            .iter()
+            .zip(term_parts)
+            .zip(split_agents(&self.parts, drx))
+            .zip(
+                split_agents(&self.parts, dry)
+                    .into_iter()
+                    .zip(split_agents(&self.parts, dth)),
+            )
+            .map(|(((&(a0, a1), terms), drx), (dry, dth))| Rates {
+                law,
+                rx,
+                ry,
+                theta,
+                shift,
+                v0,
+                a0,
+                a1,
+                terms,
+                drx,
+                dry,
+                dth,
+            })
+            .collect();
+        let level = self.level;
+        tasks.into_par_iter().for_each(|r| level.run(r));
+    }
+}
+
+struct Reporter<'a> {
+    sim: &'a Simulation,
+    law: &'a SoaLaw,
+    system: &'a FastSystem<'a>,
+    angles: &'a EdgeAngles,
+    xs: Vec<f64>,
+    ys: Vec<f64>,
+    alphahat: Vec<f64>,
+    metrics: MetricsTracker,
+    observer: &'a mut dyn Observer,
+    runaway: f64,
+    divergence: Option<Divergence>,
+    observer_stopped: bool,
+    last_t: f64,
+}
+
+impl Reporter<'_> {
+    fn check(&mut self, t: f64, y: &[f64]) -> ControlFlow<()> {
+        let n = self.law.n;
+        let mut bad = false;
+        for i in 0..n {
+            let (x, yy, th) = (y[i], y[n + i], y[2 * n + i]);
+            let d2 = x * x + yy * yy;
+            let d = d2.sqrt();
+            bad |= d.is_nan() || d > self.runaway || !th.is_finite() || d2 == 0.0;
+        }
+        if !bad {
+            return ControlFlow::Continue(());
+        }
+        for i in 0..n {
+            let (x, yy, th) = (y[i], y[n + i], y[2 * n + i]);
+            let d = (x * x + yy * yy).sqrt();
+            let reason = if !(d.is_finite() && th.is_finite()) {
+                "the state became non-finite".to_string()
+            } else if d > self.runaway {
+                format!(
+                    "ran away: distance {d:.6e} to the target exceeds {:.6e}",
+                    self.runaway
+                )
+            } else if d == 0.0 {
+                "reached the target (its local frame is undefined)".to_string()
+            } else {
+                continue;
+            };
+            self.divergence = Some(Divergence {
+                t,
+                agent: Some(i + 1),
+                reason,
+            });
+            break;
+        }
+        ControlFlow::Break(())
+    }
+
+    fn report(&mut self, t: f64, y: &[f64]) -> ControlFlow<()> {
+        if self.check(t, y).is_break() {
+            return ControlFlow::Break(());
+        }
+        let n = self.law.n;
+        let p0 = self.sim.target().position(t);
+        for i in 0..n {
+            self.xs[i] = p0.x + y[i];
+            self.ys[i] = p0.y + y[n + i];
+        }
+        for (k, a) in self.alphahat.iter_mut().enumerate() {
+            *a = self.angles.alphahat(y, k);
+        }
+        let view = StateView {
+            t,
+            target: p0,
+            xs: &self.xs,
+            ys: &self.ys,
+            alphahat: &self.alphahat,
+            problem: self.sim.problem(),
+            angle_error: self.law.mode,
+        };
+        self.metrics.update(&view);
+        self.last_t = t;
+        if self.observer.observe(&view).is_break() {
+            self.observer_stopped = true;
+            return ControlFlow::Break(());
+        }
+        ControlFlow::Continue(())
+    }
+}
+
+impl StepSink for Reporter<'_> {
+    fn output(&mut self, t: f64, y: &[f64]) -> ControlFlow<()> {
+        self.report(t, y)
+    }
+
+    fn step(&mut self, t0: f64, t1: f64, y1: &[f64], dense: &mut dyn Dense) -> StepVerdict {
+        if self.check(t1, y1).is_break() {
+            return StepVerdict::Stop;
+        }
+        match self
+            .system
+            .switching
+            .after_step(t0, t1, y1, dense, self.angles, self.system)
+        {
+            Some(t) => StepVerdict::Truncate(t),
+            None => StepVerdict::Continue,
+        }
+    }
+}
+
+impl Diverges for Reporter<'_> {
+    fn last_t(&self) -> f64 {
+        self.last_t
+    }
+    fn diverge(&mut self, d: Divergence) {
+        self.divergence = Some(d);
+    }
+}
+
+/// Runs the continuous closed loop on the fast engine with `integrator`.
+pub fn run(
+    sim: &Simulation,
+    integrator: &mut dyn Integrator,
+    observer: &mut dyn Observer,
+) -> Result<RunReport, SimError> {
+    let law = SoaLaw::new(sim)?;
+    let n = law.n;
+    let cfg = sim.config();
+    let p0 = sim.target().position(0.0);
+    let xs: Vec<f64> = sim.initial().iter().map(|p| p.x).collect();
+    let ys: Vec<f64> = sim.initial().iter().map(|p| p.y).collect();
+    let (raw, theta) = first_readings(&law, &xs, &ys, p0).map_err(|i| SimError::AgentOnTarget {
+        agent: i + 1,
+        distance: 0.0,
+    })?;
+    let mut y = Vec::with_capacity(3 * n);
+    y.extend(xs.iter().map(|x| x - p0.x));
+    y.extend(ys.iter().map(|v| v - p0.y));
+    y.extend_from_slice(&theta);
+    let offset: Vec<f64> = (0..law.edges())
+        .map(|k| {
+            let diff = theta[law.dst[k] as usize] - theta[law.src[k] as usize];
+            TWO_PI * ((raw[k] - diff) / TWO_PI).round()
+        })
+        .collect();
+    drop(raw);
+    let angles = EdgeAngles {
+        theta: 2 * n,
+        src: law.src.iter().map(|&i| i as usize).collect(),
+        dst: law.dst.iter().map(|&j| j as usize).collect(),
+        offset: offset.clone(),
+    };
+    let switching = Switching::new(law.mode, &law.spacing, &angles, &y, cfg.duration);
+    let system = FastSystem {
+        law: &law,
+        target: sim.target(),
+        level: SimdLevel::detect(),
+        parts: if n >= PARALLEL_MIN {
+            chunks(&law)
+        } else {
+            vec![(0, n)]
+        },
+        offset: &offset,
+        switching: &switching,
+        shift: RefCell::new(vec![0.0; law.edges()]),
+        terms: RefCell::new(vec![0.0; law.edges()]),
+    };
+    let mut reporter = Reporter {
+        sim,
+        law: &law,
+        system: &system,
+        angles: &angles,
+        xs,
+        ys,
+        alphahat: vec![0.0; law.edges()],
+        metrics: MetricsTracker::new(cfg.tolerance),
+        observer,
+        runaway: sim.runaway_distance(),
+        divergence: None,
+        observer_stopped: false,
+        last_t: 0.0,
+    };
+    let outputs = output_times(cfg.duration, cfg.output_interval);
+    let mut stats = SolverStats::default();
+    let stopped = reporter.report(0.0, &y).is_break();
+    let t = integrate_piecewise(
+        sim,
+        integrator,
+        &system,
+        &mut y,
+        &outputs,
+        &mut reporter,
+        &mut stats,
+        stopped,
+    )?;
+    let t_end = match &reporter.divergence {
+        Some(d) => d.t,
+        None if reporter.observer_stopped => t,
+        None => cfg.duration,
+    };
+    Ok(RunReport {
+        mode: "continuous",
+        engine: "fast",
+        t_end,
+        metrics: reporter.metrics.finish(),
+        divergence: reporter.divergence,
+        stopped_by_observer: reporter.observer_stopped,
+        chattering: switching.chattering(),
+        solver: SolverStats {
+            switches: switching.switches(),
+            ..stats
+        },
+    })
+}

@@ -1,0 +1,320 @@
+//! The fast engines: the same closed loops as the reference engines, on
+//! structure-of-arrays state, vectorised across agents and edges.
+//!
+//! The law is evaluated in two passes of branch-free kernels over blocks of
+//! [`LANES`](super::simd::LANES) (see [`super::simd`]):
+//!
+//! 1. **edges**: the spacing error `e_k` of every edge `k` ("agent i
+//!    measures agent j") and its term `a_k tanh(e_k)`;
+//! 2. **agents**: `f_i = c + mu sum_k a_k tanh(e_k)` over i's edges, then the
+//!    command.
+//!
+//! The continuous engine integrates each agent's position *relative to the
+//! target* `r_i = p_i - p_0` and its unwrapped angle `theta_i`. With the
+//! feed-forward term the relative motion is exactly the static law,
+//! `r_i' = lambda f_i (gamma (R_i^2 - |r_i|^2) r_i + mu r_i^perp)`,
+//! `theta_i' = lambda mu f_i`, and `alphahat_ij = theta_j - theta_i + 2 pi
+//! n_ij` exactly (the reference engine reads the same angle from local
+//! measurements; the tests check the two agree): no `sqrt`, no `atan2`, no
+//! target in the right-hand side, one `tanh` per edge. Saturation brings the
+//! target's velocity back in (the clip acts on the absolute velocity).
+//!
+//! The sampled engine keeps absolute positions as the reference one does
+//! and computes `alphahat_ij = atan2(r_i x r_j, r_i . r_j)` per edge (the
+//! reading agent i makes in its local frame, in global components), tracked
+//! from sample to sample, then the held command.
+//!
+//! Above [`PARALLEL_MIN`] agents both passes run on rayon's pool in fixed
+//! chunks of agents; every value depends only on the previous state, so
+//! the result is the same bits whatever the number of threads.
+//!
+//! What the fast engines do not cover (noise, delays, asynchronous
+//! sampling, agent events, unicycles) runs on the reference engine:
+//! [`uncovered`] says why.
+
+pub mod continuous;
+pub mod sampled;
+
+use super::Simulation;
+use super::math;
+use super::simd::{LANES, Lanes};
+use crate::variants::AngleError;
+use formctl_core::{LocalFrame, TWO_PI, Vec2, alphahat};
+use std::f64::consts::PI;
+
+/// Agents from which the fast engines split their passes across threads
+/// (measured: below it the pool's overhead outweighs the gain; see
+/// BENCHMARKS.md).
+pub const PARALLEL_MIN: usize = 8192;
+/// The fixed chunk of agents of the parallel passes.
+pub const AGENT_CHUNK: usize = 2048;
+
+/// What keeps a simulation off the fast engines (`None` when they cover
+/// it).
+pub fn uncovered(sim: &Simulation) -> Option<String> {
+    let _ = sim;
+    None
+}
+
+/// The law in structure-of-arrays form. Edges are in the topology's order
+/// (sorted by measuring agent), agent i's being `offsets[i]..offsets[i+1]`.
+#[derive(Debug, Clone)]
+pub(crate) struct SoaLaw {
+    pub n: usize,
+    pub lambda: f64,
+    pub gamma: f64,
+    pub mu: f64,
+    pub c: f64,
+    /// `R_i^2`, or the compensated `Rtilde_i^2`.
+    pub r2: Vec<f64>,
+    pub offsets: Vec<usize>,
+    pub src: Vec<u32>,
+    pub dst: Vec<u32>,
+    pub weight: Vec<f64>,
+    pub spacing: Vec<f64>,
+    pub mode: AngleError,
+    /// `INFINITY` without a limit.
+    pub max_speed: f64,
+    /// Every agent measures exactly one agent (edge k is agent k's): `f_i`
+    /// needs no per-agent sum.
+    pub one_edge_each: bool,
+}
+
+impl SoaLaw {
+    pub fn new(sim: &Simulation) -> Result<Self, crate::error::SimError> {
+        let p = sim.problem();
+        let t = p.topology();
+        let n = t.agents();
+        let g = p.gains();
+        let v = sim.variants().law;
+        let offsets: Vec<usize> = (0..=n)
+            .map(|i| {
+                if i < n {
+                    t.edge_range(i).start
+                } else {
+                    t.edges().len()
+                }
+            })
+            .collect();
+        let one_edge_each = t.edges().len() == n && (0..n).all(|i| offsets[i] == i);
+        Ok(SoaLaw {
+            n,
+            lambda: g.lambda(),
+            gamma: g.gamma(),
+            mu: g.mu(),
+            c: g.c(),
+            r2: v.radii_squared(p, &sim.config().mode)?,
+            offsets,
+            src: t.edges().iter().map(|e| e.i as u32).collect(),
+            dst: t.edges().iter().map(|e| e.j as u32).collect(),
+            weight: t.edges().iter().map(|e| e.weight).collect(),
+            spacing: p.formation().spacing().to_vec(),
+            mode: v.angle_error,
+            max_speed: v.max_speed.unwrap_or(f64::INFINITY),
+            one_edge_each,
+        })
+    }
+
+    pub fn edges(&self) -> usize {
+        self.src.len()
+    }
+
+    /// `f_i` for the agents `a0..a0 + LANES` (lanes past `n` are padding),
+    /// from the edge terms `terms[k] = a_k tanh(e_k)` (indexed from edge
+    /// `k0`, the first edge of agent `a0`).
+    #[inline(always)]
+    pub fn spacing_factors(&self, a0: usize, terms: &[f64], k0: usize) -> Lanes {
+        let mut sum = [0.0; LANES];
+        if self.one_edge_each {
+            let width = LANES.min(self.n - a0);
+            sum[..width].copy_from_slice(&terms[a0 - k0..a0 - k0 + width]);
+        } else {
+            for (l, s) in sum.iter_mut().enumerate() {
+                let a = a0 + l;
+                if a < self.n {
+                    let mut acc = 0.0;
+                    for t in &terms[self.offsets[a] - k0..self.offsets[a + 1] - k0] {
+                        acc += t;
+                    }
+                    *s = acc;
+                }
+            }
+        }
+        let mut f = [0.0; LANES];
+        for l in 0..LANES {
+            f[l] = self.c + self.mu * sum[l];
+        }
+        f
+    }
+}
+
+/// `x` in `[0, 2pi)` exactly as `formctl_core::wrap_to_two_pi` does for the
+/// values `atan2` returns (`[-pi, pi]`), branch-free.
+#[inline(always)]
+pub(crate) fn wrap_atan2_to_two_pi(x: f64) -> f64 {
+    let r = if x >= 0.0 { x } else { x + TWO_PI };
+    if r < TWO_PI { r } else { 0.0 }
+}
+
+/// `formctl_core::wrap_to_two_pi`, branch-free.
+#[inline(always)]
+fn wrap_to_two_pi(y: f64) -> f64 {
+    let r0 = y - TWO_PI * (y / TWO_PI).floor();
+    let r = if (0.0..TWO_PI).contains(&r0) { r0 } else { 0.0 };
+    if (0.0..TWO_PI).contains(&y) { y } else { r }
+}
+
+/// `formctl_core::wrap_to_pi`, branch-free: `x` reduced to `(-pi, pi]`.
+#[inline(always)]
+pub(crate) fn wrap_to_pi(x: f64) -> f64 {
+    let w = wrap_to_two_pi(x + PI) - PI;
+    let w = if w == -PI { PI } else { w };
+    if x > -PI && x <= PI { x } else { w }
+}
+
+/// `formctl_core::wrap_shortest`, branch-free: `x` reduced to `[-pi, pi)`.
+#[inline(always)]
+pub(crate) fn wrap_shortest(x: f64) -> f64 {
+    let w = wrap_to_two_pi(x + PI) - PI;
+    let w = if w < PI { w } else { -PI };
+    if (-PI..PI).contains(&x) { x } else { w }
+}
+
+/// The spacing error from a reading in `[0, 2pi)` and the tracked
+/// continuous value, per mode (as `AngleError::from_reading`).
+#[inline(always)]
+pub(crate) fn mode_error(mode: AngleError, raw: f64, cont: f64, d: f64) -> f64 {
+    match mode {
+        AngleError::Continuous => cont - d,
+        AngleError::Wrapped => raw - d,
+        AngleError::Shortest => wrap_shortest(raw - d),
+    }
+}
+
+/// `a tanh(e)` over a block.
+#[inline(always)]
+pub(crate) fn weighted_tanh(w: &Lanes, e: &Lanes) -> Lanes {
+    let mut t = [0.0; LANES];
+    for l in 0..LANES {
+        t[l] = w[l] * math::tanh(e[l]);
+    }
+    t
+}
+
+/// The raw readings `alphahat_k(0)` in `[0, 2pi)` through the core's local
+/// frame (bit for bit the reference engines' first reading), and the
+/// unwrapped angles `theta_i(0)`; `None` names an agent on the target.
+pub(crate) fn first_readings(
+    law: &SoaLaw,
+    xs: &[f64],
+    ys: &[f64],
+    p0: Vec2,
+) -> Result<(Vec<f64>, Vec<f64>), usize> {
+    let mut raw = vec![0.0; law.edges()];
+    for i in 0..law.n {
+        let me = Vec2::new(xs[i], ys[i]);
+        let frame = LocalFrame::of_agent(me, p0).map_err(|_| i)?;
+        let target = frame.measure_point(me, p0);
+        let edges = law.offsets[i]..law.offsets[i + 1];
+        for (slot, &j) in raw[edges.clone()].iter_mut().zip(&law.dst[edges]) {
+            let j = j as usize;
+            *slot = alphahat(target, frame.measure_point(me, Vec2::new(xs[j], ys[j])));
+        }
+    }
+    let theta = (0..law.n)
+        .map(|i| (ys[i] - p0.y).atan2(xs[i] - p0.x))
+        .collect();
+    Ok((raw, theta))
+}
+
+/// Disjoint chunks of agents (and their edges) for the parallel passes.
+pub(crate) fn chunks(law: &SoaLaw) -> Vec<(usize, usize)> {
+    (0..law.n.div_ceil(AGENT_CHUNK))
+        .map(|c| (c * AGENT_CHUNK, ((c + 1) * AGENT_CHUNK).min(law.n)))
+        .collect()
+}
+
+/// Splits `v` (per edge) into the edge ranges of `chunks`.
+pub(crate) fn split_edges<'a>(
+    law: &SoaLaw,
+    chunks: &[(usize, usize)],
+    v: &'a mut [f64],
+) -> Vec<&'a mut [f64]> {
+    let mut out = Vec::with_capacity(chunks.len());
+    let mut rest = v;
+    let mut at = 0;
+    for &(_, a1) in chunks {
+        let end = law.offsets[a1];
+        let (head, tail) = rest.split_at_mut(end - at);
+        out.push(head);
+        rest = tail;
+        at = end;
+    }
+    out
+}
+
+/// Splits `v` (per agent) into the agent ranges of `chunks`.
+pub(crate) fn split_agents<'a>(chunks: &[(usize, usize)], v: &'a mut [f64]) -> Vec<&'a mut [f64]> {
+    let mut out = Vec::with_capacity(chunks.len());
+    let mut rest = v;
+    for &(a0, a1) in chunks {
+        let (head, tail) = rest.split_at_mut(a1 - a0);
+        out.push(head);
+        rest = tail;
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use formctl_core::{
+        wrap_shortest as core_shortest, wrap_to_pi as core_pi, wrap_to_two_pi as core_two_pi,
+    };
+
+    #[test]
+    fn branch_free_wraps_match_the_core_ones() {
+        let mut xs = vec![
+            0.0,
+            -0.0,
+            PI,
+            -PI,
+            TWO_PI,
+            -TWO_PI,
+            1e-17,
+            -1e-17,
+            3.0 * PI,
+            -3.0 * PI,
+        ];
+        let mut v = 0.123_f64;
+        for _ in 0..20_000 {
+            v = (v * 7919.0 + 0.37).fract();
+            xs.push((v - 0.5) * 200.0);
+            xs.push((v - 0.5) * 7.0);
+        }
+        for &x in &xs {
+            assert_eq!(
+                wrap_to_two_pi(x).to_bits(),
+                core_two_pi(x).to_bits(),
+                "wrap_to_two_pi({x})"
+            );
+            assert_eq!(
+                wrap_to_pi(x).to_bits(),
+                core_pi(x).to_bits(),
+                "wrap_to_pi({x})"
+            );
+            assert_eq!(
+                wrap_shortest(x).to_bits(),
+                core_shortest(x).to_bits(),
+                "wrap_shortest({x})"
+            );
+            if (-PI..=PI).contains(&x) {
+                assert_eq!(
+                    wrap_atan2_to_two_pi(x).to_bits(),
+                    core_two_pi(x).to_bits(),
+                    "wrap2pi({x})"
+                );
+            }
+        }
+    }
+}

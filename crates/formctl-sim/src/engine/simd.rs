@@ -1,0 +1,165 @@
+//! The one SIMD abstraction of the fast engines.
+//!
+//! Kernels are written as plain loops over blocks of [`LANES`] `f64`s
+//! (`[f64; LANES]`), with branch-free bodies, which LLVM vectorises. A
+//! kernel is a value implementing [`Kernel`]; [`SimdLevel::run`] calls it
+//! from a function compiled for the chosen instruction set, so the same
+//! source becomes AVX-512, AVX2 or portable (SSE2 on x86-64) code, chosen at
+//! run time from what the CPU has.
+//!
+//! **The level never changes a result.** Rust does not contract `a * b + c`
+//! into a fused multiply-add, every operation the kernels use (`+ - * /`,
+//! `sqrt`, `floor`, comparisons, selects, bit casts) is exactly rounded
+//! whatever the vector width, and the transcendental functions are the
+//! branch-free ones of [`super::math`], evaluated by the same code in every
+//! lane and in the scalar tail. So every level gives the same bits; the
+//! tests run each available level and compare.
+//!
+//! `FORMCTL_SIMD=portable|avx2|avx512` forces a level (capped at what the
+//! CPU supports), for tests and for measuring what SIMD buys.
+
+/// The block width of the kernels: 8 doubles, one AVX-512 register or two
+/// AVX2 registers.
+pub const LANES: usize = 8;
+
+/// One block of lanes.
+pub type Lanes = [f64; LANES];
+
+/// The instruction sets a kernel can be compiled for.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum SimdLevel {
+    /// The target's baseline (SSE2 on x86-64; whatever the target has
+    /// elsewhere).
+    Portable,
+    /// AVX2 with FMA available (FMA is never used implicitly; see the module
+    /// notes).
+    Avx2,
+    /// AVX-512 (F, DQ, VL).
+    Avx512,
+}
+
+/// A computation to be compiled for each [`SimdLevel`]. `run` must be
+/// `#[inline(always)]`, as must everything it calls that should be
+/// vectorised, so that it is compiled inside the level's function.
+pub trait Kernel {
+    /// What the kernel returns.
+    type Output;
+    /// Runs it.
+    fn run(self) -> Self::Output;
+}
+
+impl SimdLevel {
+    /// Every level, lowest first.
+    pub const ALL: [SimdLevel; 3] = [SimdLevel::Portable, SimdLevel::Avx2, SimdLevel::Avx512];
+
+    /// `"portable"`, `"avx2"` or `"avx512"`.
+    pub fn name(self) -> &'static str {
+        match self {
+            SimdLevel::Portable => "portable",
+            SimdLevel::Avx2 => "avx2",
+            SimdLevel::Avx512 => "avx512",
+        }
+    }
+
+    /// Whether this CPU can run code of this level.
+    pub fn is_supported(self) -> bool {
+        match self {
+            SimdLevel::Portable => true,
+            #[cfg(target_arch = "x86_64")]
+            SimdLevel::Avx2 => std::is_x86_feature_detected!("avx2"),
+            #[cfg(target_arch = "x86_64")]
+            SimdLevel::Avx512 => {
+                std::is_x86_feature_detected!("avx512f")
+                    && std::is_x86_feature_detected!("avx512dq")
+                    && std::is_x86_feature_detected!("avx512vl")
+                    && std::is_x86_feature_detected!("avx2")
+            }
+            #[cfg(not(target_arch = "x86_64"))]
+            _ => false,
+        }
+    }
+
+    /// Every level this CPU supports, lowest first.
+    pub fn supported() -> Vec<SimdLevel> {
+        Self::ALL.into_iter().filter(|l| l.is_supported()).collect()
+    }
+
+    /// The best supported level, or the one `FORMCTL_SIMD` names (lowered
+    /// to the best supported one if the CPU lacks it). Detected once.
+    pub fn detect() -> SimdLevel {
+        static LEVEL: std::sync::OnceLock<SimdLevel> = std::sync::OnceLock::new();
+        *LEVEL.get_or_init(|| {
+            let best = Self::ALL
+                .into_iter()
+                .rev()
+                .find(|l| l.is_supported())
+                .unwrap_or(SimdLevel::Portable);
+            match std::env::var("FORMCTL_SIMD").ok().as_deref() {
+                Some("portable") => SimdLevel::Portable,
+                Some("avx2") => best.min(SimdLevel::Avx2),
+                Some("avx512") => best,
+                _ => best,
+            }
+        })
+    }
+
+    /// Runs `kernel` compiled for this level. Falls back to the portable
+    /// code when the CPU does not support the level (so it is always safe).
+    #[inline(always)]
+    pub fn run<K: Kernel>(self, kernel: K) -> K::Output {
+        #[cfg(target_arch = "x86_64")]
+        {
+            if self == SimdLevel::Avx512 && self.is_supported() {
+                // SAFETY: the CPU supports every feature the function enables.
+                return unsafe { run_avx512(kernel) };
+            }
+            if self == SimdLevel::Avx2 && self.is_supported() {
+                // SAFETY: as above.
+                return unsafe { run_avx2(kernel) };
+            }
+        }
+        kernel.run()
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f,avx512dq,avx512vl,avx2,fma")]
+unsafe fn run_avx512<K: Kernel>(kernel: K) -> K::Output {
+    kernel.run()
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn run_avx2<K: Kernel>(kernel: K) -> K::Output {
+    kernel.run()
+}
+
+/// Applies `f` to a slice block by block: full blocks of [`LANES`] directly,
+/// the last partial block through a zero-padded copy, so every element is
+/// computed by the same (vectorised) code.
+#[inline(always)]
+pub fn map_blocks<const IN: usize, const OUT: usize>(
+    len: usize,
+    inputs: [&[f64]; IN],
+    outputs: [&mut [f64]; OUT],
+    mut f: impl FnMut(&[Lanes; IN], &mut [Lanes; OUT]),
+) {
+    let mut outputs = outputs;
+    let mut start = 0;
+    let mut inb = [[0.0; LANES]; IN];
+    let mut outb = [[0.0; LANES]; OUT];
+    while start < len {
+        let width = LANES.min(len - start);
+        for (b, s) in inb.iter_mut().zip(inputs.iter()) {
+            if width < LANES {
+                *b = [0.0; LANES];
+            }
+            b[..width].copy_from_slice(&s[start..start + width]);
+        }
+        f(&inb, &mut outb);
+        for (b, s) in outb.iter().zip(outputs.iter_mut()) {
+            s[start..start + width].copy_from_slice(&b[..width]);
+        }
+        start += width;
+    }
+}
