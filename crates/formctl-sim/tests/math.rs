@@ -108,10 +108,11 @@ fn dd_atan(t: Dd) -> Dd {
 
 fn dd_atan2(y: f64, x: f64) -> Dd {
     let (ax, ay) = (x.abs(), y.abs());
+    // The ratio of the smaller to the larger, so that it never overflows.
     let a = if ax == 0.0 && ay == 0.0 {
         Dd::from(0.0)
-    } else if ax == 0.0 {
-        DD_PIO2
+    } else if ay > ax {
+        DD_PIO2.sub(dd_atan(Dd::from(ax).div(Dd::from(ay))))
     } else {
         dd_atan(Dd::from(ay).div(Dd::from(ax)))
     };
