@@ -38,4 +38,11 @@ out = {
     "OPENBLAS_CORETYPE": os.environ.get("OPENBLAS_CORETYPE"),
     "OPENBLAS_L2_SIZE": os.environ.get("OPENBLAS_L2_SIZE"),
 }
+# The instance the Rust benchmarks load (bench/baseline_instance.py) must be
+# this run's own: same radii and angles as the baseline drew.
+sys.path.insert(0, os.path.dirname(__file__))
+from baseline_instance import draw  # noqa: E402
+
+R, dang, _ = draw(g["N"])
+out["instance_matches"] = bool(np.array_equal(R, g["R"]) and np.array_equal(dang, g["dang"]))
 print("JSON " + json.dumps(out), flush=True)

@@ -73,7 +73,7 @@ pub const SHIPPED: [(&str, &str); 6] = [
 
 /// The largest number of agents a scenario may have (a guard against a
 /// `count` that would exhaust memory, not a limit of the law).
-pub const MAX_AGENTS: usize = 100_000;
+pub const MAX_AGENTS: usize = 1_000_000;
 
 /// The largest `N` for the `complete` topology preset, which has `N (N - 1)`
 /// edges.

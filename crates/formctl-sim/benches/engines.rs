@@ -1,64 +1,72 @@
-//! Criterion benchmarks of the two closed-loop engines.
+//! Criterion benchmarks of the engines (see BENCHMARKS.md for how to run
+//! them beside the NumPy baseline and what each number means).
 //!
-//! * `paper/continuous`, `paper/sampled`: the paper's Sec. V scenario (Big
-//!   Dipper, ring of 7, paper gains, sinusoidal target, 60 s, output every
-//!   0.05 s), continuous at rtol 1e-9 / atol 1e-12 and sampled at h = 0.1.
-//! * `baseline-continuous/N`, `baseline-sampled/N`: the problem of
-//!   `numpy_baseline.py` (ring, static target at the origin, radii U[1,3],
-//!   sorted angles U[0, 2pi), starts U[-3,3]^2; our own seeded ChaCha8, so
-//!   the draws differ from NumPy's but the distribution is the same),
-//!   continuous at rtol 1e-6 / atol 1e-9 (the baseline's RK45 tolerances) and
-//!   sampled at h = 0.1. Throughput is in agent evaluations (continuous:
-//!   `rhs_evaluations * N`, sampled: `steps * N`), the baseline's
-//!   `agent_evals_per_s`.
+//! * `paper/*`: the paper's Sec. V scenario (Big Dipper, ring of 7, paper
+//!   gains, sinusoidal target, 60 s, every 0.05 s recorded with its
+//!   metrics), continuous at rtol 1e-9 / atol 1e-12 and sampled at h = 0.1,
+//!   on the fast engine (`auto`) and on the reference engine.
+//! * `baseline-*`: the problem of `numpy_baseline.py` on **its own
+//!   instance** (radii, angles and start read from the baseline's draws,
+//!   `python3 bench/baseline_instance.py N` writes them to
+//!   `target/baseline-instances/N.bin`): ring, static target, continuous at
+//!   the baseline's rtol 1e-6 / atol 1e-9, sampled at h = 0.1; recording the
+//!   start and the end only, as the baseline keeps nothing. `-1t` cases run
+//!   on a pool of one thread.
+//! * `montecarlo/*`: the paper's scenario over seeds 0..K through the batch
+//!   API on all cores (every run computes its metrics at every record).
+//! * `roofline/*`: the sampled law's arithmetic (one atan2, one tanh, one
+//!   sqrt per agent with the update) on arrays in L1 (4096 agents) and out of
+//!   cache (2^21 agents), repeated in place: the compute limit the engines
+//!   are compared with.
 //!
-//! Before each benchmark, one run is made and its work counts, divergence
-//! and final radial error are printed (`probe ...` lines on stderr).
-//!
-//! `cargo bench -p formctl-sim --bench engines` (see BENCHMARKS.md).
+//! Before each benchmark one run is made and its work counts printed
+//! (`probe ...` lines on stderr). Cases can be picked with criterion's
+//! filter: `cargo bench -p formctl-sim --bench engines -- paper/`.
 use criterion::{
     BenchmarkId, Criterion, SamplingMode, Throughput, criterion_group, criterion_main,
 };
-use formctl_core::{Gains, TWO_PI, Vec2};
-use formctl_sim::engine::NoObserver;
+use formctl_core::{Gains, Vec2};
+use formctl_sim::batch::{BatchOptions, run_batch};
+use formctl_sim::engine::simd::{Kernel, LANES, SimdLevel};
+use formctl_sim::engine::{EngineKind, NoObserver, math};
 use formctl_sim::{
     FormationSpec, Mode, Problem, RunReport, Simulation, SimulationConfig, Target, Topology,
     TopologyPreset,
 };
-use rand::{RngExt, SeedableRng};
-use rand_chacha::ChaCha8Rng;
 use std::hint::black_box;
+use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
-/// Baseline-matched cases: (N, T) per engine. The NumPy baseline is run
-/// with exactly these N, T and h by `bench/run-baseline.sh`: change both
-/// together.
-const CONTINUOUS_CASES: [(usize, f64); 3] = [(7, 60.0), (100, 60.0), (1000, 60.0)];
-const SAMPLED_CASES: [(usize, f64); 4] = [(7, 60.0), (100, 60.0), (1000, 60.0), (10000, 60.0)];
-/// The baseline's sampling period.
-const BASELINE_PERIOD: f64 = 0.1;
-/// Seed of the baseline-matched problems.
-const BASELINE_SEED: u64 = 1;
-
-fn paper_simulation(mode: Mode) -> Simulation {
-    // The shipped scenario (`scenarios/paper-*.toml`: half-width 3, seed 7).
-    formctl_sim::paper::simulation(mode)
+/// The baseline's draws for N agents (see `bench/baseline_instance.py`).
+fn baseline_instance(n: usize) -> (Vec<f64>, Vec<f64>, Vec<Vec2>) {
+    let dir = std::env::var("BASELINE_INSTANCES")
+        .map(PathBuf::from)
+        .unwrap_or_else(|_| {
+            PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../target/baseline-instances")
+        });
+    let path = dir.join(format!("{n}.bin"));
+    let bytes = std::fs::read(&path).unwrap_or_else(|e| {
+        panic!(
+            "{}: {e}; write it with `python3 bench/baseline_instance.py {n}`",
+            path.display()
+        )
+    });
+    let f = |k: usize| f64::from_le_bytes(bytes[8 + 8 * k..16 + 8 * k].try_into().unwrap());
+    assert_eq!(
+        u64::from_le_bytes(bytes[..8].try_into().unwrap()) as usize,
+        n
+    );
+    let radii = (0..n).map(f).collect();
+    let angles = (n..2 * n).map(f).collect();
+    let starts = (0..n)
+        .map(|i| Vec2::new(f(2 * n + 2 * i), f(2 * n + 2 * i + 1)))
+        .collect();
+    (radii, angles, starts)
 }
 
-/// The problem of `numpy_baseline.py` with N agents, run for `duration`
-/// (recording only the start and the end, as the baseline keeps nothing).
+/// The problem of `numpy_baseline.py` with N agents on its own instance.
 fn baseline_simulation(n: usize, duration: f64, mode: Mode) -> Simulation {
-    let mut rng = ChaCha8Rng::seed_from_u64(BASELINE_SEED);
-    let radii: Vec<f64> = (0..n).map(|_| rng.random_range(1.0..3.0)).collect();
-    let mut angles: Vec<f64> = (0..n).map(|_| rng.random_range(0.0..TWO_PI)).collect();
-    angles.sort_by(f64::total_cmp);
-    let initial: Vec<Vec2> = (0..n)
-        .map(|_| {
-            let x = rng.random_range(-3.0..3.0);
-            let y = rng.random_range(-3.0..3.0);
-            Vec2::new(x, y)
-        })
-        .collect();
+    let (radii, angles, initial) = baseline_instance(n);
     let topology = Topology::preset(TopologyPreset::Ring, n).unwrap();
     let problem = Problem::new(
         Gains::paper(),
@@ -82,9 +90,9 @@ fn agent_evals(report: &RunReport, n: usize) -> u64 {
 }
 
 /// One run, with its counts printed; returns the agent evaluations.
-fn probe(name: &str, sim: &Simulation) -> (RunReport, u64) {
+fn probe(name: &str, sim: &Simulation, engine: EngineKind) -> u64 {
     let t0 = Instant::now();
-    let report = sim.run(&mut NoObserver).unwrap();
+    let report = sim.run_on(engine, &mut NoObserver).unwrap();
     let wall = t0.elapsed();
     let n = sim.problem().agents();
     let evals = agent_evals(&report, n);
@@ -93,109 +101,212 @@ fn probe(name: &str, sim: &Simulation) -> (RunReport, u64) {
         None => "none".to_string(),
     };
     eprintln!(
-        "probe {name}: N={n} T={} t_end={} steps={} rejected={} rhs_evaluations={} agent_evals={evals} \
-         max_radial_err={:.2e} max_spacing_err={:.2e} divergence={div} single_run={:.3?} \
-         agent_evals_per_s={:.3e}",
+        "probe {name}: engine={} simd={} N={n} T={} steps={} rejected={} rhs_evaluations={} agent_evals={evals} \
+         max_radial_err={:.2e} divergence={div} single_run={:.3?} agent_evals_per_s={:.3e}",
+        report.engine,
+        SimdLevel::current().name(),
         sim.config().duration,
-        report.t_end,
         report.solver.steps,
         report.solver.rejected,
         report.solver.rhs_evaluations,
         report.metrics.radial_error_max,
-        report.metrics.spacing_error_max,
         wall,
         evals as f64 / wall.as_secs_f64(),
     );
-    (report, evals)
+    evals
 }
 
 fn paper(c: &mut Criterion) {
-    let continuous = paper_simulation(Mode::Continuous {
+    let continuous = formctl_sim::paper::simulation(Mode::Continuous {
         rtol: 1e-9,
         atol: 1e-12,
     });
-    let sampled = paper_simulation(Mode::Sampled { period: 0.1 });
-    let (rc, ec) = probe("paper/continuous", &continuous);
-    let (rs, es) = probe("paper/sampled", &sampled);
-    assert!(
-        rc.divergence.is_none(),
-        "paper/continuous diverged: {:?}",
-        rc.divergence
-    );
-    assert!(
-        rs.divergence.is_none(),
-        "paper/sampled diverged: {:?}",
-        rs.divergence
-    );
-
+    let sampled = formctl_sim::paper::simulation(Mode::Sampled { period: 0.1 });
     let mut g = c.benchmark_group("paper");
-    g.sample_size(20)
-        .warm_up_time(Duration::from_secs(1))
-        .measurement_time(Duration::from_secs(4));
-    g.throughput(Throughput::Elements(ec));
-    g.bench_function("continuous", |b| {
-        b.iter(|| black_box(&continuous).run(&mut NoObserver).unwrap())
-    });
-    // The same run through our allocation-free Dormand-Prince 5(4) (the
-    // CLI uses the differential-equations one above).
-    g.bench_function("continuous-inplace", |b| {
-        b.iter(|| {
-            let mut integrator =
-                formctl_sim::engine::dopri5::DormandPrinceInPlace::new(1e-9, 1e-12);
-            formctl_sim::engine::continuous::run(
-                black_box(&continuous),
-                &mut integrator,
-                &mut NoObserver,
-            )
-            .unwrap()
-        })
-    });
-    g.throughput(Throughput::Elements(es));
-    g.bench_function("sampled", |b| {
-        b.iter(|| black_box(&sampled).run(&mut NoObserver).unwrap())
-    });
-    g.finish();
-}
-
-fn baseline_group(c: &mut Criterion, name: &str, cases: &[(usize, f64)], mode: Mode) {
-    let mut g = c.benchmark_group(name);
-    g.sample_size(20)
+    g.sample_size(30)
         .warm_up_time(Duration::from_secs(1))
         .measurement_time(Duration::from_secs(3));
-    for &(n, duration) in cases {
-        let sim = baseline_simulation(n, duration, mode);
-        let (_, evals) = probe(&format!("{name}/{n}"), &sim);
-        if n >= 1000 {
-            // Runs of 10 ms and more: one iteration per sample, 10 samples.
-            g.sample_size(10).sampling_mode(SamplingMode::Flat);
+    for (label, sim) in [("continuous", &continuous), ("sampled", &sampled)] {
+        for engine in [EngineKind::Fast, EngineKind::Reference] {
+            let name = format!("{label}-{}", engine.name());
+            let evals = probe(&format!("paper/{name}"), sim, engine);
+            g.throughput(Throughput::Elements(evals));
+            g.bench_function(&name, |b| {
+                b.iter(|| black_box(sim).run_on(engine, &mut NoObserver).unwrap())
+            });
         }
-        g.throughput(Throughput::Elements(evals));
-        g.bench_with_input(BenchmarkId::from_parameter(n), &sim, |b, sim| {
-            b.iter(|| black_box(sim).run(&mut NoObserver).unwrap())
-        });
     }
     g.finish();
 }
 
-fn baseline(c: &mut Criterion) {
-    baseline_group(
-        c,
-        "baseline-continuous",
-        &CONTINUOUS_CASES,
-        Mode::Continuous {
-            rtol: 1e-6,
-            atol: 1e-9,
-        },
-    );
-    baseline_group(
-        c,
-        "baseline-sampled",
-        &SAMPLED_CASES,
-        Mode::Sampled {
-            period: BASELINE_PERIOD,
-        },
-    );
+/// (name, N, T, mode, threads) of the baseline-matched cases.
+fn baseline_cases() -> Vec<(&'static str, usize, f64, Mode, Option<usize>)> {
+    let cont = Mode::Continuous {
+        rtol: 1e-6,
+        atol: 1e-9,
+    };
+    let samp = Mode::Sampled { period: 0.1 };
+    vec![
+        ("baseline-continuous", 7, 60.0, cont, None),
+        ("baseline-continuous", 1000, 60.0, cont, None),
+        ("baseline-continuous-1t", 100_000, 10.0, cont, Some(1)),
+        ("baseline-continuous", 100_000, 10.0, cont, None),
+        ("baseline-sampled", 7, 60.0, samp, None),
+        ("baseline-sampled", 1000, 60.0, samp, None),
+        ("baseline-sampled-1t", 100_000, 10.0, samp, Some(1)),
+        ("baseline-sampled", 100_000, 10.0, samp, None),
+    ]
 }
 
-criterion_group!(benches, paper, baseline);
+fn baseline(c: &mut Criterion) {
+    for (name, n, duration, mode, threads) in baseline_cases() {
+        let sim = baseline_simulation(n, duration, mode);
+        let pool = threads.map(|t| {
+            rayon::ThreadPoolBuilder::new()
+                .num_threads(t)
+                .build()
+                .unwrap()
+        });
+        let run = |sim: &Simulation| match &pool {
+            Some(p) => p.install(|| sim.run(&mut NoObserver).unwrap()),
+            None => sim.run(&mut NoObserver).unwrap(),
+        };
+        let t0 = Instant::now();
+        let r = run(&sim);
+        let single = t0.elapsed();
+        let evals = agent_evals(&r, n);
+        eprintln!(
+            "probe {name}/{n}: engine={} threads={threads:?} steps={} rhs={} agent_evals={evals} single_run={single:.3?} agent_evals_per_s={:.3e} max_radial_err={:.2e}",
+            r.engine,
+            r.solver.steps,
+            r.solver.rhs_evaluations,
+            evals as f64 / single.as_secs_f64(),
+            r.metrics.radial_error_max
+        );
+        let mut g = c.benchmark_group(name);
+        if single > Duration::from_millis(20) {
+            g.sample_size(10)
+                .sampling_mode(SamplingMode::Flat)
+                .warm_up_time(Duration::from_millis(500))
+                .measurement_time(Duration::from_secs(2));
+        } else {
+            g.sample_size(30)
+                .warm_up_time(Duration::from_secs(1))
+                .measurement_time(Duration::from_secs(3));
+        }
+        g.throughput(Throughput::Elements(evals));
+        g.bench_with_input(BenchmarkId::from_parameter(n), &sim, |b, sim| {
+            b.iter(|| run(black_box(sim)))
+        });
+        g.finish();
+    }
+}
+
+fn montecarlo(c: &mut Criterion) {
+    let mut g = c.benchmark_group("montecarlo");
+    g.sample_size(10)
+        .sampling_mode(SamplingMode::Flat)
+        .warm_up_time(Duration::from_millis(500))
+        .measurement_time(Duration::from_secs(5));
+    for (name, runs, mode) in [
+        ("sampled-10000", 10_000usize, Mode::Sampled { period: 0.1 }),
+        (
+            "continuous-1000",
+            1_000,
+            Mode::Continuous {
+                rtol: 1e-9,
+                atol: 1e-12,
+            },
+        ),
+    ] {
+        let batch = || {
+            run_batch(runs, &BatchOptions::default(), |k| {
+                Ok(formctl_sim::paper::simulation_from(
+                    mode,
+                    formctl_sim::paper::initial(k as u64),
+                ))
+            })
+            .unwrap()
+        };
+        let t0 = Instant::now();
+        let out = batch();
+        let diverged = out
+            .iter()
+            .filter(|r| {
+                r.as_ref()
+                    .is_some_and(|r| r.result.as_ref().is_ok_and(|r| r.divergence.is_some()))
+            })
+            .count();
+        eprintln!(
+            "probe montecarlo/{name}: runs={runs} threads={} wall={:.3?} diverged={diverged}",
+            rayon::current_num_threads(),
+            t0.elapsed()
+        );
+        g.throughput(Throughput::Elements(runs as u64));
+        g.bench_function(name, |b| b.iter(batch));
+    }
+    g.finish();
+}
+
+/// The sampled law's arithmetic per agent, in place, as a compute limit.
+struct Arith<'a> {
+    x: &'a mut [f64],
+    y: &'a mut [f64],
+}
+
+impl Kernel for Arith<'_> {
+    type Output = ();
+    #[inline(always)]
+    fn run(self) {
+        for (xs, ys) in self
+            .x
+            .chunks_exact_mut(LANES)
+            .zip(self.y.chunks_exact_mut(LANES))
+        {
+            // Through local blocks, as the engines' kernels do: LLVM
+            // vectorises the lane loops on arrays, not on slice elements.
+            let mut bx = [0.0; LANES];
+            let mut by = [0.0; LANES];
+            bx.copy_from_slice(xs);
+            by.copy_from_slice(ys);
+            let (mut ox, mut oy) = ([0.0; LANES], [0.0; LANES]);
+            for l in 0..LANES {
+                let (x, y) = (bx[l], by[l]);
+                let r2 = x * x + y * y;
+                let a = math::atan2(y, x);
+                let f = 1.1 - math::tanh(a - 1.0);
+                let s = 0.5 * f * (4.0 - r2) * r2.sqrt();
+                ox[l] = x + 1e-3 * (s * x - y);
+                oy[l] = y + 1e-3 * (s * y + x);
+            }
+            xs.copy_from_slice(&ox);
+            ys.copy_from_slice(&oy);
+        }
+    }
+}
+
+fn roofline(c: &mut Criterion) {
+    let mut g = c.benchmark_group("roofline");
+    g.sample_size(20)
+        .warm_up_time(Duration::from_millis(500))
+        .measurement_time(Duration::from_secs(2));
+    for n in [4096usize, 1 << 21] {
+        let mut x: Vec<f64> = (0..n).map(|k| 1.0 + (k % 97) as f64 * 0.01).collect();
+        let mut y: Vec<f64> = (0..n).map(|k| 0.5 - (k % 89) as f64 * 0.01).collect();
+        g.throughput(Throughput::Elements(n as u64));
+        for level in SimdLevel::supported() {
+            g.bench_function(BenchmarkId::new(level.name(), n), |b| {
+                b.iter(|| {
+                    level.run(Arith {
+                        x: &mut x,
+                        y: &mut y,
+                    })
+                })
+            });
+        }
+    }
+    g.finish();
+}
+
+criterion_group!(benches, paper, baseline, montecarlo, roofline);
 criterion_main!(benches);

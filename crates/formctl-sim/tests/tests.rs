@@ -2,5 +2,6 @@
 #![allow(clippy::needless_range_loop)]
 mod batch;
 mod engines;
+mod fast;
 mod math;
 mod model;

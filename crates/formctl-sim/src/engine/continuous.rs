@@ -234,6 +234,51 @@ pub(crate) fn edge_sources(law: &ClosedLoop) -> Vec<usize> {
     src
 }
 
+/// The reference engine's rates at the simulation's initial positions taken
+/// as the state at time `t`: `[u_x (N), u_y (N), theta' (N)]`. For the tests
+/// that compare the engines evaluation by evaluation.
+pub fn rates_at(sim: &Simulation, t: f64) -> Result<Vec<f64>, SimError> {
+    let variant = sim.variants().law;
+    let law = ClosedLoop::new(
+        sim.problem(),
+        &variant,
+        variant.radii_squared(sim.problem(), &sim.config().mode)?,
+    );
+    let n = law.agents();
+    let p0 = sim.target().position(t);
+    let xs: Vec<f64> = sim.initial().iter().map(|p| p.x).collect();
+    let ys: Vec<f64> = sim.initial().iter().map(|p| p.y).collect();
+    let (theta, _, branch) = initial_angles(&law, &xs, &ys, p0)?;
+    let mut y = Vec::with_capacity(3 * n);
+    y.extend_from_slice(&xs);
+    y.extend_from_slice(&ys);
+    y.extend_from_slice(&theta);
+    let angles = EdgeAngles {
+        theta: 2 * n,
+        src: edge_sources(&law),
+        dst: law.measured.clone(),
+        offset: branch.clone(),
+    };
+    let switching = Switching::new(
+        law.angle_error,
+        &law.spacing,
+        &angles,
+        &y,
+        sim.config().duration,
+    );
+    let on_target = Cell::new(None);
+    let system = System {
+        law: &law,
+        target: sim.target(),
+        branch: &branch,
+        switching: &switching,
+        on_target: &on_target,
+    };
+    let mut dy = vec![0.0; 3 * n];
+    system.rhs(t, &y, &mut dy);
+    Ok(dy)
+}
+
 /// Runs the continuous closed loop with `integrator`, reporting to
 /// `observer` at `t = 0`, every output interval and the end.
 pub fn run(

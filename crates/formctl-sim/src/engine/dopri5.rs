@@ -96,7 +96,8 @@ impl DormandPrinceInPlace {
             let mut sum = 0.0;
             for ((&vi, &ai), &bi) in v[r.clone()].iter().zip(&a[r.clone()]).zip(&b[r]) {
                 let sk = self.atol + self.rtol * ai.abs().max(bi.abs());
-                sum += (vi / sk) * (vi / sk);
+                let q = vi / sk;
+                sum += q * q;
             }
             sum
         };
@@ -111,22 +112,60 @@ impl DormandPrinceInPlace {
     }
 }
 
-/// `out[i] = f(i)` for every component, in parallel chunks for large states.
+/// `out = base + scale * sum_j coef_j v_j`, elementwise (the sum taken left
+/// to right, as the method's formulas are written), in parallel chunks for
+/// large states. Every slice is cut to `out`'s length first, so the loop
+/// has no bounds checks and vectorises.
 #[inline]
-fn each(out: &mut [f64], f: impl Fn(usize) -> f64 + Sync) {
+fn combine<const K: usize>(
+    out: &mut [f64],
+    base: Option<&[f64]>,
+    scale: f64,
+    coef: [f64; K],
+    v: [&[f64]; K],
+) {
+    #[inline(always)]
+    fn serial<const K: usize>(
+        out: &mut [f64],
+        base: Option<&[f64]>,
+        scale: f64,
+        coef: &[f64; K],
+        v: &[&[f64]; K],
+    ) {
+        let n = out.len();
+        let v: [&[f64]; K] = std::array::from_fn(|j| &v[j][..n]);
+        match base {
+            Some(base) => {
+                let base = &base[..n];
+                for i in 0..n {
+                    let mut acc = coef[0] * v[0][i];
+                    for j in 1..K {
+                        acc += coef[j] * v[j][i];
+                    }
+                    out[i] = base[i] + scale * acc;
+                }
+            }
+            None => {
+                for i in 0..n {
+                    let mut acc = coef[0] * v[0][i];
+                    for j in 1..K {
+                        acc += coef[j] * v[j][i];
+                    }
+                    out[i] = scale * acc;
+                }
+            }
+        }
+    }
     if out.len() >= PARALLEL_MIN {
         out.par_chunks_mut(CHUNK)
             .enumerate()
             .for_each(|(c, chunk)| {
-                let base = c * CHUNK;
-                for (k, o) in chunk.iter_mut().enumerate() {
-                    *o = f(base + k);
-                }
+                let r = c * CHUNK..c * CHUNK + chunk.len();
+                let v: [&[f64]; K] = std::array::from_fn(|j| &v[j][r.clone()]);
+                serial(chunk, base.map(|b| &b[r.clone()]), scale, &coef, &v);
             });
     } else {
-        for (i, o) in out.iter_mut().enumerate() {
-            *o = f(i);
-        }
+        serial(out, base, scale, &coef, &v);
     }
 }
 
@@ -165,10 +204,12 @@ struct StepDense<'a> {
 impl StepDense<'_> {
     fn write(&self, theta: f64, out: &mut [f64]) {
         let t1 = 1.0 - theta;
+        let n = out.len();
         let [c1, c2, c3, c4, c5] = self.cont;
-        each(out, |i| {
-            c1[i] + theta * (c2[i] + t1 * (c3[i] + theta * (c4[i] + t1 * c5[i])))
-        });
+        let (c1, c2, c3, c4, c5) = (&c1[..n], &c2[..n], &c3[..n], &c4[..n], &c5[..n]);
+        for i in 0..n {
+            out[i] = c1[i] + theta * (c2[i] + t1 * (c3[i] + theta * (c4[i] + t1 * c5[i])));
+        }
     }
 }
 
@@ -222,14 +263,13 @@ impl Integrator for DormandPrinceInPlace {
             stats.evaluations += 6;
             {
                 let Work { k, err, .. } = &mut w;
-                each(err, |i| {
-                    h * (E1 * k[0][i]
-                        + E3 * k[2][i]
-                        + E4 * k[3][i]
-                        + E5 * k[4][i]
-                        + E6 * k[5][i]
-                        + E7 * k[6][i])
-                });
+                combine(
+                    err,
+                    None,
+                    h,
+                    [E1, E3, E4, E5, E6, E7],
+                    [&k[0], &k[2], &k[3], &k[4], &k[5], &k[6]],
+                );
             }
             let err = self.norm(&w.err, &y, &w.y_new);
             if !err.is_finite() {
@@ -254,22 +294,24 @@ impl Integrator for DormandPrinceInPlace {
             {
                 let Work { k, y_new, cont, .. } = &mut w;
                 let [c0, c1, c2, c3, c4] = cont;
-                let yv = &y;
-                each(c0, |i| yv[i]);
-                each(c1, |i| y_new[i] - yv[i]);
-                each(c2, |i| h * k[0][i] - (y_new[i] - yv[i]));
-                each(c3, |i| {
-                    let ydiff = y_new[i] - yv[i];
-                    ydiff - h * k[6][i] - (h * k[0][i] - ydiff)
-                });
-                each(c4, |i| {
-                    h * (D1 * k[0][i]
-                        + D3 * k[2][i]
-                        + D4 * k[3][i]
-                        + D5 * k[4][i]
-                        + D6 * k[5][i]
-                        + D7 * k[6][i])
-                });
+                let n = y.len();
+                let (yv, yn, k0, k6) = (&y[..n], &y_new[..n], &k[0][..n], &k[6][..n]);
+                let (c0, c1, c2, c3) = (&mut c0[..n], &mut c1[..n], &mut c2[..n], &mut c3[..n]);
+                for i in 0..n {
+                    let ydiff = yn[i] - yv[i];
+                    let bspl = h * k0[i] - ydiff;
+                    c0[i] = yv[i];
+                    c1[i] = ydiff;
+                    c2[i] = bspl;
+                    c3[i] = ydiff - h * k6[i] - bspl;
+                }
+                combine(
+                    c4,
+                    None,
+                    h,
+                    [D1, D3, D4, D5, D6, D7],
+                    [&k[0], &k[2], &k[3], &k[4], &k[5], &k[6]],
+                );
             }
             let t_new = if last { t1 } else { t + h };
             let mut dense = StepDense {
@@ -349,27 +391,35 @@ impl DormandPrinceInPlace {
         let Work {
             k, y_stage, y_new, ..
         } = w;
-        each(y_stage, |i| y[i] + h * A21 * k[0][i]);
+        combine(y_stage, Some(y), h, [A21], [&k[0]]);
         system.rhs(t + C2 * h, y_stage, &mut k[1]);
-        each(y_stage, |i| y[i] + h * (A31 * k[0][i] + A32 * k[1][i]));
+        combine(y_stage, Some(y), h, [A31, A32], [&k[0], &k[1]]);
         system.rhs(t + C3 * h, y_stage, &mut k[2]);
-        each(y_stage, |i| {
-            y[i] + h * (A41 * k[0][i] + A42 * k[1][i] + A43 * k[2][i])
-        });
+        combine(y_stage, Some(y), h, [A41, A42, A43], [&k[0], &k[1], &k[2]]);
         system.rhs(t + C4 * h, y_stage, &mut k[3]);
-        each(y_stage, |i| {
-            y[i] + h * (A51 * k[0][i] + A52 * k[1][i] + A53 * k[2][i] + A54 * k[3][i])
-        });
+        combine(
+            y_stage,
+            Some(y),
+            h,
+            [A51, A52, A53, A54],
+            [&k[0], &k[1], &k[2], &k[3]],
+        );
         system.rhs(t + C5 * h, y_stage, &mut k[4]);
-        each(y_stage, |i| {
-            y[i] + h
-                * (A61 * k[0][i] + A62 * k[1][i] + A63 * k[2][i] + A64 * k[3][i] + A65 * k[4][i])
-        });
+        combine(
+            y_stage,
+            Some(y),
+            h,
+            [A61, A62, A63, A64, A65],
+            [&k[0], &k[1], &k[2], &k[3], &k[4]],
+        );
         system.rhs(t + h, y_stage, &mut k[5]);
-        each(y_new, |i| {
-            y[i] + h
-                * (A71 * k[0][i] + A73 * k[2][i] + A74 * k[3][i] + A75 * k[4][i] + A76 * k[5][i])
-        });
+        combine(
+            y_new,
+            Some(y),
+            h,
+            [A71, A73, A74, A75, A76],
+            [&k[0], &k[2], &k[3], &k[4], &k[5]],
+        );
         system.rhs(t + h, y_new, &mut k[6]);
     }
 

@@ -19,7 +19,8 @@
 //! Method. `tanh(x) = e / (e + 2)` with `e = expm1(2|x|)`, the sign put
 //! back; `expm1` by Cody-Waite reduction `2|x| = k ln 2 + r`, `|r| <= ln2/2`,
 //! a degree-13 Taylor polynomial in `r` (truncation below 0.05 ulp), and
-//! `2^k` built from the exponent bits. `atan2(y, x)` from `t = min/max` of
+//! `2^k` built from the exponent bits (evaluated by Estrin's scheme, for a
+//! short dependency chain). `atan2(y, x)` from `t = min/max` of
 //! `|x|, |y|` in `[0, 1]`, reduced as fdlibm's `atan` does (`t < 7/16`:
 //! as is; `< 11/16`: about `atan(1/2)`; else about `atan(1)`) with a single
 //! division, fdlibm's degree-22 odd polynomial, then the octant put back
@@ -62,20 +63,25 @@ pub fn tanh(x: f64) -> f64 {
     let shifted = y * INV_LN2 + ROUND_MAGIC;
     let kf = shifted - ROUND_MAGIC;
     let r = (y - kf * LN2_HI) - kf * LN2_LO;
-    // expm1(r) = r + r^2/2! + ... + r^13/13!, Horner.
-    let mut q = INV_FACT[11];
-    q = q * r + INV_FACT[10];
-    q = q * r + INV_FACT[9];
-    q = q * r + INV_FACT[8];
-    q = q * r + INV_FACT[7];
-    q = q * r + INV_FACT[6];
-    q = q * r + INV_FACT[5];
-    q = q * r + INV_FACT[4];
-    q = q * r + INV_FACT[3];
-    q = q * r + INV_FACT[2];
-    q = q * r + INV_FACT[1];
-    q = q * r + INV_FACT[0];
-    let p = r + (r * r) * q;
+    // expm1(r) = r + r^2 q(r), q(r) = 1/2! + r/3! + ... + r^11/13!, by
+    // Estrin's scheme: the same terms as Horner's rule in a dependency
+    // chain of depth 4 instead of 11 (the law's tanh is latency-bound for
+    // small formations).
+    let f = &INV_FACT;
+    let r2 = r * r;
+    let r4 = r2 * r2;
+    let r8 = r4 * r4;
+    let a0 = f[0] + f[1] * r;
+    let a1 = f[2] + f[3] * r;
+    let a2 = f[4] + f[5] * r;
+    let a3 = f[6] + f[7] * r;
+    let a4 = f[8] + f[9] * r;
+    let a5 = f[10] + f[11] * r;
+    let b0 = a0 + a1 * r2;
+    let b1 = a2 + a3 * r2;
+    let b2 = a4 + a5 * r2;
+    let q = (b0 + b1 * r4) + b2 * r8;
+    let p = r + r2 * q;
     // 2^k from the integer k in the low bits of `shifted` (0 <= k <= 58).
     let k = shifted.to_bits().wrapping_sub(ROUND_MAGIC.to_bits());
     let scale = f64::from_bits((k + 1023) << 52);
@@ -122,16 +128,8 @@ pub fn atan2(y: f64, x: f64) -> f64 {
     let mut d = if swap { ay } else { ax };
     // Keep 16 n and 2 d + n finite: an exact scaling of both.
     let huge = d > f64::MAX / 32.0;
-    n = if huge {
-        n * TWO_M24
-    } else {
-        n
-    };
-    d = if huge {
-        d * TWO_M24
-    } else {
-        d
-    };
+    n = if huge { n * TWO_M24 } else { n };
+    d = if huge { d * TWO_M24 } else { d };
     // t = n / d in [0, 1], reduced without a first division.
     let mid = 16.0 * n >= 7.0 * d;
     let high = 16.0 * n >= 11.0 * d;
@@ -152,8 +150,11 @@ pub fn atan2(y: f64, x: f64) -> f64 {
     let u = num / den;
     let z = u * u;
     let w = z * z;
-    let s1 = z * (AT[0] + w * (AT[2] + w * (AT[4] + w * (AT[6] + w * (AT[8] + w * AT[10])))));
-    let s2 = w * (AT[1] + w * (AT[3] + w * (AT[5] + w * (AT[7] + w * AT[9]))));
+    // fdlibm's two halves, each by Estrin's scheme in w = u^4.
+    let w2 = w * w;
+    let w4 = w2 * w2;
+    let s1 = z * (((AT[0] + AT[2] * w) + (AT[4] + AT[6] * w) * w2) + ((AT[8] + AT[10] * w) * w4));
+    let s2 = w * (((AT[1] + AT[3] * w) + (AT[5] + AT[7] * w) * w2) + AT[9] * w4);
     let (hi, lo) = if high {
         (ATAN_ONE_HI, ATAN_ONE_LO)
     } else {

@@ -103,6 +103,17 @@ impl SimdLevel {
         })
     }
 
+    /// The level the engines use now: the one [`set_override`] set, else
+    /// [`SimdLevel::detect`].
+    pub fn current() -> SimdLevel {
+        match OVERRIDE.load(std::sync::atomic::Ordering::Relaxed) {
+            1 => SimdLevel::Portable,
+            2 => SimdLevel::Avx2,
+            3 => SimdLevel::Avx512,
+            _ => SimdLevel::detect(),
+        }
+    }
+
     /// Runs `kernel` compiled for this level. Falls back to the portable
     /// code when the CPU does not support the level (so it is always safe).
     #[inline(always)]
@@ -120,6 +131,21 @@ impl SimdLevel {
         }
         kernel.run()
     }
+}
+
+static OVERRIDE: std::sync::atomic::AtomicU8 = std::sync::atomic::AtomicU8::new(0);
+
+/// Makes every engine use `level` from now on, process-wide (`None`: back to
+/// detection). For tests and benchmarks that compare levels; since the level
+/// never changes a result, other runs are affected in speed only.
+pub fn set_override(level: Option<SimdLevel>) {
+    let v = match level {
+        None => 0,
+        Some(SimdLevel::Portable) => 1,
+        Some(SimdLevel::Avx2) => 2,
+        Some(SimdLevel::Avx512) => 3,
+    };
+    OVERRIDE.store(v, std::sync::atomic::Ordering::Relaxed);
 }
 
 #[cfg(target_arch = "x86_64")]

@@ -68,6 +68,9 @@ pub(crate) struct Switching {
     /// `e_k = alphahat_k - bias_k` with `bias_k = d_k + 2 pi m_k`: what the
     /// right-hand side reads.
     pub bias: RefCell<Vec<f64>>,
+    /// Bumped at every change of `bias`, so readers can cache what they
+    /// derive from it.
+    pub version: std::cell::Cell<u64>,
     state: RefCell<State>,
 }
 
@@ -108,6 +111,7 @@ impl Switching {
             mode,
             spacing: spacing.to_vec(),
             bias: RefCell::new(bias),
+            version: std::cell::Cell::new(0),
             state: RefCell::new(State {
                 held,
                 unlocated: vec![false; spacing.len()],
@@ -140,6 +144,7 @@ impl Switching {
     fn set(&self, st: &mut State, k: usize, m: f64) {
         st.held[k] = m;
         self.bias.borrow_mut()[k] = self.spacing[k] + TWO_PI * m;
+        self.version.set(self.version.get() + 1);
     }
 
     /// After an accepted step `[t0, t1]` ending in `y1`: `None` when no

@@ -17,12 +17,13 @@
 //! |r_i|^2`. Positions are `p_0(t) + r_i` at the recorded instants.
 
 use super::{
-    PARALLEL_MIN, SoaLaw, chunks, first_readings, split_agents, split_edges, weighted_tanh,
+    PARALLEL_MIN, SoaLaw, chunks, edge_terms, first_readings, gather, load, neighbours,
+    split_agents, split_edges, store,
 };
 use crate::engine::continuous::{Diverges, integrate_piecewise};
 use crate::engine::integrator::{Dense, Integrator, OdeSystem, StepSink, StepVerdict};
 use crate::engine::metrics::MetricsTracker;
-use crate::engine::simd::{Kernel, LANES, SimdLevel};
+use crate::engine::simd::{Kernel, LANES, Lanes, SimdLevel};
 use crate::engine::switching::{EdgeAngles, Switching};
 use crate::engine::{
     Divergence, Observer, RunReport, Simulation, SolverStats, StateView, output_times,
@@ -52,70 +53,96 @@ struct Rates<'a> {
     dth: &'a mut [f64],
 }
 
+impl Rates<'_> {
+    /// The rates of one block of agents `a..a + width` from their `f_i`.
+    #[inline(always)]
+    fn agents(&mut self, a: usize, width: usize, f: &Lanes) {
+        let law = self.law;
+        let rx = load(self.rx, a, width);
+        let ry = load(self.ry, a, width);
+        let r2 = load(&law.r2, a, width);
+        let lm = law.lambda * law.mu;
+        let (mut vx, mut vy, mut vt) = ([0.0; LANES], [0.0; LANES], [0.0; LANES]);
+        for l in 0..LANES {
+            let rho2 = rx[l] * rx[l] + ry[l] * ry[l];
+            let s = law.lambda * f[l];
+            let radial = law.gamma * (r2[l] - rho2);
+            vx[l] = s * (radial * rx[l] - law.mu * ry[l]);
+            vy[l] = s * (radial * ry[l] + law.mu * rx[l]);
+            vt[l] = lm * f[l];
+        }
+        if law.max_speed.is_finite() {
+            let vmax2 = law.max_speed * law.max_speed;
+            for l in 0..LANES {
+                let ux = vx[l] + self.v0.0;
+                let uy = vy[l] + self.v0.1;
+                let n2 = ux * ux + uy * uy;
+                if n2 > vmax2 {
+                    let scale = law.max_speed / n2.sqrt();
+                    vx[l] = scale * ux - self.v0.0;
+                    vy[l] = scale * uy - self.v0.1;
+                    let rho2 = rx[l] * rx[l] + ry[l] * ry[l];
+                    vt[l] = (rx[l] * vy[l] - ry[l] * vx[l]) / rho2;
+                }
+            }
+        }
+        let at = a - self.a0;
+        store(self.drx, at, width, &vx);
+        store(self.dry, at, width, &vy);
+        store(self.dth, at, width, &vt);
+    }
+}
+
 impl Kernel for Rates<'_> {
     type Output = ();
 
     #[inline(always)]
-    fn run(self) {
+    fn run(mut self) {
         let law = self.law;
+        if law.one_edge_each {
+            // One pass: agent i's only edge is edge i.
+            let mut a = self.a0;
+            while a < self.a1 {
+                let width = LANES.min(self.a1 - a);
+                let ti = load(self.theta, a, width);
+                let tj = neighbours(law, self.theta, a, width);
+                let sh = load(self.shift, a, width);
+                let mut e = [0.0; LANES];
+                for l in 0..LANES {
+                    e[l] = (tj[l] - ti[l]) + sh[l];
+                }
+                let t = edge_terms(law, a, width, &e);
+                let mut sum = [0.0; LANES];
+                for l in 0..LANES {
+                    sum[l] = 0.0 + t[l];
+                }
+                let f = law.factors(&sum);
+                self.agents(a, width, &f);
+                a += width;
+            }
+            return;
+        }
         let k0 = law.offsets[self.a0];
         let k1 = law.offsets[self.a1];
         let mut k = k0;
         while k < k1 {
             let width = LANES.min(k1 - k);
-            let (mut e, mut w) = ([0.0; LANES], [0.0; LANES]);
+            let ti = gather(self.theta, &law.src, k, width);
+            let tj = gather(self.theta, &law.dst, k, width);
+            let sh = load(self.shift, k, width);
+            let mut e = [0.0; LANES];
             for l in 0..LANES {
-                let q = if l < width { k + l } else { k };
-                let i = law.src[q] as usize;
-                let j = law.dst[q] as usize;
-                e[l] = (self.theta[j] - self.theta[i]) + self.shift[q];
-                w[l] = law.weight[q];
+                e[l] = (tj[l] - ti[l]) + sh[l];
             }
-            let t = weighted_tanh(&w, &e);
-            self.terms[k - k0..k - k0 + width].copy_from_slice(&t[..width]);
+            let t = edge_terms(law, k, width, &e);
+            store(self.terms, k - k0, width, &t);
             k += width;
         }
-        let lm = law.lambda * law.mu;
-        let saturate = law.max_speed.is_finite();
-        let vmax2 = law.max_speed * law.max_speed;
         let mut a = self.a0;
         while a < self.a1 {
             let width = LANES.min(self.a1 - a);
             let f = law.spacing_factors(a, self.terms, k0);
-            let (mut rx, mut ry, mut r2) = ([0.0; LANES], [0.0; LANES], [0.0; LANES]);
-            for l in 0..LANES {
-                let i = if l < width { a + l } else { a };
-                rx[l] = self.rx[i];
-                ry[l] = self.ry[i];
-                r2[l] = law.r2[i];
-            }
-            let (mut vx, mut vy, mut vt) = ([0.0; LANES], [0.0; LANES], [0.0; LANES]);
-            for l in 0..LANES {
-                let rho2 = rx[l] * rx[l] + ry[l] * ry[l];
-                let s = law.lambda * f[l];
-                let radial = law.gamma * (r2[l] - rho2);
-                vx[l] = s * (radial * rx[l] - law.mu * ry[l]);
-                vy[l] = s * (radial * ry[l] + law.mu * rx[l]);
-                vt[l] = lm * f[l];
-            }
-            if saturate {
-                for l in 0..LANES {
-                    let ux = vx[l] + self.v0.0;
-                    let uy = vy[l] + self.v0.1;
-                    let n2 = ux * ux + uy * uy;
-                    if n2 > vmax2 {
-                        let scale = law.max_speed / n2.sqrt();
-                        vx[l] = scale * ux - self.v0.0;
-                        vy[l] = scale * uy - self.v0.1;
-                        let rho2 = rx[l] * rx[l] + ry[l] * ry[l];
-                        vt[l] = (rx[l] * vy[l] - ry[l] * vx[l]) / rho2;
-                    }
-                }
-            }
-            let at = a - self.a0;
-            self.drx[at..at + width].copy_from_slice(&vx[..width]);
-            self.dry[at..at + width].copy_from_slice(&vy[..width]);
-            self.dth[at..at + width].copy_from_slice(&vt[..width]);
+            self.agents(a, width, &f);
             a += width;
         }
     }
@@ -129,6 +156,8 @@ struct FastSystem<'a> {
     offset: &'a [f64],
     switching: &'a Switching,
     shift: RefCell<Vec<f64>>,
+    /// The `switching.version` `shift` was computed for (`u64::MAX`: not yet).
+    shift_version: std::cell::Cell<u64>,
     terms: RefCell<Vec<f64>>,
 }
 
@@ -150,11 +179,12 @@ impl OdeSystem for FastSystem<'_> {
             (0.0, 0.0)
         };
         let mut shift = self.shift.borrow_mut();
-        {
+        if self.shift_version.get() != self.switching.version.get() {
             let bias = self.switching.bias.borrow();
             for ((s, o), b) in shift.iter_mut().zip(self.offset).zip(bias.iter()) {
                 *s = o - b;
             }
+            self.shift_version.set(self.switching.version.get());
         }
         let shift = &*shift;
         let mut terms = self.terms.borrow_mut();
@@ -176,7 +206,11 @@ impl OdeSystem for FastSystem<'_> {
             });
             return;
         }
-        let term_parts = split_edges(law, &self.parts, &mut terms);
+        let term_parts: Vec<&mut [f64]> = if law.one_edge_each {
+            self.parts.iter().map(|_| <&mut [f64]>::default()).collect()
+        } else {
+            split_edges(law, &self.parts, &mut terms)
+        };
         let tasks: Vec<Rates<'_>> = self
             .parts
             .iter()
@@ -322,6 +356,66 @@ impl Diverges for Reporter<'_> {
     }
 }
 
+/// The fast engine's rates at the simulation's initial positions taken as
+/// the state at time `t` (branch offsets fixed there): `[u_x (N), u_y (N),
+/// theta' (N)]` with `u = r' + v_0` the absolute velocity. For the tests
+/// that compare the engines evaluation by evaluation.
+pub fn rates_at(sim: &Simulation, t: f64) -> Result<Vec<f64>, SimError> {
+    let law = SoaLaw::new(sim)?;
+    let n = law.n;
+    let p0 = sim.target().position(t);
+    let v0 = sim.target().velocity(t);
+    let xs: Vec<f64> = sim.initial().iter().map(|p| p.x).collect();
+    let ys: Vec<f64> = sim.initial().iter().map(|p| p.y).collect();
+    let (raw, theta) = first_readings(&law, &xs, &ys, p0).map_err(|i| SimError::AgentOnTarget {
+        agent: i + 1,
+        distance: 0.0,
+    })?;
+    let offset: Vec<f64> = (0..law.edges())
+        .map(|k| {
+            let diff = theta[law.dst[k] as usize] - theta[law.src[k] as usize];
+            TWO_PI * ((raw[k] - diff) / TWO_PI).round()
+        })
+        .collect();
+    let mut y = Vec::with_capacity(3 * n);
+    y.extend(xs.iter().map(|x| x - p0.x));
+    y.extend(ys.iter().map(|v| v - p0.y));
+    y.extend_from_slice(&theta);
+    let angles = EdgeAngles {
+        theta: 2 * n,
+        src: law.src.iter().map(|&i| i as usize).collect(),
+        dst: law.dst.iter().map(|&j| j as usize).collect(),
+        offset: offset.clone(),
+    };
+    let switching = Switching::new(law.mode, &law.spacing, &angles, &y, sim.config().duration);
+    let system = FastSystem {
+        law: &law,
+        target: sim.target(),
+        level: SimdLevel::current(),
+        parts: if n >= PARALLEL_MIN {
+            chunks(&law)
+        } else {
+            vec![(0, n)]
+        },
+        offset: &offset,
+        switching: &switching,
+        shift: RefCell::new(vec![0.0; law.edges()]),
+        shift_version: std::cell::Cell::new(u64::MAX),
+        terms: RefCell::new(if law.one_edge_each {
+            Vec::new()
+        } else {
+            vec![0.0; law.edges()]
+        }),
+    };
+    let mut dy = vec![0.0; 3 * n];
+    system.rhs(t, &y, &mut dy);
+    for i in 0..n {
+        dy[i] += v0.x;
+        dy[n + i] += v0.y;
+    }
+    Ok(dy)
+}
+
 /// Runs the continuous closed loop on the fast engine with `integrator`.
 pub fn run(
     sim: &Simulation,
@@ -359,7 +453,7 @@ pub fn run(
     let system = FastSystem {
         law: &law,
         target: sim.target(),
-        level: SimdLevel::detect(),
+        level: SimdLevel::current(),
         parts: if n >= PARALLEL_MIN {
             chunks(&law)
         } else {
@@ -368,7 +462,12 @@ pub fn run(
         offset: &offset,
         switching: &switching,
         shift: RefCell::new(vec![0.0; law.edges()]),
-        terms: RefCell::new(vec![0.0; law.edges()]),
+        shift_version: std::cell::Cell::new(u64::MAX),
+        terms: RefCell::new(if law.one_edge_each {
+            Vec::new()
+        } else {
+            vec![0.0; law.edges()]
+        }),
     };
     let mut reporter = Reporter {
         sim,

@@ -76,8 +76,13 @@ pub(crate) struct SoaLaw {
     /// `INFINITY` without a limit.
     pub max_speed: f64,
     /// Every agent measures exactly one agent (edge k is agent k's): `f_i`
-    /// needs no per-agent sum.
+    /// needs no per-agent sum, and the two passes fuse into one.
     pub one_edge_each: bool,
+    /// Moreover agent k measures agent k + 1 (mod N): the paper's ring,
+    /// whose neighbours load contiguously.
+    pub ring: bool,
+    /// Every `a_ij = 1`.
+    pub unit_weights: bool,
 }
 
 impl SoaLaw {
@@ -97,6 +102,12 @@ impl SoaLaw {
             })
             .collect();
         let one_edge_each = t.edges().len() == n && (0..n).all(|i| offsets[i] == i);
+        let ring = one_edge_each
+            && t.edges()
+                .iter()
+                .enumerate()
+                .all(|(k, e)| e.j == (k + 1) % n);
+        let unit_weights = t.edges().iter().all(|e| e.weight == 1.0);
         Ok(SoaLaw {
             n,
             lambda: g.lambda(),
@@ -112,6 +123,8 @@ impl SoaLaw {
             mode: v.angle_error,
             max_speed: v.max_speed.unwrap_or(f64::INFINITY),
             one_edge_each,
+            ring,
+            unit_weights,
         })
     }
 
@@ -127,7 +140,10 @@ impl SoaLaw {
         let mut sum = [0.0; LANES];
         if self.one_edge_each {
             let width = LANES.min(self.n - a0);
-            sum[..width].copy_from_slice(&terms[a0 - k0..a0 - k0 + width]);
+            let t = load(terms, a0 - k0, width);
+            for l in 0..LANES {
+                sum[l] = 0.0 + t[l];
+            }
         } else {
             for (l, s) in sum.iter_mut().enumerate() {
                 let a = a0 + l;
@@ -140,12 +156,87 @@ impl SoaLaw {
                 }
             }
         }
+        self.factors(&sum)
+    }
+
+    /// `f = c + mu sum` over a block.
+    #[inline(always)]
+    pub fn factors(&self, sum: &Lanes) -> Lanes {
         let mut f = [0.0; LANES];
         for l in 0..LANES {
             f[l] = self.c + self.mu * sum[l];
         }
         f
     }
+}
+
+/// `v[start..start + width]` as a block (lanes past `width` repeat the first
+/// element, so that every lane computes something finite).
+#[inline(always)]
+pub(crate) fn load(v: &[f64], start: usize, width: usize) -> Lanes {
+    if width == LANES {
+        let block: &[f64; LANES] = v[start..start + LANES].try_into().expect("a full block");
+        return *block;
+    }
+    let mut b = [v[start]; LANES];
+    for l in 0..width {
+        b[l] = v[start + l];
+    }
+    b
+}
+
+/// `v[index[start + l]]` for the lanes of a block (padded as [`load`]).
+#[inline(always)]
+pub(crate) fn gather(v: &[f64], index: &[u32], start: usize, width: usize) -> Lanes {
+    let mut b = [v[index[start] as usize]; LANES];
+    for l in 0..width {
+        b[l] = v[index[start + l] as usize];
+    }
+    b
+}
+
+/// The measured agents' values of a block of agents `a..a + width` that
+/// measure one agent each: contiguous from `a + 1` on the ring (but for the
+/// block that wraps around), gathered otherwise.
+#[inline(always)]
+pub(crate) fn neighbours(law: &SoaLaw, v: &[f64], a: usize, width: usize) -> Lanes {
+    if law.ring && a + width < law.n {
+        load(v, a + 1, width)
+    } else {
+        gather(v, &law.dst, a, width)
+    }
+}
+
+/// Writes the first `width` lanes of `b` to `v[start..]`.
+#[inline(always)]
+pub(crate) fn store(v: &mut [f64], start: usize, width: usize, b: &Lanes) {
+    if width == LANES {
+        let block: &mut [f64; LANES] = (&mut v[start..start + LANES])
+            .try_into()
+            .expect("a full block");
+        *block = *b;
+        return;
+    }
+    for l in 0..width {
+        v[start + l] = b[l];
+    }
+}
+
+/// `a tanh(e)` over a block, skipping the product when every `a = 1`
+/// (`1 * x = x` exactly).
+#[inline(always)]
+pub(crate) fn edge_terms(law: &SoaLaw, k: usize, width: usize, e: &Lanes) -> Lanes {
+    let mut t = [0.0; LANES];
+    for l in 0..LANES {
+        t[l] = math::tanh(e[l]);
+    }
+    if !law.unit_weights {
+        let w = load(&law.weight, k, width);
+        for l in 0..LANES {
+            t[l] *= w[l];
+        }
+    }
+    t
 }
 
 /// `x` in `[0, 2pi)` exactly as `formctl_core::wrap_to_two_pi` does for the
@@ -180,25 +271,30 @@ pub(crate) fn wrap_shortest(x: f64) -> f64 {
     if (-PI..PI).contains(&x) { x } else { w }
 }
 
-/// The spacing error from a reading in `[0, 2pi)` and the tracked
-/// continuous value, per mode (as `AngleError::from_reading`).
+/// The spacing errors of a block from the readings in `[0, 2pi)` and the
+/// tracked continuous values, per mode (as `AngleError::from_reading`); the
+/// mode is chosen once per block, so each loop is branch-free.
 #[inline(always)]
-pub(crate) fn mode_error(mode: AngleError, raw: f64, cont: f64, d: f64) -> f64 {
+pub(crate) fn mode_errors(mode: AngleError, raw: &Lanes, cont: &Lanes, d: &Lanes) -> Lanes {
+    let mut e = [0.0; LANES];
     match mode {
-        AngleError::Continuous => cont - d,
-        AngleError::Wrapped => raw - d,
-        AngleError::Shortest => wrap_shortest(raw - d),
+        AngleError::Continuous => {
+            for l in 0..LANES {
+                e[l] = cont[l] - d[l];
+            }
+        }
+        AngleError::Wrapped => {
+            for l in 0..LANES {
+                e[l] = raw[l] - d[l];
+            }
+        }
+        AngleError::Shortest => {
+            for l in 0..LANES {
+                e[l] = wrap_shortest(raw[l] - d[l]);
+            }
+        }
     }
-}
-
-/// `a tanh(e)` over a block.
-#[inline(always)]
-pub(crate) fn weighted_tanh(w: &Lanes, e: &Lanes) -> Lanes {
-    let mut t = [0.0; LANES];
-    for l in 0..LANES {
-        t[l] = w[l] * math::tanh(e[l]);
-    }
-    t
+    e
 }
 
 /// The raw readings `alphahat_k(0)` in `[0, 2pi)` through the core's local

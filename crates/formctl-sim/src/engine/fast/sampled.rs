@@ -11,8 +11,8 @@
 //! saturated if asked.
 
 use super::{
-    PARALLEL_MIN, SoaLaw, chunks, mode_error, split_agents, split_edges, weighted_tanh,
-    wrap_atan2_to_two_pi, wrap_to_pi,
+    PARALLEL_MIN, SoaLaw, chunks, edge_terms, gather, load, mode_errors, neighbours, split_agents,
+    split_edges, store, wrap_atan2_to_two_pi, wrap_to_pi,
 };
 use crate::engine::math;
 use crate::engine::metrics::MetricsTracker;
@@ -41,90 +41,133 @@ struct Sample<'a> {
     uy: &'a mut [f64],
 }
 
+impl Sample<'_> {
+    /// The continuous `alphahat`, the error and `a tanh(e)` of a block of
+    /// edges from their local readings `(cross, dot)`; stores `alphahat`.
+    #[inline(always)]
+    fn edges(&mut self, k: usize, width: usize, cross: &Lanes, dot: &Lanes) -> Lanes {
+        let law = self.law;
+        let k0 = law.offsets[self.a0];
+        let mut raw: Lanes = [0.0; LANES];
+        for l in 0..LANES {
+            raw[l] = wrap_atan2_to_two_pi(math::atan2(cross[l], dot[l]));
+        }
+        let mut cont: Lanes = raw;
+        if !self.first {
+            let prev = load(self.ahat, k - k0, width);
+            for l in 0..LANES {
+                cont[l] = prev[l] + wrap_to_pi(raw[l] - prev[l]);
+            }
+        }
+        store(self.ahat, k - k0, width, &cont);
+        let d = load(&law.spacing, k, width);
+        let err = mode_errors(law.mode, &raw, &cont, &d);
+        edge_terms(law, k, width, &err)
+    }
+
+    /// The held commands of a block of agents from their `f_i`; returns
+    /// whether one of them sits on the target.
+    #[inline(always)]
+    fn agents(&mut self, a: usize, width: usize, rx: &Lanes, ry: &Lanes, f: &Lanes) -> bool {
+        let law = self.law;
+        let r2 = load(&law.r2, a, width);
+        let vmax2 = law.max_speed * law.max_speed;
+        let (mut ux, mut uy) = ([0.0; LANES], [0.0; LANES]);
+        let mut zero = false;
+        for l in 0..LANES {
+            let rho2 = rx[l] * rx[l] + ry[l] * ry[l];
+            let s = law.lambda * f[l];
+            let radial = law.gamma * (r2[l] - rho2);
+            let vx = s * (radial * rx[l] - law.mu * ry[l]) + self.v0.x;
+            let vy = s * (radial * ry[l] + law.mu * rx[l]) + self.v0.y;
+            let n2 = vx * vx + vy * vy;
+            let clip = n2 > vmax2;
+            let scale = if clip { law.max_speed / n2.sqrt() } else { 1.0 };
+            ux[l] = if clip { scale * vx } else { vx };
+            uy[l] = if clip { scale * vy } else { vy };
+            zero |= rho2 == 0.0 && l < width;
+        }
+        let at = a - self.a0;
+        store(self.ux, at, width, &ux);
+        store(self.uy, at, width, &uy);
+        zero
+    }
+}
+
 impl Kernel for Sample<'_> {
     type Output = bool;
 
     #[inline(always)]
-    fn run(self) -> bool {
+    fn run(mut self) -> bool {
         let law = self.law;
         let (p0x, p0y) = (self.p0.x, self.p0.y);
+        let mut on_target = false;
+        if law.one_edge_each {
+            // One pass: agent i's only edge is edge i.
+            let mut a = self.a0;
+            while a < self.a1 {
+                let width = LANES.min(self.a1 - a);
+                let (xi, yi) = (load(self.xs, a, width), load(self.ys, a, width));
+                let (xj, yj) = (
+                    neighbours(law, self.xs, a, width),
+                    neighbours(law, self.ys, a, width),
+                );
+                let (mut rx, mut ry, mut cross, mut dot) =
+                    ([0.0; LANES], [0.0; LANES], [0.0; LANES], [0.0; LANES]);
+                for l in 0..LANES {
+                    rx[l] = xi[l] - p0x;
+                    ry[l] = yi[l] - p0y;
+                    let (rxj, ryj) = (xj[l] - p0x, yj[l] - p0y);
+                    cross[l] = rx[l] * ryj - ry[l] * rxj;
+                    dot[l] = rx[l] * rxj + ry[l] * ryj;
+                }
+                let t = self.edges(a, width, &cross, &dot);
+                let mut sum = [0.0; LANES];
+                for l in 0..LANES {
+                    sum[l] = 0.0 + t[l];
+                }
+                let f = law.factors(&sum);
+                on_target |= self.agents(a, width, &rx, &ry, &f);
+                a += width;
+            }
+            return on_target;
+        }
+        // Edges, a block at a time, then agents.
         let k0 = law.offsets[self.a0];
         let k1 = law.offsets[self.a1];
-        // Edges, a block of LANES at a time (the last block padded with the
-        // chunk's first edge, whose results are not stored).
         let mut k = k0;
         while k < k1 {
             let width = LANES.min(k1 - k);
-            let (mut cross, mut dot, mut prev, mut d, mut w) = (
-                [0.0; LANES],
-                [0.0; LANES],
-                [0.0; LANES],
-                [0.0; LANES],
-                [0.0; LANES],
+            let (xi, yi) = (
+                gather(self.xs, &law.src, k, width),
+                gather(self.ys, &law.src, k, width),
             );
+            let (xj, yj) = (
+                gather(self.xs, &law.dst, k, width),
+                gather(self.ys, &law.dst, k, width),
+            );
+            let (mut cross, mut dot) = ([0.0; LANES], [0.0; LANES]);
             for l in 0..LANES {
-                let e = if l < width { k + l } else { k };
-                let i = law.src[e] as usize;
-                let j = law.dst[e] as usize;
-                let (xi, yi) = (self.xs[i] - p0x, self.ys[i] - p0y);
-                let (xj, yj) = (self.xs[j] - p0x, self.ys[j] - p0y);
-                cross[l] = xi * yj - yi * xj;
-                dot[l] = xi * xj + yi * yj;
-                prev[l] = self.ahat[e - k0];
-                d[l] = law.spacing[e];
-                w[l] = law.weight[e];
+                let (rxi, ryi) = (xi[l] - p0x, yi[l] - p0y);
+                let (rxj, ryj) = (xj[l] - p0x, yj[l] - p0y);
+                cross[l] = rxi * ryj - ryi * rxj;
+                dot[l] = rxi * rxj + ryi * ryj;
             }
-            let mut err: Lanes = [0.0; LANES];
-            let mut cont: Lanes = [0.0; LANES];
-            for l in 0..LANES {
-                let raw = wrap_atan2_to_two_pi(math::atan2(cross[l], dot[l]));
-                cont[l] = if self.first {
-                    raw
-                } else {
-                    prev[l] + wrap_to_pi(raw - prev[l])
-                };
-                err[l] = mode_error(law.mode, raw, cont[l], d[l]);
-            }
-            let t = weighted_tanh(&w, &err);
-            self.ahat[k - k0..k - k0 + width].copy_from_slice(&cont[..width]);
-            self.terms[k - k0..k - k0 + width].copy_from_slice(&t[..width]);
+            let t = self.edges(k, width, &cross, &dot);
+            store(self.terms, k - k0, width, &t);
             k += width;
         }
-        // Agents.
-        let mut on_target = false;
-        let vmax2 = law.max_speed * law.max_speed;
         let mut a = self.a0;
         while a < self.a1 {
             let width = LANES.min(self.a1 - a);
             let f = law.spacing_factors(a, self.terms, k0);
-            let (mut rx, mut ry, mut r2) = ([0.0; LANES], [0.0; LANES], [0.0; LANES]);
+            let (xi, yi) = (load(self.xs, a, width), load(self.ys, a, width));
+            let (mut rx, mut ry) = ([0.0; LANES], [0.0; LANES]);
             for l in 0..LANES {
-                let i = if l < width { a + l } else { a };
-                rx[l] = self.xs[i] - p0x;
-                ry[l] = self.ys[i] - p0y;
-                r2[l] = law.r2[i];
+                rx[l] = xi[l] - p0x;
+                ry[l] = yi[l] - p0y;
             }
-            let (mut ux, mut uy) = ([0.0; LANES], [0.0; LANES]);
-            let mut zero = false;
-            for l in 0..LANES {
-                let rho2 = rx[l] * rx[l] + ry[l] * ry[l];
-                let s = law.lambda * f[l];
-                let radial = law.gamma * (r2[l] - rho2);
-                let vx = s * (radial * rx[l] - law.mu * ry[l]) + self.v0.x;
-                let vy = s * (radial * ry[l] + law.mu * rx[l]) + self.v0.y;
-                let n2 = vx * vx + vy * vy;
-                let scale = if n2 > vmax2 {
-                    law.max_speed / n2.sqrt()
-                } else {
-                    1.0
-                };
-                ux[l] = if n2 > vmax2 { scale * vx } else { vx };
-                uy[l] = if n2 > vmax2 { scale * vy } else { vy };
-                zero |= rho2 == 0.0 && l < width;
-            }
-            on_target |= zero;
-            self.ux[a - self.a0..a - self.a0 + width].copy_from_slice(&ux[..width]);
-            self.uy[a - self.a0..a - self.a0 + width].copy_from_slice(&uy[..width]);
+            on_target |= self.agents(a, width, &rx, &ry, &f);
             a += width;
         }
         on_target
@@ -169,7 +212,7 @@ impl Kernel for Hold<'_> {
 /// Runs the sampled closed loop with period `h` on the fast engine.
 pub fn run(sim: &Simulation, h: f64, observer: &mut dyn Observer) -> Result<RunReport, SimError> {
     let law = SoaLaw::new(sim)?;
-    let level = SimdLevel::detect();
+    let level = SimdLevel::current();
     let n = law.n;
     let cfg = sim.config();
     let record_every = cfg.record_every();
@@ -203,13 +246,28 @@ pub fn run(sim: &Simulation, h: f64, observer: &mut dyn Observer) -> Result<RunR
         let p0 = sim.target().position(t);
         let v0 = sim.target().velocity(t);
         // Sample: every agent measures and computes its command.
-        let on_target = {
+        let on_target = if parts.len() == 1 {
+            level.run(Sample {
+                law: &law,
+                xs: &xs,
+                ys: &ys,
+                p0,
+                v0,
+                a0: 0,
+                a1: n,
+                first: k == 0,
+                ahat: &mut ahat,
+                terms: &mut terms,
+                ux: &mut ux,
+                uy: &mut uy,
+            })
+        } else {
             let ahat_parts = split_edges(&law, &parts, &mut ahat);
             let term_parts = split_edges(&law, &parts, &mut terms);
             let ux_parts = split_agents(&parts, &mut ux);
             let uy_parts = split_agents(&parts, &mut uy);
             let (xs, ys, law) = (&xs, &ys, &law);
-            let tasks = parts
+            parts
                 .iter()
                 .zip(ahat_parts)
                 .zip(term_parts)
@@ -227,16 +285,11 @@ pub fn run(sim: &Simulation, h: f64, observer: &mut dyn Observer) -> Result<RunR
                     terms,
                     ux,
                     uy,
-                });
-            if parts.len() > 1 {
-                tasks
-                    .collect::<Vec<_>>()
-                    .into_par_iter()
-                    .map(|s| level.run(s))
-                    .reduce(|| false, |a, b| a | b)
-            } else {
-                tasks.map(|s| level.run(s)).fold(false, |a, b| a | b)
-            }
+                })
+                .collect::<Vec<_>>()
+                .into_par_iter()
+                .map(|s| level.run(s))
+                .reduce(|| false, |a, b| a | b)
         };
         if on_target {
             let agent = (0..n)
@@ -275,11 +328,20 @@ pub fn run(sim: &Simulation, h: f64, observer: &mut dyn Observer) -> Result<RunR
         // Hold: constant global velocity over [t_k, t_{k+1}].
         let dt = time_of(k + 1) - t;
         let p_next = sim.target().position(t + dt);
-        let bad = {
+        let bad = if parts.len() == 1 {
+            level.run(Hold {
+                xs: &mut xs,
+                ys: &mut ys,
+                ux: &ux,
+                uy: &uy,
+                dt,
+                p_next,
+                runaway,
+            })
+        } else {
             let xp = split_agents(&parts, &mut xs);
             let yp = split_agents(&parts, &mut ys);
-            let tasks = xp
-                .into_iter()
+            xp.into_iter()
                 .zip(yp)
                 .zip(parts.iter())
                 .map(|((xs, ys), &(a0, a1))| Hold {
@@ -290,16 +352,11 @@ pub fn run(sim: &Simulation, h: f64, observer: &mut dyn Observer) -> Result<RunR
                     dt,
                     p_next,
                     runaway,
-                });
-            if parts.len() > 1 {
-                tasks
-                    .collect::<Vec<_>>()
-                    .into_par_iter()
-                    .map(|s| level.run(s))
-                    .reduce(|| false, |a, b| a | b)
-            } else {
-                tasks.map(|s| level.run(s)).fold(false, |a, b| a | b)
-            }
+                })
+                .collect::<Vec<_>>()
+                .into_par_iter()
+                .map(|s| level.run(s))
+                .reduce(|| false, |a, b| a | b)
         };
         stats.steps += 1;
         if bad {
