@@ -179,6 +179,9 @@ pub(crate) fn load(v: &[f64], start: usize, width: usize) -> Lanes {
         return *block;
     }
     let mut b = [v[start]; LANES];
+    // An element loop, not `copy_from_slice`: a partial block is a few
+    // elements, and a `memcpy` call costs more than it.
+    #[allow(clippy::manual_memcpy)]
     for l in 0..width {
         b[l] = v[start + l];
     }
@@ -217,6 +220,7 @@ pub(crate) fn store(v: &mut [f64], start: usize, width: usize, b: &Lanes) {
         *block = *b;
         return;
     }
+    #[allow(clippy::manual_memcpy)]
     for l in 0..width {
         v[start + l] = b[l];
     }
