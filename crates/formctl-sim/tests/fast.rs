@@ -142,7 +142,8 @@ fn close(a: &[f64], b: &[f64], tol: f64, floor: f64) -> Result<(), String> {
     assert_eq!(a.len(), b.len());
     for (k, (x, y)) in a.iter().zip(b).enumerate() {
         let scale = x.abs().max(y.abs()).max(floor);
-        if !((x - y).abs() <= tol * scale) {
+        let gap = (x - y).abs();
+        if gap.is_nan() || gap > tol * scale {
             return Err(format!(
                 "component {k}: {x} vs {y} (gap {:e}, scale {scale})",
                 (x - y).abs()
