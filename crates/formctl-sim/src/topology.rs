@@ -97,7 +97,6 @@ pub struct Topology {
     edges: Vec<Edge>,
     /// `edges[offsets[i]..offsets[i + 1]]` are agent i's measurements.
     offsets: Vec<usize>,
-    graph: DiGraph<(), f64, u32>,
 }
 
 impl Topology {
@@ -148,18 +147,10 @@ impl Topology {
         for k in 0..agents {
             offsets[k + 1] += offsets[k];
         }
-        let mut graph = DiGraph::with_capacity(agents, list.len());
-        for _ in 0..agents {
-            graph.add_node(());
-        }
-        for e in &list {
-            graph.add_edge(NodeIndex::new(e.j), NodeIndex::new(e.i), e.weight);
-        }
         Ok(Topology {
             agents,
             edges: list,
             offsets,
-            graph,
         })
     }
 
@@ -208,9 +199,24 @@ impl Topology {
     }
 
     /// The graph as petgraph holds it: node k is agent k, arc `j -> i` for
-    /// "i measures j", weighted by `a_ij`.
-    pub fn graph(&self) -> &DiGraph<(), f64, u32> {
-        &self.graph
+    /// "i measures j", weighted by `a_ij`. Built on demand (the topology
+    /// itself keeps only its sorted edges, so a swarm's graph costs 24 bytes
+    /// an edge, not twice that).
+    pub fn graph(&self) -> DiGraph<(), f64, u32> {
+        let mut graph = DiGraph::with_capacity(self.agents, self.edges.len());
+        for _ in 0..self.agents {
+            graph.add_node(());
+        }
+        for e in &self.edges {
+            graph.add_edge(NodeIndex::new(e.j), NodeIndex::new(e.i), e.weight);
+        }
+        graph
+    }
+
+    /// `edges[offsets[i]..offsets[i + 1]]` are agent i's measurements
+    /// (`N + 1` entries).
+    pub fn offsets(&self) -> &[usize] {
+        &self.offsets
     }
 
     /// `sum_{j in N_i} a_ij` for every agent (the in-degree of the paper's
@@ -228,11 +234,15 @@ impl Topology {
 
     /// The agents reached from `root` by following information flow (j -> i).
     pub fn reachable_from(&self, root: usize) -> Vec<bool> {
+        self.reachable_in(&self.graph(), root)
+    }
+
+    fn reachable_in(&self, graph: &DiGraph<(), f64, u32>, root: usize) -> Vec<bool> {
         let mut seen = vec![false; self.agents];
         let mut queue = VecDeque::from([root]);
         seen[root] = true;
         while let Some(k) = queue.pop_front() {
-            for n in self.graph.neighbors(NodeIndex::new(k)) {
+            for n in graph.neighbors(NodeIndex::new(k)) {
                 if !seen[n.index()] {
                     seen[n.index()] = true;
                     queue.push_back(n.index());
@@ -251,7 +261,8 @@ impl Topology {
     pub fn spanning_tree(&self) -> SpanningTree {
         // Kosaraju with an explicit stack: petgraph's `tarjan_scc` recurses as deep
         // as the longest path, which overflows the stack on a ring of 10^5.
-        let sccs = petgraph::algo::kosaraju_scc(&self.graph);
+        let graph = self.graph();
+        let sccs = petgraph::algo::kosaraju_scc(&graph);
         let mut component = vec![0usize; self.agents];
         for (c, members) in sccs.iter().enumerate() {
             for m in members {
@@ -278,7 +289,7 @@ impl Topology {
         let mut best: Option<(usize, Vec<usize>)> = None;
         for &c in &sources {
             let root = sccs[c].iter().map(|n| n.index()).min().unwrap_or(0);
-            let seen = self.reachable_from(root);
+            let seen = self.reachable_in(&graph, root);
             let unreachable: Vec<usize> = (0..self.agents).filter(|&k| !seen[k]).collect();
             let better = match &best {
                 None => true,

@@ -102,16 +102,244 @@ impl LawVariant {
     }
 }
 
+/// Gaussian measurement noise (`[noise]`): what an agent's sensors add.
+///
+/// Each measured vector (`p_0^i`, every `p_j^i`) is turned by an angle of
+/// standard deviation `bearing` and scaled by `1 + n` with `n` of standard
+/// deviation `range`; each component of `v_0^i` gets an offset of standard
+/// deviation `target_velocity`. Draws come from ChaCha8 seeded with `seed`,
+/// one stream per agent (stream `i` for agent `i + 1`), in a fixed order:
+/// the target's `(bearing, range)`, every measured neighbour's in edge order,
+/// then the velocity's `(x, y)`. Sampled mode draws at every sample of the
+/// agent; continuous mode every `interval` seconds, held in between (the
+/// integrator stops at every draw).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Noise {
+    /// Bearing noise (rad, standard deviation, `>= 0`).
+    pub bearing: f64,
+    /// Relative range noise (standard deviation of `n` in `1 + n`, `>= 0`).
+    pub range: f64,
+    /// Target-velocity noise (length/s, standard deviation per component,
+    /// `>= 0`).
+    pub target_velocity: f64,
+    /// The seed (recorded in every output).
+    pub seed: u64,
+    /// Continuous mode: the time between draws (s, `> 0`).
+    pub interval: f64,
+}
+
+impl Noise {
+    /// Whether every standard deviation is zero (then the noise changes
+    /// nothing and is not drawn).
+    pub fn is_zero(&self) -> bool {
+        self.bearing == 0.0 && self.range == 0.0 && self.target_velocity == 0.0
+    }
+}
+
+/// When each agent samples, in sampled mode (`simulation.phases`).
+#[derive(Debug, Clone, PartialEq, Default)]
+pub enum Phases {
+    /// Every agent samples at `k h` (the paper).
+    #[default]
+    Aligned,
+    /// Agent i samples at `phi_i + k h`, `phi_i` uniform in `[0, h)` drawn
+    /// with `simulation.sampling_seed` (stream `N + 1`).
+    Random,
+    /// Given offsets `phi_i` in `[0, h)`, one per agent.
+    Given(Vec<f64>),
+}
+
+/// The sampled loop's timing stresses.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Sampling {
+    /// `simulation.delay` (s, `0 <= delay <= period`): the command computed
+    /// from the sample at `t` is applied from `t + delay`; until then the
+    /// previous command is held (computation and actuation delay).
+    pub delay: f64,
+    /// `simulation.phases`.
+    pub phases: Phases,
+    /// `simulation.jitter`: a fraction `< 1` of `h`; each sample instant
+    /// moves by a uniform draw in `[-jitter h / 2, jitter h / 2]`.
+    pub jitter: f64,
+    /// `simulation.sampling_seed`: the seed of random phases and jitter
+    /// (ChaCha8; agent i's jitter on stream i, the phases on stream N).
+    pub seed: u64,
+}
+
+impl Sampling {
+    /// Whether every agent samples at `k h` with no delay (the paper's
+    /// synchronous zero-order hold).
+    pub fn is_synchronous(&self) -> bool {
+        self.delay == 0.0
+            && self.jitter == 0.0
+            && match &self.phases {
+                Phases::Aligned => true,
+                Phases::Random => false,
+                Phases::Given(_) => false,
+            }
+    }
+}
+
+/// What happens to an agent in an `[[events]]` entry.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum EventKind {
+    /// The agent stops moving and stays measurable.
+    Stop,
+    /// The agent disappears: the edges to and from it are dropped.
+    Remove,
+}
+
+impl EventKind {
+    /// `"stop"` or `"remove"`.
+    pub fn name(self) -> &'static str {
+        match self {
+            EventKind::Stop => "stop",
+            EventKind::Remove => "remove",
+        }
+    }
+}
+
+/// One `[[events]]` entry.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AgentEvent {
+    /// When (s, within the run).
+    pub t: f64,
+    /// The agent (0-based).
+    pub agent: usize,
+    /// What happens.
+    pub kind: EventKind,
+}
+
 /// Everything a simulation may add to the paper's setting.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct Variants {
     /// The law's variants.
     pub law: LawVariant,
+    /// Measurement noise (`None`: exact measurements).
+    pub noise: Option<Noise>,
+    /// Sampled mode's timing.
+    pub sampling: Sampling,
+    /// Agents that stop or disappear, in time order.
+    pub events: Vec<AgentEvent>,
 }
 
 impl Variants {
     /// Whether this is the paper's setting exactly.
     pub fn is_paper(&self) -> bool {
-        self.law.is_paper()
+        self.law.is_paper() && self.has_no_stress()
+    }
+
+    /// Whether nothing beyond the law's variant is asked for: no noise (or
+    /// zero noise), synchronous sampling, no events.
+    pub fn has_no_stress(&self) -> bool {
+        self.noise.is_none_or(|n| n.is_zero()) && self.sampling.is_synchronous() && self.events.is_empty()
+    }
+
+    /// Checks everything against the problem and the mode; errors name the
+    /// scenario key.
+    pub fn validate(&self, problem: &Problem, mode: &Mode, duration: f64) -> Result<(), SimError> {
+        self.law.validate(problem, mode)?;
+        let bad = |field: &str, value: f64, reason: &str| {
+            Err(SimError::InvalidValue {
+                field: field.into(),
+                value,
+                reason: reason.into(),
+            })
+        };
+        if let Some(n) = &self.noise {
+            for (field, v) in [
+                ("noise.bearing", n.bearing),
+                ("noise.range", n.range),
+                ("noise.target_velocity", n.target_velocity),
+            ] {
+                if !(v.is_finite() && v >= 0.0) {
+                    return bad(field, v, "a standard deviation must be a finite number >= 0");
+                }
+            }
+            if !(n.interval.is_finite() && n.interval > 0.0) {
+                return bad("noise.interval", n.interval, "must be a finite number > 0");
+            }
+            if n.range >= 0.5 {
+                return bad(
+                    "noise.range",
+                    n.range,
+                    "must be below 0.5: a factor 1 + n that can reach 0 or below would turn a measured distance inside out",
+                );
+            }
+        }
+        let s = &self.sampling;
+        let period = mode.period();
+        if !(s.delay.is_finite() && s.delay >= 0.0) {
+            return bad("simulation.delay", s.delay, "must be a finite number >= 0");
+        }
+        if let Some(h) = period {
+            if s.delay > h {
+                return bad(
+                    "simulation.delay",
+                    s.delay,
+                    &format!("must not exceed the period simulation.period = {h}"),
+                );
+            }
+            if let Phases::Given(p) = &s.phases {
+                if p.len() != problem.agents() {
+                    return Err(SimError::LengthMismatch {
+                        field: "simulation.phases".into(),
+                        expected: problem.agents(),
+                        found: p.len(),
+                    });
+                }
+                for (k, &phi) in p.iter().enumerate() {
+                    if !(phi.is_finite() && (0.0..h).contains(&phi)) {
+                        return bad(
+                            &format!("simulation.phases[{k}]"),
+                            phi,
+                            &format!("a phase must lie in [0, h) = [0, {h})"),
+                        );
+                    }
+                }
+            }
+        }
+        if !(s.jitter.is_finite() && (0.0..1.0).contains(&s.jitter)) {
+            return bad("simulation.jitter", s.jitter, "must be a fraction of the period in [0, 1)");
+        }
+        for (k, e) in self.events.iter().enumerate() {
+            if e.agent >= problem.agents() {
+                return bad(
+                    &format!("events[{k}].agent"),
+                    (e.agent + 1) as f64,
+                    &format!("there are agents 1..={}", problem.agents()),
+                );
+            }
+            if !(e.t.is_finite() && e.t > 0.0 && e.t < duration) {
+                return bad(
+                    &format!("events[{k}].t"),
+                    e.t,
+                    &format!("an event must happen within the run, 0 < t < simulation.duration = {duration}"),
+                );
+            }
+        }
+        if self.events.windows(2).any(|w| w[1].t < w[0].t) {
+            return bad("events", f64::NAN, "events must be listed in time order");
+        }
+        Ok(())
+    }
+
+    /// The sampling offsets `phi_i` of every agent (s).
+    pub fn phases(&self, agents: usize, period: f64) -> Vec<f64> {
+        match &self.sampling.phases {
+            Phases::Aligned => vec![0.0; agents],
+            Phases::Given(p) => p.clone(),
+            Phases::Random => {
+                use rand::{RngExt, SeedableRng};
+                let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(self.sampling.seed);
+                rng.set_stream(agents as u64);
+                (0..agents)
+                    .map(|_| {
+                        let u: f64 = rng.random();
+                        (u * period).min(period * (1.0 - f64::EPSILON))
+                    })
+                    .collect()
+            }
+        }
     }
 }

@@ -37,7 +37,7 @@ use std::ops::ControlFlow;
 
 /// The rates of the agents `a0..a1`.
 struct Rates<'a> {
-    law: &'a SoaLaw,
+    law: &'a SoaLaw<'a>,
     rx: &'a [f64],
     ry: &'a [f64],
     theta: &'a [f64],
@@ -149,7 +149,7 @@ impl Kernel for Rates<'_> {
 }
 
 struct FastSystem<'a> {
-    law: &'a SoaLaw,
+    law: &'a SoaLaw<'a>,
     target: &'a Target,
     level: SimdLevel,
     parts: Vec<(usize, usize)>,
@@ -243,7 +243,7 @@ impl OdeSystem for FastSystem<'_> {
 
 struct Reporter<'a> {
     sim: &'a Simulation,
-    law: &'a SoaLaw,
+    law: &'a SoaLaw<'a>,
     system: &'a FastSystem<'a>,
     angles: &'a EdgeAngles,
     xs: Vec<f64>,

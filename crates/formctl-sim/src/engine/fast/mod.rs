@@ -59,7 +59,7 @@ pub fn uncovered(sim: &Simulation) -> Option<String> {
 /// The law in structure-of-arrays form. Edges are in the topology's order
 /// (sorted by measuring agent), agent i's being `offsets[i]..offsets[i+1]`.
 #[derive(Debug, Clone)]
-pub(crate) struct SoaLaw {
+pub(crate) struct SoaLaw<'a> {
     pub n: usize,
     pub lambda: f64,
     pub gamma: f64,
@@ -67,11 +67,14 @@ pub(crate) struct SoaLaw {
     pub c: f64,
     /// `R_i^2`, or the compensated `Rtilde_i^2`.
     pub r2: Vec<f64>,
-    pub offsets: Vec<usize>,
+    /// Borrowed from the topology.
+    pub offsets: &'a [usize],
     pub src: Vec<u32>,
     pub dst: Vec<u32>,
+    /// Empty when every weight is 1 (see `unit_weights`).
     pub weight: Vec<f64>,
-    pub spacing: Vec<f64>,
+    /// Borrowed from the formation.
+    pub spacing: &'a [f64],
     pub mode: AngleError,
     /// `INFINITY` without a limit.
     pub max_speed: f64,
@@ -85,22 +88,14 @@ pub(crate) struct SoaLaw {
     pub unit_weights: bool,
 }
 
-impl SoaLaw {
-    pub fn new(sim: &Simulation) -> Result<Self, crate::error::SimError> {
+impl<'a> SoaLaw<'a> {
+    pub fn new(sim: &'a Simulation) -> Result<Self, crate::error::SimError> {
         let p = sim.problem();
         let t = p.topology();
         let n = t.agents();
         let g = p.gains();
         let v = sim.variants().law;
-        let offsets: Vec<usize> = (0..=n)
-            .map(|i| {
-                if i < n {
-                    t.edge_range(i).start
-                } else {
-                    t.edges().len()
-                }
-            })
-            .collect();
+        let offsets = t.offsets();
         let one_edge_each = t.edges().len() == n && (0..n).all(|i| offsets[i] == i);
         let ring = one_edge_each
             && t.edges()
@@ -118,8 +113,12 @@ impl SoaLaw {
             offsets,
             src: t.edges().iter().map(|e| e.i as u32).collect(),
             dst: t.edges().iter().map(|e| e.j as u32).collect(),
-            weight: t.edges().iter().map(|e| e.weight).collect(),
-            spacing: p.formation().spacing().to_vec(),
+            weight: if unit_weights {
+                Vec::new()
+            } else {
+                t.edges().iter().map(|e| e.weight).collect()
+            },
+            spacing: p.formation().spacing(),
             mode: v.angle_error,
             max_speed: v.max_speed.unwrap_or(f64::INFINITY),
             one_edge_each,
@@ -202,7 +201,7 @@ pub(crate) fn gather(v: &[f64], index: &[u32], start: usize, width: usize) -> La
 /// measure one agent each: contiguous from `a + 1` on the ring (but for the
 /// block that wraps around), gathered otherwise.
 #[inline(always)]
-pub(crate) fn neighbours(law: &SoaLaw, v: &[f64], a: usize, width: usize) -> Lanes {
+pub(crate) fn neighbours(law: &SoaLaw<'_>, v: &[f64], a: usize, width: usize) -> Lanes {
     if law.ring && a + width < law.n {
         load(v, a + 1, width)
     } else {
@@ -229,7 +228,7 @@ pub(crate) fn store(v: &mut [f64], start: usize, width: usize, b: &Lanes) {
 /// `a tanh(e)` over a block, skipping the product when every `a = 1`
 /// (`1 * x = x` exactly).
 #[inline(always)]
-pub(crate) fn edge_terms(law: &SoaLaw, k: usize, width: usize, e: &Lanes) -> Lanes {
+pub(crate) fn edge_terms(law: &SoaLaw<'_>, k: usize, width: usize, e: &Lanes) -> Lanes {
     let mut t = [0.0; LANES];
     for l in 0..LANES {
         t[l] = math::tanh(e[l]);
@@ -305,7 +304,7 @@ pub(crate) fn mode_errors(mode: AngleError, raw: &Lanes, cont: &Lanes, d: &Lanes
 /// frame (bit for bit the reference engines' first reading), and the
 /// unwrapped angles `theta_i(0)`; `None` names an agent on the target.
 pub(crate) fn first_readings(
-    law: &SoaLaw,
+    law: &SoaLaw<'_>,
     xs: &[f64],
     ys: &[f64],
     p0: Vec2,
@@ -328,7 +327,7 @@ pub(crate) fn first_readings(
 }
 
 /// Disjoint chunks of agents (and their edges) for the parallel passes.
-pub(crate) fn chunks(law: &SoaLaw) -> Vec<(usize, usize)> {
+pub(crate) fn chunks(law: &SoaLaw<'_>) -> Vec<(usize, usize)> {
     (0..law.n.div_ceil(AGENT_CHUNK))
         .map(|c| (c * AGENT_CHUNK, ((c + 1) * AGENT_CHUNK).min(law.n)))
         .collect()
@@ -336,7 +335,7 @@ pub(crate) fn chunks(law: &SoaLaw) -> Vec<(usize, usize)> {
 
 /// Splits `v` (per edge) into the edge ranges of `chunks`.
 pub(crate) fn split_edges<'a>(
-    law: &SoaLaw,
+    law: &SoaLaw<'_>,
     chunks: &[(usize, usize)],
     v: &'a mut [f64],
 ) -> Vec<&'a mut [f64]> {

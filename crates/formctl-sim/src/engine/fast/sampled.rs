@@ -25,7 +25,7 @@ use rayon::prelude::*;
 /// One sample of the agents `a0..a1`: the edge pass over their edges, then
 /// their commands. Returns whether one of them sits on the target.
 struct Sample<'a> {
-    law: &'a SoaLaw,
+    law: &'a SoaLaw<'a>,
     xs: &'a [f64],
     ys: &'a [f64],
     p0: Vec2,
