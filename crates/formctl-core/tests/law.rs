@@ -248,7 +248,18 @@ fn agent_controller_matches_the_free_functions_and_unwraps() {
         assert_abs_diff_eq!(ctl.alphahat()[1].value(), cont2, epsilon = 1e-12);
         let f = g.c() + g.mu() * ((PI / 2.0 - 0.5).tanh() + 2.0 * (cont2 - 6.0).tanh());
         assert_abs_diff_eq!(cmd.spacing_factor, f, epsilon = 1e-12);
-        assert_eq!(cmd.velocity, law::command(&g, 2.0, &m, cmd.spacing_factor));
+        // The velocity, turned back to the world, against the global closed
+        // form [control:global] with the f computed above by hand:
+        // u_i = -lambda f [[gamma l, -mu], [mu, gamma l]] p_i0, p_i0 = p_0 - p_i,
+        // l = R^2 - |p_i0|^2 (static target, so no feed-forward).
+        let p = target - me;
+        let l = 2.0 * 2.0 - p.norm_squared();
+        let expected = Vec2::new(
+            -g.lambda() * f * (g.gamma() * l * p.x - g.mu() * p.y),
+            -g.lambda() * f * (g.mu() * p.x + g.gamma() * l * p.y),
+        );
+        let u = frame.to_global(cmd.velocity);
+        assert!((u - expected).norm() < 1e-12, "{u:?} vs {expected:?}");
         last = ctl.alphahat()[1].value();
     }
     assert!(last > TWO_PI, "the tracker must not re-wrap into [0, 2 pi)");

@@ -1,2 +1,3 @@
 //! The core crate's tests, one binary.
 mod law;
+mod properties;
