@@ -440,7 +440,14 @@ fn stability_boundary_separates_settling_from_not() {
 }
 
 /// With `alphahat` continuous, its sum around the ring stays the whole number
-/// of turns it started with.
+/// of turns it started with, in both engines. Checked from the positions,
+/// not from the engine's own bookkeeping: each agent's polar angle around
+/// the (moving) target is unwrapped over the records, and every recorded
+/// `alphahat_ij` must be `theta_j - theta_i` plus the same whole number of
+/// turns at every record, starting in `[0, 2pi)`. This start winds twice
+/// where the hexagon winds once, so the ring keeps one turn of spacing
+/// error, which the consensus shares out evenly: each edge settles at
+/// `2 pi / 6`.
 #[test]
 fn winding_around_the_ring_is_conserved() {
     let p = polygon_problem(6, TopologyPreset::Ring, Gains::paper());
@@ -453,25 +460,80 @@ fn winding_around_the_ring_is_conserved() {
             )
         })
         .collect();
-    let (rec, _) = run(
-        &p,
-        Target::new(TargetMotion::Circle {
-            center: Vec2::new(-1.0, 0.0),
-            radius: 1.0,
-            omega: 0.3,
-            phase: 0.0,
-        })
-        .unwrap(),
-        init,
-        continuous(1e-9, 1e-12),
-        40.0,
-        0.1,
-    );
-    let sum0: f64 = (0..6).map(|k| rec.alphahat(0, k)).sum();
-    assert_abs_diff_eq!((sum0 / TWO_PI).round() * TWO_PI, sum0, epsilon = 1e-12);
-    for r in 0..rec.len() {
-        let s: f64 = (0..6).map(|k| rec.alphahat(r, k)).sum();
-        assert_abs_diff_eq!(s, sum0, epsilon = 1e-9);
+    let target = Target::new(TargetMotion::Circle {
+        center: Vec2::new(-1.0, 0.0),
+        radius: 1.0,
+        omega: 0.3,
+        phase: 0.0,
+    })
+    .unwrap();
+    let edges: Vec<(usize, usize)> = p.topology().edges().iter().map(|e| (e.i, e.j)).collect();
+    for mode in [continuous(1e-9, 1e-12), Mode::Sampled { period: 0.05 }] {
+        let (rec, report) = run(&p, target.clone(), init.clone(), mode, 80.0, 0.05);
+        assert!(report.divergence.is_none(), "{mode:?}");
+        let polar = |r: usize, i: usize| {
+            let d = rec.position(r, i) - rec.target[r];
+            d.y.atan2(d.x)
+        };
+        let mut theta: Vec<f64> = (0..6).map(|i| polar(0, i)).collect();
+        let mut turns0 = Vec::new();
+        for r in 0..rec.len() {
+            if r > 0 {
+                for (i, th) in theta.iter_mut().enumerate() {
+                    *th += formctl_core::wrap_to_pi(polar(r, i) - *th);
+                }
+            }
+            for (k, &(i, j)) in edges.iter().enumerate() {
+                let a = rec.alphahat(r, k);
+                if r == 0 {
+                    assert!((0.0..TWO_PI).contains(&a), "{mode:?}: alphahat(0) = {a}");
+                }
+                let n = (a - (theta[j] - theta[i])) / TWO_PI;
+                assert!(
+                    (n - n.round()).abs() < 1e-9,
+                    "{mode:?} t = {}: edge {k} is off the positions by {n} turns",
+                    rec.t[r]
+                );
+                if r == 0 {
+                    turns0.push(n.round());
+                } else {
+                    assert_eq!(
+                        n.round(),
+                        turns0[k],
+                        "{mode:?} t = {}: edge {k} jumped",
+                        rec.t[r]
+                    );
+                }
+            }
+        }
+        // The ring sum is the initial winding: two turns.
+        let wind0: f64 = edges
+            .iter()
+            .map(|&(i, j)| wrap_to_two_pi(init[j].y.atan2(init[j].x) - init[i].y.atan2(init[i].x)))
+            .sum();
+        let target0 = target.position(0.0);
+        assert!(
+            target0.norm() < 1e-12,
+            "the winding above is taken around the origin"
+        );
+        assert!((wind0 - 2.0 * TWO_PI).abs() < 1e-9, "{wind0}");
+        for r in 0..rec.len() {
+            let s: f64 = (0..6).map(|k| rec.alphahat(r, k)).sum();
+            assert_abs_diff_eq!(s, wind0, epsilon = 1e-9);
+        }
+        // The left-over turn, shared evenly by the consensus (the sampled
+        // loop with its circling target only nearly).
+        let tol = if matches!(mode, Mode::Sampled { .. }) {
+            1e-2
+        } else {
+            1e-3
+        };
+        for (k, e) in report.metrics.final_spacing_error.iter().enumerate() {
+            assert!(
+                (e - TWO_PI / 6.0).abs() < tol,
+                "{mode:?}: edge {k} settles at {e}"
+            );
+        }
     }
 }
 
@@ -579,6 +641,21 @@ fn runaway_is_reported_with_time_and_agent() {
         let d = report.divergence.expect("must diverge");
         assert!(d.t > 0.0 && d.t < 100.0);
         assert!(report.t_end <= d.t + 1e-12);
+        // Who and why (the closed-form times and agents of a run-away are
+        // in references.rs).
+        assert!(
+            d.agent.is_some_and(|a| (1..=3).contains(&a)),
+            "{mode:?}: {d:?}"
+        );
+        assert!(d.reason.contains("ran away"), "{mode:?}: {d:?}");
+        let last = rec.len() - 1;
+        let a = d.agent.unwrap() - 1;
+        assert!(
+            rec.position(last, a).norm() > 3.0,
+            "{mode:?}: agent {} was not on its way out: {:?}",
+            a + 1,
+            rec.position(last, a)
+        );
         assert!(rec.positions.iter().all(|q| q.is_finite()));
         assert!(rec.t.iter().all(|&t| t <= d.t));
     }
