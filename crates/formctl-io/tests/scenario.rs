@@ -1087,8 +1087,19 @@ fn every_shipped_file_parses() {
             assert!(s.warnings().is_empty(), "{name}: {:?}", s.warnings());
         }
     }
-    assert_eq!(PAPER_CONTINUOUS, SHIPPED[0].1);
-    assert_eq!(PAPER_SAMPLED, SHIPPED[1].1);
+    // The paper's constants are the files of those names on disk, and
+    // `paper_scenario` picks the right one for each mode.
+    for (file, text, sampled) in [
+        ("paper-continuous.toml", PAPER_CONTINUOUS, false),
+        ("paper-sampled.toml", PAPER_SAMPLED, true),
+    ] {
+        let on_disk = std::fs::read_to_string(dir.join(file)).unwrap();
+        assert!(text == on_disk, "the constant for {file} is not the file");
+        let s = paper_scenario(sampled);
+        assert_eq!(format!("{}.toml", s.name()), file);
+        assert_eq!(s.simulation().mode.period().is_some(), sampled, "{file}");
+    }
+    assert!(PAPER_CONTINUOUS != PAPER_SAMPLED);
 }
 
 #[test]
@@ -1464,4 +1475,23 @@ fn library_paper_scenario_is_the_shipped_one() {
         assert_eq!(file.simulation(), lib.config());
         assert_eq!(file.seed(), Some(formctl_sim::paper::SEED));
     }
+}
+
+/// A table where a value belongs, as a `[header]` or inline: the error
+/// names that key (found by the parser property test, which had
+/// `document` here).
+#[test]
+fn a_table_in_place_of_a_value_names_its_key() {
+    let text = format!("[name]\n{}", doc(&[("name", None)]));
+    assert_error(&text, "name", "expected a string");
+    let text = format!(
+        "{}[controller.gamma]\nx = 1\n",
+        doc(&[("controller", Some("lambda = 0.5\nmu = -1.0\nc = 1.1\n"))])
+    );
+    assert_error(&text, "controller.gamma", "expected f64");
+    assert_error(
+        &with("simulation", "duration = { seconds = 10 }\n"),
+        "simulation.duration",
+        "expected f64",
+    );
 }

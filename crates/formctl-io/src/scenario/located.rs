@@ -104,8 +104,10 @@ fn walk_table(
         } else {
             format!("{prefix}.{}", key.get_ref())
         };
-        if holds(key.span(), offset) || (holds(value.span(), offset) && !value.get_ref().is_table())
-        {
+        // A table's own span (its `[header]`, or the braces of an inline
+        // table) names it too: an error there, say a table where a number
+        // belongs, is on this key; a key inside it is deeper and wins.
+        if holds(key.span(), offset) || holds(value.span(), offset) {
             consider(best, depth + 1, &path);
         }
         walk_value(value.get_ref(), &path, offset, depth + 1, best);
@@ -124,7 +126,7 @@ fn walk_value(
         DeValue::Array(items) => {
             for (k, item) in items.iter().enumerate() {
                 let p = format!("{path}[{k}]");
-                if holds(item.span(), offset) && !item.get_ref().is_table() {
+                if holds(item.span(), offset) {
                     consider(best, depth + 1, &p);
                 }
                 walk_value(item.get_ref(), &p, offset, depth + 1, best);
