@@ -55,36 +55,88 @@ fn errors_csv_is_the_recording_minus_the_formation() {
     let path = dir.join("errors.csv");
     write_errors_csv(&path, &rec, &s).unwrap();
     let text = std::fs::read_to_string(&path).unwrap();
-    let last = text.lines().last().unwrap();
-    let v: Vec<f64> = last.split(',').map(|x| x.parse().unwrap()).collect();
-    let r = rec.len() - 1;
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let n = rec.agents;
+    let edges = s.problem().topology().edges();
+    assert_eq!(header.len(), 1 + n + edges.len() + 1);
+    assert_eq!(header[0], "t");
+    assert_eq!(header[n + edges.len() + 1], "min_pair_distance");
+    let rows: Vec<Vec<f64>> = lines
+        .map(|l| l.split(',').map(|x| x.parse().unwrap()).collect())
+        .collect();
+    assert_eq!(rows.len(), rec.len(), "one row per record");
     let radii = s.problem().formation().radii();
-    for i in 0..rec.agents {
-        let expected = (rec.position(r, i) - rec.target[r]).norm() - radii[i];
-        assert_eq!(v[1 + i].to_bits(), expected.to_bits());
-    }
     let spacing = s.problem().formation().spacing();
-    for (k, d) in spacing.iter().enumerate() {
+    for (r, v) in rows.iter().enumerate() {
+        assert_eq!(v[0].to_bits(), rec.t[r].to_bits(), "row {r}: t");
+        for i in 0..n {
+            let expected = (rec.position(r, i) - rec.target[r]).norm() - radii[i];
+            assert_eq!(
+                v[1 + i].to_bits(),
+                expected.to_bits(),
+                "row {r}: agent {}",
+                i + 1
+            );
+        }
+        for (k, d) in spacing.iter().enumerate() {
+            assert_eq!(
+                v[1 + n + k].to_bits(),
+                (rec.alphahat(r, k) - d).to_bits(),
+                "row {r}: edge {k}"
+            );
+        }
+        // The closest pair of the record, by brute force here.
+        let mut closest = f64::INFINITY;
+        for i in 0..n {
+            for j in i + 1..n {
+                closest = closest.min((rec.position(r, i) - rec.position(r, j)).norm());
+            }
+        }
         assert_eq!(
-            v[1 + rec.agents + k].to_bits(),
-            (rec.alphahat(r, k) - d).to_bits()
+            v[1 + n + spacing.len()],
+            closest,
+            "row {r}: min_pair_distance"
         );
     }
     std::fs::remove_dir_all(dir).ok();
 }
 
-/// Only with `--features parquet`: the Parquet trajectory holds the same
-/// rows as the CSV one.
+/// With the `parquet` feature (the default): the Parquet trajectory holds
+/// the recording, row for row and bit for bit, under the columns `t,
+/// agent, x, y` (DOUBLE, INT32, DOUBLE, DOUBLE). `scripts/test-all` fails
+/// when this test did not run.
 #[cfg(feature = "parquet")]
 #[test]
 fn trajectory_parquet_reads_back() {
+    use parquet::basic::Type as Physical;
     use parquet::file::reader::{FileReader, SerializedFileReader};
     use parquet::record::Field;
     let (_, rec) = recorded();
+    assert!(rec.len() > 100 && rec.agents == 7);
     let dir = scratch("parquet");
     let path = dir.join("trajectory.parquet");
     formctl_io::output::write_trajectory_parquet(&path, &rec).unwrap();
     let reader = SerializedFileReader::new(std::fs::File::open(&path).unwrap()).unwrap();
+    let schema = reader.metadata().file_metadata().schema_descr();
+    let columns: Vec<(String, Physical)> = schema
+        .columns()
+        .iter()
+        .map(|c| (c.name().to_string(), c.physical_type()))
+        .collect();
+    assert_eq!(
+        columns,
+        [
+            ("t".to_string(), Physical::DOUBLE),
+            ("agent".to_string(), Physical::INT32),
+            ("x".to_string(), Physical::DOUBLE),
+            ("y".to_string(), Physical::DOUBLE),
+        ]
+    );
+    assert_eq!(
+        reader.metadata().file_metadata().num_rows(),
+        (rec.len() * (rec.agents + 1)) as i64
+    );
     let mut count = 0;
     for (k, row) in reader.get_row_iter(None).unwrap().enumerate() {
         let row = row.unwrap();

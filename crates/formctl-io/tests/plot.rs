@@ -5,10 +5,10 @@ use std::f64::consts::TAU;
 use std::path::PathBuf;
 
 use formctl_io::plot::{
-    ERROR_SIZE, ErrorFigure, ImageFormat, PALETTE, PlotError, TOPOLOGY_SIZE, TRAJECTORY_SIZE,
-    TopologyFigure, TrajectoryFigure, draw_errors, draw_topology, draw_trajectories,
-    render_errors_rgb, render_errors_svg, render_topology_rgb, render_topology_svg,
-    render_trajectories_rgb, render_trajectories_svg,
+    ERROR_SIZE, ErrorFigure, ImageFormat, MAX_DRAWN_POINTS, PALETTE, PlotError, TOPOLOGY_SIZE,
+    TRAJECTORY_SIZE, TopologyFigure, TrajectoryFigure, draw_errors, draw_topology,
+    draw_trajectories, render_errors_rgb, render_errors_svg, render_topology_rgb,
+    render_topology_svg, render_trajectories_rgb, render_trajectories_svg,
 };
 
 /// A fresh, unique scratch directory under the system temp dir.
@@ -169,6 +169,28 @@ fn png_size(bytes: &[u8]) -> (u32, u32) {
     (be(&bytes[16..20]), be(&bytes[20..24]))
 }
 
+/// A PNG decoded to 8-bit RGB: `(width, height, pixels)`.
+fn decode_png(bytes: &[u8]) -> (u32, u32, Vec<u8>) {
+    let mut decoder = png::Decoder::new(bytes);
+    decoder.set_transformations(png::Transformations::normalize_to_color8());
+    let mut reader = decoder.read_info().expect("not a PNG");
+    let mut buf = vec![0; reader.output_buffer_size()];
+    let info = reader
+        .next_frame(&mut buf)
+        .expect("the PNG does not decode");
+    buf.truncate(info.buffer_size());
+    let rgb = match info.color_type {
+        png::ColorType::Rgb => buf,
+        png::ColorType::Rgba => buf
+            .chunks_exact(4)
+            .flat_map(|p| [p[0], p[1], p[2]])
+            .collect(),
+        other => panic!("unexpected PNG colour type {other:?}"),
+    };
+    assert_eq!(rgb.len(), (info.width * info.height * 3) as usize);
+    (info.width, info.height, rgb)
+}
+
 fn pixels_of(rgb: &[u8], c: (u8, u8, u8)) -> usize {
     rgb.chunks_exact(3)
         .filter(|p| (p[0], p[1], p[2]) == c)
@@ -242,6 +264,14 @@ fn png_files_decode_with_the_requested_size() {
     ] {
         let bytes = std::fs::read(path).unwrap();
         assert_eq!(png_size(&bytes), size, "{}", path.display());
+        // Decoded in full: the pixels are there, and not a blank canvas.
+        let (w, h, rgb) = decode_png(&bytes);
+        assert_eq!((w, h), size, "{}", path.display());
+        assert!(
+            distinct_colours(&rgb) > 20,
+            "{} looks blank",
+            path.display()
+        );
     }
     // No temporary files are left behind.
     let names: Vec<_> = std::fs::read_dir(&dir)
@@ -282,9 +312,17 @@ fn trajectory_image_shows_every_agent_colour_and_the_target() {
     for &c in &PALETTE[7..] {
         assert!(pixels_of(&rgb, c) < 20, "unused colour {c:?} drawn");
     }
+    // The target's dashed path and markers are black, like the frame and
+    // the text: compare with the same figure without a target.
+    let no_target = TrajectoryFigure {
+        target: &[],
+        ..data.trajectories()
+    };
+    let without = render_trajectories_rgb(&no_target, w, h).unwrap();
+    let (with_black, without_black) = (pixels_of(&rgb, (0, 0, 0)), pixels_of(&without, (0, 0, 0)));
     assert!(
-        pixels_of(&rgb, (0, 0, 0)) > 500,
-        "target line / text missing"
+        with_black > without_black + 100,
+        "target path missing: {with_black} black pixels with it, {without_black} without"
     );
 }
 
@@ -438,7 +476,22 @@ fn topology_image_shows_nodes_and_arrows() {
         assert!(pixels_of(&rgb, c) > 100, "node colour {c:?} missing");
     }
     assert!(pixels_of(&rgb, (70, 70, 70)) > 500, "arrows missing");
-    assert!(pixels_of(&rgb, (0, 0, 0)) > 300, "target marker missing");
+    // The target marker is black, like the frame and the text: move the
+    // target (inside the agents' box, so the axes stay) and the black
+    // pixels that appear and disappear are its marker's.
+    let moved = TopologyFigure {
+        target: (-1.5, 0.2),
+        ..fig
+    };
+    let other = render_topology_rgb(&moved, 700, 700).unwrap();
+    let black = |rgb: &[u8]| -> Vec<bool> { rgb.chunks_exact(3).map(|p| p == [0, 0, 0]).collect() };
+    let (a, b) = (black(&rgb), black(&other));
+    let gone = a.iter().zip(&b).filter(|(x, y)| **x && !**y).count();
+    let came = a.iter().zip(&b).filter(|(x, y)| !**x && **y).count();
+    assert!(
+        gone > 100 && came > 100,
+        "target marker missing: {gone} black pixels left, {came} came"
+    );
 }
 
 #[test]
@@ -681,13 +734,25 @@ fn large_data_and_many_series() {
         pairs: &[],
         min_pair: &t,
     };
-    let start = std::time::Instant::now();
     let rgb = render_errors_rgb(&fig, 1000, 1100).unwrap();
     assert!(distinct_colours(&rgb) > 50);
     let svg = render_errors_svg(&fig, 1000, 1100).unwrap();
-    // Decimated: far fewer than 60 * 10^5 points end up in the SVG, and no
-    // legend is drawn for 60 series.
-    assert!(svg.len() < 40_000_000, "SVG has {} bytes", svg.len());
+    // Decimated: no polyline has more than MAX_DRAWN_POINTS (+2 for the
+    // ends of a bucket) points, and all of them together are a small
+    // fraction of the 2 * 60 * 10^5 given; no legend is drawn for 60 series.
+    let lines = polyline_points(&svg);
+    assert!(
+        lines.len() >= 120,
+        "{} polylines for 120 series",
+        lines.len()
+    );
+    let longest = lines.iter().copied().max().unwrap();
+    assert!(
+        longest <= MAX_DRAWN_POINTS + 2,
+        "a polyline of {longest} points"
+    );
+    let total: usize = lines.iter().sum();
+    assert!(total < 2 * 60 * 100_000 / 20, "{total} points drawn in all");
     assert!(
         !svg_texts(&svg).iter().any(|t| t == "agent 17"),
         "legend drawn for 60 series"
@@ -710,17 +775,30 @@ fn large_data_and_many_series() {
         svg.contains("agents 1–60"),
         "compact legend for many agents"
     );
+    let longest = polyline_points(&svg).into_iter().max().unwrap();
     assert!(
-        start.elapsed().as_secs() < 120,
-        "took {:?}",
-        start.elapsed()
+        longest <= MAX_DRAWN_POINTS + 2,
+        "a path of {longest} points"
     );
+}
+
+/// The number of points of every `<polyline>` of an SVG.
+fn polyline_points(svg: &str) -> Vec<usize> {
+    svg.split("<polyline")
+        .skip(1)
+        .map(|el| {
+            let at = el.find("points=\"").expect("a polyline without points") + 8;
+            let end = at + el[at..].find('"').unwrap();
+            el[at..end].split_whitespace().count()
+        })
+        .collect()
 }
 
 #[test]
 fn sample_figures_for_inspection() {
     // Writes the synthetic run's figures to <tmp>/formctl-plots/ for a human
-    // to look at (PNG and SVG); the assertions only check they exist.
+    // to look at (PNG and SVG), and checks that each decodes at its size
+    // and carries its title.
     let dir = std::env::temp_dir().join("formctl-plots");
     std::fs::create_dir_all(&dir).unwrap();
     let data = synthetic(7, 0.01);
@@ -764,8 +842,36 @@ fn sample_figures_for_inspection() {
         ..big.trajectories()
     };
     draw_trajectories(&traj, &dir.join("trajectories-20.png"), ImageFormat::Png).unwrap();
-    for name in ["trajectories", "errors", "topology", "topology-weighted"] {
-        assert!(dir.join(format!("{name}.png")).exists());
-        assert!(dir.join(format!("{name}.svg")).exists());
+    // What was written decodes at the figure's size and draws its title.
+    for (name, size, title) in [
+        (
+            "trajectories",
+            TRAJECTORY_SIZE,
+            "Trajectories (continuous case)",
+        ),
+        ("errors", ERROR_SIZE, "Errors (continuous case)"),
+        (
+            "topology",
+            TOPOLOGY_SIZE,
+            "Measurement graph (directed ring)",
+        ),
+        (
+            "topology-weighted",
+            TOPOLOGY_SIZE,
+            "Measurement graph (directed ring)",
+        ),
+        ("errors-20", ERROR_SIZE, ""),
+        ("trajectories-20", TRAJECTORY_SIZE, ""),
+    ] {
+        let (w, h, rgb) = decode_png(&std::fs::read(dir.join(format!("{name}.png"))).unwrap());
+        assert_eq!((w, h), size, "{name}.png");
+        assert!(distinct_colours(&rgb) > 20, "{name}.png looks blank");
+        if !title.is_empty() {
+            let svg = std::fs::read_to_string(dir.join(format!("{name}.svg"))).unwrap();
+            assert!(
+                svg_texts(&svg).iter().any(|t| t == title),
+                "{name}.svg has no title"
+            );
+        }
     }
 }
