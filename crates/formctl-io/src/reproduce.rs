@@ -297,14 +297,35 @@ pub fn summary_markdown(cont: &Scenario, samp: &Scenario, r: &Reproduction) -> S
             }
         );
     }
+    // Name what was written: the trajectory's format, and the figures only
+    // when they were drawn (not with `--no-plots`).
+    let written = |ext: &str| {
+        r.continuous
+            .files
+            .iter()
+            .any(|f| f.extension().is_some_and(|e| e == ext))
+    };
+    let trajectory = if written("parquet") {
+        "trajectory.parquet"
+    } else {
+        "trajectory.csv"
+    };
+    let plotted = written("png");
     let _ = writeln!(
         s,
-        "\n## Files\n\n- `continuous/` and `sampled/`: `scenario.toml` (resolved; running it again gives the same bytes), `trajectory.csv`, `errors.csv`, `metrics.json`, and the figures `trajectories`, `errors`, `topology` (PNG and SVG), the paper's Fig. 2 (a)-(d).\n"
+        "\n## Files\n\n- `continuous/` and `sampled/`: `scenario.toml` (resolved; running it again gives the same bytes), `{trajectory}`, `errors.csv`, `metrics.json`{}\n",
+        if plotted {
+            ", and the figures `trajectories`, `errors`, `topology` (PNG and SVG), the paper's Fig. 2 (a)-(d)."
+        } else {
+            "; no figures (drawn without `--no-plots`)."
+        }
     );
-    let _ = writeln!(
-        s,
-        "![continuous trajectories](continuous/trajectories.png)\n![sampled trajectories](sampled/trajectories.png)"
-    );
+    if plotted {
+        let _ = writeln!(
+            s,
+            "![continuous trajectories](continuous/trajectories.png)\n![sampled trajectories](sampled/trajectories.png)"
+        );
+    }
     let _ = writeln!(
         s,
         "\nStart positions: {}",
