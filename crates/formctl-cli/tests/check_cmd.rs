@@ -279,3 +279,121 @@ fn usage_errors_exit_2() {
     .expect_code(2);
     formctl(&["check".as_ref(), f.as_os_str(), "--bogus".as_ref()]).expect_code(2);
 }
+
+/// A start whose ring winds twice (agents 2 and 3 swapped around the
+/// target) where the formation winds once: `check` warns and names the
+/// cycle and both windings, exits 0; `--strict` makes it an error of the
+/// `initial` key; `run --strict` refuses before writing anything; and the
+/// run itself, without `--strict`, is left with one turn of spacing error
+/// around the ring, as the warning says.
+#[test]
+fn an_unreachable_winding_is_a_warning_and_strict_an_error() {
+    let s = Scratch::new("winding");
+    let good = s.write("good.toml", BASE);
+    // Angles of [1, 0.5], [0.5, -2], [-1, 1] around the origin: the ring
+    // 1 -> 2 -> 3 -> 1 turns through 4.49 + 3.68 + 4.39 = 4 pi.
+    let bad = s.write(
+        "bad.toml",
+        &base_with(
+            "positions = [[1.0, 0.5], [-1.0, 1.0], [0.5, -2.0]]",
+            "positions = [[1.0, 0.5], [0.5, -2.0], [-1.0, 1.0]]",
+        ),
+    );
+    let ok = formctl(&["check".as_ref(), "--json".as_ref(), good.as_os_str()]);
+    ok.expect_code(0);
+    let warnings = ok.json()["warnings"].as_array().unwrap().clone();
+    assert!(
+        warnings
+            .iter()
+            .all(|w| !w.as_str().unwrap().starts_with("initial")),
+        "{warnings:?}"
+    );
+
+    let out = formctl(&["check".as_ref(), "--json".as_ref(), bad.as_os_str()]);
+    out.expect_code(0);
+    let j = out.json();
+    assert_eq!(j["ok"], true);
+    let w: Vec<&str> = j["warnings"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|w| w.as_str().unwrap())
+        .filter(|w| w.starts_with("initial:"))
+        .collect();
+    assert_eq!(w.len(), 1, "{:#}", j["warnings"]);
+    for part in [
+        "cannot be reached",
+        "1 -> 2 -> 3 -> 1",
+        "start at 2 turn(s)",
+        "needs 1",
+    ] {
+        assert!(w[0].contains(part), "{part:?} not in {}", w[0]);
+    }
+    let text = formctl(&["check".as_ref(), bad.as_os_str()]);
+    text.expect_code(0);
+    assert!(text.stdout.contains("cannot be reached"), "{}", text.stdout);
+
+    let strict = formctl(&[
+        "check".as_ref(),
+        "--strict".as_ref(),
+        "--json".as_ref(),
+        bad.as_os_str(),
+    ]);
+    strict.expect_code(1);
+    let j = strict.json();
+    assert_eq!(j["ok"], false);
+    assert!(
+        j["errors"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .any(|e| e["field"] == "initial"
+                && e["message"].as_str().unwrap().contains("cannot be reached")),
+        "{:#}",
+        j["errors"]
+    );
+    formctl(&["check".as_ref(), "--strict".as_ref(), good.as_os_str()]).expect_code(0);
+
+    let out_dir = s.path("refused");
+    formctl(&[
+        "run".as_ref(),
+        bad.as_os_str(),
+        "--strict".as_ref(),
+        "--quiet".as_ref(),
+        "--out".as_ref(),
+        out_dir.as_os_str(),
+    ])
+    .expect_code(1)
+    .stderr_has(&["initial", "cannot be reached"]);
+    assert!(
+        !out_dir.exists(),
+        "--strict refused, yet {} exists",
+        out_dir.display()
+    );
+
+    // Run it: the ring keeps the extra turn as spacing error.
+    let out_dir = s.path("run");
+    formctl(&[
+        "run".as_ref(),
+        bad.as_os_str(),
+        "--set".as_ref(),
+        "simulation.duration=60".as_ref(),
+        "--no-plots".as_ref(),
+        "--quiet".as_ref(),
+        "--out".as_ref(),
+        out_dir.as_os_str(),
+    ])
+    .expect_code(0);
+    let m = read_json(&out_dir.join("metrics.json"));
+    let total: f64 = m["final"]["spacing_error"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|e| f(&e["value"], "spacing"))
+        .sum();
+    assert!(
+        (total - std::f64::consts::TAU).abs() < 1e-6,
+        "spacing errors add up to {total}"
+    );
+    assert_eq!(m["convergence_time"], serde_json::Value::Null);
+}

@@ -14,9 +14,15 @@ fn reproduce_writes_both_cases_and_the_summary() {
         "--quiet".as_ref(),
     ])
     .expect_code(0);
+    // Every number of summary.md, recomputed from the run's own files and
+    // by independent routes (see claims.rs).
+    crate::claims::check_summary(&dir);
+    // Without figures, the summary neither lists nor shows any.
     let summary = std::fs::read_to_string(dir.join("summary.md")).expect("no summary.md");
-    assert!(summary.contains("0.0379"), "{summary}");
-    assert!(summary.contains("h_max"), "{summary}");
+    assert!(
+        !summary.contains(".png") && summary.contains("no figures"),
+        "{summary}"
+    );
     for (case, mode) in [("continuous", "continuous"), ("sampled", "sampled")] {
         let m = read_json(&dir.join(case).join("metrics.json"));
         assert_eq!(m["mode"], mode, "{case}/metrics.json");

@@ -282,9 +282,31 @@ fn run_paper_sampled_writes_everything_and_reproduces() {
     assert_eq!(f(&m["final"]["t"], "final.t"), 60.0);
     assert_eq!(m["diverged"], false);
     assert!(close(f(&m["tolerance"], "tolerance"), 1e-3));
-    // The paper's case settles near the formation (the sampled loop's
-    // equilibrium sits ~2e-2 off R_i).
-    assert!(f(&m["final"]["radial_error_max"], "radial_error_max") < 0.05);
+    // The paper's case settles near the hold map's relative equilibrium,
+    // not at R_i: rho*_i^2 = R_i^2 + (1 - sqrt(1 - b^2)) / kappa with
+    // b = h lambda mu c, kappa = h lambda gamma c (up to 2.185e-2 off R_i).
+    // The target's sinusoid moves it a little (under 10% of the offset, the
+    // moving target's held feed-forward), so a loop settling at R_i, or the
+    // paper's first-order polar model (no offset), fails here.
+    let (h, l, g, mu, c) = (0.1, 0.5, 1.0, -1.0, 1.1);
+    let (b, kappa) = (h * l * mu * c, h * l * g * c);
+    let lift: f64 = (1.0 - (1.0f64 - b * b).sqrt()) / kappa;
+    for (i, (e, rho)) in m["final"]["radial_error"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .zip(m["final"]["radius"].as_array().unwrap())
+        .enumerate()
+    {
+        let (e, rho) = (f(e, "radial_error"), f(rho, "radius"));
+        let r = rho - e;
+        let offset = (r * r + lift).sqrt() - r;
+        assert!(
+            (e - offset).abs() < 0.1 * offset,
+            "agent {}: settled {e} off R_i, the hold map's equilibrium {offset}",
+            i + 1
+        );
+    }
     assert!(f(&m["min_pair_distance"]["value"], "min pair") > 0.0);
     // output_interval 0.05 over 60 s in sampled mode (h = 0.1): a record
     // every period, 601 in all.
@@ -359,9 +381,26 @@ fn same_scenario_twice_gives_the_same_bytes() {
         let a = s.path(&format!("{stem}-a"));
         let b = s.path(&format!("{stem}-b"));
         let c = s.path(&format!("{stem}-c"));
-        let args = ["--set", sets, "--no-plots", "--quiet"];
+        // The first two runs draw their figures: those too are the same
+        // bytes, PNG and SVG.
+        let args = ["--set", sets, "--quiet"];
         run_ok(&file, &a, &args);
         run_ok(&file, &b, &args);
+        for fig in FIGURES {
+            for ext in ["png", "svg"] {
+                let name = format!("{fig}.{ext}");
+                let bytes = read(&a.join(&name));
+                assert!(
+                    bytes.len() > 1000,
+                    "{stem}: {name} is {} bytes",
+                    bytes.len()
+                );
+                assert!(
+                    bytes == read(&b.join(&name)),
+                    "{stem}: two runs drew different {name}"
+                );
+            }
+        }
         for f in ["trajectory.csv", "errors.csv", "scenario.toml"] {
             assert!(
                 read(&a.join(f)) == read(&b.join(f)),
@@ -512,11 +551,9 @@ fn rerun_into_the_same_directory_overwrites() {
     assert_eq!(Csv::read(&dir.join("errors.csv")).rows.len(), 21);
 }
 
-#[test]
-fn parquet_without_the_feature_is_refused_before_running() {
-    let s = Scratch::new("parquet");
-    let dir = s.path("out");
-    let out = formctl(&[
+/// `formctl run --format parquet FILE` with `out` as the output directory.
+fn run_parquet(out: &Path) -> Output {
+    let o = formctl(&[
         "run".as_ref(),
         shipped("polygon-chain").as_os_str(),
         "--set".as_ref(),
@@ -526,21 +563,48 @@ fn parquet_without_the_feature_is_refused_before_running() {
         "--no-plots".as_ref(),
         "--quiet".as_ref(),
         "--out".as_ref(),
-        dir.as_os_str(),
+        out.as_os_str(),
     ]);
-    out.no_panic();
-    if out.code == 0 {
-        // Built with --features parquet.
-        assert!(dir.join("trajectory.parquet").is_file());
-        assert!(!dir.join("trajectory.csv").exists());
-    } else {
-        out.expect_code(1).stderr_has(&["parquet"]);
-        assert!(
-            !dir.exists(),
-            "refused parquet but created {}",
-            dir.display()
-        );
-    }
+    o.no_panic();
+    o
+}
+
+/// Built with Parquet (the default): `--format parquet` writes the
+/// trajectory as Parquet instead of CSV, and the rest as usual. (The
+/// Parquet content itself is read back in formctl-io's writer tests.)
+#[cfg(feature = "parquet")]
+#[test]
+fn parquet_format_writes_a_parquet_trajectory() {
+    let s = Scratch::new("parquet");
+    let dir = s.path("out");
+    run_parquet(&dir).expect_code(0);
+    let bytes = read(&dir.join("trajectory.parquet"));
+    // A Parquet file opens and ends with the magic "PAR1".
+    assert!(bytes.len() > 8 && bytes.starts_with(b"PAR1") && bytes.ends_with(b"PAR1"));
+    assert!(!dir.join("trajectory.csv").exists());
+    // errors.csv and metrics.json are still written, for the same run.
+    let errs = Csv::read(&dir.join("errors.csv"));
+    assert_eq!(errs.rows.len(), 21);
+    assert_eq!(
+        read_json(&dir.join("metrics.json"))["scenario"],
+        "polygon-chain"
+    );
+}
+
+/// Built without Parquet (`--no-default-features`): `--format parquet` is
+/// refused before running, naming the format, and nothing is written.
+/// `scripts/test-all` runs this build too.
+#[cfg(not(feature = "parquet"))]
+#[test]
+fn parquet_without_the_feature_is_refused_before_running() {
+    let s = Scratch::new("parquet");
+    let dir = s.path("out");
+    run_parquet(&dir).expect_code(1).stderr_has(&["parquet"]);
+    assert!(
+        !dir.exists(),
+        "refused parquet but created {}",
+        dir.display()
+    );
 }
 
 #[test]

@@ -4,7 +4,9 @@ mod common;
 
 mod bad_input;
 mod check_cmd;
+mod claims;
 mod divergence;
+mod figures;
 mod init_presets;
 mod reproduce_cmd;
 mod run_cmd;
