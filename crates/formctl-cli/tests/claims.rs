@@ -596,7 +596,10 @@ pub fn check_summary(dir: &Path) {
     // "no collision" verdict must hold for it too.
     assert!(str_.t.windows(2).all(|w| (w[1] - w[0] - h).abs() < 1e-9));
     let (exact, ..) = closest_between(&str_.t, &str_.agents);
-    assert!(exact <= sd && exact > 0.1, "closest between the samples: {exact}");
+    assert!(
+        exact <= sd && exact > 0.1,
+        "closest between the samples: {exact}"
+    );
     let start_line: Vec<Expect> = cont
         .initial_positions()
         .iter()
