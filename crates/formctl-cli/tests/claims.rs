@@ -722,6 +722,24 @@ pub fn check_summary(dir: &Path) {
         "{} of {seeds} survive",
         survived[1]
     );
+    // So do the paper scenarios' comments: "58% of seeds start with a ring
+    // winding from which the Big Dipper cannot be reached".
+    for stem in ["paper-continuous", "paper-sampled"] {
+        let text = std::fs::read_to_string(shipped(stem))
+            .unwrap()
+            .replace("\n# ", " ");
+        let phrase =
+            "% of seeds start with a ring winding from which the Big Dipper cannot be reached";
+        let at = text
+            .find(phrase)
+            .unwrap_or_else(|| panic!("{stem}.toml's winding comment changed: update this check"));
+        let percent: f64 = text[..at].rsplit(' ').next().unwrap().parse().unwrap();
+        let measured = 100.0 * (seeds - right_winding) as f64 / seeds as f64;
+        assert!(
+            (percent - measured).abs() <= 0.5,
+            "{stem}.toml says {percent}%, measured {measured}%"
+        );
+    }
 }
 
 // ------------------------------------------------- the README's numbers
