@@ -1,3 +1,4 @@
 //! The core crate's tests, one binary.
 mod law;
+mod properties;
 mod variants;
