@@ -133,6 +133,7 @@ fn simulation(c: &Case, mode: Mode, duration: f64, output: f64) -> Simulation {
                 compensate_hold: false,
                 max_speed: c.max_speed,
             },
+            ..Variants::default()
         })
         .unwrap()
 }

@@ -272,7 +272,10 @@ pub(super) fn from_raw(raw: RawScenario) -> Result<Scenario, ScenarioErrors> {
             "controller.compensate_hold: the hold compensation applies to the sampled law only; this continuous run ignores it".to_string(),
         );
     }
-    let variants = Variants { law };
+    let variants = Variants {
+        law,
+        ..Variants::default()
+    };
     Ok(Scenario {
         name,
         formation_spec: spec,
