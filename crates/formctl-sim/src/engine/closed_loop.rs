@@ -23,6 +23,33 @@ pub(crate) struct ClosedLoop {
     pub spacing: Vec<f64>,
 }
 
+/// A sensor's perturbation of one measured vector: turned by an angle
+/// (given by its cosine and sine) and scaled.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Perturbation {
+    pub cos: f64,
+    pub sin: f64,
+    pub scale: f64,
+}
+
+impl Perturbation {
+    /// The perturbed vector.
+    #[inline]
+    pub fn apply(&self, v: Vec2) -> Vec2 {
+        self.scale * Vec2::new(self.cos * v.x - self.sin * v.y, self.sin * v.x + self.cos * v.y)
+    }
+}
+
+/// One agent's current noise draws: its target measurement, each of its
+/// edges' (edge `first_edge + m` at index `m`), and the offset of `v_0^i`.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Draws<'a> {
+    pub target: Perturbation,
+    pub first_edge: usize,
+    pub edges: &'a [Perturbation],
+    pub velocity: Vec2,
+}
+
 /// Agent `agent` sits on the target: its local frame is undefined.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub(crate) struct OnTarget {
@@ -87,23 +114,69 @@ impl ClosedLoop {
     where
         F: FnMut(usize, f64) -> f64,
     {
-        let me = Vec2::new(xs[i], ys[i]);
+        self.command_with(
+            i,
+            |j| Vec2::new(xs[j], ys[j]),
+            p0,
+            v0,
+            None,
+            None,
+            |k, raw, _| error(k, raw),
+        )
+    }
+
+    /// [`ClosedLoop::command`] in general: positions through `pos`, the
+    /// agent's sensors perturbed by `noise` (its current draws), edges to
+    /// agents that have left skipped (`edge_active[k] = false`). `error`
+    /// receives the edge, the reading the agent makes (noisy) and the exact
+    /// one (the same number without noise).
+    #[allow(clippy::too_many_arguments)]
+    #[inline]
+    pub fn command_with<P, F>(
+        &self,
+        i: usize,
+        pos: P,
+        p0: Vec2,
+        v0: Vec2,
+        noise: Option<&Draws<'_>>,
+        edge_active: Option<&[bool]>,
+        mut error: F,
+    ) -> Result<Vec2, OnTarget>
+    where
+        P: Fn(usize) -> Vec2,
+        F: FnMut(usize, f64, f64) -> f64,
+    {
+        let me = pos(i);
         let frame = LocalFrame::of_agent(me, p0).map_err(|_| OnTarget { agent: i })?;
-        let measurement = LocalMeasurement {
-            target: frame.measure_point(me, p0),
-            target_velocity: frame.to_local(v0),
+        let exact_target = frame.measure_point(me, p0);
+        let measurement = match noise {
+            None => LocalMeasurement {
+                target: exact_target,
+                target_velocity: frame.to_local(v0),
+            },
+            Some(d) => LocalMeasurement {
+                target: d.target.apply(exact_target),
+                target_velocity: frame.to_local(v0) + d.velocity,
+            },
         };
         let range = self.offsets[i]..self.offsets[i + 1];
         let f = law::spacing_factor(
             &self.gains,
-            range.map(|k| {
-                let j = self.measured[k];
-                let local = frame.measure_point(me, Vec2::new(xs[j], ys[j]));
-                (
-                    self.weight[k],
-                    error(k, alphahat(measurement.target, local)),
-                )
-            }),
+            range
+                .filter(|&k| edge_active.is_none_or(|a| a[k]))
+                .map(|k| {
+                    let j = self.measured[k];
+                    let local = frame.measure_point(me, pos(j));
+                    let raw = match noise {
+                        None => alphahat(measurement.target, local),
+                        Some(d) => alphahat(measurement.target, d.edges[k - d.first_edge].apply(local)),
+                    };
+                    let exact = match noise {
+                        None => raw,
+                        Some(_) => alphahat(exact_target, local),
+                    };
+                    (self.weight[k], error(k, raw, exact))
+                }),
         );
         let u_local = law::command_sq(&self.gains, self.radii_sq[i], &measurement, f);
         Ok(frame.to_global(law::saturate(u_local, self.max_speed)))

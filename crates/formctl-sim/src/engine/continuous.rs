@@ -161,6 +161,7 @@ impl Reporter<'_> {
             alphahat: &self.alphahat,
             problem: self.sim.problem(),
             angle_error: self.law.angle_error,
+            active: None,
         };
         self.metrics.update(&view);
         self.last_t = t;
@@ -364,6 +365,7 @@ pub fn run(
         divergence: reporter.divergence,
         stopped_by_observer: reporter.observer_stopped,
         chattering,
+        events: Vec::new(),
     })
 }
 

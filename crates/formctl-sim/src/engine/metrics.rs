@@ -11,13 +11,28 @@ pub const PAIRWISE_LIMIT: usize = 2048;
 /// j)` with `i < j` (0-based, the first such pair on ties); `None` for fewer
 /// than two agents or above [`PAIRWISE_LIMIT`].
 pub fn closest_pair(n: usize, pos: impl Fn(usize) -> Vec2) -> Option<(f64, usize, usize)> {
+    closest_active_pair(n, pos, |_| true)
+}
+
+/// [`closest_pair`] among the agents `active(i)` says are present.
+pub fn closest_active_pair(
+    n: usize,
+    pos: impl Fn(usize) -> Vec2,
+    active: impl Fn(usize) -> bool,
+) -> Option<(f64, usize, usize)> {
     if n > PAIRWISE_LIMIT {
         return None;
     }
     let mut best: Option<(f64, usize, usize)> = None;
     for i in 0..n {
+        if !active(i) {
+            continue;
+        }
         let pi = pos(i);
         for j in (i + 1)..n {
+            if !active(j) {
+                continue;
+            }
             let d2 = (pos(j) - pi).norm_squared();
             if best.is_none_or(|b| d2 < b.0) {
                 best = Some((d2, i, j));
@@ -117,12 +132,23 @@ impl MetricsTracker {
             .zip(self.radial_error.iter_mut())
             .enumerate()
         {
+            if !s.is_active(i) {
+                // An agent that left: no radius, no error (null in files).
+                *rho = f64::NAN;
+                *err = f64::NAN;
+                continue;
+            }
             *rho = s.radius(i);
             *err = *rho - radii[i];
             radial_max = radial_max.max(err.abs());
         }
         let mut spacing_max = 0.0f64;
+        let edges = s.problem.topology().edges();
         for (k, slot) in self.spacing_error.iter_mut().enumerate() {
+            if s.active.is_some() && !(s.is_active(edges[k].i) && s.is_active(edges[k].j)) {
+                *slot = f64::NAN;
+                continue;
+            }
             *slot = s.spacing_error(k);
             spacing_max = spacing_max.max(slot.abs());
         }
@@ -135,7 +161,7 @@ impl MetricsTracker {
         } else {
             self.streak_start = None;
         }
-        if let Some((d, i, j)) = closest_pair(n, |k| s.position(k))
+        if let Some((d, i, j)) = closest_active_pair(n, |k| s.position(k), |k| s.is_active(k))
             && self.min_pair.is_none_or(|m| d < m.value)
         {
             self.min_pair = Some(MinPairDistance {

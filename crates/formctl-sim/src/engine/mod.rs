@@ -28,8 +28,10 @@ pub mod dopri5;
 pub mod fast;
 pub mod integrator;
 pub mod math;
+pub(crate) mod noise;
 pub mod metrics;
 pub mod sampled;
+pub mod sampled_events;
 pub mod simd;
 pub mod switching;
 
@@ -63,9 +65,18 @@ pub struct StateView<'a> {
     pub problem: &'a Problem,
     /// How the law forms its spacing errors.
     pub angle_error: AngleError,
+    /// Which agents are still present (`None`: all of them); an agent that
+    /// left (an `[[events]]` removal) keeps its last position here and is
+    /// skipped by the metrics and the writers.
+    pub active: Option<&'a [bool]>,
 }
 
 impl StateView<'_> {
+    /// Whether agent i is still present.
+    pub fn is_active(&self, i: usize) -> bool {
+        self.active.is_none_or(|a| a[i])
+    }
+
     /// Agent i's position.
     pub fn position(&self, i: usize) -> Vec2 {
         Vec2::new(self.xs[i], self.ys[i])
@@ -137,9 +148,20 @@ pub struct Recording {
     pub edges: usize,
     /// How the law formed its spacing errors.
     pub angle_error: AngleError,
+    /// When each agent left the run (`None`: it stayed); empty when none
+    /// did. Records from that time on do not describe it.
+    pub removed_at: Vec<Option<f64>>,
 }
 
 impl Recording {
+    /// Whether agent i is present in record r.
+    pub fn is_active(&self, r: usize, i: usize) -> bool {
+        match self.removed_at.get(i) {
+            Some(Some(t)) => self.t[r] < *t,
+            _ => true,
+        }
+    }
+
     /// Number of records.
     pub fn len(&self) -> usize {
         self.t.len()
@@ -166,6 +188,14 @@ impl Observer for Recording {
         self.agents = s.xs.len();
         self.edges = s.alphahat.len();
         self.angle_error = s.angle_error;
+        if let Some(active) = s.active {
+            self.removed_at.resize(self.agents, None);
+            for (slot, &a) in self.removed_at.iter_mut().zip(active) {
+                if !a && slot.is_none() {
+                    *slot = Some(s.t);
+                }
+            }
+        }
         self.t.push(s.t);
         self.target.push(s.target);
         self.positions
@@ -206,6 +236,21 @@ pub struct SolverStats {
     pub switches: u64,
 }
 
+/// What an `[[events]]` entry did.
+#[derive(Debug, Clone, PartialEq)]
+pub struct EventOutcome {
+    /// When (s).
+    pub t: f64,
+    /// The agent (0-based).
+    pub agent: usize,
+    /// Stop or removal.
+    pub kind: crate::variants::EventKind,
+    /// Whether the agents still present, with the edges left between them,
+    /// still contain a directed spanning tree (the paper's standing
+    /// assumption; without it the formation cannot be reached).
+    pub spanning_tree: bool,
+}
+
 /// Why a run stopped before its end.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Divergence {
@@ -238,6 +283,8 @@ pub struct RunReport {
     /// Continuous runs with the wrapped or shortest angle error: the first
     /// branch switch where the flow slid along the switching surface.
     pub chattering: Option<Chattering>,
+    /// What each `[[events]]` entry did, in time order.
+    pub events: Vec<EventOutcome>,
 }
 
 /// A problem with its target, initial positions and run configuration:
@@ -321,7 +368,7 @@ impl Simulation {
     /// The same simulation with the given variants, validated against the
     /// problem and the mode.
     pub fn with_variants(mut self, variants: Variants) -> Result<Self, SimError> {
-        variants.law.validate(&self.problem, &self.config.mode)?;
+        variants.validate(&self.problem, &self.config.mode, self.config.duration)?;
         self.variants = variants;
         Ok(self)
     }
@@ -380,7 +427,8 @@ impl Simulation {
         let mut s = self.clone();
         s.config = config;
         s.config.validate()?;
-        s.variants.law.validate(&s.problem, &s.config.mode)?;
+        s.variants
+            .validate(&s.problem, &s.config.mode, s.config.duration)?;
         Ok(s)
     }
 
@@ -389,7 +437,8 @@ impl Simulation {
         let mut s = self.clone();
         s.config.mode = mode;
         s.config.validate()?;
-        s.variants.law.validate(&s.problem, &s.config.mode)?;
+        s.variants
+            .validate(&s.problem, &s.config.mode, s.config.duration)?;
         Ok(s)
     }
 

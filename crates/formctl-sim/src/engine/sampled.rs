@@ -96,6 +96,7 @@ pub fn run(sim: &Simulation, h: f64, observer: &mut dyn Observer) -> Result<RunR
                 alphahat: &alphahat,
                 problem: sim.problem(),
                 angle_error: mode,
+                active: None,
             };
             metrics.update(&view);
             if observer.observe(&view).is_break() {
@@ -144,6 +145,7 @@ pub fn run(sim: &Simulation, h: f64, observer: &mut dyn Observer) -> Result<RunR
         mode: "sampled",
         engine: "reference",
         chattering: None,
+        events: Vec::new(),
         t_end,
         metrics: metrics.finish(),
         solver: stats,

@@ -316,6 +316,7 @@ impl Reporter<'_> {
             alphahat: &self.alphahat,
             problem: self.sim.problem(),
             angle_error: self.law.mode,
+            active: None,
         };
         self.metrics.update(&view);
         self.last_t = t;
@@ -510,6 +511,7 @@ pub fn run(
         divergence: reporter.divergence,
         stopped_by_observer: reporter.observer_stopped,
         chattering: switching.chattering(),
+        events: Vec::new(),
         solver: SolverStats {
             switches: switching.switches(),
             ..stats

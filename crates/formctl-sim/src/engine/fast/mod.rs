@@ -52,7 +52,16 @@ pub const AGENT_CHUNK: usize = 2048;
 /// What keeps a simulation off the fast engines (`None` when they cover
 /// it).
 pub fn uncovered(sim: &Simulation) -> Option<String> {
-    let _ = sim;
+    let v = sim.variants();
+    if v.noise.is_some_and(|n| !n.is_zero()) {
+        return Some("measurement noise ([noise])".into());
+    }
+    if !v.sampling.is_synchronous() && sim.config().mode.period().is_some() {
+        return Some("delayed, asynchronous or jittered sampling".into());
+    }
+    if !v.events.is_empty() {
+        return Some("agent events ([[events]])".into());
+    }
     None
 }
 

@@ -315,6 +315,7 @@ pub fn run(sim: &Simulation, h: f64, observer: &mut dyn Observer) -> Result<RunR
                 alphahat: &ahat,
                 problem: sim.problem(),
                 angle_error: law.mode,
+                active: None,
             };
             metrics.update(&view);
             if observer.observe(&view).is_break() {
@@ -397,5 +398,6 @@ pub fn run(sim: &Simulation, h: f64, observer: &mut dyn Observer) -> Result<RunR
         divergence,
         stopped_by_observer: observer_stopped,
         chattering: None,
+        events: Vec::new(),
     })
 }
