@@ -5,10 +5,10 @@
 //! scenario and seed give the same bytes (`metrics.json`'s `wall_time_s`
 //! excepted, which measures this machine).
 
-use crate::plot::{self, ErrorFigure, ImageFormat, TopologyFigure, TrajectoryFigure};
 use crate::scenario::Scenario;
 use formctl_sim::engine::metrics::closest_pair;
 use formctl_sim::{Recording, RunReport};
+use formctl_viz::plot::{self, ErrorFigure, ImageFormat, TopologyFigure, TrajectoryFigure};
 use serde_json::{Value, json};
 use std::fs::File;
 use std::io::{BufWriter, Write};
@@ -357,23 +357,21 @@ pub fn write_figures(
         .map(|e| (e.i, e.j, e.weight))
         .collect();
     let layout: Vec<(f64, f64)> = points.iter().map(|q| (q.x, q.y)).collect();
-    let mut written = Vec::new();
-    for format in [ImageFormat::Png, ImageFormat::Svg] {
-        let ext = format.extension();
-        let p = dir.join(format!("trajectories.{ext}"));
-        plot::draw_trajectories(
+    let (tw, th) = plot::TRAJECTORY_SIZE;
+    let (ew, eh) = plot::ERROR_SIZE;
+    let (gw, gh) = plot::TOPOLOGY_SIZE;
+    let figures = [
+        plot::render_trajectories(
             &TrajectoryFigure {
                 title,
                 agents: &agents,
                 target: &target,
                 desired_final: &desired,
             },
-            &p,
-            format,
-        )?;
-        written.push(p);
-        let p = dir.join(format!("errors.{ext}"));
-        plot::draw_errors(
+            tw,
+            th,
+        )?,
+        plot::render_errors(
             &ErrorFigure {
                 title,
                 t: &rec.t,
@@ -382,22 +380,28 @@ pub fn write_figures(
                 pairs: &pairs,
                 min_pair: &min_pair_series,
             },
-            &p,
-            format,
-        )?;
-        written.push(p);
-        let p = dir.join(format!("topology.{ext}"));
-        plot::draw_topology(
+            ew,
+            eh,
+        )?,
+        plot::render_topology(
             &TopologyFigure {
                 title: &format!("{} — who measures whom", scenario.name()),
                 positions: &layout,
                 target: (0.0, 0.0),
                 edges: &edges,
             },
-            &p,
-            format,
-        )?;
-        written.push(p);
+            gw,
+            gh,
+        )?,
+    ];
+    // Each figure is drawn once; the PNG is its SVG rasterised.
+    let mut written = Vec::new();
+    for format in [ImageFormat::Png, ImageFormat::Svg] {
+        for fig in &figures {
+            let p = dir.join(format!("{}.{}", fig.name, format.extension()));
+            fig.write(&p, format)?;
+            written.push(p);
+        }
     }
     Ok(written)
 }

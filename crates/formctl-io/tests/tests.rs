@@ -1,4 +1,3 @@
 //! formctl-io tests, one binary.
 mod output;
-mod plot;
 mod scenario;

@@ -10,8 +10,8 @@ use super::common::{
     GREY, LegendEntry, MAX_DRAWN_POINTS, Mapper, PixelRect, Swatch, colour, dash_pattern,
     decimate_series, draw_legend, drawing, font, padded, sample_pixels, scaled, titled,
 };
-use super::paint::Painter;
-use super::{ErrorFigure, PlotError, Surface};
+use super::shapes::Painter;
+use super::{ErrorFigure, PlotError};
 
 pub(super) const FIGURE: &str = "errors";
 
@@ -181,7 +181,6 @@ fn sig(v: f64) -> String {
 pub(super) fn draw<DB: DrawingBackend>(
     fig: &ErrorFigure,
     root: &DrawingArea<DB, Shift>,
-    mode: Surface,
 ) -> Result<(), PlotError> {
     if fig.t.is_empty() {
         return Err(PlotError::EmptyData {
@@ -245,7 +244,7 @@ pub(super) fn draw<DB: DrawingBackend>(
         });
     }
 
-    let area = PixelRect::of(&titled(root, FIGURE, fig.title, scaled(26.0, s), mode)?);
+    let area = PixelRect::of(&titled(root, FIGURE, fig.title, scaled(26.0, s))?);
     let x_axis_h = (62.0 * s) as i32;
     let ph = (area.height() - x_axis_h) / 3;
     let caption_style = font(scaled(19.0, s));
@@ -266,8 +265,8 @@ pub(super) fn draw<DB: DrawingBackend>(
             y1: top + ph - (if last { 4.0 } else { 12.0 } * s) as i32,
         };
         let map = Mapper::new(plot, (t0, t1), (y0, y1));
-        let paint = Painter::new(root, FIGURE, mode, s);
-        let clipped = paint.clipped(plot);
+        let paint = Painter::new(root, FIGURE, s);
+        let clipped = &paint;
         draw_axes(
             &paint,
             plot,

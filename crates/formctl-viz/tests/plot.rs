@@ -4,7 +4,7 @@
 use std::f64::consts::TAU;
 use std::path::PathBuf;
 
-use formctl_io::plot::{
+use formctl_viz::plot::{
     ERROR_SIZE, ErrorFigure, ImageFormat, PALETTE, PlotError, TOPOLOGY_SIZE, TRAJECTORY_SIZE,
     TopologyFigure, TrajectoryFigure, draw_errors, draw_topology, draw_trajectories,
     render_errors_rgb, render_errors_svg, render_topology_rgb, render_topology_svg,
@@ -278,14 +278,16 @@ fn trajectory_image_shows_every_agent_colour_and_the_target() {
         assert!(n > 400, "agent {} colour {c:?}: only {n} pixels", k + 1);
     }
     // Colours beyond the agents are not used (apart from anti-aliasing, which
-    // never hits a palette colour exactly).
-    for &c in &PALETTE[7..] {
+    // rarely hits a palette colour exactly; the palette's grey is skipped,
+    // since anti-aliased black text on white passes through every grey).
+    for &c in PALETTE[7..].iter().filter(|c| !(c.0 == c.1 && c.1 == c.2)) {
         assert!(pixels_of(&rgb, c) < 20, "unused colour {c:?} drawn");
     }
-    assert!(
-        pixels_of(&rgb, (0, 0, 0)) > 500,
-        "target line / text missing"
-    );
+    let dark = tinted_pixels(&rgb, (0, 0, 0))
+        .into_iter()
+        .filter(|&h| h)
+        .count();
+    assert!(dark > 500, "target line / text missing: {dark} dark pixels");
 }
 
 #[test]
@@ -601,7 +603,11 @@ fn non_finite_data_do_not_panic() {
     data.t[5] = f64::NAN;
     data.min_pair[9] = f64::NEG_INFINITY;
     let rgb = render_trajectories_rgb(&data.trajectories(), 500, 500).unwrap();
-    assert!(pixels_of(&rgb, PALETTE[0]) > 50);
+    let drawn = tinted_pixels(&rgb, PALETTE[0])
+        .into_iter()
+        .filter(|&h| h)
+        .count();
+    assert!(drawn > 50, "agent 1 drawn on {drawn} pixels");
     render_errors_rgb(&data.errors(), 500, 600).unwrap();
     render_errors_svg(&data.errors(), 500, 600).unwrap();
 

@@ -7,7 +7,7 @@ use plotters::style::text_anchor::{HPos, VPos};
 
 use super::PlotError;
 use super::common::{Mapper, PixelRect, drawing, font};
-use super::paint::Painter;
+use super::shapes::Painter;
 
 /// Grid line colour.
 const GRID: RGBColor = RGBColor(226, 226, 226);

@@ -1,13 +1,12 @@
 //! Pieces shared by the figures: palette, fonts, ranges, decimation,
-//! markers, legends and text with combining accents.
+//! markers, legends and text.
 
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 
-use super::glyphs;
-use super::paint::{Painter, Px};
-use super::{PlotError, Surface};
+use super::PlotError;
+use super::shapes::{Painter, Px};
 
 /// Agent colours (Tableau 10), as `(r, g, b)`; agent k+1 (index k) uses
 /// entry `k % 10`, the same in every figure.
@@ -44,9 +43,15 @@ pub(crate) fn drawing(figure: &'static str, e: impl std::fmt::Display) -> PlotEr
     }
 }
 
+/// Font sizes are given as the pixel height of DejaVu Sans' ascent plus
+/// descent (2384 of its 2048 units per em); plotters writes `font-size =
+/// size / 1.24` into the SVG, so sizes are scaled by this factor to keep
+/// that meaning.
+const FONT_SCALE: f64 = 1.24 * 2048.0 / 2384.0;
+
 /// The sans-serif (embedded DejaVu Sans) text style of the given size, black.
 pub(crate) fn font(size: f64) -> TextStyle<'static> {
-    TextStyle::from(("sans-serif", size).into_font()).color(&BLACK)
+    TextStyle::from(("sans-serif", size * FONT_SCALE).into_font()).color(&BLACK)
 }
 
 /// A rectangle in absolute pixel coordinates, `x0 < x1`, `y0 < y1`.
@@ -406,36 +411,27 @@ fn draw_swatch<DB: DrawingBackend>(
     }
 }
 
-/// Whether `c` is a combining mark drawn over the preceding letter.
-fn is_combining(c: char) -> bool {
-    ('\u{300}'..='\u{36f}').contains(&c)
-}
-
-/// Advance width in pixels of `text` (combining marks take no space).
+/// Advance width in pixels of `text` in `style`, from the embedded font's
+/// own metrics at the em size the SVG states (`font-size`), so that layout
+/// here and rendering by resvg (or a viewer with DejaVu Sans) agree.
+/// Combining marks have no advance in DejaVu Sans.
 pub(crate) fn text_width<DB: DrawingBackend>(
-    root: &DrawingArea<DB, Shift>,
-    figure: &'static str,
+    _root: &DrawingArea<DB, Shift>,
+    _figure: &'static str,
     text: &str,
     style: &TextStyle,
 ) -> Result<i32, PlotError> {
-    let clean: String = text.chars().filter(|&c| !is_combining(c)).collect();
-    if clean.is_empty() {
-        return Ok(0);
-    }
-    let (w, _) = root
-        .estimate_text_size(&clean, style)
-        .map_err(|e| drawing(figure, e))?;
-    Ok(w as i32)
+    Ok(crate::raster::text_advance(text, svg_em(style.font.get_size())).round() as i32)
+}
+
+/// The em size plotters writes into the SVG for a font of `size`
+/// (`font-size = size / 1.24`).
+pub(crate) fn svg_em(size: f64) -> f64 {
+    size / 1.24
 }
 
 /// Draws `text` anchored at `at` (`h`: which end of the text, `v`: which
-/// height of it).
-///
-/// SVG text is written unchanged (the viewer lays it out). Raster text is
-/// drawn glyph by glyph: plotters' rasteriser puts each glyph's ink at the
-/// pen position, dropping its left side bearing, so each glyph is placed at
-/// the pen position plus its bearing (from [`glyphs`]), and combining marks
-/// (as in "α̂") are centred over the preceding letter.
+/// height of it) as an SVG `<text>` element.
 pub(crate) fn draw_text<DB: DrawingBackend>(
     root: &DrawingArea<DB, Shift>,
     figure: &'static str,
@@ -443,67 +439,10 @@ pub(crate) fn draw_text<DB: DrawingBackend>(
     at: (i32, i32),
     style: &TextStyle,
     (h, v): (HPos, VPos),
-    mode: Surface,
 ) -> Result<(), PlotError> {
-    let scale = glyphs::px_per_unit(style.font.get_size());
-    let (Surface::Raster, Some(scale)) = (mode, scale) else {
-        let style = style.pos(Pos::new(h, v));
-        return root
-            .draw(&Text::new(text.to_string(), at, style))
-            .map_err(|e| drawing(figure, e));
-    };
-    let width = text_width(root, figure, text, style)?;
-    let x = match h {
-        HPos::Left => at.0,
-        HPos::Center => at.0 - width / 2,
-        HPos::Right => at.0 - width,
-    };
-    // plotters anchors raster text on a box of height size / 1.24 whose
-    // baseline sits 0.097 size below the box's middle; move the anchor so
-    // that capitals and digits are centred (Center), their tops touch it
-    // (Top) or descenders end on it (Bottom), as in the SVG output.
-    let size = style.font.get_size();
-    let y = at.1
-        + match v {
-            VPos::Center => (0.216 * size).round() as i32,
-            VPos::Top => (0.126 * size).round() as i32,
-            VPos::Bottom => (0.1 * size).round() as i32,
-        };
-    let style = style.pos(Pos::new(HPos::Left, v));
-    let draw_glyph = |c: char, gx: i32| {
-        root.draw(&Text::new(c.to_string(), (gx, y), style.clone()))
-            .map_err(|e| drawing(figure, e))
-    };
-    let mut prefix = String::new();
-    let mut last: Option<(i32, glyphs::Ink)> = None;
-    for c in text.chars() {
-        if is_combining(c) {
-            if let (Some((pen, base)), Some(mark)) = (last, glyphs::ink(c)) {
-                let centre = f64::from(pen) + 0.5 * (base.x_min + base.x_max) * scale;
-                let left = centre - 0.5 * (mark.x_max - mark.x_min) * scale;
-                draw_glyph(c, left.floor() as i32)?;
-            }
-            continue;
-        }
-        // Pen position of `c`, including any kerning with the previous letter.
-        prefix.push(c);
-        let pen = x + text_width(root, figure, &prefix, &style)?
-            - text_width(root, figure, &c.to_string(), &style)?;
-        if c.is_whitespace() {
-            continue;
-        }
-        match glyphs::ink(c) {
-            Some(ink) => {
-                draw_glyph(c, pen + (ink.x_min * scale).floor() as i32)?;
-                last = Some((pen, ink));
-            }
-            None => {
-                draw_glyph(c, pen)?;
-                last = None;
-            }
-        }
-    }
-    Ok(())
+    let style = style.pos(Pos::new(h, v));
+    root.draw(&Text::new(text.to_string(), at, style))
+        .map_err(|e| drawing(figure, e))
 }
 
 /// Where a legend may go inside the plotting area, in order of preference.
@@ -579,11 +518,7 @@ pub(crate) fn draw_legend<DB: DrawingBackend>(
         .map(|&c| place(c))
         .min_by_key(|r| occupied.iter().filter(|&&q| grown(*r).contains(q)).count())
         .unwrap_or_else(|| place(CORNERS[0]));
-    root.draw(&Rectangle::new(
-        [(best.x0, best.y0), (best.x1, best.y1)],
-        WHITE.mix(0.9).filled(),
-    ))
-    .map_err(|e| drawing(figure, e))?;
+    p.rect(best, WHITE.mix(0.9))?;
     p.frame(best, RGBColor(170, 170, 170))?;
     let marker_r = 0.32 * em;
     for (k, e) in entries.iter().enumerate() {
@@ -609,7 +544,6 @@ pub(crate) fn titled<DB: DrawingBackend>(
     figure: &'static str,
     title: &str,
     size: f64,
-    mode: Surface,
 ) -> Result<DrawingArea<DB, Shift>, PlotError> {
     root.fill(&WHITE).map_err(|e| drawing(figure, e))?;
     let style = font(size);
@@ -628,7 +562,6 @@ pub(crate) fn titled<DB: DrawingBackend>(
         ((w / 2) as i32, pad),
         &style,
         (HPos::Center, VPos::Top),
-        mode,
     )?;
     Ok(root.split_vertically(text_h as i32 + 2 * pad).1)
 }

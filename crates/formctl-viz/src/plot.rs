@@ -16,11 +16,13 @@
 //! [`TOPOLOGY_SIZE`]); the `render_*_rgb` and `render_*_svg` functions draw
 //! into memory at any size instead.
 //!
-//! Text is drawn with DejaVu Sans, embedded in the crate and registered with
-//! plotters' `ab_glyph` font support on first use, so no system font library
-//! is involved. PNG files contain the rasterised text; SVG files contain
-//! `<text>` elements with `font-family="sans-serif"`, laid out with DejaVu's
-//! metrics and rendered by the viewer's sans-serif font.
+//! Every figure is drawn once, as SVG, through plotters' SVG back end; the
+//! PNG is that SVG rasterised by resvg ([`crate::raster`]), so the two are
+//! the same picture. Text is set in DejaVu Sans, embedded in the crate:
+//! laid out with its metrics, named in the SVG as `font-family="DejaVu
+//! Sans, sans-serif"`, and rendered from the embedded file in the PNG, so
+//! no system font is involved. [`Figure`] holds a drawn figure and writes
+//! either format; the `render_*` functions draw one at any size.
 //!
 //! Data are taken as given: non-finite values (NaN, ±inf) are skipped (a
 //! polyline is broken at them), and long series are decimated for drawing to
@@ -30,8 +32,7 @@
 mod axes;
 mod common;
 mod errors;
-mod glyphs;
-mod paint;
+mod shapes;
 mod topology;
 mod trajectory;
 
@@ -43,6 +44,8 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::FontStyle;
 
+use crate::raster;
+
 pub use common::{MAX_DRAWN_POINTS, PALETTE};
 
 /// Pixel size (width, height) of the trajectory figure written by [`draw_trajectories`].
@@ -51,9 +54,6 @@ pub const TRAJECTORY_SIZE: (u32, u32) = (900, 900);
 pub const ERROR_SIZE: (u32, u32) = (1000, 1100);
 /// Pixel size (width, height) of the topology figure written by [`draw_topology`].
 pub const TOPOLOGY_SIZE: (u32, u32) = (700, 700);
-
-/// The embedded DejaVu Sans font (see `assets/DejaVu-LICENSE.txt`).
-static DEJAVU_SANS: &[u8] = include_bytes!("../assets/DejaVuSans.ttf");
 
 /// Output formats written for each figure.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -173,34 +173,29 @@ pub enum PlotError {
     /// The embedded font could not be registered with plotters.
     #[error("the embedded DejaVu Sans font could not be registered with plotters")]
     Font,
+    /// The SVG could not be rasterised.
+    #[error("rasterising the {figure} figure failed: {message}")]
+    Raster {
+        /// Which figure.
+        figure: &'static str,
+        /// The underlying error.
+        message: String,
+    },
 }
 
-/// Registers the embedded DejaVu Sans as plotters' "sans-serif" family, once per process.
+/// Registers the embedded DejaVu Sans as plotters' "sans-serif" family, once
+/// per process (plotters measures text with it).
 fn ensure_font() -> Result<(), PlotError> {
     static REGISTERED: OnceLock<bool> = OnceLock::new();
     let ok = *REGISTERED.get_or_init(|| {
-        plotters::style::register_font("sans-serif", FontStyle::Normal, DEJAVU_SANS).is_ok()
+        plotters::style::register_font("sans-serif", FontStyle::Normal, raster::DEJAVU_SANS).is_ok()
     });
     if ok { Ok(()) } else { Err(PlotError::Font) }
 }
 
-/// Which kind of back end a figure is drawn on.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub(crate) enum Surface {
-    /// A bitmap (PNG): lines, discs and polygons are anti-aliased by
-    /// [`paint::Painter`], text is placed glyph by glyph
-    /// ([`common::draw_text`]).
-    Raster,
-    /// SVG: shapes and text are written as such; the viewer renders them.
-    Vector,
-}
-
-/// Draws a figure on a back end whose lifetime is chosen by the caller.
-type RgbDraw<'f> =
-    dyn for<'b> Fn(&DrawingArea<BitMapBackend<'b>, Shift>, Surface) -> Result<(), PlotError> + 'f;
 /// Draws a figure on an SVG back end whose lifetime is chosen by the caller.
 type SvgDraw<'f> =
-    dyn for<'b> Fn(&DrawingArea<SVGBackend<'b>, Shift>, Surface) -> Result<(), PlotError> + 'f;
+    dyn for<'b> Fn(&DrawingArea<SVGBackend<'b>, Shift>) -> Result<(), PlotError> + 'f;
 
 fn check_size(figure: &'static str, width: u32, height: u32) -> Result<(), PlotError> {
     if width < 100 || height < 100 || width > 20_000 || height > 20_000 {
@@ -212,29 +207,18 @@ fn check_size(figure: &'static str, width: u32, height: u32) -> Result<(), PlotE
     Ok(())
 }
 
-fn render_rgb(
-    figure: &'static str,
-    (width, height): (u32, u32),
-    draw: &RgbDraw<'_>,
-) -> Result<Vec<u8>, PlotError> {
-    check_size(figure, width, height)?;
-    ensure_font()?;
-    let mut buf = vec![255u8; width as usize * height as usize * 3];
-    {
-        let backend = BitMapBackend::with_buffer(&mut buf, (width, height));
-        let root = backend.into_drawing_area();
-        draw(&root, Surface::Raster)?;
-        root.present().map_err(|e| common::drawing(figure, e))?;
-    }
-    Ok(buf)
-}
-
 /// SVG coordinates are integers in plotters; figures are drawn this many
 /// times larger and scaled back by the `viewBox`, so positions have a
 /// quarter-pixel resolution.
-const SVG_OVERSAMPLING: u32 = 4;
+pub(crate) const SVG_OVERSAMPLING: u32 = 4;
 
-fn render_svg(
+/// The font family as the SVG names it: the embedded font first, then the
+/// generic family for viewers without it.
+const SVG_FONT_FAMILY: &str = "font-family=\"DejaVu Sans, sans-serif\"";
+
+/// Draws with `draw` on an SVG surface of `width` x `height` pixels
+/// (oversampled, see [`SVG_OVERSAMPLING`]) and returns the document.
+pub(crate) fn render_svg_with(
     figure: &'static str,
     (width, height): (u32, u32),
     draw: &SvgDraw<'_>,
@@ -246,17 +230,15 @@ fn render_svg(
     {
         let backend = SVGBackend::with_string(&mut out, (w, h));
         let root = backend.into_drawing_area();
-        draw(&root, Surface::Vector)?;
+        draw(&root)?;
         root.present().map_err(|e| common::drawing(figure, e))?;
     }
     let drawn = format!("<svg width=\"{w}\" height=\"{h}\"");
     if !out.starts_with(&drawn) {
         return Err(common::drawing(figure, "unexpected SVG header"));
     }
-    Ok(format!(
-        "<svg width=\"{width}\" height=\"{height}\"{}",
-        &out[drawn.len()..]
-    ))
+    let body = out[drawn.len()..].replace("font-family=\"sans-serif\"", SVG_FONT_FAMILY);
+    Ok(format!("<svg width=\"{width}\" height=\"{height}\"{body}"))
 }
 
 fn io_error(path: &Path, e: impl std::fmt::Display) -> PlotError {
@@ -266,15 +248,9 @@ fn io_error(path: &Path, e: impl std::fmt::Display) -> PlotError {
     }
 }
 
-/// Encodes an RGB buffer as PNG at `path`. The image is first written to a
-/// temporary `.png` file next to `path` (the encoder picks the format from
-/// the extension) and then renamed, so `path` never holds a partial image.
-fn write_png(
-    figure: &'static str,
-    path: &Path,
-    (width, height): (u32, u32),
-    rgb: &[u8],
-) -> Result<(), PlotError> {
+/// Writes `bytes` to `path` through a temporary file next to it and a
+/// rename, so `path` never holds a partial file.
+pub(crate) fn write_atomically(path: &Path, bytes: &[u8]) -> Result<(), PlotError> {
     let file_name = path
         .file_name()
         .ok_or_else(|| io_error(path, "the path has no file name"))?;
@@ -286,7 +262,7 @@ fn write_png(
     }
     static COUNTER: AtomicUsize = AtomicUsize::new(0);
     let tmp_name = format!(
-        ".{}.{}-{}.tmp.png",
+        ".{}.{}-{}.tmp",
         file_name.to_string_lossy(),
         std::process::id(),
         COUNTER.fetch_add(1, Ordering::Relaxed)
@@ -295,45 +271,103 @@ fn write_png(
         Some(dir) => dir.join(tmp_name),
         None => PathBuf::from(tmp_name),
     };
-    let result = (|| {
-        let mut backend = BitMapBackend::new(&tmp, (width, height));
-        backend
-            .blit_bitmap((0, 0), (width, height), rgb)
-            .map_err(|e| common::drawing(figure, e))?;
-        backend.present().map_err(|e| io_error(path, e))?;
-        drop(backend);
-        std::fs::rename(&tmp, path).map_err(|e| io_error(path, e))
-    })();
+    let result = std::fs::write(&tmp, bytes)
+        .and_then(|()| std::fs::rename(&tmp, path))
+        .map_err(|e| io_error(path, e));
     if result.is_err() {
         let _ = std::fs::remove_file(&tmp);
     }
     result
 }
 
-fn write_figure(
-    figure: &'static str,
-    path: &Path,
-    format: ImageFormat,
-    size: (u32, u32),
-    rgb: impl FnOnce() -> Result<Vec<u8>, PlotError>,
-    svg: impl FnOnce() -> Result<String, PlotError>,
-) -> Result<(), PlotError> {
-    match format {
-        ImageFormat::Png => write_png(figure, path, size, &rgb()?),
-        ImageFormat::Svg => std::fs::write(path, svg()?).map_err(|e| io_error(path, e)),
+/// A drawn figure: its SVG document and its pixel size. The PNG is this
+/// document rasterised, so both formats show the same picture.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Figure {
+    /// Which figure ("trajectories", "errors" or "topology").
+    pub name: &'static str,
+    /// The SVG document.
+    pub svg: String,
+    /// Width in pixels.
+    pub width: u32,
+    /// Height in pixels.
+    pub height: u32,
+}
+
+impl Figure {
+    /// The figure rasterised: RGB bytes (`width * height * 3`, rows top to bottom).
+    pub fn to_rgb(&self) -> Result<Vec<u8>, PlotError> {
+        raster::svg_to_rgb(&self.svg, self.width, self.height).map_err(|e| PlotError::Raster {
+            figure: self.name,
+            message: e.0,
+        })
+    }
+
+    /// The figure as a PNG file's bytes (RGB, 8 bits per channel).
+    pub fn to_png(&self) -> Result<Vec<u8>, PlotError> {
+        raster::encode_png(self.width, self.height, &self.to_rgb()?).map_err(|e| {
+            PlotError::Raster {
+                figure: self.name,
+                message: e.0,
+            }
+        })
+    }
+
+    /// Writes the figure to exactly `path` (whatever its extension) in `format`.
+    pub fn write(&self, path: &Path, format: ImageFormat) -> Result<(), PlotError> {
+        match format {
+            ImageFormat::Png => write_atomically(path, &self.to_png()?),
+            ImageFormat::Svg => write_atomically(path, self.svg.as_bytes()),
+        }
     }
 }
 
+fn figure(
+    name: &'static str,
+    (width, height): (u32, u32),
+    draw: &SvgDraw<'_>,
+) -> Result<Figure, PlotError> {
+    Ok(Figure {
+        name,
+        svg: render_svg_with(name, (width, height), draw)?,
+        width,
+        height,
+    })
+}
+
+/// Draws the trajectory figure (Fig. 2(a)/(c)) at `width` x `height` pixels.
+pub fn render_trajectories(
+    fig: &TrajectoryFigure,
+    width: u32,
+    height: u32,
+) -> Result<Figure, PlotError> {
+    figure(trajectory::FIGURE, (width, height), &|root| {
+        trajectory::draw(fig, root)
+    })
+}
+
+/// Draws the error figure (Fig. 2(b)/(d)) at `width` x `height` pixels.
+pub fn render_errors(fig: &ErrorFigure, width: u32, height: u32) -> Result<Figure, PlotError> {
+    figure(errors::FIGURE, (width, height), &|root| {
+        errors::draw(fig, root)
+    })
+}
+
+/// Draws the measurement-graph figure at `width` x `height` pixels.
+pub fn render_topology(fig: &TopologyFigure, width: u32, height: u32) -> Result<Figure, PlotError> {
+    figure(topology::FIGURE, (width, height), &|root| {
+        topology::draw(fig, root)
+    })
+}
+
 /// Draws the trajectory figure into an RGB buffer (`width * height * 3`
-/// bytes, rows top to bottom), as it would be written to a PNG file.
+/// bytes, rows top to bottom), as it is written to a PNG file.
 pub fn render_trajectories_rgb(
     fig: &TrajectoryFigure,
     width: u32,
     height: u32,
 ) -> Result<Vec<u8>, PlotError> {
-    render_rgb(trajectory::FIGURE, (width, height), &|root, mode| {
-        trajectory::draw(fig, root, mode)
-    })
+    render_trajectories(fig, width, height)?.to_rgb()
 }
 
 /// Draws the trajectory figure as an SVG document.
@@ -342,9 +376,7 @@ pub fn render_trajectories_svg(
     width: u32,
     height: u32,
 ) -> Result<String, PlotError> {
-    render_svg(trajectory::FIGURE, (width, height), &|root, mode| {
-        trajectory::draw(fig, root, mode)
-    })
+    Ok(render_trajectories(fig, width, height)?.svg)
 }
 
 /// Writes the trajectory figure (Fig. 2(a)/(c)) to `path` at [`TRAJECTORY_SIZE`].
@@ -356,29 +388,18 @@ pub fn draw_trajectories(
     format: ImageFormat,
 ) -> Result<(), PlotError> {
     let (w, h) = TRAJECTORY_SIZE;
-    write_figure(
-        trajectory::FIGURE,
-        path,
-        format,
-        TRAJECTORY_SIZE,
-        || render_trajectories_rgb(fig, w, h),
-        || render_trajectories_svg(fig, w, h),
-    )
+    render_trajectories(fig, w, h)?.write(path, format)
 }
 
 /// Draws the error figure into an RGB buffer (`width * height * 3` bytes,
-/// rows top to bottom), as it would be written to a PNG file.
+/// rows top to bottom), as it is written to a PNG file.
 pub fn render_errors_rgb(fig: &ErrorFigure, width: u32, height: u32) -> Result<Vec<u8>, PlotError> {
-    render_rgb(errors::FIGURE, (width, height), &|root, mode| {
-        errors::draw(fig, root, mode)
-    })
+    render_errors(fig, width, height)?.to_rgb()
 }
 
 /// Draws the error figure as an SVG document.
 pub fn render_errors_svg(fig: &ErrorFigure, width: u32, height: u32) -> Result<String, PlotError> {
-    render_svg(errors::FIGURE, (width, height), &|root, mode| {
-        errors::draw(fig, root, mode)
-    })
+    Ok(render_errors(fig, width, height)?.svg)
 }
 
 /// Writes the error figure (Fig. 2(b)/(d)) to `path` at [`ERROR_SIZE`].
@@ -386,26 +407,17 @@ pub fn render_errors_svg(fig: &ErrorFigure, width: u32, height: u32) -> Result<S
 /// The file is written at exactly `path`, whatever its extension.
 pub fn draw_errors(fig: &ErrorFigure, path: &Path, format: ImageFormat) -> Result<(), PlotError> {
     let (w, h) = ERROR_SIZE;
-    write_figure(
-        errors::FIGURE,
-        path,
-        format,
-        ERROR_SIZE,
-        || render_errors_rgb(fig, w, h),
-        || render_errors_svg(fig, w, h),
-    )
+    render_errors(fig, w, h)?.write(path, format)
 }
 
 /// Draws the topology figure into an RGB buffer (`width * height * 3`
-/// bytes, rows top to bottom), as it would be written to a PNG file.
+/// bytes, rows top to bottom), as it is written to a PNG file.
 pub fn render_topology_rgb(
     fig: &TopologyFigure,
     width: u32,
     height: u32,
 ) -> Result<Vec<u8>, PlotError> {
-    render_rgb(topology::FIGURE, (width, height), &|root, mode| {
-        topology::draw(fig, root, mode)
-    })
+    render_topology(fig, width, height)?.to_rgb()
 }
 
 /// Draws the topology figure as an SVG document.
@@ -414,9 +426,7 @@ pub fn render_topology_svg(
     width: u32,
     height: u32,
 ) -> Result<String, PlotError> {
-    render_svg(topology::FIGURE, (width, height), &|root, mode| {
-        topology::draw(fig, root, mode)
-    })
+    Ok(render_topology(fig, width, height)?.svg)
 }
 
 /// Writes the measurement-graph figure to `path` at [`TOPOLOGY_SIZE`].
@@ -428,12 +438,5 @@ pub fn draw_topology(
     format: ImageFormat,
 ) -> Result<(), PlotError> {
     let (w, h) = TOPOLOGY_SIZE;
-    write_figure(
-        topology::FIGURE,
-        path,
-        format,
-        TOPOLOGY_SIZE,
-        || render_topology_rgb(fig, w, h),
-        || render_topology_svg(fig, w, h),
-    )
+    render_topology(fig, w, h)?.write(path, format)
 }

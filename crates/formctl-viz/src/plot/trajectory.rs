@@ -8,8 +8,8 @@ use super::common::{
     Bounds, LegendEntry, MAX_DRAWN_POINTS, Mapper, Marker, PixelRect, Swatch, colour, dash_pattern,
     decimate_path, draw_legend, draw_marker, equal_aspect, sample_pixels, scaled, titled,
 };
-use super::paint::Painter;
-use super::{PlotError, Surface, TrajectoryFigure};
+use super::shapes::Painter;
+use super::{PlotError, TrajectoryFigure};
 
 pub(super) const FIGURE: &str = "trajectories";
 
@@ -21,7 +21,6 @@ const MAX_LEGEND_AGENTS: usize = 12;
 pub(super) fn draw<DB: DrawingBackend>(
     fig: &TrajectoryFigure,
     root: &DrawingArea<DB, Shift>,
-    mode: Surface,
 ) -> Result<(), PlotError> {
     if fig.agents.iter().all(Vec::is_empty) && fig.target.is_empty() {
         return Err(PlotError::EmptyData {
@@ -49,7 +48,7 @@ pub(super) fn draw<DB: DrawingBackend>(
 
     let (w, h) = root.dim_in_pixel();
     let s = (f64::from(w.min(h)) / 900.0).max(0.4);
-    let area = titled(root, FIGURE, fig.title, scaled(26.0, s), mode)?;
+    let area = titled(root, FIGURE, fig.title, scaled(26.0, s))?;
 
     // Equal axes: one scale and one tick step for x and y.
     let plot = PixelRect::of(&area).inner(
@@ -61,8 +60,8 @@ pub(super) fn draw<DB: DrawingBackend>(
     let (xr, yr) = equal_aspect(&bounds, 0.06, plot.width(), plot.height());
     let map = Mapper::new(plot, xr, yr);
     let step = nice_step((xr.1 - xr.0).max(yr.1 - yr.0), 10);
-    let paint = Painter::new(root, FIGURE, mode, s);
-    let clipped = paint.clipped(plot);
+    let paint = Painter::new(root, FIGURE, s);
+    let clipped = &paint;
     draw_axes(
         &paint,
         plot,

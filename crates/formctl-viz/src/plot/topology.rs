@@ -12,8 +12,8 @@ use super::common::{
     Bounds, LegendEntry, Mapper, Marker, PixelRect, Swatch, colour, draw_legend, drawing,
     equal_aspect, font, sample_pixels, scaled, text_width, titled,
 };
-use super::paint::{Painter, Px};
-use super::{PlotError, Surface, TopologyFigure};
+use super::shapes::{Painter, Px};
+use super::{PlotError, TopologyFigure};
 
 pub(super) const FIGURE: &str = "topology";
 
@@ -46,7 +46,6 @@ fn dist(a: Px, b: Px) -> f64 {
 pub(super) fn draw<DB: DrawingBackend>(
     fig: &TopologyFigure,
     root: &DrawingArea<DB, Shift>,
-    mode: Surface,
 ) -> Result<(), PlotError> {
     let n = fig.positions.len();
     if n == 0 {
@@ -83,7 +82,7 @@ pub(super) fn draw<DB: DrawingBackend>(
 
     let (w, h) = root.dim_in_pixel();
     let s = (f64::from(w.min(h)) / 700.0).max(0.4);
-    let area = titled(root, FIGURE, fig.title, scaled(24.0, s), mode)?;
+    let area = titled(root, FIGURE, fig.title, scaled(24.0, s))?;
     let plot = PixelRect::of(&area).inner(
         (70.0 * s) as i32,
         (6.0 * s) as i32,
@@ -93,7 +92,7 @@ pub(super) fn draw<DB: DrawingBackend>(
     let (xr, yr) = equal_aspect(&bounds, 0.14, plot.width(), plot.height());
     let map = Mapper::new(plot, xr, yr);
     let step = nice_step((xr.1 - xr.0).max(yr.1 - yr.0), 8);
-    let paint = Painter::new(root, FIGURE, mode, s);
+    let paint = Painter::new(root, FIGURE, s);
     draw_axes(
         &paint,
         plot,

@@ -1,0 +1,277 @@
+//! Lines, markers and text in pixel coordinates, written as SVG elements
+//! through plotters. The picture is rasterised afterwards, anti-aliased, by
+//! resvg (see [`crate::raster`]): nothing here paints pixels.
+
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use plotters::style::text_anchor::{HPos, Pos, VPos};
+
+use super::PlotError;
+use super::common::{PixelRect, drawing};
+
+/// A point in pixel coordinates (x right, y down).
+pub(crate) type Px = (f64, f64);
+
+fn round((x, y): Px) -> (i32, i32) {
+    (x.round() as i32, y.round() as i32)
+}
+
+fn dist(a: Px, b: Px) -> f64 {
+    (a.0 - b.0).hypot(a.1 - b.1)
+}
+
+/// A stroke width as plotters takes it (whole pixels of the oversampled
+/// drawing, at least 1).
+fn stroke(width: f64) -> u32 {
+    width.round().max(1.0) as u32
+}
+
+/// Draws lines, markers and text in absolute pixel coordinates on the whole image.
+pub(crate) struct Painter<'r, DB: DrawingBackend> {
+    root: &'r DrawingArea<DB, Shift>,
+    figure: &'static str,
+    /// Width of a hairline (frames, grid, marker edges), in pixels.
+    hair: f64,
+}
+
+impl<'r, DB: DrawingBackend> Painter<'r, DB> {
+    /// A painter on `root` (the whole image); `scale` is the figure's size
+    /// factor (hairlines are `scale` pixels wide, at least 1).
+    pub(crate) fn new(root: &'r DrawingArea<DB, Shift>, figure: &'static str, scale: f64) -> Self {
+        Self {
+            root,
+            figure,
+            hair: scale.max(1.0),
+        }
+    }
+
+    /// Width of a hairline, in pixels.
+    pub(crate) fn hair(&self) -> f64 {
+        self.hair
+    }
+
+    /// The outline of `r`, a hairline of colour `c`.
+    pub(crate) fn frame(&self, r: PixelRect, c: RGBColor) -> Result<(), PlotError> {
+        let (x0, y0, x1, y1) = (
+            f64::from(r.x0),
+            f64::from(r.y0),
+            f64::from(r.x1),
+            f64::from(r.y1),
+        );
+        self.polyline(
+            &[(x0, y0), (x1, y0), (x1, y1), (x0, y1), (x0, y0)],
+            c,
+            self.hair,
+            None,
+        )
+    }
+
+    /// The whole image.
+    pub(crate) fn root(&self) -> &'r DrawingArea<DB, Shift> {
+        self.root
+    }
+
+    /// The figure's name, for errors.
+    pub(crate) fn figure(&self) -> &'static str {
+        self.figure
+    }
+
+    fn err(&self) -> impl Fn(DrawingAreaErrorKind<DB::ErrorType>) -> PlotError + '_ {
+        move |e| drawing(self.figure, e)
+    }
+
+    /// `text` anchored at `at` (`h`: which end of the text, `v`: which
+    /// height of it); the SVG `<text>` element is laid out by its reader.
+    pub(crate) fn text(
+        &self,
+        text: &str,
+        at: (i32, i32),
+        style: &TextStyle,
+        (h, v): (HPos, VPos),
+    ) -> Result<(), PlotError> {
+        let style = style.pos(Pos::new(h, v));
+        self.root
+            .draw(&Text::new(text.to_string(), at, style))
+            .map_err(self.err())
+    }
+
+    /// A polyline of stroke `width`, solid or dashed (`dash = (on, off)` lengths in px).
+    pub(crate) fn polyline(
+        &self,
+        pts: &[Px],
+        colour: impl Color,
+        width: f64,
+        dash: Option<(f64, f64)>,
+    ) -> Result<(), PlotError> {
+        let pts = simplify(pts, 0.75);
+        if pts.is_empty() {
+            return Ok(());
+        }
+        let pieces = match dash {
+            Some((on, off)) => dashes(&pts, on.max(1.0), off.max(1.0)),
+            None => vec![pts],
+        };
+        let style = colour.stroke_width(stroke(width));
+        for piece in pieces {
+            let p: Vec<(i32, i32)> = piece.into_iter().map(round).collect();
+            self.root
+                .draw(&PathElement::new(p, style))
+                .map_err(self.err())?;
+        }
+        Ok(())
+    }
+
+    /// A filled disc of radius `r`, with an optional edge `(colour, width)`.
+    pub(crate) fn disc(
+        &self,
+        c: Px,
+        r: f64,
+        fill: impl Color,
+        edge: Option<(RGBColor, f64)>,
+    ) -> Result<(), PlotError> {
+        let ri = r.round() as i32;
+        self.root
+            .draw(&Circle::new(round(c), ri, fill.filled()))
+            .map_err(self.err())?;
+        if let Some((ec, w)) = edge {
+            self.ring(c, r - 0.5 * w, ec, w)?;
+        }
+        Ok(())
+    }
+
+    /// A circle of radius `r` (centre of the stroke) and stroke `width`.
+    pub(crate) fn ring(
+        &self,
+        c: Px,
+        r: f64,
+        colour: impl Color,
+        width: f64,
+    ) -> Result<(), PlotError> {
+        let style = colour.stroke_width(stroke(width));
+        self.root
+            .draw(&Circle::new(round(c), r.round() as i32, style))
+            .map_err(self.err())
+    }
+
+    /// An axis-aligned filled square of half-size `h`, with an optional
+    /// hairline edge.
+    pub(crate) fn square(
+        &self,
+        c: Px,
+        h: f64,
+        fill: impl Color,
+        edge: Option<RGBColor>,
+    ) -> Result<(), PlotError> {
+        let (x, y) = round(c);
+        let h = h.round() as i32;
+        let r = PixelRect {
+            x0: x - h,
+            y0: y - h,
+            x1: x + h,
+            y1: y + h,
+        };
+        self.root
+            .draw(&Rectangle::new([(r.x0, r.y0), (r.x1, r.y1)], fill.filled()))
+            .map_err(self.err())?;
+        match edge {
+            Some(ec) => self.frame(r, ec),
+            None => Ok(()),
+        }
+    }
+
+    /// A filled axis-aligned rectangle.
+    pub(crate) fn rect(&self, r: PixelRect, fill: impl Color) -> Result<(), PlotError> {
+        self.root
+            .draw(&Rectangle::new([(r.x0, r.y0), (r.x1, r.y1)], fill.filled()))
+            .map_err(self.err())
+    }
+
+    /// A filled convex polygon.
+    pub(crate) fn convex(&self, pts: &[Px], colour: impl Color) -> Result<(), PlotError> {
+        let p: Vec<(i32, i32)> = pts.iter().copied().map(round).collect();
+        self.root
+            .draw(&Polygon::new(p, colour.filled()))
+            .map_err(self.err())
+    }
+
+    /// A filled arrowhead with its tip at `tip` pointing along the unit
+    /// vector `dir`, `len` long and `2 * half` wide; returns the middle of
+    /// its base (where the shaft should end).
+    pub(crate) fn arrowhead(
+        &self,
+        tip: Px,
+        dir: Px,
+        len: f64,
+        half: f64,
+        colour: impl Color,
+    ) -> Result<Px, PlotError> {
+        let base = (tip.0 - dir.0 * len, tip.1 - dir.1 * len);
+        let n = (-dir.1, dir.0);
+        let pts = [
+            tip,
+            (base.0 + n.0 * half, base.1 + n.1 * half),
+            (base.0 - n.0 * half, base.1 - n.1 * half),
+        ];
+        self.convex(&pts, colour)?;
+        Ok(base)
+    }
+}
+
+/// Drops points closer than `tol` pixels to the previously kept one (the
+/// last point is always kept).
+fn simplify(pts: &[Px], tol: f64) -> Vec<Px> {
+    let mut out: Vec<Px> = Vec::with_capacity(pts.len().min(8192));
+    for (k, &p) in pts.iter().enumerate() {
+        match out.last() {
+            Some(&q) if dist(p, q) < tol && k + 1 != pts.len() => {}
+            Some(&q) if dist(p, q) < tol => {
+                // Last point: replace a near-duplicate rather than stacking it.
+                if out.len() > 1 {
+                    out.pop();
+                }
+                out.push(p);
+            }
+            _ => out.push(p),
+        }
+    }
+    out
+}
+
+/// Cuts a polyline into dashes `on` px long separated by `off` px gaps,
+/// the pattern continuing across vertices.
+fn dashes(pts: &[Px], on: f64, off: f64) -> Vec<Vec<Px>> {
+    let mut out = Vec::new();
+    let mut cur: Vec<Px> = vec![pts[0]];
+    let mut drawing_on = true;
+    let mut left = on;
+    for w in pts.windows(2) {
+        let (mut a, b) = (w[0], w[1]);
+        let mut seg = dist(a, b);
+        while seg > 0.0 {
+            if seg < left {
+                left -= seg;
+                if drawing_on {
+                    cur.push(b);
+                }
+                seg = 0.0;
+            } else {
+                let u = left / seg;
+                let m = (a.0 + u * (b.0 - a.0), a.1 + u * (b.1 - a.1));
+                if drawing_on {
+                    cur.push(m);
+                    out.push(std::mem::take(&mut cur));
+                } else {
+                    cur = vec![m];
+                }
+                drawing_on = !drawing_on;
+                seg -= left;
+                left = if drawing_on { on } else { off };
+                a = m;
+            }
+        }
+    }
+    if drawing_on && cur.len() > 1 {
+        out.push(cur);
+    }
+    out
+}

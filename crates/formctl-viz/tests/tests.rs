@@ -1,0 +1,2 @@
+//! formctl-viz tests, one binary.
+mod plot;
