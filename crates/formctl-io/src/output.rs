@@ -29,6 +29,9 @@ pub enum OutputError {
     /// A figure could not be drawn.
     #[error(transparent)]
     Plot(#[from] plot::PlotError),
+    /// The animation could not be made.
+    #[error(transparent)]
+    Animation(#[from] formctl_viz::animation::AnimationError),
     /// The format was not compiled in.
     #[error("{0}")]
     Unsupported(String),
@@ -404,4 +407,39 @@ pub fn write_figures(
         }
     }
     Ok(written)
+}
+
+/// The run as `formctl-viz` takes it (the desired shape as offsets from
+/// the target).
+pub fn run_data<'a>(
+    rec: &'a Recording,
+    formation: &'a [formctl_core::Vec2],
+    title: &'a str,
+) -> formctl_viz::RunData<'a> {
+    formctl_viz::RunData {
+        title,
+        t: &rec.t,
+        target: &rec.target,
+        positions: &rec.positions,
+        agents: rec.agents,
+        formation,
+    }
+}
+
+/// Writes `animation.gif` into `dir` with the scenario's `[output]`
+/// settings; returns its path and what was made.
+pub fn write_animation(
+    dir: &Path,
+    scenario: &Scenario,
+    rec: &Recording,
+    title: &str,
+) -> Result<(PathBuf, formctl_viz::animation::AnimationStats), OutputError> {
+    let path = dir.join("animation.gif");
+    let points = scenario.problem().formation().points();
+    let stats = formctl_viz::animation::write_gif(
+        &run_data(rec, &points, title),
+        scenario.output(),
+        &path,
+    )?;
+    Ok((path, stats))
 }

@@ -114,6 +114,7 @@ fn write_outputs(
     if opts.plots && !rec.is_empty() {
         let title = format!("{} ({})", s.name(), report.mode);
         files.extend(output::write_figures(dir, s, rec, &title)?);
+        files.push(output::write_animation(dir, s, rec, &title)?.0);
     }
     Ok(files)
 }

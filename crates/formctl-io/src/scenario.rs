@@ -36,6 +36,7 @@ use formctl_core::{Gains, Vec2};
 use formctl_sim::{
     Formation, FormationSpec, InitialSpec, Problem, Region, SimulationConfig, Target, Topology,
 };
+use formctl_viz::animation::AnimationSettings;
 
 pub use overrides::{KNOWN_KEYS, apply_override, apply_overrides};
 pub use raw::RawScenario;
@@ -209,6 +210,7 @@ pub struct Scenario {
     seed: Option<u64>,
     generated_from: Option<RandomSpec>,
     notes: Vec<String>,
+    output: AnimationSettings,
 }
 
 impl Scenario {
@@ -308,6 +310,11 @@ impl Scenario {
     /// or the informational `initial.generated_from`.
     pub fn generated_from(&self) -> Option<RandomSpec> {
         self.generated_from
+    }
+
+    /// `[output]`: how `animation.gif` is made (defaults when the table is absent).
+    pub fn output(&self) -> &AnimationSettings {
+        &self.output
     }
 
     /// What is allowed but questionable: Theorem 1's `c > c_min` failing,

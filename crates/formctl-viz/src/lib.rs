@@ -11,5 +11,9 @@
 //! rasterised by resvg with the embedded DejaVu Sans ([`raster`]).
 #![warn(missing_docs)]
 
+pub mod animation;
 pub mod plot;
 pub mod raster;
+pub mod run;
+
+pub use run::{RunData, RunDataError};

@@ -29,10 +29,10 @@
 //! at most [`MAX_DRAWN_POINTS`] points each (time series keep each bucket's
 //! minimum and maximum, so peaks survive).
 
-mod axes;
-mod common;
+pub(crate) mod axes;
+pub(crate) mod common;
 mod errors;
-mod shapes;
+pub(crate) mod shapes;
 mod topology;
 mod trajectory;
 
@@ -194,7 +194,7 @@ fn ensure_font() -> Result<(), PlotError> {
 }
 
 /// Draws a figure on an SVG back end whose lifetime is chosen by the caller.
-type SvgDraw<'f> =
+pub(crate) type SvgDraw<'f> =
     dyn for<'b> Fn(&DrawingArea<SVGBackend<'b>, Shift>) -> Result<(), PlotError> + 'f;
 
 fn check_size(figure: &'static str, width: u32, height: u32) -> Result<(), PlotError> {

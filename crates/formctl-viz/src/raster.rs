@@ -33,7 +33,7 @@ fn font_db() -> Arc<usvg::fontdb::Database> {
     .clone()
 }
 
-fn options() -> usvg::Options<'static> {
+pub(crate) fn options() -> usvg::Options<'static> {
     usvg::Options {
         font_family: FONT_FAMILY.to_string(),
         fontdb: font_db(),

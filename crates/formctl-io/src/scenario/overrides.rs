@@ -11,7 +11,7 @@ const RANDOM_KEYS: &[&str] = &["region", "half_width", "radius", "seed", "stream
 
 /// Every table of a scenario file (`""` is the top level) with the keys it
 /// may hold. `--set` refuses any other key.
-pub const KNOWN_KEYS: [(&str, &[&str]); 9] = [
+pub const KNOWN_KEYS: [(&str, &[&str]); 10] = [
     (
         "",
         &[
@@ -22,6 +22,7 @@ pub const KNOWN_KEYS: [(&str, &[&str]); 9] = [
             "target",
             "initial",
             "simulation",
+            "output",
         ],
     ),
     ("controller", &["lambda", "gamma", "mu", "c"]),
@@ -67,6 +68,7 @@ pub const KNOWN_KEYS: [(&str, &[&str]); 9] = [
             "runaway_factor",
         ],
     ),
+    ("output", &["fps", "animation_seconds", "animation_size"]),
 ];
 
 fn keys_of(table: &str) -> Option<&'static [&'static str]> {

@@ -27,6 +27,8 @@ pub struct RawScenario {
     pub initial: Option<RawInitial>,
     /// `[simulation]`.
     pub simulation: Option<RawSimulation>,
+    /// `[output]`.
+    pub output: Option<RawOutput>,
 }
 
 /// `[controller]`: the gains.
@@ -155,4 +157,16 @@ pub struct RawSimulation {
     pub tolerance: Option<f64>,
     /// `runaway_factor`.
     pub runaway_factor: Option<f64>,
+}
+
+/// `[output]`: how the run is shown (the animation's settings).
+#[derive(Debug, Clone, Default, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawOutput {
+    /// `fps`: frames per second of `animation.gif`.
+    pub fps: Option<i64>,
+    /// `animation_seconds`: length of `animation.gif` (s).
+    pub animation_seconds: Option<f64>,
+    /// `animation_size`: the longer side of `animation.gif` (px).
+    pub animation_size: Option<i64>,
 }

@@ -14,10 +14,11 @@ use formctl_sim::{
 };
 
 use super::raw::{
-    RawController, RawFormation, RawInitial, RawRandom, RawScenario, RawSimulation, RawTarget,
-    RawTopology,
+    RawController, RawFormation, RawInitial, RawOutput, RawRandom, RawScenario, RawSimulation,
+    RawTarget, RawTopology,
 };
 use super::{MAX_AGENTS, MAX_COMPLETE_AGENTS, RandomSpec, Scenario, ScenarioError, ScenarioErrors};
+use formctl_viz::animation::{self, AnimationSettings};
 
 /// Default `simulation.output_interval` (s).
 pub(super) const DEFAULT_OUTPUT_INTERVAL: f64 = 0.05;
@@ -233,6 +234,7 @@ pub(super) fn from_raw(raw: RawScenario) -> Result<Scenario, ScenarioErrors> {
         _ => None,
     };
     let sim = simulation(&mut e, raw.simulation.as_ref());
+    let output = output(&mut e, raw.output.as_ref());
 
     if !e.0.is_empty() {
         return Err(ScenarioErrors(e.0));
@@ -247,8 +249,9 @@ pub(super) fn from_raw(raw: RawScenario) -> Result<Scenario, ScenarioErrors> {
         Some(init),
         Some(positions),
         Some(sim),
+        Some(output),
     ) = (
-        name, gains, spec, topology, formation, target, initial, positions, sim,
+        name, gains, spec, topology, formation, target, initial, positions, sim, output,
     )
     else {
         // Every `None` above comes with an error; this is a safety net.
@@ -274,6 +277,7 @@ pub(super) fn from_raw(raw: RawScenario) -> Result<Scenario, ScenarioErrors> {
         seed: init.seed,
         generated_from: init.generated_from,
         notes,
+        output,
     })
 }
 
@@ -1301,5 +1305,67 @@ fn simulation(e: &mut Errs, raw: Option<&RawSimulation>) -> Option<SimOut> {
         rtol,
         atol,
         period,
+    })
+}
+
+/// `[output]`: every key optional, each checked against its range.
+fn output(e: &mut Errs, raw: Option<&RawOutput>) -> Option<AnimationSettings> {
+    let d = AnimationSettings::default();
+    let Some(o) = raw else { return Some(d) };
+    let whole = |e: &mut Errs,
+                 field: &str,
+                 v: Option<i64>,
+                 range: std::ops::RangeInclusive<u32>,
+                 unit: &str,
+                 default: u32| match v {
+        None => Some(default),
+        Some(v) => match u32::try_from(v) {
+            Ok(u) if range.contains(&u) => Some(u),
+            _ => {
+                e.push(
+                    field,
+                    format!(
+                        "must be a whole number in {}..={}{unit}, got {v}",
+                        range.start(),
+                        range.end()
+                    ),
+                );
+                None
+            }
+        },
+    };
+    let fps = whole(e, "output.fps", o.fps, animation::FPS_RANGE, "", d.fps);
+    let size = whole(
+        e,
+        "output.animation_size",
+        o.animation_size,
+        animation::SIZE_RANGE,
+        " px",
+        d.size,
+    );
+    let seconds = match o.animation_seconds {
+        None => Some(d.seconds),
+        Some(v) => {
+            let range = animation::SECONDS_RANGE;
+            if v.is_finite() && range.contains(&v) {
+                Some(v)
+            } else {
+                e.push(
+                    "output.animation_seconds",
+                    format!(
+                        "must be a number of seconds in {:?}..={:?}, got {}",
+                        range.start(),
+                        range.end(),
+                        show(v)
+                    ),
+                );
+                None
+            }
+        }
+    };
+    Some(AnimationSettings {
+        fps: fps?,
+        seconds: seconds?,
+        size: size?,
     })
 }

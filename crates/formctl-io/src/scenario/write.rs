@@ -202,5 +202,11 @@ pub(super) fn resolved_toml(s: &Scenario) -> String {
     let _ = writeln!(o, "atol = {}", float(s.atol()));
     let _ = writeln!(o, "tolerance = {}", float(sim.tolerance));
     let _ = writeln!(o, "runaway_factor = {}", float(sim.runaway_factor));
+
+    let out = s.output();
+    o.push_str("\n[output]\n");
+    let _ = writeln!(o, "fps = {}", out.fps);
+    let _ = writeln!(o, "animation_seconds = {}", float(out.seconds));
+    let _ = writeln!(o, "animation_size = {}", out.size);
     o
 }
