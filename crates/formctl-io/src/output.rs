@@ -443,3 +443,52 @@ pub fn write_animation(
     )?;
     Ok((path, stats))
 }
+
+/// Writes `view.html` into `dir`: the run's interactive viewer, with the
+/// resolved scenario and `metrics` (whose `wall_time_s` is left out, so the
+/// page is byte-reproducible).
+pub fn write_viewer(
+    dir: &Path,
+    scenario: &Scenario,
+    rec: &Recording,
+    title: &str,
+    metrics: &Value,
+) -> Result<PathBuf, OutputError> {
+    let path = dir.join("view.html");
+    let problem = scenario.problem();
+    let points = problem.formation().points();
+    let edges: Vec<(usize, usize)> = problem
+        .topology()
+        .edges()
+        .iter()
+        .map(|e| (e.i, e.j))
+        .collect();
+    let min_pair: Vec<f64> = (0..rec.len()).map_while(|r| min_pair(rec, r)).collect();
+    let min_pair = if min_pair.len() == rec.len() {
+        min_pair
+    } else {
+        Vec::new()
+    };
+    let mut metrics = metrics.clone();
+    if let Some(m) = metrics.as_object_mut() {
+        m.remove("wall_time_s");
+    }
+    let alphahat_ok = rec.alphahat.len() == rec.len() * edges.len();
+    let html = formctl_viz::viewer::viewer_html(&formctl_viz::viewer::ViewerData {
+        run: run_data(rec, &points, title),
+        radii: problem.formation().radii(),
+        edges: &edges,
+        alphahat: if alphahat_ok { &rec.alphahat } else { &[] },
+        spacing: if alphahat_ok {
+            problem.formation().spacing()
+        } else {
+            &[]
+        },
+        min_pair: &min_pair,
+        scenario_toml: &scenario.to_resolved_toml(),
+        metrics: Some(&metrics),
+    })
+    .map_err(|e| OutputError::Unsupported(e.to_string()))?;
+    std::fs::write(&path, html).map_err(io_err(&path))?;
+    Ok(path)
+}

@@ -109,12 +109,14 @@ fn write_outputs(
     output::write_errors_csv(&p, rec, s)?;
     files.push(p);
     let p = dir.join("metrics.json");
-    output::write_json(&p, &output::metrics_json(s, report, wall))?;
+    let metrics = output::metrics_json(s, report, wall);
+    output::write_json(&p, &metrics)?;
     files.push(p);
     if opts.plots && !rec.is_empty() {
         let title = format!("{} ({})", s.name(), report.mode);
         files.extend(output::write_figures(dir, s, rec, &title)?);
         files.push(output::write_animation(dir, s, rec, &title)?.0);
+        files.push(output::write_viewer(dir, s, rec, &title, &metrics)?);
     }
     Ok(files)
 }

@@ -1,3 +1,4 @@
 //! formctl-io tests, one binary.
+mod browser;
 mod output;
 mod scenario;

@@ -15,5 +15,6 @@ pub mod animation;
 pub mod plot;
 pub mod raster;
 pub mod run;
+pub mod viewer;
 
 pub use run::{RunData, RunDataError};

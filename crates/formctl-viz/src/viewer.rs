@@ -1,0 +1,425 @@
+//! `view.html`: one self-contained page to explore a run, offline.
+//!
+//! The page holds its script, its style and its data inline (no network,
+//! no CDN): times and the target's path as float64, agent positions as
+//! float32 offsets from the target (so the error is at most half a unit in
+//! the last place of a float32 offset, below 1e-6 for offsets under 16),
+//! spacing errors and the closest pair as float32, all base64. It shows the
+//! arena on a canvas (agents, fading trails, the target and its path, the
+//! desired formation as a ghost, the graph's edges on demand), playback
+//! controls (play, pause, speed, a time slider, step; space and the arrow
+//! keys), the error panels of `errors.png` with a cursor at the current
+//! time, a tooltip with an agent's number, radius, radial and spacing
+//! errors, and the resolved scenario and the metrics in a side panel.
+//!
+//! Large runs are decimated, and the page says what was dropped: at most
+//! [`MAX_VIEW_AGENTS`] agents are kept (every k-th), and records are kept
+//! every m-th so that kept agents (or kept edges) times kept records stay
+//! within [`MAX_VIEW_SAMPLES`].
+//!
+//! The page exposes `window.formctl` for tests and scripts: `t` and `frame`
+//! (the current time and record), `frames`, `times`, `agentNumbers`,
+//! `positions(frame)` (`[[x, y], ...]` of the kept agents), `target(frame)`,
+//! `seek(t)` (shows the last record at or before `t`, returns its index),
+//! `toClient(x, y)` (a world point in CSS pixels of the viewport) and
+//! `decimated`.
+//!
+//! [`sweep_html`] writes the page of a sweep directory: its summary table,
+//! each row opening that run's viewer or, when the run's directory is not
+//! there, showing the command that regenerates it.
+
+use base64::Engine as _;
+use serde_json::{Value, json};
+
+use crate::plot::PALETTE;
+use crate::run::{RunData, RunDataError};
+
+/// At most this many agents are kept in a page (every k-th beyond).
+pub const MAX_VIEW_AGENTS: usize = 1000;
+/// Kept agents (or kept edges) times kept records stay within this.
+pub const MAX_VIEW_SAMPLES: usize = 400_000;
+/// The trail covers this fraction of the run's duration (as in the GIF).
+pub const TRAIL_FRACTION: f64 = crate::animation::TRAIL_FRACTION;
+
+const SCRIPT: &str = include_str!("viewer/view.js");
+const STYLE: &str = include_str!("viewer/view.css");
+
+/// What the viewer shows of a run.
+#[derive(Debug, Clone, Copy)]
+pub struct ViewerData<'a> {
+    /// The recorded run.
+    pub run: RunData<'a>,
+    /// `R_i`, one per agent.
+    pub radii: &'a [f64],
+    /// The graph's edges `(i, j)`, 0-based: agent i measures agent j.
+    pub edges: &'a [(usize, usize)],
+    /// Continuous `alphahat`, `alphahat[r * edges.len() + k]`; may be empty.
+    pub alphahat: &'a [f64],
+    /// The desired `d_ij`, one per edge (empty when `alphahat` is).
+    pub spacing: &'a [f64],
+    /// The closest pairwise distance at each record; may be empty.
+    pub min_pair: &'a [f64],
+    /// The resolved scenario (TOML), shown as is.
+    pub scenario_toml: &'a str,
+    /// The run's metrics, shown as JSON.
+    pub metrics: Option<&'a Value>,
+}
+
+fn b64_f64(v: impl Iterator<Item = f64>) -> String {
+    let bytes: Vec<u8> = v.flat_map(f64::to_le_bytes).collect();
+    base64::engine::general_purpose::STANDARD.encode(bytes)
+}
+
+fn b64_f32(v: impl Iterator<Item = f64>) -> String {
+    let bytes: Vec<u8> = v.flat_map(|x| (x as f32).to_le_bytes()).collect();
+    base64::engine::general_purpose::STANDARD.encode(bytes)
+}
+
+/// Text for HTML element content.
+fn escape_html(s: &str) -> String {
+    let mut out = String::with_capacity(s.len());
+    for c in s.chars() {
+        match c {
+            '&' => out.push_str("&amp;"),
+            '<' => out.push_str("&lt;"),
+            '>' => out.push_str("&gt;"),
+            '"' => out.push_str("&quot;"),
+            c => out.push(c),
+        }
+    }
+    out
+}
+
+/// JSON safe inside `<script>`: no `</` can close the element.
+fn script_json(v: &Value) -> String {
+    v.to_string().replace("</", "<\\/")
+}
+
+/// What the page keeps of a run.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Decimation {
+    /// Kept agents (0-based), every `agent_stride`-th.
+    pub agents: Vec<usize>,
+    /// Every how many agents one is kept.
+    pub agent_stride: usize,
+    /// Kept edges (indices into the edge list): those whose measuring agent is kept.
+    pub edges: Vec<usize>,
+    /// Kept records, every `record_stride`-th (and the last).
+    pub records: Vec<usize>,
+    /// Every how many records one is kept.
+    pub record_stride: usize,
+}
+
+impl Decimation {
+    /// What the page keeps of a run of `agents` agents, `edges` edges (by
+    /// their measuring agent) and `records` records.
+    pub fn new(agents: usize, edge_owner: &[usize], records: usize) -> Self {
+        let agent_stride = agents.div_ceil(MAX_VIEW_AGENTS).max(1);
+        let kept: Vec<usize> = (0..agents).step_by(agent_stride).collect();
+        let edges: Vec<usize> = edge_owner
+            .iter()
+            .enumerate()
+            .filter(|(_, i)| **i % agent_stride == 0)
+            .map(|(k, _)| k)
+            .take(MAX_VIEW_AGENTS * 4)
+            .collect();
+        let width = kept.len().max(edges.len()).max(1);
+        let record_stride = (records * width).div_ceil(MAX_VIEW_SAMPLES).max(1);
+        let mut recs: Vec<usize> = (0..records).step_by(record_stride).collect();
+        if records > 0 && recs.last() != Some(&(records - 1)) {
+            recs.push(records - 1);
+        }
+        Self {
+            agents: kept,
+            agent_stride,
+            edges,
+            records: recs,
+            record_stride,
+        }
+    }
+
+    /// Whether anything was dropped.
+    pub fn is_decimated(&self) -> bool {
+        self.agent_stride > 1 || self.record_stride > 1
+    }
+}
+
+/// Why the viewer could not be made.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[non_exhaustive]
+pub enum ViewerError {
+    /// The run data are inconsistent.
+    #[error(transparent)]
+    Data(#[from] RunDataError),
+}
+
+/// The viewer page of a run, as one HTML document.
+pub fn viewer_html(data: &ViewerData) -> Result<String, ViewerError> {
+    let run = &data.run;
+    run.validate()?;
+    let n = run.agents;
+    let e = data.edges.len();
+    if data.radii.len() != n {
+        return Err(RunDataError(format!("{} radii for {n} agents", data.radii.len())).into());
+    }
+    if data.edges.iter().any(|&(i, j)| i >= n || j >= n) {
+        return Err(RunDataError("an edge names an agent beyond N".into()).into());
+    }
+    let with_spacing = !data.alphahat.is_empty();
+    if with_spacing && (data.alphahat.len() != run.len() * e || data.spacing.len() != e) {
+        return Err(RunDataError(format!(
+            "{} alphahat values and {} spacings for {} records of {e} edges",
+            data.alphahat.len(),
+            data.spacing.len(),
+            run.len()
+        ))
+        .into());
+    }
+    if !data.min_pair.is_empty() && data.min_pair.len() != run.len() {
+        return Err(RunDataError(format!(
+            "{} closest-pair values for {} records",
+            data.min_pair.len(),
+            run.len()
+        ))
+        .into());
+    }
+    let owners: Vec<usize> = data.edges.iter().map(|&(i, _)| i).collect();
+    let dec = Decimation::new(n, &owners, run.len());
+    let recs = &dec.records;
+    let slot: Vec<Option<usize>> = {
+        let mut s = vec![None; n];
+        for (k, &i) in dec.agents.iter().enumerate() {
+            s[i] = Some(k);
+        }
+        s
+    };
+    let rel = recs.iter().flat_map(|&r| {
+        let p0 = run.target[r];
+        dec.agents.iter().flat_map(move |&i| {
+            let d = run.position(r, i) - p0;
+            [d.x, d.y]
+        })
+    });
+    let edges_json: Vec<Value> = dec
+        .edges
+        .iter()
+        .map(|&k| {
+            let (i, j) = data.edges[k];
+            json!([slot[i], slot[j], i + 1, j + 1])
+        })
+        .collect();
+    let spacing = with_spacing.then(|| {
+        b64_f32(recs.iter().flat_map(|&r| {
+            dec.edges
+                .iter()
+                .map(move |&k| data.alphahat[r * e + k] - data.spacing[k])
+        }))
+    });
+    let mut note = Vec::new();
+    if dec.agent_stride > 1 {
+        note.push(format!(
+            "{} of {} agents shown (every {}th)",
+            dec.agents.len(),
+            n,
+            dec.agent_stride
+        ));
+    }
+    if dec.record_stride > 1 {
+        note.push(format!(
+            "{} of {} records kept (every {}th and the last)",
+            recs.len(),
+            run.len(),
+            dec.record_stride
+        ));
+    }
+    if dec.edges.len() < e {
+        note.push(format!(
+            "spacing errors of {} of {} edges",
+            dec.edges.len(),
+            e
+        ));
+    }
+    let payload = json!({
+        "title": run.title,
+        "agents": n,
+        "agentNumbers": dec.agents.iter().map(|i| i + 1).collect::<Vec<_>>(),
+        "records": run.len(),
+        "t": b64_f64(recs.iter().map(|&r| run.t[r])),
+        "target": b64_f64(recs.iter().flat_map(|&r| [run.target[r].x, run.target[r].y])),
+        "rel": b64_f32(rel),
+        "radii": dec.agents.iter().map(|&i| data.radii[i]).collect::<Vec<_>>(),
+        "formation": dec.agents.iter().filter_map(|&i| run.formation.get(i).map(|q| [q.x, q.y])).collect::<Vec<_>>(),
+        "edges": edges_json,
+        "spacing": spacing,
+        "minPair": (!data.min_pair.is_empty()).then(|| b64_f64(recs.iter().map(|&r| data.min_pair[r]))),
+        "palette": PALETTE.iter().map(|&(r, g, b)| format!("rgb({r},{g},{b})")).collect::<Vec<_>>(),
+        "trailFraction": TRAIL_FRACTION,
+        "note": note.join("; "),
+        "decimated": dec.is_decimated(),
+    });
+    let metrics = data
+        .metrics
+        .map(|m| serde_json::to_string_pretty(m).unwrap_or_default())
+        .unwrap_or_else(|| "(no metrics)".into());
+    let title = escape_html(run.title);
+    let note_html = if note.is_empty() {
+        String::new()
+    } else {
+        format!(
+            "<p class=\"note\" id=\"note\">Decimated for the page: {}.</p>",
+            escape_html(&note.join("; "))
+        )
+    };
+    Ok(format!(
+        r#"<!DOCTYPE html>
+<html lang="en">
+<head>
+<meta charset="utf-8">
+<meta name="viewport" content="width=device-width, initial-scale=1">
+<title>formctl · {title}</title>
+<style>
+{STYLE}</style>
+</head>
+<body>
+<header><h1>{title}</h1>{note_html}</header>
+<main>
+<section class="arena">
+<div class="stage"><canvas id="arena" tabindex="0" aria-label="the arena"></canvas><div id="tip" hidden></div></div>
+<div class="controls">
+<button id="step-back" title="previous record (←)">◀ step</button>
+<button id="play" title="play / pause (space)">play</button>
+<button id="step-fwd" title="next record (→)">step ▶</button>
+<input id="slider" type="range" min="0" value="0" step="1" aria-label="time">
+<span id="clock">t = 0 s</span>
+<label>speed <select id="speed"><option>0.25</option><option>0.5</option><option>1</option><option>2</option><option selected>4</option><option>8</option><option>16</option></select>×</label>
+<label><input id="show-trails" type="checkbox" checked> trails</label>
+<label><input id="show-ghost" type="checkbox" checked> formation</label>
+<label><input id="show-edges" type="checkbox"> edges</label>
+</div>
+<p class="help">Space plays and pauses, ← → step one record (with Shift ten), Home and End jump to the ends. Hover an agent for its errors. The ghost is the desired formation, turned to fit the agents best.</p>
+</section>
+<section class="plots"><canvas id="plots" aria-label="radial errors, spacing errors and pairwise distances against time"></canvas></section>
+<aside>
+<details open><summary>Metrics</summary><pre id="metrics">{metrics}</pre></details>
+<details><summary>Scenario (resolved)</summary><pre id="scenario">{scenario}</pre></details>
+</aside>
+</main>
+<script id="formctl-data" type="application/json">{data}</script>
+<script>
+{SCRIPT}</script>
+</body>
+</html>
+"#,
+        metrics = escape_html(&metrics),
+        scenario = escape_html(data.scenario_toml),
+        data = script_json(&payload),
+    ))
+}
+
+/// One row of a sweep's summary table.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct SweepRow {
+    /// The cells, one per column, as text.
+    pub cells: Vec<String>,
+    /// The run's `view.html`, relative to the sweep's page, when the run's
+    /// directory exists.
+    pub link: Option<String>,
+    /// The `formctl run` command that regenerates the run (shown when
+    /// there is no link).
+    pub command: Option<String>,
+}
+
+/// A sweep's summary as the page shows it.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct SweepTable {
+    /// The sweep's title.
+    pub title: String,
+    /// Column names.
+    pub columns: Vec<String>,
+    /// One row per run.
+    pub rows: Vec<SweepRow>,
+}
+
+/// The `view.html` of a sweep directory: the summary table (click a
+/// heading to sort by it); a row whose run directory exists opens its
+/// viewer, the others show the command that regenerates the run.
+pub fn sweep_html(table: &SweepTable) -> String {
+    let mut head = String::new();
+    for (k, c) in table.columns.iter().enumerate() {
+        head.push_str(&format!("<th data-col=\"{k}\">{}</th>", escape_html(c)));
+    }
+    head.push_str("<th>run</th>");
+    let mut body = String::new();
+    for row in &table.rows {
+        body.push_str("<tr>");
+        for k in 0..table.columns.len() {
+            let cell = row.cells.get(k).map(String::as_str).unwrap_or("");
+            body.push_str(&format!("<td>{}</td>", escape_html(cell)));
+        }
+        match (&row.link, &row.command) {
+            (Some(link), _) => body.push_str(&format!(
+                "<td><a href=\"{}\">open viewer</a></td>",
+                escape_html(link)
+            )),
+            (None, Some(cmd)) => body.push_str(&format!(
+                "<td>not kept; regenerate with <code>{}</code></td>",
+                escape_html(cmd)
+            )),
+            (None, None) => body.push_str("<td>not kept</td>"),
+        }
+        body.push_str("</tr>\n");
+    }
+    let title = escape_html(&table.title);
+    format!(
+        r#"<!DOCTYPE html>
+<html lang="en">
+<head>
+<meta charset="utf-8">
+<title>formctl · {title}</title>
+<style>
+body {{ font: 14px/1.4 "DejaVu Sans", system-ui, sans-serif; margin: 1.5em; color: #222; }}
+table {{ border-collapse: collapse; }}
+th, td {{ border-bottom: 1px solid #ddd; padding: 0.3em 0.8em; text-align: right; }}
+th {{ cursor: pointer; background: #f4f4f4; position: sticky; top: 0; }}
+td:last-child {{ text-align: left; }}
+code {{ background: #f4f4f4; padding: 0 0.3em; }}
+</style>
+</head>
+<body>
+<h1>{title}</h1>
+<p>{count} runs. Click a heading to sort.</p>
+<table id="summary">
+<thead><tr>{head}</tr></thead>
+<tbody>
+{body}</tbody>
+</table>
+<script>
+"use strict";
+(function () {{
+  const table = document.getElementById("summary");
+  const body = table.tBodies[0];
+  let last = -1, dir = 1;
+  for (const th of table.tHead.rows[0].cells) {{
+    if (th.dataset.col === undefined) continue;
+    th.addEventListener("click", () => {{
+      const col = Number(th.dataset.col);
+      dir = col === last ? -dir : 1;
+      last = col;
+      const rows = Array.from(body.rows);
+      const key = (r) => r.cells[col].textContent;
+      rows.sort((a, b) => {{
+        const x = parseFloat(key(a)), y = parseFloat(key(b));
+        const c = Number.isNaN(x) || Number.isNaN(y) ? key(a).localeCompare(key(b)) : x - y;
+        return dir * c;
+      }});
+      for (const r of rows) body.appendChild(r);
+    }});
+  }}
+}})();
+</script>
+</body>
+</html>
+"#,
+        count = table.rows.len(),
+    )
+}
