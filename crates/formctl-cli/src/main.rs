@@ -94,6 +94,17 @@ enum Command {
         #[arg(long)]
         quiet: bool,
     },
+    /// Render animation.gif again from a run directory (no simulation).
+    Animate {
+        /// The run directory (written by `formctl run`: scenario.toml, trajectory.csv).
+        dir: PathBuf,
+        /// Where to write the GIF [default: DIR/animation.gif].
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Print nothing on success.
+        #[arg(long)]
+        quiet: bool,
+    },
     /// Print a commented starter scenario.
     Init {
         /// Which shipped scenario to start from (see `formctl presets`).
@@ -324,6 +335,26 @@ fn main() -> ExitCode {
                     ExitCode::SUCCESS
                 }
                 Err(e) => run_failed(e),
+            }
+        }
+        Command::Animate { dir, out, quiet } => {
+            match formctl_io::animate::animate_run_directory(&dir, out.as_deref()) {
+                Ok(a) => {
+                    if !quiet {
+                        println!(
+                            "wrote {}: {} frames of {}x{}, {:.2} s, {} bytes ({:.2} s)",
+                            a.path.display(),
+                            a.stats.frames,
+                            a.stats.width,
+                            a.stats.height,
+                            a.stats.duration_s,
+                            a.stats.bytes,
+                            a.seconds
+                        );
+                    }
+                    ExitCode::SUCCESS
+                }
+                Err(e) => fail(e),
             }
         }
         Command::Init { preset } => {

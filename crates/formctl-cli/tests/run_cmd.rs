@@ -254,6 +254,26 @@ fn check_run_directory(dir: &Path, n: usize, edges: &[(usize, usize)], plots: bo
             assert!(!svg.exists(), "--no-plots wrote {}", svg.display());
         }
     }
+    // The animation and the viewer, next to the figures.
+    let (gif, html) = (dir.join("animation.gif"), dir.join("view.html"));
+    if plots {
+        assert!(
+            read(&gif).starts_with(b"GIF89a"),
+            "{} is not a GIF",
+            gif.display()
+        );
+        let page = String::from_utf8(read(&html)).expect("view.html is not UTF-8");
+        assert!(
+            page.contains("window.formctl"),
+            "{} is not the viewer",
+            html.display()
+        );
+    } else {
+        assert!(
+            !gif.exists() && !html.exists(),
+            "--no-plots wrote the animation or the viewer"
+        );
+    }
     m
 }
 

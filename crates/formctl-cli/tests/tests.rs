@@ -2,6 +2,7 @@
 
 mod common;
 
+mod animate_cmd;
 mod bad_input;
 mod check_cmd;
 mod divergence;

@@ -6,6 +6,7 @@
 //! the figures, the animation and the viewer to `formctl-viz`.
 #![warn(missing_docs)]
 
+pub mod animate;
 pub mod check;
 pub mod output;
 pub mod reproduce;

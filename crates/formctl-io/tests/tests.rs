@@ -2,3 +2,4 @@
 mod browser;
 mod output;
 mod scenario;
+mod visuals;

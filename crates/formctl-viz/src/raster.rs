@@ -55,10 +55,10 @@ pub fn text_advance(text: &str, em: f64) -> f64 {
     let Some(font) = font() else {
         return 0.55 * em * text.chars().count() as f64;
     };
-    let scaled = font.as_scaled(
-        font.pt_to_px_scale(em as f32)
-            .unwrap_or(ab_glyph::PxScale::from(em as f32)),
-    );
+    // ab_glyph scales by the height ascent - descent; an em is
+    // units_per_em of its units.
+    let units_per_em = font.units_per_em().unwrap_or(2048.0);
+    let scaled = font.as_scaled(em as f32 * font.height_unscaled() / units_per_em);
     let mut width = 0f32;
     let mut prev = None;
     for c in text.chars() {

@@ -6,9 +6,9 @@ use std::path::PathBuf;
 
 use formctl_viz::plot::{
     ERROR_SIZE, ErrorFigure, ImageFormat, PALETTE, PlotError, TOPOLOGY_SIZE, TRAJECTORY_SIZE,
-    TopologyFigure, TrajectoryFigure, draw_errors, draw_topology, draw_trajectories,
-    render_errors_rgb, render_errors_svg, render_topology_rgb, render_topology_svg,
-    render_trajectories_rgb, render_trajectories_svg,
+    TopologyFigure, TrajectoryFigure, draw_errors, draw_topology, draw_trajectories, render_errors,
+    render_errors_rgb, render_errors_svg, render_topology, render_topology_rgb,
+    render_topology_svg, render_trajectories, render_trajectories_rgb, render_trajectories_svg,
 };
 
 /// A fresh, unique scratch directory under the system temp dir.
@@ -774,4 +774,88 @@ fn sample_figures_for_inspection() {
         assert!(dir.join(format!("{name}.png")).exists());
         assert!(dir.join(format!("{name}.svg")).exists());
     }
+}
+
+#[test]
+fn figures_are_byte_reproducible_png_and_svg() {
+    let data = synthetic(7, 0.05);
+    let (pos, edges) = dipper();
+    let topo = TopologyFigure {
+        title: "Measurement graph",
+        positions: &pos,
+        target: (0.0, 0.0),
+        edges: &edges,
+    };
+    let a = [
+        render_trajectories(&data.trajectories(), 900, 900).unwrap(),
+        render_errors(&data.errors(), 1000, 1100).unwrap(),
+        render_topology(&topo, 700, 700).unwrap(),
+    ];
+    let b = [
+        render_trajectories(&data.trajectories(), 900, 900).unwrap(),
+        render_errors(&data.errors(), 1000, 1100).unwrap(),
+        render_topology(&topo, 700, 700).unwrap(),
+    ];
+    for (x, y) in a.iter().zip(&b) {
+        assert!(x.svg == y.svg, "{}: SVG differs between renders", x.name);
+        assert!(
+            x.to_png().unwrap() == y.to_png().unwrap(),
+            "{}: PNG differs between renders",
+            x.name
+        );
+    }
+    // The PNG file is the SVG rasterised: decoded, it has the SVG's pixels.
+    let dir = scratch("same-picture");
+    let path = dir.join("t.png");
+    a[0].write(&path, ImageFormat::Png).unwrap();
+    let decoder = png::Decoder::new(std::io::BufReader::new(std::fs::File::open(&path).unwrap()));
+    let mut reader = decoder.read_info().unwrap();
+    let mut buf = vec![0; reader.output_buffer_size().unwrap()];
+    let info = reader.next_frame(&mut buf).unwrap();
+    assert_eq!((info.width, info.height), (900, 900));
+    assert_eq!(info.color_type, png::ColorType::Rgb);
+    assert!(buf == formctl_viz::raster::svg_to_rgb(&a[0].svg, 900, 900).unwrap());
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn svg_names_the_embedded_font_and_the_png_text_has_its_metrics() {
+    let title = "Trajectories: seven agents, WAVY target";
+    let data = synthetic(3, 0.5);
+    let fig = TrajectoryFigure {
+        title,
+        ..data.trajectories()
+    };
+    let f = render_trajectories(&fig, 900, 900).unwrap();
+    assert!(f.svg.contains("font-family=\"DejaVu Sans, sans-serif\""));
+    assert!(!f.svg.contains("font-family=\"sans-serif\""));
+    // The title is centred at the top: its ink spans about its advance
+    // width in DejaVu Sans at the em size written into the SVG.
+    let size: f64 = {
+        let at = f.svg.find(title).unwrap();
+        let tag = &f.svg[f.svg[..at].rfind("<text").unwrap()..at];
+        let fs = &tag[tag.find("font-size=\"").unwrap() + 11..];
+        fs[..fs.find('"').unwrap()].parse().unwrap()
+    };
+    let em = size / 4.0; // the SVG is drawn four times larger
+    let advance = formctl_viz::raster::text_advance(title, em);
+    let rgb = f.to_rgb().unwrap();
+    let (mut x0, mut x1) = (900, 0);
+    for y in 0..45 {
+        for x in 0..900 {
+            let k = 3 * (y * 900 + x);
+            if rgb[k] < 128 && rgb[k + 1] < 128 && rgb[k + 2] < 128 {
+                x0 = x0.min(x);
+                x1 = x1.max(x);
+            }
+        }
+    }
+    assert!(x1 > x0, "no title drawn");
+    let ink = (x1 - x0 + 1) as f64;
+    assert!(
+        (ink - advance).abs() < 0.03 * advance,
+        "title ink {ink} px, advance {advance:.1} px"
+    );
+    let centre = 0.5 * (x0 + x1) as f64;
+    assert!((centre - 450.0).abs() < 4.0, "title centred at {centre}");
 }

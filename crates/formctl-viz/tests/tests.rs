@@ -1,2 +1,4 @@
 //! formctl-viz tests, one binary.
+mod animation;
 mod plot;
+mod viewer;

@@ -1,0 +1,220 @@
+//! What a run shows: the `[output]` keys (checked by key, written back,
+//! known to `--set`), `animation.gif` and `view.html` next to the figures,
+//! and `animate` reading a run directory back.
+
+use formctl_io::animate::{AnimateError, animate_run_directory, read_trajectory_csv};
+use formctl_io::output::DataFormat;
+use formctl_io::runner::{RunOptions, run_scenario};
+use formctl_io::scenario::{PAPER_CONTINUOUS, parse_scenario, parse_scenario_with_overrides};
+use formctl_sim::engine::NoObserver;
+
+fn scratch(name: &str) -> std::path::PathBuf {
+    let dir =
+        std::env::temp_dir().join(format!("formctl-io-visuals-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+/// The paper's continuous case, short, with a small animation.
+fn short(extra: &[&str]) -> formctl_io::scenario::Scenario {
+    let mut sets = vec![
+        "simulation.duration=3".to_string(),
+        "output.fps=10".to_string(),
+        "output.animation_seconds=1".to_string(),
+        "output.animation_size=200".to_string(),
+    ];
+    sets.extend(extra.iter().map(|s| s.to_string()));
+    parse_scenario_with_overrides(PAPER_CONTINUOUS, &sets).unwrap()
+}
+
+#[test]
+fn output_keys_have_defaults_ranges_and_are_written_back() {
+    let s = parse_scenario(PAPER_CONTINUOUS).unwrap();
+    let d = formctl_viz::animation::AnimationSettings::default();
+    assert_eq!(*s.output(), d, "no [output]: the defaults");
+    let s = short(&[]);
+    assert_eq!(
+        (s.output().fps, s.output().seconds, s.output().size),
+        (10, 1.0, 200)
+    );
+    let resolved = s.to_resolved_toml();
+    assert!(
+        resolved.contains("\n[output]\nfps = 10\nanimation_seconds = 1.0\nanimation_size = 200\n"),
+        "{resolved}"
+    );
+    let again = parse_scenario(&resolved).unwrap();
+    assert_eq!(again.output(), s.output());
+    assert_eq!(
+        again.to_resolved_toml(),
+        resolved,
+        "resolving twice changes nothing"
+    );
+
+    for (set, field, fragment) in [
+        ("output.fps=0", "output.fps", "1..=50"),
+        ("output.fps=2.5", "output.fps", ""),
+        (
+            "output.animation_seconds=-1",
+            "output.animation_seconds",
+            "0.5..=300",
+        ),
+        (
+            "output.animation_seconds=nan",
+            "output.animation_seconds",
+            "nan",
+        ),
+        (
+            "output.animation_size=100000",
+            "output.animation_size",
+            "160..=2000",
+        ),
+        ("output.colour=1", "output.colour", ""),
+    ] {
+        let e = parse_scenario_with_overrides(PAPER_CONTINUOUS, &[set.to_string()]).unwrap_err();
+        let hit = e
+            .iter()
+            .find(|x| x.field == field || x.message.contains(field));
+        assert!(hit.is_some(), "{set}: no error on {field}: {e}");
+        assert!(hit.unwrap().to_string().contains(fragment), "{set}: {e}");
+    }
+    // Every bad key at once.
+    let text = format!("{PAPER_CONTINUOUS}\n[output]\nfps = 0\nanimation_size = 1\n");
+    let e = parse_scenario(&text).unwrap_err();
+    assert!(
+        e.find("output.fps").is_some() && e.find("output.animation_size").is_some(),
+        "{e}"
+    );
+}
+
+#[test]
+fn a_run_writes_the_animation_and_the_viewer_and_animate_reproduces_the_gif() {
+    let dir = scratch("run");
+    let s = short(&[]);
+    let out = run_scenario(
+        &s,
+        &RunOptions {
+            out: dir.join("run"),
+            format: DataFormat::Csv,
+            plots: true,
+        },
+        &mut NoObserver,
+    )
+    .unwrap();
+    let run = dir.join("run");
+    for f in [
+        "animation.gif",
+        "view.html",
+        "trajectories.png",
+        "errors.svg",
+    ] {
+        assert!(out.files.contains(&run.join(f)), "{f} not listed");
+    }
+    let gif = std::fs::read(run.join("animation.gif")).unwrap();
+    assert!(gif.starts_with(b"GIF89a"));
+    let html = std::fs::read_to_string(run.join("view.html")).unwrap();
+    assert!(html.contains("window.formctl") && html.contains("paper-continuous"));
+    assert!(
+        !html.contains("wall_time_s"),
+        "the page must not depend on this machine's speed"
+    );
+    // animate reads the directory back and writes the same bytes.
+    let again = animate_run_directory(&run, Some(&dir.join("again.gif"))).unwrap();
+    assert_eq!(again.stats.frames, 10);
+    assert_eq!(again.stats.width, 200);
+    assert!(
+        std::fs::read(dir.join("again.gif")).unwrap() == gif,
+        "animate differs from run"
+    );
+
+    // --no-plots: none of them.
+    let bare = dir.join("bare");
+    run_scenario(
+        &s,
+        &RunOptions {
+            out: bare.clone(),
+            format: DataFormat::Csv,
+            plots: false,
+        },
+        &mut NoObserver,
+    )
+    .unwrap();
+    for f in ["animation.gif", "view.html", "trajectories.png"] {
+        assert!(!bare.join(f).exists(), "--no-plots wrote {f}");
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn animate_names_what_is_wrong_with_a_directory() {
+    let dir = scratch("bad");
+    let missing = dir.join("nothing-here");
+    let e = animate_run_directory(&missing, None).unwrap_err();
+    assert!(
+        matches!(e, AnimateError::NotARunDirectory { .. })
+            && e.to_string().contains("no such directory"),
+        "{e}"
+    );
+    let e = animate_run_directory(&dir, None).unwrap_err();
+    assert!(e.to_string().contains("no scenario.toml"), "{e}");
+    std::fs::write(
+        dir.join("scenario.toml"),
+        "name = \"x\"\n[controller]\nlambda = -1\n",
+    )
+    .unwrap();
+    let e = animate_run_directory(&dir, None).unwrap_err();
+    assert!(
+        matches!(e, AnimateError::Scenario { .. }) && e.to_string().contains("controller.lambda"),
+        "{e}"
+    );
+    std::fs::write(dir.join("scenario.toml"), short(&[]).to_resolved_toml()).unwrap();
+    let e = animate_run_directory(&dir, None).unwrap_err();
+    assert!(e.to_string().contains("no trajectory.csv"), "{e}");
+    for (csv, fragment) in [
+        ("x,y\n", "line 1: the header must be `t,agent,x,y`"),
+        ("t,agent,x,y\n0,0,0,0\n0,1,1\n", "line 3: expected 4 fields"),
+        (
+            "t,agent,x,y\n0,0,0,0\n0,1,a,0\n",
+            "line 3: x `a` is not a number",
+        ),
+        (
+            "t,agent,x,y\n0,0,0,0\n0,2,1,1\n",
+            "line 3: expected agent 1",
+        ),
+        (
+            "t,agent,x,y\n0,0,0,0\n0.5,1,1,1\n",
+            "line 3: agent 1 at t = 0.5",
+        ),
+        ("t,agent,x,y\n", "no record"),
+        (
+            "t,agent,x,y\n0,0,0,0\n0,1,1,1\n",
+            "the last record stops before agent 7",
+        ),
+    ] {
+        std::fs::write(dir.join("trajectory.csv"), csv).unwrap();
+        let e = animate_run_directory(&dir, None).unwrap_err();
+        assert!(matches!(e, AnimateError::Trajectory { .. }), "{e}");
+        assert!(e.to_string().contains(fragment), "{csv:?}: {e}");
+    }
+    assert!(
+        !dir.join("animation.gif").exists(),
+        "nothing written on error"
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn the_trajectory_file_reads_back_as_the_recording() {
+    let dir = scratch("read");
+    let s = short(&[]);
+    let sim = formctl_io::runner::simulation(&s).unwrap();
+    let mut rec = formctl_sim::Recording::default();
+    sim.run(&mut rec).unwrap();
+    let path = dir.join("trajectory.csv");
+    formctl_io::output::write_trajectory_csv(&path, &rec).unwrap();
+    let back = read_trajectory_csv(&path, 7).unwrap();
+    assert_eq!(back.t, rec.t);
+    assert_eq!(back.target, rec.target);
+    assert_eq!(back.positions, rec.positions);
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -1,0 +1,273 @@
+//! view.html: self-contained, reproducible, its data the run's (decoded
+//! here independently of any browser), decimated with a stated limit,
+//! text escaped; the sweep page links runs or shows their command.
+
+use base64::Engine as _;
+use formctl_core::Vec2;
+use formctl_viz::RunData;
+use formctl_viz::viewer::{
+    MAX_VIEW_AGENTS, MAX_VIEW_SAMPLES, SweepRow, SweepTable, ViewerData, ViewerError, sweep_html,
+    viewer_html,
+};
+use serde_json::{Value, json};
+
+struct Run {
+    t: Vec<f64>,
+    target: Vec<Vec2>,
+    positions: Vec<Vec2>,
+    formation: Vec<Vec2>,
+    radii: Vec<f64>,
+    edges: Vec<(usize, usize)>,
+    alphahat: Vec<f64>,
+    spacing: Vec<f64>,
+    min_pair: Vec<f64>,
+    agents: usize,
+}
+
+/// `n` agents on circles around a target moving along x, a ring graph.
+fn run(n: usize, records: usize) -> Run {
+    let t: Vec<f64> = (0..records).map(|k| 0.05 * k as f64).collect();
+    let target: Vec<Vec2> = t
+        .iter()
+        .map(|&t| Vec2::new(0.2 * t + 3.0, (0.2 * t).sin()))
+        .collect();
+    let mut positions = Vec::with_capacity(n * records);
+    for (r, &tk) in t.iter().enumerate() {
+        for i in 0..n {
+            let a = 0.5 * tk + i as f64;
+            let rho = 1.0 + i as f64 * 0.01 + 1.0 / (1.0 + tk);
+            positions.push(target[r] + Vec2::new(rho * a.cos(), rho * a.sin()));
+        }
+    }
+    let edges: Vec<(usize, usize)> = (0..n).map(|i| (i, (i + 1) % n)).collect();
+    let alphahat = (0..records * n).map(|k| 1.0 + 1e-3 * k as f64).collect();
+    Run {
+        formation: (0..n)
+            .map(|i| Vec2::new((i as f64).cos(), (i as f64).sin()))
+            .collect(),
+        radii: vec![1.0; n],
+        spacing: vec![1.0; n],
+        min_pair: vec![0.5; records],
+        t,
+        target,
+        positions,
+        edges,
+        alphahat,
+        agents: n,
+    }
+}
+
+impl Run {
+    fn data<'a>(&'a self, title: &'a str, toml: &'a str, metrics: &'a Value) -> ViewerData<'a> {
+        ViewerData {
+            run: RunData {
+                title,
+                t: &self.t,
+                target: &self.target,
+                positions: &self.positions,
+                agents: self.agents,
+                formation: &self.formation,
+            },
+            radii: &self.radii,
+            edges: &self.edges,
+            alphahat: &self.alphahat,
+            spacing: &self.spacing,
+            min_pair: &self.min_pair,
+            scenario_toml: toml,
+            metrics: Some(metrics),
+        }
+    }
+}
+
+/// The page's data element, parsed.
+fn payload(html: &str) -> Value {
+    let start = html
+        .find("<script id=\"formctl-data\" type=\"application/json\">")
+        .unwrap();
+    let rest = &html[start..];
+    let body = &rest[rest.find('>').unwrap() + 1..rest.find("</script>").unwrap()];
+    serde_json::from_str(&body.replace("<\\/", "</")).unwrap()
+}
+
+fn bytes(v: &Value) -> Vec<u8> {
+    base64::engine::general_purpose::STANDARD
+        .decode(v.as_str().unwrap())
+        .unwrap()
+}
+
+fn f64s(v: &Value) -> Vec<f64> {
+    bytes(v)
+        .chunks_exact(8)
+        .map(|c| f64::from_le_bytes(c.try_into().unwrap()))
+        .collect()
+}
+
+fn f32s(v: &Value) -> Vec<f64> {
+    bytes(v)
+        .chunks_exact(4)
+        .map(|c| f64::from(f32::from_le_bytes(c.try_into().unwrap())))
+        .collect()
+}
+
+#[test]
+fn the_page_is_self_contained_reproducible_and_holds_the_run() {
+    let r = run(7, 300);
+    let metrics = json!({"agents": 7, "final": {"t": 14.95}});
+    let html = viewer_html(&r.data("paper (continuous)", "name = \"paper\"\n", &metrics)).unwrap();
+    let again = viewer_html(&r.data("paper (continuous)", "name = \"paper\"\n", &metrics)).unwrap();
+    assert!(html == again, "two renders differ");
+    // Offline: no external script, style, image or link.
+    for bad in ["http://", "https://", " src=", "<link", "@import"] {
+        assert!(!html.contains(bad), "the page refers outside itself: {bad}");
+    }
+    assert!(html.contains("window.formctl"), "no test hook");
+    assert!(
+        html.contains("name = &quot;paper&quot;"),
+        "resolved scenario missing"
+    );
+    assert!(html.contains("14.95"), "metrics missing");
+    assert!(!html.contains("Decimated"), "a small run is not decimated");
+    // The data decode to the run: times and target exactly, positions to
+    // within float32 of the offsets from the target.
+    let d = payload(&html);
+    assert_eq!(d["agentNumbers"], json!([1, 2, 3, 4, 5, 6, 7]));
+    assert_eq!(f64s(&d["t"]), r.t);
+    let target = f64s(&d["target"]);
+    let rel = f32s(&d["rel"]);
+    for k in 0..r.t.len() {
+        assert_eq!(
+            (target[2 * k], target[2 * k + 1]),
+            (r.target[k].x, r.target[k].y)
+        );
+        for i in 0..7 {
+            let p = r.positions[k * 7 + i];
+            let (x, y) = (
+                target[2 * k] + rel[2 * (k * 7 + i)],
+                target[2 * k + 1] + rel[2 * (k * 7 + i) + 1],
+            );
+            assert!(
+                (x - p.x).abs() < 1e-6 && (y - p.y).abs() < 1e-6,
+                "record {k}, agent {}",
+                i + 1
+            );
+        }
+    }
+    // Spacing errors: alphahat - d, record-major, every edge.
+    let sp = f32s(&d["spacing"]);
+    assert_eq!(sp.len(), 300 * 7);
+    assert!((sp[5 * 7 + 3] - (r.alphahat[5 * 7 + 3] - 1.0)).abs() < 1e-6);
+    assert_eq!(
+        d["edges"][6],
+        json!([6, 0, 7, 1]),
+        "edge 7 -> 1 (slots and numbers)"
+    );
+}
+
+#[test]
+fn large_runs_are_decimated_and_the_page_says_so() {
+    let n = 5000;
+    let records = 600;
+    let r = run(n, records);
+    let m = json!({});
+    let html = viewer_html(&r.data("swarm", "", &m)).unwrap();
+    let d = payload(&html);
+    let kept = d["agentNumbers"].as_array().unwrap();
+    assert_eq!(kept.len(), MAX_VIEW_AGENTS);
+    assert_eq!(kept[1], json!(6), "every 5th agent");
+    let t = f64s(&d["t"]);
+    // 1000 kept agents x records within the sample budget, and the last record kept.
+    assert!(t.len() * MAX_VIEW_AGENTS <= MAX_VIEW_SAMPLES + MAX_VIEW_AGENTS);
+    assert_eq!(*t.last().unwrap(), *r.t.last().unwrap());
+    assert!(t.len() < records);
+    assert_eq!(d["decimated"], json!(true));
+    let note = d["note"].as_str().unwrap();
+    assert!(note.contains("1000 of 5000 agents"), "{note}");
+    assert!(
+        note.contains(&format!("{} of {records} records", t.len())),
+        "{note}"
+    );
+    assert!(
+        html.contains("Decimated for the page"),
+        "the page does not say it"
+    );
+    assert!(html.len() < 8_000_000, "page of {} bytes", html.len());
+}
+
+#[test]
+fn text_is_escaped_and_cannot_close_the_script() {
+    let r = run(3, 10);
+    let m = json!({"note": "</script><script>alert(1)</script>"});
+    let html = viewer_html(&r.data("<b>bold</b> & co", "name = \"</script>\"", &m)).unwrap();
+    assert!(html.contains("<h1>&lt;b&gt;bold&lt;/b&gt; &amp; co</h1>"));
+    assert!(html.contains("<title>formctl · &lt;b&gt;bold"));
+    assert!(
+        !html.contains("<b>bold</b> &amp;"),
+        "markup in the page's text"
+    );
+    // One data script and one code script, whatever the text holds.
+    assert_eq!(
+        html.matches("</script>").count(),
+        2,
+        "a string closed a script element"
+    );
+    assert_eq!(payload(&html)["title"], json!("<b>bold</b> & co"));
+}
+
+#[test]
+fn inconsistent_data_are_refused() {
+    let mut r = run(3, 10);
+    let m = json!({});
+    r.radii.pop();
+    assert!(matches!(
+        viewer_html(&r.data("x", "", &m)),
+        Err(ViewerError::Data(_))
+    ));
+    let mut r = run(3, 10);
+    r.alphahat.pop();
+    assert!(viewer_html(&r.data("x", "", &m)).is_err());
+    let mut r = run(3, 10);
+    r.edges[0] = (0, 3);
+    assert!(viewer_html(&r.data("x", "", &m)).is_err());
+}
+
+#[test]
+fn sweep_page_links_kept_runs_and_shows_the_command_of_the_others() {
+    let table = SweepTable {
+        title: "gain sweep <mu>".into(),
+        columns: vec!["run".into(), "mu".into(), "converged".into()],
+        rows: vec![
+            SweepRow {
+                cells: vec!["0".into(), "-1".into(), "true".into()],
+                link: Some("runs/0000/view.html".into()),
+                command: None,
+            },
+            SweepRow {
+                cells: vec!["1".into(), "-2".into(), "false".into()],
+                link: None,
+                command: Some(
+                    "formctl run base.toml --set controller.mu=-2 --out runs/0001".into(),
+                ),
+            },
+        ],
+    };
+    let html = sweep_html(&table);
+    assert!(html.contains("<a href=\"runs/0000/view.html\">open viewer</a>"));
+    assert!(
+        html.contains("<code>formctl run base.toml --set controller.mu=-2 --out runs/0001</code>")
+    );
+    assert_eq!(
+        html.matches("<a href=").count(),
+        1,
+        "only the kept run is linked"
+    );
+    assert!(html.contains("gain sweep &lt;mu&gt;"));
+    for c in [
+        "<th data-col=\"0\">run</th>",
+        "<th data-col=\"1\">mu</th>",
+        "<th data-col=\"2\">converged</th>",
+    ] {
+        assert!(html.contains(c), "{c}");
+    }
+    assert_eq!(html.matches("<tr>").count(), 3, "header and two rows");
+    assert!(!html.contains("http"), "offline");
+}
