@@ -133,7 +133,7 @@ fn push_row(
     let p = Vec2::new(x, y);
     if agent == 0 {
         if let Some(&last) = rec.t.last()
-            && !(t >= last)
+            && t.partial_cmp(&last).is_none_or(|o| o.is_lt())
         {
             return Err(format!("time {t} comes after {last}"));
         }

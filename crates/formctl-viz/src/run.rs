@@ -72,7 +72,11 @@ impl RunData<'_> {
                 self.agents
             )));
         }
-        if self.t.windows(2).any(|w| !(w[1] >= w[0])) {
+        if self
+            .t
+            .windows(2)
+            .any(|w| w[1].partial_cmp(&w[0]).is_none_or(|o| o.is_lt()))
+        {
             return Err(RunDataError("record times are not increasing".into()));
         }
         Ok(())

@@ -331,7 +331,7 @@ pub(crate) fn draw_marker<DB: DrawingBackend>(
     match marker {
         Marker::Disc => p.disc(at, r, colour, Some((BLACK, p.hair()))),
         Marker::Square => p.square(at, r, colour, Some(BLACK)),
-        Marker::Ring => p.ring(at, r, colour, (0.22 * r).max(1.6)),
+        Marker::Ring => p.ring(at, r, colour, (0.22 * r).max(1.6 * p.hair())),
     }
 }
 

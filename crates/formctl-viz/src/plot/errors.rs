@@ -266,7 +266,6 @@ pub(super) fn draw<DB: DrawingBackend>(
         };
         let map = Mapper::new(plot, (t0, t1), (y0, y1));
         let paint = Painter::new(root, FIGURE, s);
-        let clipped = &paint;
         draw_axes(
             &paint,
             plot,
@@ -295,7 +294,7 @@ pub(super) fn draw<DB: DrawingBackend>(
 
         if panel.extent.is_some() {
             let zero = [map.map((t0, 0.0)), map.map((t1, 0.0))];
-            clipped.polyline(&zero, GREY, scaled(1.0, s), Some(dash_pattern(1.5 * s)))?;
+            paint.polyline(&zero, GREY, scaled(1.0, s), Some(dash_pattern(1.5 * s)))?;
         } else {
             paint.text(
                 "(no data)",
@@ -308,7 +307,7 @@ pub(super) fn draw<DB: DrawingBackend>(
         for c in &panel.curves {
             for run in &c.runs {
                 let px = map.map_all(run);
-                clipped.polyline(&px, c.colour, c.width, None)?;
+                paint.polyline(&px, c.colour, c.width, None)?;
                 sample_pixels(&px, 6.0, &mut occupied);
             }
         }

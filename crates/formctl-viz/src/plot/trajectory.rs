@@ -61,7 +61,6 @@ pub(super) fn draw<DB: DrawingBackend>(
     let map = Mapper::new(plot, xr, yr);
     let step = nice_step((xr.1 - xr.0).max(yr.1 - yr.0), 10);
     let paint = Painter::new(root, FIGURE, s);
-    let clipped = &paint;
     draw_axes(
         &paint,
         plot,
@@ -84,13 +83,13 @@ pub(super) fn draw<DB: DrawingBackend>(
     for (k, runs) in agent_runs.iter().enumerate() {
         for run in runs {
             let px = map.map_all(run);
-            clipped.polyline(&px, colour(k), line_w, None)?;
+            paint.polyline(&px, colour(k), line_w, None)?;
             sample_pixels(&px, 6.0, &mut occupied);
         }
     }
     for run in &target_runs {
         let px = map.map_all(run);
-        clipped.polyline(&px, BLACK, line_w, Some(dash_pattern(line_w)))?;
+        paint.polyline(&px, BLACK, line_w, Some(dash_pattern(line_w)))?;
         sample_pixels(&px, 6.0, &mut occupied);
     }
 
@@ -99,7 +98,7 @@ pub(super) fn draw<DB: DrawingBackend>(
     for (k, p) in fig.desired_final.iter().enumerate() {
         if p.0.is_finite() && p.1.is_finite() {
             let at = map.map(*p);
-            draw_marker(&clipped, at, Marker::Ring, colour(k), r_desired)?;
+            draw_marker(&paint, at, Marker::Ring, colour(k), r_desired)?;
             occupied.push((at.0 as i32, at.1 as i32));
         }
     }
@@ -112,19 +111,19 @@ pub(super) fn draw<DB: DrawingBackend>(
     for (k, runs) in agent_runs.iter().enumerate() {
         let (first, last) = ends(runs);
         if let Some(p) = last {
-            draw_marker(&clipped, map.map(p), Marker::Square, colour(k), r_end)?;
+            draw_marker(&paint, map.map(p), Marker::Square, colour(k), r_end)?;
         }
         if let Some(p) = first {
-            draw_marker(&clipped, map.map(p), Marker::Disc, colour(k), r_start)?;
+            draw_marker(&paint, map.map(p), Marker::Disc, colour(k), r_start)?;
             has_start = true;
         }
     }
     let (first, last) = ends(&target_runs);
     if let Some(p) = last {
-        draw_marker(&clipped, map.map(p), Marker::Square, BLACK, r_end)?;
+        draw_marker(&paint, map.map(p), Marker::Square, BLACK, r_end)?;
     }
     if let Some(p) = first {
-        draw_marker(&clipped, map.map(p), Marker::Disc, BLACK, r_start)?;
+        draw_marker(&paint, map.map(p), Marker::Disc, BLACK, r_start)?;
         has_start = true;
     }
 
