@@ -38,6 +38,11 @@ use crate::run::{RunData, RunDataError};
 pub const MAX_VIEW_AGENTS: usize = 1000;
 /// Kept agents (or kept edges) times kept records stay within this.
 pub const MAX_VIEW_SAMPLES: usize = 400_000;
+/// The scenario and the metrics are shown up to this many bytes each (a
+/// swarm's resolved scenario lists every position); the page says where
+/// the whole text is.
+pub const MAX_PANEL_TEXT: usize = 100_000;
+
 /// The trail covers this fraction of the run's duration (as in the GIF).
 pub const TRAIL_FRACTION: f64 = crate::animation::TRAIL_FRACTION;
 
@@ -88,6 +93,23 @@ fn escape_html(s: &str) -> String {
         }
     }
     out
+}
+
+/// `text` cut to [`MAX_PANEL_TEXT`] bytes (at a character boundary), saying
+/// so and naming the file that holds it all.
+fn panel_text(text: &str, file: &str) -> String {
+    if text.len() <= MAX_PANEL_TEXT {
+        return text.to_string();
+    }
+    let mut end = MAX_PANEL_TEXT;
+    while !text.is_char_boundary(end) {
+        end -= 1;
+    }
+    format!(
+        "{}\n… (cut at {MAX_PANEL_TEXT} of {} bytes: the whole text is {file}, next to this page)",
+        &text[..end],
+        text.len()
+    )
 }
 
 /// JSON safe inside `<script>`: no `</` can close the element.
@@ -310,8 +332,8 @@ pub fn viewer_html(data: &ViewerData) -> Result<String, ViewerError> {
 </body>
 </html>
 "#,
-        metrics = escape_html(&metrics),
-        scenario = escape_html(data.scenario_toml),
+        metrics = escape_html(&panel_text(&metrics, "metrics.json")),
+        scenario = escape_html(&panel_text(data.scenario_toml, "scenario.toml")),
         data = script_json(&payload),
     ))
 }

@@ -169,7 +169,16 @@ fn large_runs_are_decimated_and_the_page_says_so() {
     let records = 600;
     let r = run(n, records);
     let m = json!({});
-    let html = viewer_html(&r.data("swarm", "", &m)).unwrap();
+    // A swarm's resolved scenario lists every position: the panel is cut.
+    let toml: String = (0..n)
+        .map(|i| format!("    [{i}.123456789, 1.987654321],\n"))
+        .collect();
+    let html = viewer_html(&r.data("swarm", &toml, &m)).unwrap();
+    assert!(html.contains("the whole text is scenario.toml, next to this page"));
+    assert!(
+        !html.contains("[4999.123456789"),
+        "the scenario was not cut"
+    );
     let d = payload(&html);
     let kept = d["agentNumbers"].as_array().unwrap();
     assert_eq!(kept.len(), MAX_VIEW_AGENTS);

@@ -4,10 +4,10 @@
 
 use plotters::coord::Shift;
 use plotters::prelude::*;
-use plotters::style::text_anchor::{HPos, Pos, VPos};
+use plotters::style::text_anchor::{HPos, VPos};
 
 use super::PlotError;
-use super::common::{PixelRect, drawing};
+use super::common::{PixelRect, draw_text, drawing};
 
 /// A point in pixel coordinates (x right, y down).
 pub(crate) type Px = (f64, f64);
@@ -80,19 +80,15 @@ impl<'r, DB: DrawingBackend> Painter<'r, DB> {
         move |e| drawing(self.figure, e)
     }
 
-    /// `text` anchored at `at` (`h`: which end of the text, `v`: which
-    /// height of it); the SVG `<text>` element is laid out by its reader.
+    /// `text` anchored at `at`; see [`draw_text`].
     pub(crate) fn text(
         &self,
         text: &str,
         at: (i32, i32),
         style: &TextStyle,
-        (h, v): (HPos, VPos),
+        anchor: (HPos, VPos),
     ) -> Result<(), PlotError> {
-        let style = style.pos(Pos::new(h, v));
-        self.root
-            .draw(&Text::new(text.to_string(), at, style))
-            .map_err(self.err())
+        draw_text(self.root, self.figure, text, at, style, anchor)
     }
 
     /// A polyline of stroke `width`, solid or dashed (`dash = (on, off)` lengths in px).
