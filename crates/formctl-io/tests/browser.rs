@@ -13,7 +13,7 @@ use std::time::{Duration, Instant};
 use base64::Engine as _;
 use formctl_io::output::DataFormat;
 use formctl_io::runner::{RunOptions, run_scenario};
-use formctl_io::scenario::paper_scenario;
+use formctl_io::scenario::{PAPER_CONTINUOUS, paper_scenario, parse_scenario_with_overrides};
 use formctl_sim::engine::NoObserver;
 use serde_json::{Value, json};
 
@@ -115,8 +115,23 @@ fn viewer_in_headless_chromium() {
     let started = Instant::now();
     let dir = std::env::temp_dir().join(format!("formctl-browser-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
+    // The paper's continuous run, its animation cut to two small frames
+    // (the GIF is not what this test looks at).
+    let scenario = parse_scenario_with_overrides(
+        PAPER_CONTINUOUS,
+        &[
+            "output.fps=2".to_string(),
+            "output.animation_seconds=1".to_string(),
+            "output.animation_size=160".to_string(),
+        ],
+    )
+    .unwrap();
+    assert_eq!(
+        scenario.initial_positions(),
+        paper_scenario(false).initial_positions()
+    );
     let run = run_scenario(
-        &paper_scenario(false),
+        &scenario,
         &RunOptions {
             out: dir.join("run"),
             format: DataFormat::Csv,

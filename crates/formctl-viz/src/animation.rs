@@ -50,6 +50,8 @@ pub const FPS_RANGE: std::ops::RangeInclusive<u32> = 1..=50;
 pub const SECONDS_RANGE: std::ops::RangeInclusive<f64> = 0.5..=300.0;
 /// Allowed sizes (px).
 pub const SIZE_RANGE: std::ops::RangeInclusive<u32> = 160..=2000;
+/// The shorter side of a frame is at least this many pixels.
+pub const MIN_SIDE: u32 = 120;
 /// At most this many agents are drawn (every k-th beyond); the frame says so.
 pub const MAX_ANIMATED_AGENTS: usize = 1000;
 /// Trails are drawn only when at most this many agents are shown.
@@ -211,7 +213,12 @@ fn layout(run: &RunData, settings: &AnimationSettings) -> Result<Layout, Animati
     } else {
         ((size * aspect + 0.08 * size).min(size), size)
     };
-    let (width, height) = (width.round() as u32, height.round() as u32);
+    // The shorter side is at least MIN_SIDE pixels, so that the smallest
+    // size still has room for its header and tick labels.
+    let (width, height) = (
+        (width.round() as u32).max(MIN_SIDE),
+        (height.round() as u32).max(MIN_SIDE),
+    );
     let stride = run.agents.div_ceil(MAX_ANIMATED_AGENTS).max(1);
     let shown: Vec<usize> = (0..run.agents).step_by(stride).collect();
     let frames_wanted = (f64::from(settings.fps) * settings.seconds)

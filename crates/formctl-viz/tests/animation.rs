@@ -190,6 +190,26 @@ fn settings_out_of_range_are_refused_by_key() {
 }
 
 #[test]
+fn the_smallest_size_works_for_a_wide_arena() {
+    // Agent 1 runs 20 units along x: the arena is far wider than tall.
+    let mut m = moving(11);
+    for (k, p) in m.positions.iter_mut().enumerate() {
+        if k % 2 == 0 {
+            p.x *= 2.5;
+        }
+    }
+    let s = AnimationSettings {
+        size: 160,
+        ..AnimationSettings::default()
+    };
+    let (bytes, stats) = render_gif(&m.run(), &s).unwrap();
+    assert_eq!(stats.width, 160);
+    assert_eq!(stats.height, formctl_viz::animation::MIN_SIDE);
+    let (w, h, _) = frames(&bytes);
+    assert_eq!((w, h), (160, 120));
+}
+
+#[test]
 fn inconsistent_or_empty_runs_are_errors_not_panics() {
     let m = moving(11);
     let mut run = m.run();
