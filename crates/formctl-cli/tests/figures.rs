@@ -10,7 +10,7 @@
 
 use crate::claims::Trajectory;
 use crate::common::*;
-use formctl_io::plot::PALETTE;
+use formctl_viz::plot::PALETTE;
 
 /// `<rect>` elements of an SVG: `(x, y, width, height, fill)`.
 fn rects(svg: &str) -> Vec<(f64, f64, f64, f64, String)> {
@@ -69,10 +69,10 @@ fn final_markers_sit_at_the_final_positions_in_each_agents_colour() {
     let last = tr.t.len() - 1;
     let svg = std::fs::read_to_string(dir.join("trajectories.svg")).unwrap();
     let png_bytes = std::fs::read(dir.join("trajectories.png")).unwrap();
-    let mut decoder = png::Decoder::new(png_bytes.as_slice());
+    let mut decoder = png::Decoder::new(std::io::Cursor::new(png_bytes.as_slice()));
     decoder.set_transformations(png::Transformations::normalize_to_color8());
     let mut reader = decoder.read_info().unwrap();
-    let mut buf = vec![0; reader.output_buffer_size()];
+    let mut buf = vec![0; reader.output_buffer_size().expect("a frame size")];
     let info = reader.next_frame(&mut buf).unwrap();
     let channels = match info.color_type {
         png::ColorType::Rgb => 3,

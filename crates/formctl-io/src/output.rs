@@ -5,10 +5,10 @@
 //! scenario and seed give the same bytes (`metrics.json`'s `wall_time_s`
 //! excepted, which measures this machine).
 
-use crate::plot::{self, ErrorFigure, ImageFormat, TopologyFigure, TrajectoryFigure};
 use crate::scenario::Scenario;
 use formctl_sim::engine::metrics::closest_pair;
 use formctl_sim::{Recording, RunReport};
+use formctl_viz::plot::{self, ErrorFigure, ImageFormat, TopologyFigure, TrajectoryFigure};
 use serde_json::{Value, json};
 use std::fs::File;
 use std::io::{BufWriter, Write};
@@ -29,6 +29,9 @@ pub enum OutputError {
     /// A figure could not be drawn.
     #[error(transparent)]
     Plot(#[from] plot::PlotError),
+    /// The animation could not be made.
+    #[error(transparent)]
+    Animation(#[from] formctl_viz::animation::AnimationError),
     /// The format was not compiled in.
     #[error("{0}")]
     Unsupported(String),
@@ -370,23 +373,21 @@ pub fn write_figures(
         .map(|e| (e.i, e.j, e.weight))
         .collect();
     let layout: Vec<(f64, f64)> = points.iter().map(|q| (q.x, q.y)).collect();
-    let mut written = Vec::new();
-    for format in [ImageFormat::Png, ImageFormat::Svg] {
-        let ext = format.extension();
-        let p = dir.join(format!("trajectories.{ext}"));
-        plot::draw_trajectories(
+    let (tw, th) = plot::TRAJECTORY_SIZE;
+    let (ew, eh) = plot::ERROR_SIZE;
+    let (gw, gh) = plot::TOPOLOGY_SIZE;
+    let figures = [
+        plot::render_trajectories(
             &TrajectoryFigure {
                 title,
                 agents: &agents,
                 target: &target,
                 desired_final: &desired,
             },
-            &p,
-            format,
-        )?;
-        written.push(p);
-        let p = dir.join(format!("errors.{ext}"));
-        plot::draw_errors(
+            tw,
+            th,
+        )?,
+        plot::render_errors(
             &ErrorFigure {
                 title,
                 t: &rec.t,
@@ -395,22 +396,112 @@ pub fn write_figures(
                 pairs: &pairs,
                 min_pair: &min_pair_series,
             },
-            &p,
-            format,
-        )?;
-        written.push(p);
-        let p = dir.join(format!("topology.{ext}"));
-        plot::draw_topology(
+            ew,
+            eh,
+        )?,
+        plot::render_topology(
             &TopologyFigure {
                 title: &format!("{} — who measures whom", scenario.name()),
                 positions: &layout,
                 target: (0.0, 0.0),
                 edges: &edges,
             },
-            &p,
-            format,
-        )?;
-        written.push(p);
+            gw,
+            gh,
+        )?,
+    ];
+    // Each figure is drawn once; the PNG is its SVG rasterised.
+    let mut written = Vec::new();
+    for format in [ImageFormat::Png, ImageFormat::Svg] {
+        for fig in &figures {
+            let p = dir.join(format!("{}.{}", fig.name, format.extension()));
+            fig.write(&p, format)?;
+            written.push(p);
+        }
     }
     Ok(written)
+}
+
+/// The run as `formctl-viz` takes it (the desired shape as offsets from
+/// the target).
+pub fn run_data<'a>(
+    rec: &'a Recording,
+    formation: &'a [formctl_core::Vec2],
+    title: &'a str,
+) -> formctl_viz::RunData<'a> {
+    formctl_viz::RunData {
+        title,
+        t: &rec.t,
+        target: &rec.target,
+        positions: &rec.positions,
+        agents: rec.agents,
+        formation,
+    }
+}
+
+/// Writes `animation.gif` into `dir` with the scenario's `[output]`
+/// settings; returns its path and what was made.
+pub fn write_animation(
+    dir: &Path,
+    scenario: &Scenario,
+    rec: &Recording,
+    title: &str,
+) -> Result<(PathBuf, formctl_viz::animation::AnimationStats), OutputError> {
+    let path = dir.join("animation.gif");
+    let points = scenario.problem().formation().points();
+    let stats = formctl_viz::animation::write_gif(
+        &run_data(rec, &points, title),
+        scenario.output(),
+        &path,
+    )?;
+    Ok((path, stats))
+}
+
+/// Writes `view.html` into `dir`: the run's interactive viewer, with the
+/// resolved scenario and `metrics` (whose `wall_time_s` is left out, so the
+/// page is byte-reproducible).
+pub fn write_viewer(
+    dir: &Path,
+    scenario: &Scenario,
+    rec: &Recording,
+    title: &str,
+    metrics: &Value,
+) -> Result<PathBuf, OutputError> {
+    let path = dir.join("view.html");
+    let problem = scenario.problem();
+    let points = problem.formation().points();
+    let edges: Vec<(usize, usize)> = problem
+        .topology()
+        .edges()
+        .iter()
+        .map(|e| (e.i, e.j))
+        .collect();
+    let min_pair: Vec<f64> = (0..rec.len()).map_while(|r| min_pair(rec, r)).collect();
+    let min_pair = if min_pair.len() == rec.len() {
+        min_pair
+    } else {
+        Vec::new()
+    };
+    let mut metrics = metrics.clone();
+    if let Some(m) = metrics.as_object_mut() {
+        m.remove("wall_time_s");
+    }
+    let alphahat_ok = rec.alphahat.len() == rec.len() * edges.len();
+    let html = formctl_viz::viewer::viewer_html(&formctl_viz::viewer::ViewerData {
+        run: run_data(rec, &points, title),
+        radii: problem.formation().radii(),
+        edges: &edges,
+        alphahat: if alphahat_ok { &rec.alphahat } else { &[] },
+        spacing: if alphahat_ok {
+            problem.formation().spacing()
+        } else {
+            &[]
+        },
+        min_pair: &min_pair,
+        scenario_toml: &scenario.to_resolved_toml(),
+        metrics: Some(&metrics),
+    })
+    .map_err(|e| OutputError::Unsupported(e.to_string()))?;
+    std::fs::write(&path, html).map_err(io_err(&path))?;
+    Ok(path)
 }

@@ -232,7 +232,9 @@ impl Variants {
     /// Whether nothing beyond the law's variant is asked for: no noise (or
     /// zero noise), synchronous sampling, no events.
     pub fn has_no_stress(&self) -> bool {
-        self.noise.is_none_or(|n| n.is_zero()) && self.sampling.is_synchronous() && self.events.is_empty()
+        self.noise.is_none_or(|n| n.is_zero())
+            && self.sampling.is_synchronous()
+            && self.events.is_empty()
     }
 
     /// Checks everything against the problem and the mode; errors name the
@@ -253,7 +255,11 @@ impl Variants {
                 ("noise.target_velocity", n.target_velocity),
             ] {
                 if !(v.is_finite() && v >= 0.0) {
-                    return bad(field, v, "a standard deviation must be a finite number >= 0");
+                    return bad(
+                        field,
+                        v,
+                        "a standard deviation must be a finite number >= 0",
+                    );
                 }
             }
             if !(n.interval.is_finite() && n.interval > 0.0) {
@@ -300,7 +306,11 @@ impl Variants {
             }
         }
         if !(s.jitter.is_finite() && (0.0..1.0).contains(&s.jitter)) {
-            return bad("simulation.jitter", s.jitter, "must be a fraction of the period in [0, 1)");
+            return bad(
+                "simulation.jitter",
+                s.jitter,
+                "must be a fraction of the period in [0, 1)",
+            );
         }
         for (k, e) in self.events.iter().enumerate() {
             if e.agent >= problem.agents() {
@@ -314,7 +324,9 @@ impl Variants {
                 return bad(
                     &format!("events[{k}].t"),
                     e.t,
-                    &format!("an event must happen within the run, 0 < t < simulation.duration = {duration}"),
+                    &format!(
+                        "an event must happen within the run, 0 < t < simulation.duration = {duration}"
+                    ),
                 );
             }
         }

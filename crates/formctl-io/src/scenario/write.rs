@@ -211,5 +211,11 @@ pub(super) fn resolved_toml(s: &Scenario) -> String {
     let _ = writeln!(o, "method = {}", string(sim.method.name()));
     let _ = writeln!(o, "max_steps = {}", sim.max_steps);
     let _ = writeln!(o, "engine = {}", string(sim.engine.name()));
+
+    let out = s.output();
+    o.push_str("\n[output]\n");
+    let _ = writeln!(o, "fps = {}", out.fps);
+    let _ = writeln!(o, "animation_seconds = {}", float(out.seconds));
+    let _ = writeln!(o, "animation_size = {}", out.size);
     o
 }

@@ -36,7 +36,11 @@ impl Perturbation {
     /// The perturbed vector.
     #[inline]
     pub fn apply(&self, v: Vec2) -> Vec2 {
-        self.scale * Vec2::new(self.cos * v.x - self.sin * v.y, self.sin * v.x + self.cos * v.y)
+        self.scale
+            * Vec2::new(
+                self.cos * v.x - self.sin * v.y,
+                self.sin * v.x + self.cos * v.y,
+            )
     }
 }
 
@@ -169,7 +173,9 @@ impl ClosedLoop {
                     let local = frame.measure_point(me, pos(j));
                     let raw = match noise {
                         None => alphahat(measurement.target, local),
-                        Some(d) => alphahat(measurement.target, d.edges[k - d.first_edge].apply(local)),
+                        Some(d) => {
+                            alphahat(measurement.target, d.edges[k - d.first_edge].apply(local))
+                        }
                     };
                     let exact = match noise {
                         None => raw,

@@ -60,7 +60,11 @@ impl Sensors {
     /// New draws for agent i, in the documented order: the target's
     /// (bearing, range), each edge's, then the velocity's (x, y).
     pub fn draw(&mut self, i: usize) {
-        let (b, r, v) = (self.spec.bearing, self.spec.range, self.spec.target_velocity);
+        let (b, r, v) = (
+            self.spec.bearing,
+            self.spec.range,
+            self.spec.target_velocity,
+        );
         let rng = &mut self.rngs[i];
         self.target[i] = Self::perturbation(rng, b, r);
         for k in self.offsets[i]..self.offsets[i + 1] {

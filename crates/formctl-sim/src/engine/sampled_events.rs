@@ -110,7 +110,9 @@ pub fn run(sim: &Simulation, h: f64, observer: &mut dyn Observer) -> Result<RunR
     let law = ClosedLoop::new(
         sim.problem(),
         &variants.law,
-        variants.law.radii_squared(sim.problem(), &sim.config().mode)?,
+        variants
+            .law
+            .radii_squared(sim.problem(), &sim.config().mode)?,
     );
     let mode = law.angle_error;
     let n = law.agents();
@@ -283,7 +285,9 @@ pub fn run(sim: &Simulation, h: f64, observer: &mut dyn Observer) -> Result<RunR
                         t,
                         agent: Some(i + 1),
                         reason: if d.is_finite() {
-                            format!("ran away: distance {d:.6e} to the target exceeds {runaway:.6e}")
+                            format!(
+                                "ran away: distance {d:.6e} to the target exceeds {runaway:.6e}"
+                            )
                         } else {
                             "the state became non-finite".into()
                         },
@@ -359,7 +363,9 @@ pub fn run(sim: &Simulation, h: f64, observer: &mut dyn Observer) -> Result<RunR
                                 t,
                                 agent: Some(i + 1),
                                 reason: if d.is_finite() {
-                                    format!("ran away: distance {d:.6e} to the target exceeds {runaway:.6e}")
+                                    format!(
+                                        "ran away: distance {d:.6e} to the target exceeds {runaway:.6e}"
+                                    )
                                 } else {
                                     "the state became non-finite".into()
                                 },
@@ -377,9 +383,15 @@ pub fn run(sim: &Simulation, h: f64, observer: &mut dyn Observer) -> Result<RunR
                     if !edge_active[k] || agents[src[k]].last_sample == t {
                         continue;
                     }
-                    let (pi, pj) = (Vec2::new(xs[src[k]], ys[src[k]]), Vec2::new(xs[law.measured[k]], ys[law.measured[k]]));
+                    let (pi, pj) = (
+                        Vec2::new(xs[src[k]], ys[src[k]]),
+                        Vec2::new(xs[law.measured[k]], ys[law.measured[k]]),
+                    );
                     if let Ok(frame) = formctl_core::LocalFrame::of_agent(pi, p0) {
-                        let raw = formctl_core::alphahat(frame.measure_point(pi, p0), frame.measure_point(pi, pj));
+                        let raw = formctl_core::alphahat(
+                            frame.measure_point(pi, p0),
+                            frame.measure_point(pi, pj),
+                        );
                         exact[k] = ContinuousAngle::track_near(raw, exact[k]);
                     }
                 }
@@ -391,7 +403,11 @@ pub fn run(sim: &Simulation, h: f64, observer: &mut dyn Observer) -> Result<RunR
                     alphahat: &exact,
                     problem: sim.problem(),
                     angle_error: mode,
-                    active: if active.iter().all(|&a| a) { None } else { Some(&active) },
+                    active: if active.iter().all(|&a| a) {
+                        None
+                    } else {
+                        Some(&active)
+                    },
                 };
                 metrics.update(&view);
                 if observer.observe(&view).is_break() {
@@ -419,7 +435,11 @@ pub fn run(sim: &Simulation, h: f64, observer: &mut dyn Observer) -> Result<RunR
 
 /// Whether the agents still present, with the edges between them, contain a
 /// directed spanning tree.
-pub(crate) fn remaining_spanning_tree(sim: &Simulation, active: &[bool], edge_active: &[bool]) -> bool {
+pub(crate) fn remaining_spanning_tree(
+    sim: &Simulation,
+    active: &[bool],
+    edge_active: &[bool],
+) -> bool {
     let index: Vec<Option<usize>> = {
         let mut next = 0;
         active
