@@ -6,7 +6,6 @@
 //! excepted, which measures this machine).
 
 use crate::scenario::Scenario;
-use formctl_sim::engine::metrics::closest_pair;
 use formctl_sim::{Recording, RunReport};
 use formctl_viz::plot::{self, ErrorFigure, ImageFormat, TopologyFigure, TrajectoryFigure};
 use serde_json::{Value, json};
@@ -74,6 +73,10 @@ pub fn write_trajectory_csv(path: &Path, rec: &Recording) -> Result<(), OutputEr
         let p0 = rec.target[r];
         writeln!(w, "{t},0,{},{}", p0.x, p0.y).map_err(&e)?;
         for i in 0..rec.agents {
+            // An agent that left the run has no rows from then on.
+            if !rec.is_active(r, i) {
+                continue;
+            }
             let p = rec.position(r, i);
             writeln!(w, "{t},{},{},{}", i + 1, p.x, p.y).map_err(&e)?;
         }
@@ -84,7 +87,12 @@ pub fn write_trajectory_csv(path: &Path, rec: &Recording) -> Result<(), OutputEr
 /// The minimum pairwise distance of record r (`None` above the pairwise
 /// limit).
 fn min_pair(rec: &Recording, r: usize) -> Option<f64> {
-    closest_pair(rec.agents, |i| rec.position(r, i)).map(|(d, _, _)| d)
+    formctl_sim::engine::metrics::closest_active_pair(
+        rec.agents,
+        |i| rec.position(r, i),
+        |i| rec.is_active(r, i),
+    )
+    .map(|(d, _, _)| d)
 }
 
 /// `t`, `radial_error_<i>` per agent, `spacing_error_<i>_<j>` per edge,
@@ -110,24 +118,31 @@ pub fn write_errors_csv(
     }
     header.push_str(",min_pair_distance");
     writeln!(w, "{header}").map_err(&e)?;
-    let mut line = String::new();
+    // Streamed cell by cell (a swarm's row is millions of cells). The
+    // spacing error is the one the law forms (the angle-error mode's); an
+    // agent that left, and its edges, have empty cells from then on.
     for r in 0..rec.len() {
-        line.clear();
-        line.push_str(&rec.t[r].to_string());
+        write!(w, "{}", rec.t[r]).map_err(&e)?;
         let p0 = rec.target[r];
         for (i, radius) in radii.iter().enumerate() {
-            line.push(',');
-            line.push_str(&((rec.position(r, i) - p0).norm() - radius).to_string());
+            if rec.is_active(r, i) {
+                write!(w, ",{}", (rec.position(r, i) - p0).norm() - radius).map_err(&e)?;
+            } else {
+                w.write_all(b",").map_err(&e)?;
+            }
         }
         for (k, d) in spacing.iter().enumerate() {
-            line.push(',');
-            line.push_str(&(rec.alphahat(r, k) - d).to_string());
+            if rec.is_active(r, edges[k].i) && rec.is_active(r, edges[k].j) {
+                write!(w, ",{}", rec.angle_error.error(rec.alphahat(r, k), *d)).map_err(&e)?;
+            } else {
+                w.write_all(b",").map_err(&e)?;
+            }
         }
-        line.push(',');
+        w.write_all(b",").map_err(&e)?;
         if let Some(m) = min_pair(rec, r) {
-            line.push_str(&m.to_string());
+            write!(w, "{m}").map_err(&e)?;
         }
-        writeln!(w, "{line}").map_err(&e)?;
+        w.write_all(b"\n").map_err(&e)?;
     }
     w.flush().map_err(&e)
 }
@@ -164,6 +179,27 @@ pub fn metrics_json(scenario: &Scenario, report: &RunReport, wall_time_s: f64) -
         }
     };
     let sim = scenario.simulation();
+    let events: Vec<Value> = report
+        .events
+        .iter()
+        .map(|e| {
+            json!({
+                "t": num(e.t),
+                "agent": e.agent + 1,
+                "kind": e.kind.name(),
+                "spanning_tree": e.spanning_tree,
+            })
+        })
+        .collect();
+    let noise_seed = scenario
+        .variants()
+        .noise
+        .filter(|n| !n.is_zero())
+        .map(|n| n.seed);
+    let sampling = &scenario.variants().sampling;
+    let sampling_seed = (sampling.phases == formctl_sim::variants::Phases::Random
+        || sampling.jitter > 0.0)
+        .then_some(sampling.seed);
     json!({
         "formctl_version": env!("CARGO_PKG_VERSION"),
         "scenario": scenario.name(),
@@ -188,6 +224,9 @@ pub fn metrics_json(scenario: &Scenario, report: &RunReport, wall_time_s: f64) -
         "tolerance": num(m.tolerance),
         "diverged": diverged,
         "chattering": chattering,
+        "events": events,
+        "noise_seed": noise_seed,
+        "sampling_seed": sampling_seed,
         "solver": {
             "steps": report.solver.steps,
             "rejected": report.solver.rejected,

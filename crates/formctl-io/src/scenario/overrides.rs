@@ -11,7 +11,7 @@ const RANDOM_KEYS: &[&str] = &["region", "half_width", "radius", "seed", "stream
 
 /// Every table of a scenario file (`""` is the top level) with the keys it
 /// may hold. `--set` refuses any other key.
-pub const KNOWN_KEYS: [(&str, &[&str]); 10] = [
+pub const KNOWN_KEYS: [(&str, &[&str]); 11] = [
     (
         "",
         &[
@@ -23,6 +23,8 @@ pub const KNOWN_KEYS: [(&str, &[&str]); 10] = [
             "initial",
             "simulation",
             "output",
+            "noise",
+            "events",
         ],
     ),
     (
@@ -80,9 +82,17 @@ pub const KNOWN_KEYS: [(&str, &[&str]); 10] = [
             "method",
             "max_steps",
             "engine",
+            "delay",
+            "phases",
+            "jitter",
+            "sampling_seed",
         ],
     ),
     ("output", &["fps", "animation_seconds", "animation_size"]),
+    (
+        "noise",
+        &["bearing", "range", "target_velocity", "seed", "interval"],
+    ),
 ];
 
 fn keys_of(table: &str) -> Option<&'static [&'static str]> {

@@ -29,6 +29,48 @@ pub struct RawScenario {
     pub simulation: Option<RawSimulation>,
     /// `[output]`.
     pub output: Option<RawOutput>,
+    /// `[noise]`.
+    pub noise: Option<RawNoise>,
+    /// `[[events]]`.
+    pub events: Option<Vec<RawEvent>>,
+}
+
+/// `[noise]`: measurement noise.
+#[derive(Debug, Clone, Default, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawNoise {
+    /// `bearing` (rad).
+    pub bearing: Option<f64>,
+    /// `range` (relative).
+    pub range: Option<f64>,
+    /// `target_velocity` (length/s).
+    pub target_velocity: Option<f64>,
+    /// `seed`.
+    pub seed: Option<i64>,
+    /// `interval` (s, continuous mode).
+    pub interval: Option<f64>,
+}
+
+/// One `[[events]]` entry.
+#[derive(Debug, Clone, Default, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawEvent {
+    /// `t` (s).
+    pub t: Option<f64>,
+    /// `agent` (agent number).
+    pub agent: Option<f64>,
+    /// `kind`: `"stop"` or `"remove"`.
+    pub kind: Option<String>,
+}
+
+/// `simulation.phases`: a name or one offset per agent.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(untagged)]
+pub enum RawPhases {
+    /// `"aligned"` or `"random"`.
+    Name(String),
+    /// `[phi_1, ..., phi_N]` (s).
+    List(Vec<f64>),
 }
 
 /// `[controller]`: the gains.
@@ -169,6 +211,14 @@ pub struct RawSimulation {
     pub max_steps: Option<i64>,
     /// `engine`: `"auto"`, `"fast"` or `"reference"`.
     pub engine: Option<String>,
+    /// `delay` (s, sampled mode).
+    pub delay: Option<f64>,
+    /// `phases` (sampled mode).
+    pub phases: Option<RawPhases>,
+    /// `jitter` (fraction of the period, sampled mode).
+    pub jitter: Option<f64>,
+    /// `sampling_seed`.
+    pub sampling_seed: Option<i64>,
 }
 
 /// `[output]`: how the run is shown (the animation's settings).

@@ -9,18 +9,24 @@ use formctl_sim::config::{
     DEFAULT_RUNAWAY_FACTOR, EngineChoice, Method,
 };
 use formctl_sim::presets::{SHAPES, big_dipper, polygon};
-use formctl_sim::variants::{AngleError, LawVariant, Variants};
+use formctl_sim::variants::{
+    AgentEvent, AngleError, EventKind, LawVariant, Noise, Phases, Sampling, Variants,
+};
 use formctl_sim::{
     Edge, Formation, FormationSpec, InitialSpec, Mode, Problem, Region, SimError, SimulationConfig,
     Target, TargetMotion, Topology, TopologyPreset, initial_positions,
 };
 
 use super::raw::{
-    RawController, RawFormation, RawInitial, RawOutput, RawRandom, RawScenario, RawSimulation,
-    RawTarget, RawTopology,
+    RawController, RawEvent, RawFormation, RawInitial, RawNoise, RawOutput, RawPhases, RawRandom,
+    RawScenario, RawSimulation, RawTarget, RawTopology,
 };
 use super::{MAX_AGENTS, MAX_COMPLETE_AGENTS, RandomSpec, Scenario, ScenarioError, ScenarioErrors};
 use formctl_viz::animation::{self, AnimationSettings};
+
+/// Default `noise.interval` (s): the noise of continuous runs is drawn 100
+/// times a second, well above the paper's rates (`lambda mu c = 0.55`).
+pub(super) const DEFAULT_NOISE_INTERVAL: f64 = 0.01;
 
 /// Default `simulation.output_interval` (s).
 pub(super) const DEFAULT_OUTPUT_INTERVAL: f64 = 0.05;
@@ -208,6 +214,12 @@ pub(super) fn from_raw(raw: RawScenario) -> Result<Scenario, ScenarioErrors> {
     };
     let gains = controller(&mut e, raw.controller.as_ref());
     let law = law_variant(&mut e, raw.controller.as_ref());
+    let stress = stresses(
+        &mut e,
+        raw.noise.as_ref(),
+        raw.simulation.as_ref(),
+        raw.events.as_deref(),
+    );
     let (n, spec) = formation(&mut e, raw.formation.as_ref());
     let topology = topology(&mut e, raw.topology.as_ref(), n);
     let formation = match (&spec, &topology) {
@@ -254,8 +266,10 @@ pub(super) fn from_raw(raw: RawScenario) -> Result<Scenario, ScenarioErrors> {
         Some(sim),
         Some(law),
         Some(output),
+        Some((noise, sampling, events)),
     ) = (
         name, gains, spec, topology, formation, target, initial, positions, sim, law, output,
+        stress,
     )
     else {
         // Every `None` above comes with an error; this is a safety net.
@@ -267,18 +281,30 @@ pub(super) fn from_raw(raw: RawScenario) -> Result<Scenario, ScenarioErrors> {
             return Err(ScenarioError::new(sim_field(&err, "formation"), err.to_string()).into());
         }
     };
-    if let Err(err) = law.validate(&problem, &sim.config.mode) {
-        return Err(ScenarioError::new(sim_field(&err, "controller"), err.to_string()).into());
-    }
-    if law.compensate_hold && !matches!(sim.config.mode, Mode::Sampled { .. }) {
+    let sampled = matches!(sim.config.mode, Mode::Sampled { .. });
+    if law.compensate_hold && !sampled {
         notes.push(
             "controller.compensate_hold: the hold compensation applies to the sampled law only; this continuous run ignores it".to_string(),
         );
     }
+    if !sampled && !sampling.is_synchronous() {
+        notes.push(
+            "simulation.delay: delay, phases and jitter apply to the sampled law only; this continuous run ignores them".to_string(),
+        );
+    }
     let variants = Variants {
         law,
-        ..Variants::default()
+        noise,
+        sampling: if sampled {
+            sampling
+        } else {
+            Sampling::default()
+        },
+        events,
     };
+    if let Err(err) = variants.validate(&problem, &sim.config.mode, sim.config.duration) {
+        return Err(ScenarioError::new(sim_field(&err, "controller"), err.to_string()).into());
+    }
     Ok(Scenario {
         name,
         formation_spec: spec,
@@ -310,6 +336,162 @@ fn sim_field(err: &SimError, fallback: &str) -> String {
         SimError::Waypoints { .. } => "target.points".into(),
         _ => fallback.into(),
     }
+}
+
+/// The stresses of `[noise]`, `[[events]]` and the sampling keys of
+/// `[simulation]` (agent numbers checked against `n` later, with the
+/// problem).
+fn stresses(
+    e: &mut Errs,
+    raw_noise: Option<&RawNoise>,
+    raw_sim: Option<&RawSimulation>,
+    raw_events: Option<&[RawEvent]>,
+) -> Option<(Option<Noise>, Sampling, Vec<AgentEvent>)> {
+    let mut ok = true;
+    let noise = match raw_noise {
+        None => None,
+        Some(nz) => {
+            let mut sd = |field: &str, v: Option<f64>| match v {
+                None => 0.0,
+                Some(v) if v.is_finite() && v >= 0.0 => v,
+                Some(v) => {
+                    e.push(
+                        field,
+                        format!(
+                            "a standard deviation must be a finite number >= 0, got {}",
+                            show(v)
+                        ),
+                    );
+                    ok = false;
+                    0.0
+                }
+            };
+            let bearing = sd("noise.bearing", nz.bearing);
+            let range = sd("noise.range", nz.range);
+            let target_velocity = sd("noise.target_velocity", nz.target_velocity);
+            let interval = e.positive_or("noise.interval", nz.interval, DEFAULT_NOISE_INTERVAL);
+            let any = bearing > 0.0 || range > 0.0 || target_velocity > 0.0;
+            let seed = match nz.seed {
+                Some(k) => e.unsigned("noise.seed", k),
+                None if any => {
+                    e.push("noise.seed", "missing: a seed is required when any noise is non-zero (it is recorded in every output)");
+                    None
+                }
+                None => Some(0),
+            };
+            match (seed, interval) {
+                (Some(seed), Some(interval)) => Some(Noise {
+                    bearing,
+                    range,
+                    target_velocity,
+                    seed,
+                    interval,
+                }),
+                _ => {
+                    ok = false;
+                    None
+                }
+            }
+        }
+    };
+    let mut sampling = Sampling::default();
+    if let Some(sim) = raw_sim {
+        if let Some(d) = sim.delay {
+            match e.finite("simulation.delay", d) {
+                Some(d) if d >= 0.0 => sampling.delay = d,
+                Some(d) => {
+                    e.push("simulation.delay", format!("must be >= 0, got {}", show(d)));
+                    ok = false;
+                }
+                None => ok = false,
+            }
+        }
+        if let Some(j) = sim.jitter {
+            match e.finite("simulation.jitter", j) {
+                Some(j) if (0.0..1.0).contains(&j) => sampling.jitter = j,
+                Some(j) => {
+                    e.push(
+                        "simulation.jitter",
+                        format!(
+                            "must be a fraction of the period in [0, 1), got {}",
+                            show(j)
+                        ),
+                    );
+                    ok = false;
+                }
+                None => ok = false,
+            }
+        }
+        match &sim.phases {
+            None => {}
+            Some(RawPhases::Name(n)) if n == "aligned" => {}
+            Some(RawPhases::Name(n)) if n == "random" => sampling.phases = Phases::Random,
+            Some(RawPhases::Name(n)) => {
+                e.push(
+                    "simulation.phases",
+                    format!("unknown phases `{n}`: \"aligned\", \"random\", or one offset in [0, period) per agent"),
+                );
+                ok = false;
+            }
+            Some(RawPhases::List(list)) => sampling.phases = Phases::Given(list.clone()),
+        }
+        let needs_seed = sampling.phases == Phases::Random || sampling.jitter > 0.0;
+        match sim.sampling_seed {
+            Some(k) => match e.unsigned("simulation.sampling_seed", k) {
+                Some(k) => sampling.seed = k,
+                None => ok = false,
+            },
+            None if needs_seed => {
+                e.push(
+                    "simulation.sampling_seed",
+                    "missing: random phases and jitter need a seed (it is recorded in every output)",
+                );
+                ok = false;
+            }
+            None => {}
+        }
+    }
+    let mut events = Vec::new();
+    for (k, ev) in raw_events.into_iter().flatten().enumerate() {
+        let t = e.required(&format!("events[{k}].t"), ev.t, "the time of the event (s)");
+        let t = t.and_then(|t| e.finite(&format!("events[{k}].t"), t));
+        let agent = e.required(
+            &format!("events[{k}].agent"),
+            ev.agent,
+            "the agent's number (1..N)",
+        );
+        let agent = agent.and_then(|a| match agent_number(a, None) {
+            Ok(a) => Some(a),
+            Err(m) => {
+                e.push(format!("events[{k}].agent"), m);
+                None
+            }
+        });
+        let kind = match ev.kind.as_deref() {
+            Some("stop") => Some(EventKind::Stop),
+            Some("remove") => Some(EventKind::Remove),
+            Some(other) => {
+                e.push(
+                    format!("events[{k}].kind"),
+                    format!("unknown kind `{other}`: \"stop\" (it stops moving and stays measurable) or \"remove\" (it disappears)"),
+                );
+                None
+            }
+            None => {
+                e.push(
+                    format!("events[{k}].kind"),
+                    "missing: \"stop\" or \"remove\"",
+                );
+                None
+            }
+        };
+        match (t, agent, kind) {
+            (Some(t), Some(agent), Some(kind)) => events.push(AgentEvent { t, agent, kind }),
+            _ => ok = false,
+        }
+    }
+    events.sort_by(|a, b| a.t.total_cmp(&b.t));
+    ok.then_some((noise, sampling, events))
 }
 
 /// The law's variant keys of `[controller]`.

@@ -9,6 +9,7 @@
 use std::fmt::Write as _;
 
 use formctl_core::Vec2;
+use formctl_sim::variants::Phases;
 use formctl_sim::{FormationSpec, Mode, Region, TargetMotion};
 
 use super::{RandomSpec, Scenario};
@@ -211,6 +212,40 @@ pub(super) fn resolved_toml(s: &Scenario) -> String {
     let _ = writeln!(o, "method = {}", string(sim.method.name()));
     let _ = writeln!(o, "max_steps = {}", sim.max_steps);
     let _ = writeln!(o, "engine = {}", string(sim.engine.name()));
+    let v = s.variants();
+    let sampling = &v.sampling;
+    let _ = writeln!(o, "delay = {}", float(sampling.delay));
+    match &sampling.phases {
+        Phases::Aligned => o.push_str("phases = \"aligned\"\n"),
+        Phases::Random => o.push_str("phases = \"random\"\n"),
+        Phases::Given(p) => {
+            let _ = writeln!(o, "phases = {}", floats(p));
+        }
+    }
+    let _ = writeln!(o, "jitter = {}", float(sampling.jitter));
+    if sampling.phases == Phases::Random || sampling.jitter > 0.0 || sampling.seed != 0 {
+        let _ = writeln!(o, "sampling_seed = {}", sampling.seed);
+    }
+    if let Some(n) = &v.noise {
+        let _ = write!(
+            o,
+            "\n[noise]\nbearing = {}\nrange = {}\ntarget_velocity = {}\nseed = {}\ninterval = {}\n",
+            float(n.bearing),
+            float(n.range),
+            float(n.target_velocity),
+            n.seed,
+            float(n.interval)
+        );
+    }
+    for ev in &v.events {
+        let _ = write!(
+            o,
+            "\n[[events]]\nt = {}\nagent = {}\nkind = {}\n",
+            float(ev.t),
+            ev.agent + 1,
+            string(ev.kind.name())
+        );
+    }
 
     let out = s.output();
     o.push_str("\n[output]\n");

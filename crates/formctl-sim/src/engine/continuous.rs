@@ -15,15 +15,18 @@
 //! the error jumps; [`super::switching`] locates those switches and the
 //! integrator restarts at each.
 
+use super::EventOutcome;
 use super::closed_loop::{ClosedLoop, OnTarget};
 use super::integrator::{Dense, Integrator, OdeSystem, StepSink, StepVerdict};
 use super::metrics::MetricsTracker;
+use super::noise::Sensors;
 use super::switching::{EdgeAngles, Switching};
 use super::{Divergence, Observer, RunReport, Simulation, SolverStats, StateView, output_times};
 use crate::error::SimError;
 use crate::target::Target;
+use crate::variants::EventKind;
 use formctl_core::{TWO_PI, Vec2};
-use std::cell::Cell;
+use std::cell::{Cell, RefCell};
 use std::ops::ControlFlow;
 
 struct System<'a> {
@@ -36,6 +39,31 @@ struct System<'a> {
     /// Set when a right-hand-side evaluation found an agent exactly on the
     /// target; the next accepted step then ends the run.
     on_target: &'a Cell<Option<(f64, usize)>>,
+    /// The agents' current noise draws (held between draws).
+    sensors: Option<&'a RefCell<Sensors>>,
+    /// Which agents still move and which edges are still measured.
+    dynamics: &'a RefCell<Dynamics>,
+}
+
+/// What `[[events]]` changed so far.
+#[derive(Debug, Clone)]
+pub(crate) struct Dynamics {
+    pub moving: Vec<bool>,
+    pub present: Vec<bool>,
+    pub edge_active: Vec<bool>,
+    /// Whether any agent left (so edges must be filtered).
+    pub any_removed: bool,
+}
+
+impl Dynamics {
+    pub fn new(agents: usize, edges: usize) -> Self {
+        Dynamics {
+            moving: vec![true; agents],
+            present: vec![true; agents],
+            edge_active: vec![true; edges],
+            any_removed: false,
+        }
+    }
 }
 
 impl OdeSystem for System<'_> {
@@ -50,15 +78,40 @@ impl OdeSystem for System<'_> {
         let p0 = self.target.position(t);
         let v0 = self.target.velocity(t);
         let bias = self.switching.bias.borrow();
+        let dynamics = self.dynamics.borrow();
+        let sensors = self.sensors.map(|s| s.borrow());
         for i in 0..n {
+            if !dynamics.moving[i] {
+                // Stopped (or gone): it does not move; its angle around the
+                // moving target still changes.
+                let r = Vec2::new(xs[i], ys[i]) - p0;
+                dy[i] = 0.0;
+                dy[n + i] = 0.0;
+                dy[2 * n + i] = if dynamics.present[i] {
+                    r.cross(-v0) / r.norm_squared()
+                } else {
+                    0.0
+                };
+                continue;
+            }
             // e_ij = alphahat_ij - d_ij - 2 pi m_ij, alphahat the branch of
             // the local reading nearest the auxiliary angles' value.
-            let error = |k: usize, raw: f64| {
+            let error = |k: usize, raw: f64, _exact: f64| {
                 let j = self.law.measured[k];
                 formctl_core::ContinuousAngle::track_near(raw, theta[j] - theta[i] + self.branch[k])
                     - bias[k]
             };
-            match self.law.command(i, xs, ys, p0, v0, error) {
+            let draws = sensors.as_ref().map(|s| s.of(i));
+            let command = self.law.command_with(
+                i,
+                |j| Vec2::new(xs[j], ys[j]),
+                p0,
+                v0,
+                draws.as_ref(),
+                dynamics.any_removed.then_some(&dynamics.edge_active[..]),
+                error,
+            );
+            match command {
                 Ok(u) => {
                     let r = Vec2::new(xs[i], ys[i]) - p0;
                     dy[i] = u.x;
@@ -153,6 +206,7 @@ impl Reporter<'_> {
         }
         let angles = self.angles;
         ClosedLoop::track_all(&self.raw, |k| angles.alphahat(y, k), &mut self.alphahat);
+        let dynamics = self.system.dynamics.borrow();
         let view = StateView {
             t,
             target: p0,
@@ -161,7 +215,7 @@ impl Reporter<'_> {
             alphahat: &self.alphahat,
             problem: self.sim.problem(),
             angle_error: self.law.angle_error,
-            active: None,
+            active: dynamics.any_removed.then_some(&dynamics.present[..]),
         };
         self.metrics.update(&view);
         self.last_t = t;
@@ -268,12 +322,15 @@ pub fn rates_at(sim: &Simulation, t: f64) -> Result<Vec<f64>, SimError> {
         sim.config().duration,
     );
     let on_target = Cell::new(None);
+    let dynamics = RefCell::new(Dynamics::new(n, law.edges()));
     let system = System {
         law: &law,
         target: sim.target(),
         branch: &branch,
         switching: &switching,
         on_target: &on_target,
+        sensors: None,
+        dynamics: &dynamics,
     };
     let mut dy = vec![0.0; 3 * n];
     system.rhs(t, &y, &mut dy);
@@ -311,12 +368,63 @@ pub fn run(
     };
     let switching = Switching::new(law.angle_error, &law.spacing, &angles, &y, cfg.duration);
     let on_target = Cell::new(None);
+    let variants = sim.variants();
+    let noise = variants.noise.filter(|n| !n.is_zero());
+    let sensors = noise.map(|spec| {
+        let mut s = Sensors::new(spec, &law.offsets);
+        s.draw_all();
+        RefCell::new(s)
+    });
+    let dynamics = RefCell::new(Dynamics::new(n, law.edges()));
     let system = System {
         law: &law,
         target: sim.target(),
         branch: &branch,
         switching: &switching,
         on_target: &on_target,
+        sensors: sensors.as_ref(),
+        dynamics: &dynamics,
+    };
+    // The integrator stops at every noise draw and every agent event.
+    let mut knots: Vec<f64> = variants.events.iter().map(|e| e.t).collect();
+    if let Some(spec) = noise {
+        let draws = (cfg.duration / spec.interval).floor() as u64;
+        knots.extend((1..=draws).map(|k| k as f64 * spec.interval));
+    }
+    let mut outcomes = Vec::new();
+    let mut next_event = 0;
+    let mut on_knot = |t: f64, _y: &[f64]| {
+        if let (Some(s), Some(spec)) = (&sensors, noise) {
+            let k = (t / spec.interval).round();
+            if k >= 1.0 && k * spec.interval == t {
+                s.borrow_mut().draw_all();
+            }
+        }
+        while next_event < variants.events.len() && variants.events[next_event].t <= t {
+            let e = variants.events[next_event];
+            next_event += 1;
+            let mut d = dynamics.borrow_mut();
+            d.moving[e.agent] = false;
+            if e.kind == EventKind::Remove {
+                d.present[e.agent] = false;
+                d.any_removed = true;
+                for k in 0..law.edges() {
+                    if angles.src[k] == e.agent || law.measured[k] == e.agent {
+                        d.edge_active[k] = false;
+                    }
+                }
+            }
+            outcomes.push(EventOutcome {
+                t: e.t,
+                agent: e.agent,
+                kind: e.kind,
+                spanning_tree: super::sampled_events::remaining_spanning_tree(
+                    sim,
+                    &d.present,
+                    &d.edge_active,
+                ),
+            });
+        }
     };
     let mut reporter = Reporter {
         sim,
@@ -346,6 +454,8 @@ pub fn run(
         &mut reporter,
         &mut stats,
         stopped,
+        &knots,
+        &mut on_knot,
     )?;
     let chattering = switching.chattering();
     let t_end = match &reporter.divergence {
@@ -365,7 +475,7 @@ pub fn run(
         divergence: reporter.divergence,
         stopped_by_observer: reporter.observer_stopped,
         chattering,
-        events: Vec::new(),
+        events: outcomes,
     })
 }
 
@@ -400,15 +510,28 @@ pub(crate) fn integrate_piecewise<S: StepSink + Diverges>(
     sink: &mut S,
     stats: &mut SolverStats,
     mut stopped: bool,
+    extra_knots: &[f64],
+    on_knot: &mut dyn FnMut(f64, &[f64]),
 ) -> Result<f64, SimError> {
     let cfg = sim.config();
     let mut knots = vec![0.0];
     knots.extend(sim.target().breakpoints(cfg.duration));
+    knots.extend(
+        extra_knots
+            .iter()
+            .copied()
+            .filter(|&t| t > 0.0 && t < cfg.duration),
+    );
+    knots.sort_by(f64::total_cmp);
+    knots.dedup();
     knots.push(cfg.duration);
     let mut t = 0.0;
     for w in knots.windows(2) {
         if stopped {
             break;
+        }
+        if w[0] > 0.0 {
+            on_knot(w[0], y);
         }
         let end = match integrator.integrate(system, w[0], y, w[1], outputs, sink) {
             Ok(end) => end,

@@ -388,7 +388,7 @@ pub fn rates_at(sim: &Simulation, t: f64) -> Result<Vec<f64>, SimError> {
         dst: law.dst.iter().map(|&j| j as usize).collect(),
         offset: offset.clone(),
     };
-    let switching = Switching::new(law.mode, &law.spacing, &angles, &y, sim.config().duration);
+    let switching = Switching::new(law.mode, law.spacing, &angles, &y, sim.config().duration);
     let system = FastSystem {
         law: &law,
         target: sim.target(),
@@ -450,7 +450,7 @@ pub fn run(
         dst: law.dst.iter().map(|&j| j as usize).collect(),
         offset: offset.clone(),
     };
-    let switching = Switching::new(law.mode, &law.spacing, &angles, &y, cfg.duration);
+    let switching = Switching::new(law.mode, law.spacing, &angles, &y, cfg.duration);
     let system = FastSystem {
         law: &law,
         target: sim.target(),
@@ -497,6 +497,8 @@ pub fn run(
         &mut reporter,
         &mut stats,
         stopped,
+        &[],
+        &mut |_, _| {},
     )?;
     let t_end = match &reporter.divergence {
         Some(d) => d.t,

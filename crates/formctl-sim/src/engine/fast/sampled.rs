@@ -60,7 +60,7 @@ impl Sample<'_> {
             }
         }
         store(self.ahat, k - k0, width, &cont);
-        let d = load(&law.spacing, k, width);
+        let d = load(law.spacing, k, width);
         let err = mode_errors(law.mode, &raw, &cont, &d);
         edge_terms(law, k, width, &err)
     }
