@@ -7,4 +7,5 @@ mod fast;
 mod math;
 mod model;
 mod references;
+mod variants;
 mod winding;

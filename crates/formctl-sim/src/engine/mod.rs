@@ -486,7 +486,11 @@ impl Simulation {
                 continuous::run(self, self.integrator().as_mut(), observer)
             }
             (EngineKind::Reference, Mode::Sampled { period }) => {
-                sampled::run(self, period, observer)
+                if self.variants.has_no_stress() {
+                    sampled::run(self, period, observer)
+                } else {
+                    sampled_events::run(self, period, observer)
+                }
             }
         }
     }

@@ -182,7 +182,10 @@ impl Switching {
         // The earliest crossing among the candidates, by bisection on the
         // dense output of the two angles involved.
         let mut first = (t1, usize::MAX);
-        let tol = 1e-13 * (t1 - t0).max(t1.abs() * 1e-3);
+        // To a relative 1e-13 of the step, and never below what the time
+        // variable resolves (bisection stops when the midpoint rounds onto
+        // an end).
+        let tol = (1e-13 * (t1 - t0)).max(4.0 * f64::EPSILON * t1.abs());
         let candidates = std::mem::take(&mut st.candidates);
         for &k in &candidates {
             let held = st.held[k];
@@ -197,8 +200,14 @@ impl Switching {
                     continue;
                 }
             }
-            while hi - lo > tol {
+            for _ in 0..200 {
+                if hi - lo <= tol {
+                    break;
+                }
                 let mid = 0.5 * (lo + hi);
+                if mid <= lo || mid >= hi {
+                    break;
+                }
                 let m = self.mode.branch(
                     angle_at(dense, angles, k, mid, &mut st.probe),
                     self.spacing[k],
