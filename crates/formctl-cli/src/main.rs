@@ -2,7 +2,8 @@
 //!
 //! Exit codes: 0 success (warnings allowed), 1 bad input or a failed write
 //! (nothing was run), 2 usage errors (clap), 3 the simulation diverged (its
-//! outputs up to the divergence are written).
+//! outputs up to the divergence are written). `sweep` adds 130: stopped by
+//! Ctrl-C, what finished written and marked incomplete (see `sweep.rs`).
 
 use clap::{Parser, Subcommand, ValueEnum};
 use formctl_io::check::{check_scenario, check_text};
@@ -16,6 +17,8 @@ use std::io::IsTerminal;
 use std::ops::ControlFlow;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
+
+mod sweep;
 
 #[derive(Parser)]
 #[command(
@@ -94,6 +97,8 @@ enum Command {
         #[arg(long)]
         quiet: bool,
     },
+    /// Sweep a scenario over parameters and seeds, in parallel, sharded if asked (`sweep merge DIR` joins shards).
+    Sweep(sweep::SweepCmd),
     /// Print a commented starter scenario.
     Init {
         /// Which shipped scenario to start from (see `formctl presets`).
@@ -326,6 +331,7 @@ fn main() -> ExitCode {
                 Err(e) => run_failed(e),
             }
         }
+        Command::Sweep(cmd) => sweep::sweep(cmd),
         Command::Init { preset } => {
             let wanted = format!("{preset}.toml");
             match SHIPPED

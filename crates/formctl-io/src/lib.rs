@@ -12,3 +12,4 @@ pub mod plot;
 pub mod reproduce;
 pub mod runner;
 pub mod scenario;
+pub mod sweep;

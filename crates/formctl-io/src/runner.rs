@@ -3,7 +3,7 @@
 use crate::output::{self, DataFormat, OutputError};
 use crate::scenario::Scenario;
 use formctl_sim::engine::Both;
-use formctl_sim::{Observer, Recording, RunReport, SimError, Simulation};
+use formctl_sim::{Mode, Observer, Recording, RunReport, SimError, Simulation, SimulationConfig};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -118,6 +118,27 @@ fn write_outputs(
     Ok(files)
 }
 
+/// How many decimals resolve a run's recorded times: those of its output
+/// interval (in sampled mode, the whole number of periods between
+/// records), at most 9. Recorded times are `k dt` in floating point, so a
+/// time printed with these decimals is the recorded instant without
+/// round-off noise (`39.3`, not `39.300000000000004`).
+pub fn time_decimals(cfg: &SimulationConfig) -> usize {
+    let dt = match cfg.mode {
+        Mode::Sampled { period } => period * cfg.record_every() as f64,
+        Mode::Continuous { .. } => cfg.output_interval,
+    };
+    let mut scale = 1.0;
+    for d in 0..=9 {
+        let x = dt * scale;
+        if (x - x.round()).abs() <= 1e-9 * x.max(1.0) {
+            return d;
+        }
+        scale *= 10.0;
+    }
+    9
+}
+
 /// The one-screen summary of a run.
 pub fn summary(s: &Scenario, o: &RunOutcome) -> String {
     let m = &o.report.metrics;
@@ -164,9 +185,10 @@ pub fn summary(s: &Scenario, o: &RunOutcome) -> String {
         "  at t = {}: max |rho_i - R_i| = {:.3e}, max |alphahat_ij - d_ij| = {:.3e} rad",
         m.final_t, m.radial_error_max, m.spacing_error_max
     ));
+    let dec = time_decimals(s.simulation());
     match m.convergence_time {
         Some(t) => line(format!(
-            "  converged (both errors < {}) from t = {t}",
+            "  converged (both errors < {}) from t = {t:.dec$}",
             m.tolerance
         )),
         None => line(format!(
@@ -176,7 +198,7 @@ pub fn summary(s: &Scenario, o: &RunOutcome) -> String {
     }
     if let Some(p) = &m.min_pair_distance {
         line(format!(
-            "  closest approach: agents {} and {} at {:.4} (t = {:.2} s)",
+            "  closest approach: agents {} and {} at {:.4} (t = {:.dec$} s)",
             p.agents.0, p.agents.1, p.value, p.t
         ));
     }

@@ -1,0 +1,274 @@
+//! `formctl sweep` and `formctl sweep merge`: argument handling, the
+//! progress bar, Ctrl-C and exit codes around `formctl_io::sweep`.
+//!
+//! Exit codes: 0 every run finished (diverged runs are data, not
+//! failures), 1 bad input, an unwritable output, a failed merge or a run
+//! the engine refused, 2 usage, 130 interrupted by Ctrl-C (what finished is
+//! written and marked incomplete).
+
+use crate::{FormatArg, ModeArg, fail};
+use clap::{Args, Subcommand};
+use formctl_io::output::DataFormat;
+use formctl_io::sweep::{
+    Plan, SweepArgs, SweepDefinition, SweepError, SweepOptions, merge, parse_shard, run_sweep,
+};
+use indicatif::{ProgressBar, ProgressStyle};
+use std::io::IsTerminal;
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::sync::atomic::{AtomicBool, Ordering};
+
+/// Exit code of a sweep stopped by Ctrl-C.
+const INTERRUPTED: u8 = 130;
+
+/// Set by Ctrl-C: the batch skips the runs not started and stops those
+/// under way. A second Ctrl-C exits at once.
+static CANCEL: AtomicBool = AtomicBool::new(false);
+
+#[derive(Args)]
+#[command(args_conflicts_with_subcommands = true, subcommand_negates_reqs = true)]
+pub struct SweepCmd {
+    #[command(subcommand)]
+    action: Option<SweepAction>,
+    /// The base scenario (TOML), or a sweep.toml written by an earlier sweep.
+    #[arg(required = true)]
+    file: Option<PathBuf>,
+    /// Vary a scenario key: a list 0.05,0.1,0.2, a range a:b:n (n values, both ends included) or a:b:n:log. Several make the cartesian product.
+    #[arg(long = "vary", value_name = "KEY=SPEC")]
+    vary: Vec<String>,
+    /// Repeat every grid point once per seed A..B-1 of initial.random.seed.
+    #[arg(long, value_name = "A..B")]
+    seeds: Option<String>,
+    /// Override the base's simulation mode.
+    #[arg(long, value_enum)]
+    mode: Option<ModeArg>,
+    /// Override a key of the base before validation, e.g. --set simulation.duration=30.
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    sets: Vec<String>,
+    /// Output directory [default: sweeps/NAME, NAME the scenario's name].
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Run only the runs with run % N == K; writes runs.K-of-N.csv (merge with `formctl sweep merge DIR`).
+    #[arg(long, value_name = "K/N")]
+    shard: Option<String>,
+    /// Worker threads [default: all cores].
+    #[arg(long)]
+    threads: Option<usize>,
+    /// Format of the runs table.
+    #[arg(long, value_enum, default_value = "csv")]
+    format: FormatArg,
+    /// Do not draw the figures.
+    #[arg(long)]
+    no_plots: bool,
+    /// No progress bar and no summary.
+    #[arg(long)]
+    quiet: bool,
+    /// Refuse to run when any run raises a warning.
+    #[arg(long)]
+    strict: bool,
+}
+
+#[derive(Subcommand)]
+enum SweepAction {
+    /// Merge the shards in DIR into runs.csv, summary.md and the figures, as the unsharded sweep writes them.
+    Merge {
+        /// The directory the shards wrote into.
+        dir: PathBuf,
+        /// Do not draw the figures.
+        #[arg(long)]
+        no_plots: bool,
+        /// No summary.
+        #[arg(long)]
+        quiet: bool,
+    },
+}
+
+fn sweep_failed(e: SweepError) -> ExitCode {
+    match e {
+        SweepError::Invalid(errors) => {
+            for e in errors.iter() {
+                eprintln!("formctl: {}: {}", e.field, e.message);
+            }
+            ExitCode::from(1)
+        }
+        SweepError::Output(formctl_io::output::OutputError::Io { path, message }) => fail(format!(
+            "output: cannot write `{}`: {message}",
+            path.display()
+        )),
+        SweepError::Merge(m) => fail(format!("merge: {m}")),
+        other => fail(other),
+    }
+}
+
+fn share(k: usize, n: usize) -> String {
+    if n == 0 {
+        "–".into()
+    } else {
+        format!("{:.1}%", 100.0 * k as f64 / n as f64)
+    }
+}
+
+/// `formctl sweep ...`.
+pub fn sweep(cmd: SweepCmd) -> ExitCode {
+    if let Some(SweepAction::Merge {
+        dir,
+        no_plots,
+        quiet,
+    }) = cmd.action
+    {
+        return match merge(&dir, !no_plots) {
+            Ok(m) => {
+                if !quiet {
+                    let conv = m.rows.iter().filter(|r| r.converged).count();
+                    println!(
+                        "merged {} shards: {} runs, {} converged; wrote {} files to {}",
+                        m.shards,
+                        m.rows.len(),
+                        share(conv, m.rows.len()),
+                        m.files.len(),
+                        dir.display()
+                    );
+                }
+                ExitCode::SUCCESS
+            }
+            Err(e) => sweep_failed(e),
+        };
+    }
+    let Some(file) = cmd.file else {
+        return fail("sweep: give a scenario file (or `sweep merge DIR`)");
+    };
+    let text = match std::fs::read_to_string(&file) {
+        Ok(t) => t,
+        Err(e) => {
+            return fail(format!(
+                "file: cannot read scenario file `{}`: {e}",
+                file.display()
+            ));
+        }
+    };
+    let shard = match cmd.shard.as_deref().map(parse_shard).transpose() {
+        Ok(s) => s,
+        Err(e) => return fail(e),
+    };
+    if cmd.threads == Some(0) {
+        return fail("--threads: must be at least 1");
+    }
+    let format = match cmd.format {
+        FormatArg::Csv => DataFormat::Csv,
+        FormatArg::Parquet => {
+            if !cfg!(feature = "parquet") {
+                return fail(
+                    "--format parquet: this formctl was built without Parquet support; rebuild with `--features parquet`",
+                );
+            }
+            DataFormat::Parquet
+        }
+    };
+    let args = SweepArgs {
+        sets: cmd.sets,
+        mode: cmd.mode.map(|m| {
+            match m {
+                ModeArg::Continuous => "continuous",
+                ModeArg::Sampled => "sampled",
+            }
+            .to_string()
+        }),
+        vary: cmd.vary,
+        seeds: cmd.seeds,
+    };
+    let plan = match SweepDefinition::parse(&text, &args).and_then(|d| Plan::new(d, cmd.strict)) {
+        Ok(p) => p,
+        Err(errors) => {
+            eprintln!("formctl: `{}`: the sweep is invalid:", file.display());
+            return sweep_failed(SweepError::Invalid(errors));
+        }
+    };
+    if !cmd.quiet {
+        for w in &plan.warnings {
+            eprintln!("warning: {} run(s): {}", w.runs, w.first);
+        }
+    }
+    let name = plan.definition.name().unwrap_or("sweep").to_string();
+    let out = cmd
+        .out
+        .unwrap_or_else(|| PathBuf::from("sweeps").join(&name));
+    let planned = formctl_io::sweep::shard_runs(plan.runs(), shard).len();
+    let bar = (!cmd.quiet && std::io::stderr().is_terminal()).then(|| {
+        let b = ProgressBar::new(planned as u64);
+        b.set_style(
+            ProgressStyle::with_template(
+                "{prefix:>12} [{bar:40}] {pos}/{len} runs, {per_sec}, {eta} left",
+            )
+            .unwrap_or_else(|_| ProgressStyle::default_bar())
+            .progress_chars("=> "),
+        );
+        b.set_prefix(name.clone());
+        b
+    });
+    if let Err(e) = ctrlc::set_handler(|| {
+        if CANCEL.swap(true, Ordering::SeqCst) {
+            std::process::exit(i32::from(INTERRUPTED));
+        }
+    }) {
+        eprintln!("warning: Ctrl-C will not stop the sweep cleanly: {e}");
+    }
+    let tick = |_: usize| {
+        if let Some(b) = &bar {
+            b.inc(1);
+        }
+    };
+    let result = run_sweep(
+        &plan,
+        &SweepOptions {
+            out: out.clone(),
+            format,
+            plots: !cmd.no_plots,
+            shard,
+            threads: cmd.threads,
+        },
+        Some(&CANCEL),
+        Some(&tick),
+    );
+    if let Some(b) = &bar {
+        b.finish_and_clear();
+    }
+    let outcome = match result {
+        Ok(o) => o,
+        Err(e) => return sweep_failed(e),
+    };
+    for f in &outcome.failures {
+        eprintln!("formctl: {f}");
+    }
+    let interrupted = CANCEL.load(Ordering::SeqCst) && !outcome.complete;
+    if !cmd.quiet || interrupted {
+        let n = outcome.rows.len();
+        let conv = outcome.rows.iter().filter(|r| r.converged).count();
+        let div = outcome.rows.iter().filter(|r| r.diverged.is_some()).count();
+        println!(
+            "sweep {name}{}: {n} of {} runs{}, {} converged, {} diverged; {:.2} s wall ({:.1} runs/s); wrote {}",
+            shard
+                .map(|s| format!(" shard {}/{}", s.index, s.count))
+                .unwrap_or_default(),
+            outcome.planned,
+            if outcome.complete {
+                String::new()
+            } else if interrupted {
+                " (INTERRUPTED: marked incomplete)".into()
+            } else {
+                " (INCOMPLETE)".into()
+            },
+            share(conv, n),
+            share(div, n),
+            outcome.wall_time_s,
+            n as f64 / outcome.wall_time_s.max(1e-9),
+            out.display()
+        );
+    }
+    if outcome.complete {
+        ExitCode::SUCCESS
+    } else if interrupted {
+        ExitCode::from(INTERRUPTED)
+    } else {
+        ExitCode::from(1)
+    }
+}

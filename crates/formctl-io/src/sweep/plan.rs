@@ -1,0 +1,348 @@
+//! Every run of a sweep, validated before any starts.
+
+use super::definition::SweepDefinition;
+use super::spec::MAX_RUNS;
+use crate::check::check_scenario;
+use crate::scenario::{
+    Scenario, ScenarioError, ScenarioErrors, apply_override, scenario_from_table,
+};
+use formctl_sim::{InitialSpec, SimError, Simulation, analysis, initial_positions};
+use toml::{Table, Value};
+
+/// At most this many invalid grid points are reported one by one.
+const REPORTED_POINTS: usize = 10;
+
+/// What the paper's theorems (and formctl's analysis) predict at a grid
+/// point, from its scenario alone.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Prediction {
+    /// `c`.
+    pub c: f64,
+    /// Theorem 1's `c_min = |mu| max_i sum_j a_ij`.
+    pub c_min: f64,
+    /// `c > c_min`.
+    pub theorem1: bool,
+    /// The sampling period `h`, in sampled mode.
+    pub period: Option<f64>,
+    /// Theorem 2's sufficient bound `h_max`.
+    pub h_max: f64,
+    /// `h < h_max` (sampled mode).
+    pub theorem2: Option<bool>,
+    /// The true local stability boundary `h*` of the hold map (`None` when
+    /// it cannot be computed, or above the analysis limit of `check`).
+    pub h_star: Option<f64>,
+    /// `h < h*` (sampled mode, when `h*` is known).
+    pub within_h_star: Option<bool>,
+    /// The largest offset `rho*_i - R_i` of the hold map's relative
+    /// equilibrium (sampled mode, when it exists): the radial error the
+    /// sampled loop keeps even when it settles.
+    pub settled_offset: Option<f64>,
+}
+
+/// One point of the grid.
+#[derive(Debug, Clone)]
+pub struct Point {
+    /// Its index `p` (runs `p S .. p S + S`).
+    pub index: u64,
+    /// The value index of each varied key.
+    pub indices: Vec<usize>,
+    /// The base document with the point's values set.
+    pub doc: Table,
+    /// The point's scenario, validated (with the first seed under
+    /// `--seeds`).
+    pub scenario: Scenario,
+    /// What the theorems say here.
+    pub prediction: Prediction,
+}
+
+/// One kind of warning and how many runs raised it.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct WarningCount {
+    /// The key the warning is about (`simulation.period`, `initial`).
+    pub kind: String,
+    /// Runs that raised it.
+    pub runs: u64,
+    /// The first such warning, in full.
+    pub first: String,
+}
+
+/// A validated sweep: every grid point's scenario, every run's start
+/// checked, the warnings counted.
+#[derive(Debug, Clone)]
+pub struct Plan {
+    /// The sweep.
+    pub definition: SweepDefinition,
+    /// Every grid point, in order.
+    pub points: Vec<Point>,
+    /// Per run: whether the initial winding of every cycle matches the
+    /// formation (see `formctl_sim::analysis::winding`).
+    pub winding_ok: Vec<bool>,
+    /// Warnings, once per kind, in order of first appearance.
+    pub warnings: Vec<WarningCount>,
+}
+
+fn describe(def: &SweepDefinition, indices: &[usize]) -> String {
+    def.vary
+        .iter()
+        .zip(indices)
+        .map(|(v, &i)| format!("{} = {}", v.key, super::spec::display(&v.values[i])))
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+fn has_random_initial(doc: &Table) -> bool {
+    doc.get("initial")
+        .and_then(Value::as_table)
+        .is_some_and(|t| t.contains_key("random"))
+}
+
+impl Plan {
+    /// Validates every grid point like `formctl run` (with the first seed
+    /// under `--seeds`) and every run's random start (each seed's draw,
+    /// checked as the scenario check does: no agent on the target). Errors
+    /// name the key, the point's values and the reason; `strict` turns
+    /// every warning into an error.
+    pub fn new(mut definition: SweepDefinition, strict: bool) -> Result<Plan, ScenarioErrors> {
+        let def = &definition;
+        let points = def.points();
+        let runs = def.runs();
+        if runs > MAX_RUNS {
+            let field = if def.seeds.is_some() && def.vary.is_empty() {
+                "--seeds"
+            } else {
+                "--vary"
+            };
+            return Err(ScenarioError::new(
+                field,
+                format!(
+                    "{points} grid point(s) x {} seed(s) = {runs} runs, more than a sweep may run ({MAX_RUNS}); split it",
+                    def.seeds_per_point()
+                ),
+            )
+            .into());
+        }
+        let mut errors: Vec<ScenarioError> = Vec::new();
+        let mut bad_points = 0usize;
+        let mut out = Vec::with_capacity(points as usize);
+        let mut warnings: Vec<WarningCount> = Vec::new();
+        let mut warn =
+            |kind: &str, text: &str, n: u64| match warnings.iter_mut().find(|w| w.kind == kind) {
+                Some(w) => w.runs += n,
+                None => warnings.push(WarningCount {
+                    kind: kind.to_string(),
+                    runs: n,
+                    first: text.to_string(),
+                }),
+            };
+        let mut winding_ok = Vec::with_capacity(runs as usize);
+        let seeds_per_point = def.seeds_per_point();
+        for p in 0..points {
+            let indices = def.point_indices(p);
+            let desc = describe(def, &indices);
+            let at = if desc.is_empty() {
+                String::new()
+            } else {
+                format!(" (at {desc})")
+            };
+            let mut doc = def.base.clone();
+            let mut point_errors = Vec::new();
+            for (v, &i) in def.vary.iter().zip(&indices) {
+                if let Err(e) = apply_override(&mut doc, &v.assignment(i)) {
+                    point_errors.push(e);
+                }
+            }
+            if let Some(seeds) = def.seeds {
+                if !has_random_initial(&doc) {
+                    point_errors.push(ScenarioError::new(
+                        "--seeds",
+                        format!("the scenario{at} has explicit initial positions (initial.positions), so there is no initial.random.seed to vary: give [initial] random = {{ region, half_width or radius, seed }}"),
+                    ));
+                } else if let Err(e) =
+                    apply_override(&mut doc, &format!("initial.random.seed={}", seeds.start))
+                {
+                    point_errors.push(e);
+                }
+            }
+            let scenario = if point_errors.is_empty() {
+                match scenario_from_table(&doc) {
+                    Ok(s) => Some(s),
+                    Err(es) => {
+                        point_errors.extend(es);
+                        None
+                    }
+                }
+            } else {
+                None
+            };
+            let Some(scenario) = scenario else {
+                bad_points += 1;
+                if bad_points <= REPORTED_POINTS {
+                    for e in point_errors {
+                        errors.push(ScenarioError::new(e.field, format!("{}{at}", e.message)));
+                    }
+                }
+                continue;
+            };
+            let report = check_scenario(&scenario, false);
+            // Every warning but the winding applies to all runs of the
+            // point; the winding depends on the seed and is counted below.
+            for w in &report.warnings {
+                if w.starts_with("initial: ")
+                    && report.winding.as_ref().is_some_and(|r| !r.consistent)
+                {
+                    continue;
+                }
+                let kind = w.split(':').next().unwrap_or("warning");
+                warn(kind, &format!("{w}{at}"), seeds_per_point);
+            }
+            let start = scenario.target().position(0.0);
+            let n = scenario.agents();
+            let mut seed_errors = 0u64;
+            match (def.seeds, scenario.initial_spec()) {
+                (Some(seeds), InitialSpec::Random { region, stream, .. }) => {
+                    for seed in seeds.start..seeds.end {
+                        let spec = InitialSpec::Random {
+                            region: *region,
+                            seed,
+                            stream: *stream,
+                        };
+                        match initial_positions(&spec, n, start) {
+                            Ok(init) => {
+                                let w = analysis::winding(scenario.problem(), &init, start, 1);
+                                if !w.consistent {
+                                    let place = if desc.is_empty() {
+                                        format!("seed {seed}")
+                                    } else {
+                                        format!("seed {seed}, at {desc}")
+                                    };
+                                    warn(
+                                        "initial",
+                                        &format!("initial: {} ({place})", w.explain()),
+                                        1,
+                                    );
+                                }
+                                winding_ok.push(w.consistent);
+                            }
+                            Err(e) => {
+                                seed_errors += 1;
+                                if seed_errors <= REPORTED_POINTS as u64 {
+                                    let message = match e {
+                                        SimError::AgentOnTarget { agent, .. } => format!(
+                                            "agent {agent}'s random position falls exactly on the target's start with seed {seed}{at}, where its local frame is undefined: leave that seed out"
+                                        ),
+                                        other => format!("seed {seed}{at}: {other}"),
+                                    };
+                                    errors.push(ScenarioError::new("initial.random", message));
+                                }
+                                winding_ok.push(false);
+                            }
+                        }
+                    }
+                }
+                _ => {
+                    let ok = report.winding.as_ref().is_none_or(|r| r.consistent);
+                    if !ok && let Some(r) = &report.winding {
+                        warn("initial", &format!("initial: {}{at}", r.explain()), 1);
+                    }
+                    winding_ok.push(ok);
+                }
+            }
+            let b = scenario.problem().bounds();
+            let period = scenario.simulation().mode.period();
+            let h_star = report.stability_boundary;
+            let prediction = Prediction {
+                c: b.c,
+                c_min: b.c_min,
+                theorem1: b.c_satisfied,
+                period,
+                h_max: b.h_max,
+                theorem2: period.map(|h| b.period_within_h_max(h)),
+                h_star,
+                within_h_star: period.zip(h_star).map(|(h, hs)| h < hs),
+                settled_offset: report
+                    .equilibrium
+                    .as_ref()
+                    .map(|e| e.radial_offset.iter().cloned().fold(0.0, f64::max)),
+            };
+            out.push(Point {
+                index: p,
+                indices,
+                doc,
+                scenario,
+                prediction,
+            });
+        }
+        if bad_points > REPORTED_POINTS {
+            errors.push(ScenarioError::new(
+                "--vary",
+                format!(
+                    "{} more grid point(s) are invalid (of {points})",
+                    bad_points - REPORTED_POINTS
+                ),
+            ));
+        }
+        if strict && errors.is_empty() {
+            for w in &warnings {
+                errors.push(ScenarioError::new(
+                    w.kind.clone(),
+                    format!(
+                        "--strict: {} run(s) raise this warning; the first: {}",
+                        w.runs, w.first
+                    ),
+                ));
+            }
+        }
+        if !errors.is_empty() {
+            return Err(ScenarioErrors(errors));
+        }
+        // The mode is part of the resolved sweep: write it out when the
+        // file leaves it to the default (every point runs in the same mode
+        // unless simulation.mode is varied, when the base's value is unused).
+        if let Some(first) = out.first()
+            && let Some(Value::Table(sim)) = definition.base.get_mut("simulation")
+            && !sim.contains_key("mode")
+        {
+            sim.insert(
+                "mode".into(),
+                Value::String(first.scenario.simulation().mode.name().into()),
+            );
+        }
+        Ok(Plan {
+            definition,
+            points: out,
+            winding_ok,
+            warnings,
+        })
+    }
+
+    /// How many runs.
+    pub fn runs(&self) -> u64 {
+        self.definition.runs()
+    }
+
+    /// Run `k`'s scenario: the base with its overrides, validated like
+    /// `formctl run` (exactly what `formctl run BASE --set ...` with the
+    /// same overrides would run).
+    pub fn scenario(&self, k: u64) -> Result<Scenario, ScenarioErrors> {
+        let (p, seed) = self.definition.run_point(k);
+        let point = &self.points[p as usize];
+        match seed {
+            None => Ok(point.scenario.clone()),
+            Some(s) => {
+                let mut doc = point.doc.clone();
+                apply_override(&mut doc, &format!("initial.random.seed={s}"))?;
+                scenario_from_table(&doc)
+            }
+        }
+    }
+
+    /// Run `k`'s simulation (see [`Plan::scenario`]).
+    pub fn simulation(&self, k: u64) -> Result<Simulation, SimError> {
+        let s = self.scenario(k).map_err(|e| SimError::InvalidValue {
+            field: e.iter().next().map(|e| e.field.clone()).unwrap_or_default(),
+            value: f64::NAN,
+            reason: format!("run {k} no longer validates: {e}"),
+        })?;
+        crate::runner::simulation(&s)
+    }
+}

@@ -1,0 +1,333 @@
+//! `summary.md`: per grid point, what was measured beside what the
+//! theorems predict.
+
+use super::plan::Plan;
+use super::spec::display;
+use super::stats::{Z95, quantile, sorted_finite, wilson};
+use super::table::RunRow;
+use crate::runner::time_decimals;
+use std::fmt::Write as _;
+
+/// The measured statistics of one grid point.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PointStats {
+    /// The grid point.
+    pub point: u64,
+    /// Runs of the point that finished.
+    pub runs: u64,
+    /// Runs that converged.
+    pub converged: u64,
+    /// The 95% Wilson interval of the converged share.
+    pub converged_ci: Option<(f64, f64)>,
+    /// Runs that diverged.
+    pub diverged: u64,
+    /// Runs whose initial winding cannot reach the formation.
+    pub winding_unreachable: u64,
+    /// Quantiles 5, 50, 95% of the convergence time, over the runs that
+    /// converged.
+    pub convergence_time: [Option<f64>; 3],
+    /// Quantiles 5, 50, 95% of the closest approach, over every run that
+    /// has one.
+    pub closest_approach: [Option<f64>; 3],
+}
+
+impl PointStats {
+    /// The converged share (`None` without runs).
+    pub fn success(&self) -> Option<f64> {
+        (self.runs > 0).then(|| self.converged as f64 / self.runs as f64)
+    }
+}
+
+/// The quantile levels of the summary.
+pub const LEVELS: [f64; 3] = [0.05, 0.5, 0.95];
+
+/// The statistics of every grid point from the finished rows.
+pub fn point_stats(plan: &Plan, rows: &[RunRow]) -> Vec<PointStats> {
+    let s = plan.definition.seeds_per_point();
+    let mut groups: Vec<Vec<&RunRow>> = vec![Vec::new(); plan.points.len()];
+    for r in rows {
+        if let Some(g) = groups.get_mut((r.run / s) as usize) {
+            g.push(r);
+        }
+    }
+    groups
+        .iter()
+        .enumerate()
+        .map(|(p, g)| {
+            let runs = g.len() as u64;
+            let converged = g.iter().filter(|r| r.converged).count() as u64;
+            let times = sorted_finite(g.iter().filter_map(|r| r.convergence_time));
+            let closest = sorted_finite(g.iter().filter_map(|r| r.min_pair_distance));
+            PointStats {
+                point: p as u64,
+                runs,
+                converged,
+                converged_ci: wilson(converged, runs, Z95),
+                diverged: g.iter().filter(|r| r.diverged.is_some()).count() as u64,
+                winding_unreachable: g.iter().filter(|r| !r.winding_ok).count() as u64,
+                convergence_time: LEVELS.map(|q| quantile(&times, q)),
+                closest_approach: LEVELS.map(|q| quantile(&closest, q)),
+            }
+        })
+        .collect()
+}
+
+fn pct(k: u64, n: u64) -> String {
+    if n == 0 {
+        "–".into()
+    } else {
+        format!("{:.1}%", 100.0 * k as f64 / n as f64)
+    }
+}
+
+fn yes_no(v: Option<bool>) -> &'static str {
+    match v {
+        Some(true) => "yes",
+        Some(false) => "**no**",
+        None => "–",
+    }
+}
+
+fn triple(q: &[Option<f64>; 3], f: impl Fn(f64) -> String) -> String {
+    q.iter()
+        .map(|v| v.map(&f).unwrap_or_else(|| "–".into()))
+        .collect::<Vec<_>>()
+        .join(" / ")
+}
+
+/// Orders points from best to worst: converged share (higher first), then
+/// median convergence time (lower first, none last), then diverged share
+/// (lower first), then index.
+fn rank_key(s: &PointStats) -> (f64, f64, f64, u64) {
+    (
+        -s.success().unwrap_or(-1.0),
+        s.convergence_time[1].unwrap_or(f64::INFINITY),
+        if s.runs == 0 {
+            f64::INFINITY
+        } else {
+            s.diverged as f64 / s.runs as f64
+        },
+        s.point,
+    )
+}
+
+fn cmp_key(a: &(f64, f64, f64, u64), b: &(f64, f64, f64, u64)) -> std::cmp::Ordering {
+    a.0.total_cmp(&b.0)
+        .then(a.1.total_cmp(&b.1))
+        .then(a.2.total_cmp(&b.2))
+        .then(a.3.cmp(&b.3))
+}
+
+/// `summary.md` of the finished rows. `complete` says whether every run
+/// finished; `figures` lists the PNG files drawn, to be shown.
+pub fn summary_markdown(
+    plan: &Plan,
+    rows: &[RunRow],
+    complete: bool,
+    figures: &[String],
+) -> String {
+    let def = &plan.definition;
+    let stats = point_stats(plan, rows);
+    let name = def.name().unwrap_or("sweep");
+    let mut s = String::new();
+    let _ = writeln!(s, "# Sweep `{name}`\n");
+    if !complete {
+        let _ = writeln!(
+            s,
+            "**INCOMPLETE: {} of {} runs finished** (the sweep was interrupted); every number below is over the finished runs only.\n",
+            rows.len(),
+            plan.runs()
+        );
+    }
+    let first = &plan.points[0].scenario;
+    let modes: Vec<&str> = {
+        let mut m: Vec<&str> = plan
+            .points
+            .iter()
+            .map(|p| p.scenario.simulation().mode.name())
+            .collect();
+        m.dedup();
+        m
+    };
+    let varied = if def.vary.is_empty() {
+        "nothing varied".to_string()
+    } else {
+        def.vary
+            .iter()
+            .map(|v| {
+                format!(
+                    "`{}` ({} values, {})",
+                    v.key,
+                    v.values.len(),
+                    v.spacing.as_str()
+                )
+            })
+            .collect::<Vec<_>>()
+            .join(" × ")
+    };
+    let seeds = match def.seeds {
+        Some(sd) => format!(
+            "seeds {}..{} (initial.random.seed = each seed, the stream as in the base) at every grid point",
+            sd.start, sd.end
+        ),
+        None => match first.seed() {
+            Some(k) => format!("the base's seed {k} at every grid point"),
+            None => "the base's explicit initial positions".to_string(),
+        },
+    };
+    let _ = writeln!(
+        s,
+        "{} mode; {varied}; {seeds}: {} grid point(s), {} run(s).\n",
+        modes.join("/"),
+        plan.points.len(),
+        plan.runs()
+    );
+    let tolerances: Vec<f64> = {
+        let mut t: Vec<f64> = plan
+            .points
+            .iter()
+            .map(|p| p.scenario.simulation().tolerance)
+            .collect();
+        t.dedup();
+        t
+    };
+    let tol = if tolerances.len() == 1 {
+        format!("simulation.tolerance = {}", tolerances[0])
+    } else {
+        "simulation.tolerance of the point".to_string()
+    };
+    let _ = writeln!(
+        s,
+        "*Converged*: the largest radial error max_i |rho_i - R_i| and the largest spacing error max |alphahat_ij - d_ij| both below the tolerance ({tol}) from some recorded time to the end, without divergence. Shares come with 95% Wilson score intervals. Quantiles (5%, 50%, 95%) interpolate linearly between order statistics; the convergence time's are over the runs that converged, the closest approach's (the smallest distance between two agents over the recorded states) over every run. *Winding unreachable*: some cycle of the graph starts with a winding of alphahat from which the formation cannot be reached.\n"
+    );
+    let keys: Vec<&str> = def.vary.iter().map(|v| v.key.as_str()).collect();
+    let key_cells = |p: usize| -> String {
+        let point = &plan.points[p];
+        point
+            .indices
+            .iter()
+            .zip(&def.vary)
+            .map(|(&i, v)| format!(" {} |", display(&v.values[i])))
+            .collect()
+    };
+    let key_head: String = keys.iter().map(|k| format!(" `{k}` |")).collect();
+    let key_rule: String = keys.iter().map(|_| "---|").collect();
+    let _ = writeln!(s, "## Measured\n");
+    let _ = writeln!(
+        s,
+        "| point |{key_head} runs | converged | 95% interval | diverged | winding unreachable | convergence time (s) 5% / 50% / 95% | closest approach 5% / 50% / 95% |"
+    );
+    let _ = writeln!(s, "|---|{key_rule}---|---|---|---|---|---|---|");
+    for (p, st) in stats.iter().enumerate() {
+        let dec = time_decimals(plan.points[p].scenario.simulation());
+        let ci = st
+            .converged_ci
+            .map(|(a, b)| format!("{:.1}–{:.1}%", 100.0 * a, 100.0 * b))
+            .unwrap_or_else(|| "–".into());
+        let _ = writeln!(
+            s,
+            "| {p} |{} {} | {} | {ci} | {} | {} | {} | {} |",
+            key_cells(p),
+            st.runs,
+            pct(st.converged, st.runs),
+            pct(st.diverged, st.runs),
+            pct(st.winding_unreachable, st.runs),
+            triple(&st.convergence_time, |t| format!("{t:.dec$}")),
+            triple(&st.closest_approach, |d| format!("{d:.4}")),
+        );
+    }
+    if stats.len() > 1 {
+        let mut order: Vec<usize> = (0..stats.len()).filter(|&p| stats[p].runs > 0).collect();
+        order.sort_by(|&a, &b| cmp_key(&rank_key(&stats[a]), &rank_key(&stats[b])));
+        if let (Some(&best), Some(&worst)) = (order.first(), order.last()) {
+            let line = |p: usize| {
+                let st = &stats[p];
+                let dec = time_decimals(plan.points[p].scenario.simulation());
+                let at: Vec<String> = plan.points[p]
+                    .indices
+                    .iter()
+                    .zip(&def.vary)
+                    .map(|(&i, v)| format!("{} = {}", v.key, display(&v.values[i])))
+                    .collect();
+                format!(
+                    "point {p} ({}): {} converged, median convergence time {}, {} diverged",
+                    at.join(", "),
+                    pct(st.converged, st.runs),
+                    st.convergence_time[1]
+                        .map(|t| format!("{t:.dec$} s"))
+                        .unwrap_or_else(|| "–".into()),
+                    pct(st.diverged, st.runs)
+                )
+            };
+            let _ = writeln!(
+                s,
+                "\nBest (highest converged share, then shortest median convergence time, then fewest divergences): {}.\n\nWorst: {}.",
+                line(best),
+                line(worst)
+            );
+        }
+    }
+    let _ = writeln!(
+        s,
+        "\n## What the theorems predict, beside what was measured\n"
+    );
+    let _ = writeln!(
+        s,
+        "Theorem 1 guarantees convergence of the continuous law when c > c_min = |mu| max_i sum_j a_ij. Theorem 2 guarantees it for the sampled law when also h < h_max = min(1/(2 gamma lambda R^2 M), 1/(lambda mu^2 d_max)), a sufficient bound. h* is the true local stability boundary of the exact hold map's relative equilibrium (formctl's analysis); the sampled loop settles at rho*_i > R_i, with the largest offset rho*_i - R_i given (a radial error it keeps, to be compared with the tolerance). Neither theorem speaks to the winding: a start whose winding cannot reach the formation never converges.\n"
+    );
+    let _ = writeln!(
+        s,
+        "| point |{key_head} c > c_min (Theorem 1) | h < h_max (Theorem 2) | h < h* (true boundary) | settled offset rho* - R | converged | diverged |"
+    );
+    let _ = writeln!(s, "|---|{key_rule}---|---|---|---|---|---|");
+    for (p, st) in stats.iter().enumerate() {
+        let pr = &plan.points[p].prediction;
+        let t1 = format!(
+            "{} (c = {}, c_min = {})",
+            yes_no(Some(pr.theorem1)),
+            pr.c,
+            pr.c_min
+        );
+        let t2 = match pr.theorem2 {
+            Some(w) => format!("{} (h_max = {:.6})", yes_no(Some(w)), pr.h_max),
+            None => "– (continuous)".into(),
+        };
+        let hs = match (pr.within_h_star, pr.h_star) {
+            (Some(w), Some(h)) => format!("{} (h* = {h:.6})", yes_no(Some(w))),
+            (None, Some(h)) if pr.period.is_none() => format!("– (continuous; h* = {h:.6})"),
+            _ => "– (not computed)".into(),
+        };
+        let off = pr
+            .settled_offset
+            .map(|o| format!("{o:.3e}"))
+            .unwrap_or_else(|| "–".into());
+        let _ = writeln!(
+            s,
+            "| {p} |{} {t1} | {t2} | {hs} | {off} | {} | {} |",
+            key_cells(p),
+            pct(st.converged, st.runs),
+            pct(st.diverged, st.runs)
+        );
+    }
+    if !plan.warnings.is_empty() {
+        let _ = writeln!(s, "\n## Warnings\n");
+        for w in &plan.warnings {
+            let _ = writeln!(
+                s,
+                "- `{}`: {} run(s). The first: {}",
+                w.kind, w.runs, w.first
+            );
+        }
+    }
+    if !figures.is_empty() {
+        let _ = writeln!(s, "\n## Figures\n");
+        for f in figures {
+            let _ = writeln!(s, "![{}]({f})", f.trim_end_matches(".png"));
+        }
+    }
+    let _ = writeln!(
+        s,
+        "\n`runs.csv` has one row per run, in run order; `sweep.toml` reruns the sweep (`formctl sweep sweep.toml`)."
+    );
+    s
+}
