@@ -8,3 +8,4 @@ mod divergence;
 mod init_presets;
 mod reproduce_cmd;
 mod run_cmd;
+mod sweep_cmd;

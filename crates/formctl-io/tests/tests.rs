@@ -2,3 +2,4 @@
 mod output;
 mod plot;
 mod scenario;
+mod sweep;

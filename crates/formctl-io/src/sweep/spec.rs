@@ -231,8 +231,9 @@ fn range_value(v: f64, integers: bool) -> Value {
 /// value, or else a bare string such as `ring`), a linear range `a:b:n`
 /// (n >= 2 values from a to b, both included, `a < b`), or a logarithmic
 /// range `a:b:n:log` (the same, evenly spaced in `log10`; a and b nonzero
-/// and of one sign). Range values are integers when a and b are written as
-/// integers and the value is whole. Every refusal names the key.
+/// and of one sign). Inner range values are rounded to 15 significant
+/// digits; they are integers when a and b are written as integers and the
+/// value is whole. Every refusal names the key.
 pub fn parse_vary(doc: &Table, arg: &str) -> Result<Vary, ScenarioError> {
     let Some((key, spec)) = arg.split_once('=') else {
         return Err(ScenarioError::new(

@@ -1,0 +1,266 @@
+//! The sweep library: value specs, the run rule, the definition file, the
+//! statistics and the Parquet table.
+
+use formctl_io::scenario::{PAPER_SAMPLED, apply_overrides};
+use formctl_io::sweep::stats::{Z95, quantile, wilson};
+use formctl_io::sweep::{
+    Plan, RunRow, Spacing, SweepArgs, SweepDefinition, SweepStatus, parse_vary,
+};
+use toml::Value;
+
+fn doc() -> toml::Table {
+    apply_overrides(PAPER_SAMPLED, &[]).unwrap()
+}
+
+fn floats(vs: &[Value]) -> Vec<f64> {
+    vs.iter()
+        .map(|v| formctl_io::sweep::spec::as_number(v).expect("a number"))
+        .collect()
+}
+
+#[test]
+fn ranges_include_both_ends_and_are_tidy() {
+    let v = parse_vary(&doc(), "simulation.period=0.05:0.2:4").unwrap();
+    assert_eq!(v.spacing, Spacing::Linear);
+    assert_eq!(floats(&v.values), [0.05, 0.1, 0.15, 0.2]);
+    let v = parse_vary(&doc(), "simulation.period=0.001:10:5:log").unwrap();
+    assert_eq!(v.spacing, Spacing::Log);
+    assert_eq!(floats(&v.values), [0.001, 0.01, 0.1, 1.0, 10.0]);
+    // Geometric: equal ratios to round-off.
+    let v = parse_vary(&doc(), "controller.c=1.5:6:3:log").unwrap();
+    let x = floats(&v.values);
+    assert!((x[1] - 3.0).abs() < 1e-14, "{x:?}");
+    let v = parse_vary(&doc(), "controller.c=-100:-1:3:log").unwrap();
+    assert_eq!(
+        v.values,
+        [
+            Value::Integer(-100),
+            Value::Integer(-10),
+            Value::Integer(-1)
+        ]
+    );
+    // Integer ends: whole values stay integers (for keys such as
+    // formation.count), others become floats.
+    let v = parse_vary(&doc(), "formation.count=3:9:4").unwrap();
+    let ints: Vec<i64> = v.values.iter().map(|v| v.as_integer().unwrap()).collect();
+    assert_eq!(ints, [3, 5, 7, 9]);
+    let v = parse_vary(&doc(), "controller.c=1:2:3").unwrap();
+    assert_eq!(
+        v.values,
+        [Value::Integer(1), Value::Float(1.5), Value::Integer(2)]
+    );
+    // A list keeps what --set would read: numbers, words.
+    let v = parse_vary(&doc(), "topology.preset=ring, star").unwrap();
+    assert_eq!(
+        v.values,
+        [Value::String("ring".into()), Value::String("star".into())]
+    );
+    assert_eq!(v.assignment(1), "topology.preset=\"star\"");
+    // 1 and 1.0 are the same value.
+    assert!(parse_vary(&doc(), "controller.c=1,1.0").is_err());
+}
+
+#[test]
+fn run_k_is_point_k_div_s_with_seed_a_plus_k_mod_s() {
+    let args = SweepArgs {
+        vary: vec![
+            "controller.c=1.1,1.5".into(),
+            "simulation.period=0.05,0.1,0.2".into(),
+        ],
+        seeds: Some("10..14".into()),
+        ..SweepArgs::default()
+    };
+    let def = SweepDefinition::parse(PAPER_SAMPLED, &args).unwrap();
+    assert_eq!(
+        (def.points(), def.seeds_per_point(), def.runs()),
+        (6, 4, 24)
+    );
+    // Run 17: point 4 = (c index 1, period index 1), seed 10 + 1.
+    assert_eq!(def.run_point(17), (4, Some(11)));
+    assert_eq!(def.point_indices(4), [1, 1]);
+    assert_eq!(
+        def.run_overrides(17),
+        [
+            "controller.c=1.5",
+            "simulation.period=0.1",
+            "initial.random.seed=11"
+        ]
+    );
+    // The plan's scenario of run 17 is `--set` of those overrides.
+    let plan = Plan::new(def.clone(), false).unwrap();
+    let direct =
+        formctl_io::scenario::parse_scenario_with_overrides(PAPER_SAMPLED, &def.run_overrides(17))
+            .unwrap();
+    let s = plan.scenario(17).unwrap();
+    assert_eq!(s.to_resolved_toml(), direct.to_resolved_toml());
+    assert_eq!(s.seed(), Some(11));
+}
+
+#[test]
+fn the_definition_file_reads_back_to_the_same_definition_and_bytes() {
+    let args = SweepArgs {
+        sets: vec!["simulation.duration=12.5".into()],
+        mode: Some("continuous".into()),
+        vary: vec![
+            "controller.c=1.05:3:7:log".into(),
+            "topology.preset=ring,complete".into(),
+        ],
+        seeds: Some("0..3".into()),
+    };
+    let def = SweepDefinition::parse(PAPER_SAMPLED, &args).unwrap();
+    let status = SweepStatus {
+        shard: None,
+        complete: true,
+        runs_done: 42,
+    };
+    let text = def.to_toml(&status);
+    let again = SweepDefinition::parse(&text, &SweepArgs::default()).unwrap();
+    assert_eq!(again, def, "{text}");
+    assert_eq!(again.to_toml(&status), text);
+    assert_eq!(
+        formctl_io::sweep::definition::read_status(&text),
+        Some(status)
+    );
+    // The file is no scenario: [sweep] is read and removed first, and an
+    // unknown key in it is refused by name.
+    let bad = text.replace("runs_done = 42", "runs_done = 42\nthreads = 3");
+    let e = SweepDefinition::parse(&bad, &SweepArgs::default()).unwrap_err();
+    assert!(e.find("sweep.threads").is_some(), "{e}");
+}
+
+#[test]
+fn wilson_interval_matches_its_closed_forms() {
+    // k = 0: [0, z^2 / (n + z^2)]; k = n: [n / (n + z^2), 1].
+    for n in [1u64, 10, 1000] {
+        let z2 = Z95 * Z95;
+        let (lo, hi) = wilson(0, n, Z95).unwrap();
+        assert!((0.0..1e-15).contains(&lo), "{lo}");
+        assert!((hi - z2 / (n as f64 + z2)).abs() < 1e-15);
+        let (lo, hi) = wilson(n, n, Z95).unwrap();
+        assert!((lo - n as f64 / (n as f64 + z2)).abs() < 1e-15);
+        assert!((hi - 1.0).abs() < 1e-15 && hi <= 1.0);
+    }
+    // Symmetric about 1/2 at k = n/2; 5 of 10 by hand: 0.236593..0.763407.
+    let (lo, hi) = wilson(5, 10, Z95).unwrap();
+    assert!((lo + hi - 1.0).abs() < 1e-15);
+    assert!((lo - 0.236_593).abs() < 1e-6, "{lo}");
+    // It narrows as 1/sqrt(n): the half-width at p = 1/2 tends to z/(2 sqrt n).
+    let (lo, hi) = wilson(500_000, 1_000_000, Z95).unwrap();
+    assert!(((hi - lo) / 2.0 / (Z95 / 2000.0) - 1.0).abs() < 1e-5);
+    assert_eq!(wilson(0, 0, Z95), None);
+}
+
+#[test]
+fn quantiles_interpolate_like_numpy() {
+    // numpy.percentile([1, 2, 3, 4], [5, 50, 95]) = [1.15, 2.5, 3.85].
+    let x = [1.0, 2.0, 3.0, 4.0];
+    assert!((quantile(&x, 0.05).unwrap() - 1.15).abs() < 1e-15);
+    assert_eq!(quantile(&x, 0.5), Some(2.5));
+    assert!((quantile(&x, 0.95).unwrap() - 3.85).abs() < 1e-15);
+    assert_eq!(quantile(&[7.0], 0.95), Some(7.0));
+    assert_eq!(quantile(&[], 0.5), None);
+    assert_eq!(quantile(&x, 0.0), Some(1.0));
+    assert_eq!(quantile(&x, 1.0), Some(4.0));
+}
+
+fn sample_rows() -> Vec<RunRow> {
+    vec![
+        RunRow {
+            run: 0,
+            values: vec!["0.1".into(), "ring".into()],
+            seed: Some(3),
+            converged: true,
+            convergence_time: Some(39.300000000000004),
+            final_radial_error_max: 1.0e-4,
+            final_spacing_error_max: 2.0e-5,
+            min_pair_distance: Some(0.123456789),
+            min_pair_t: Some(0.05),
+            diverged: None,
+            diverged_t: None,
+            winding_ok: true,
+            steps: 600,
+            wall_time_s: 0.001,
+        },
+        RunRow {
+            run: 1,
+            values: vec!["0.3".into(), "complete".into()],
+            seed: None,
+            converged: false,
+            convergence_time: None,
+            final_radial_error_max: f64::NAN,
+            final_spacing_error_max: 12.5,
+            min_pair_distance: None,
+            min_pair_t: None,
+            diverged: Some("agent 2: ran away: distance 1e3, beyond \"x\"".into()),
+            diverged_t: Some(7.25),
+            winding_ok: false,
+            steps: 72,
+            wall_time_s: 0.5,
+        },
+    ]
+}
+
+fn same(a: &RunRow, b: &RunRow) -> bool {
+    let f = |x: f64, y: f64| x.to_bits() == y.to_bits();
+    let o = |x: Option<f64>, y: Option<f64>| x.map(f64::to_bits) == y.map(f64::to_bits);
+    a.run == b.run
+        && a.seed == b.seed
+        && a.converged == b.converged
+        && o(a.convergence_time, b.convergence_time)
+        && f(a.final_radial_error_max, b.final_radial_error_max)
+        && f(a.final_spacing_error_max, b.final_spacing_error_max)
+        && o(a.min_pair_distance, b.min_pair_distance)
+        && o(a.min_pair_t, b.min_pair_t)
+        && a.diverged == b.diverged
+        && o(a.diverged_t, b.diverged_t)
+        && a.winding_ok == b.winding_ok
+        && a.steps == b.steps
+        && f(a.wall_time_s, b.wall_time_s)
+}
+
+#[test]
+fn the_csv_table_reads_back_bit_for_bit() {
+    let dir = std::env::temp_dir().join(format!("formctl-io-sweep-csv-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("runs.csv");
+    let keys = vec![
+        "simulation.period".to_string(),
+        "topology.preset".to_string(),
+    ];
+    let rows = sample_rows();
+    formctl_io::sweep::table::write_csv(&path, &keys, &rows).unwrap();
+    let back = formctl_io::sweep::table::read_csv(&path, &keys).unwrap();
+    assert_eq!(back.len(), 2);
+    for (a, b) in rows.iter().zip(&back) {
+        assert!(same(a, b), "{a:?}\n{b:?}");
+        assert_eq!(a.values, b.values);
+    }
+    // A reader expecting other keys refuses the file, naming the columns.
+    let e = formctl_io::sweep::table::read_csv(&path, &keys[..1]).unwrap_err();
+    assert!(e.contains("has the columns"), "{e}");
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[cfg(feature = "parquet")]
+#[test]
+fn the_parquet_table_reads_back_bit_for_bit() {
+    let dir = std::env::temp_dir().join(format!("formctl-io-sweep-parquet-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("runs.parquet");
+    let keys = vec![
+        "simulation.period".to_string(),
+        "topology.preset".to_string(),
+    ];
+    let rows = sample_rows();
+    formctl_io::sweep::table::write_parquet(&path, &keys, &[true, false], &rows).unwrap();
+    let back = formctl_io::sweep::table::read_parquet(&path, &keys).unwrap();
+    assert_eq!(back.len(), 2);
+    for (a, b) in rows.iter().zip(&back) {
+        assert!(same(a, b), "{a:?}\n{b:?}");
+        assert_eq!(
+            a.values, b.values,
+            "numbers written as DOUBLE read back to the same text"
+        );
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}
