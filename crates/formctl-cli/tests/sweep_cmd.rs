@@ -540,11 +540,12 @@ fn summary_numbers_agree_with_the_rows() {
     let h = z / (1.0 + z * z / n) * (p * (1.0 - p) / n + z * z / (4.0 * n * n)).sqrt();
     let summary = text(&d.join("summary.md"));
     let expected = format!(
-        "| 0 | 12 | {:.1}% | {:.1}–{:.1}% | 0.0% | {:.1}% |",
+        "| 0 | 12 | {:.1}% | {:.1}–{:.1}% | 0.0% | {:.1}% | {:.1}% |",
         100.0 * p,
         100.0 * (c - h),
         100.0 * (c + h),
-        100.0 * bad / n
+        100.0 * bad / n,
+        100.0 * k / (n - bad)
     );
     assert!(summary.contains(&expected), "no {expected:?} in\n{summary}");
     // Every converging run has the winding of the formation (the converse

@@ -23,6 +23,8 @@ pub struct PointStats {
     pub diverged: u64,
     /// Runs whose initial winding cannot reach the formation.
     pub winding_unreachable: u64,
+    /// Runs that converged among those whose winding can reach it.
+    pub converged_reachable: u64,
     /// Quantiles 5, 50, 95% of the convergence time, over the runs that
     /// converged.
     pub convergence_time: [Option<f64>; 3],
@@ -65,6 +67,8 @@ pub fn point_stats(plan: &Plan, rows: &[RunRow]) -> Vec<PointStats> {
                 converged_ci: wilson(converged, runs, Z95),
                 diverged: g.iter().filter(|r| r.diverged.is_some()).count() as u64,
                 winding_unreachable: g.iter().filter(|r| !r.winding_ok).count() as u64,
+                converged_reachable: g.iter().filter(|r| r.winding_ok && r.converged).count()
+                    as u64,
                 convergence_time: LEVELS.map(|q| quantile(&times, q)),
                 closest_approach: LEVELS.map(|q| quantile(&closest, q)),
             }
@@ -198,7 +202,7 @@ pub fn summary_markdown(
     };
     let _ = writeln!(
         s,
-        "*Converged*: the largest radial error max_i |rho_i - R_i| and the largest spacing error max |alphahat_ij - d_ij| both below the tolerance ({tol}) from some recorded time to the end, without divergence. Shares come with 95% Wilson score intervals. Quantiles (5%, 50%, 95%) interpolate linearly between order statistics; the convergence time's are over the runs that converged, the closest approach's (the smallest distance between two agents over the recorded states) over every run. *Winding unreachable*: some cycle of the graph starts with a winding of alphahat from which the formation cannot be reached.\n"
+        "*Converged*: the largest radial error max_i |rho_i - R_i| and the largest spacing error max |alphahat_ij - d_ij| both below the tolerance ({tol}) from some recorded time to the end, without divergence. Shares come with 95% Wilson score intervals. Quantiles (5%, 50%, 95%) interpolate linearly between order statistics; the convergence time's are over the runs that converged, the closest approach's (the smallest distance between two agents over the recorded states) over every run. *Winding unreachable*: some cycle of the graph starts with a winding of alphahat from which the formation cannot be reached (with alphahat continuous in time it cannot converge); *converged, of the reachable*: the converged share among the other runs.\n"
     );
     let keys: Vec<&str> = def.vary.iter().map(|v| v.key.as_str()).collect();
     let key_cells = |p: usize| -> String {
@@ -215,9 +219,9 @@ pub fn summary_markdown(
     let _ = writeln!(s, "## Measured\n");
     let _ = writeln!(
         s,
-        "| point |{key_head} runs | converged | 95% interval | diverged | winding unreachable | convergence time (s) 5% / 50% / 95% | closest approach 5% / 50% / 95% |"
+        "| point |{key_head} runs | converged | 95% interval | diverged | winding unreachable | converged, of the reachable | convergence time (s) 5% / 50% / 95% | closest approach 5% / 50% / 95% |"
     );
-    let _ = writeln!(s, "|---|{key_rule}---|---|---|---|---|---|---|");
+    let _ = writeln!(s, "|---|{key_rule}---|---|---|---|---|---|---|---|");
     for (p, st) in stats.iter().enumerate() {
         let dec = time_decimals(plan.points[p].scenario.simulation());
         let ci = st
@@ -226,12 +230,13 @@ pub fn summary_markdown(
             .unwrap_or_else(|| "–".into());
         let _ = writeln!(
             s,
-            "| {p} |{} {} | {} | {ci} | {} | {} | {} | {} |",
+            "| {p} |{} {} | {} | {ci} | {} | {} | {} | {} | {} |",
             key_cells(p),
             st.runs,
             pct(st.converged, st.runs),
             pct(st.diverged, st.runs),
             pct(st.winding_unreachable, st.runs),
+            pct(st.converged_reachable, st.runs - st.winding_unreachable),
             triple(&st.convergence_time, |t| format!("{t:.dec$}")),
             triple(&st.closest_approach, |d| format!("{d:.4}")),
         );
@@ -327,7 +332,7 @@ pub fn summary_markdown(
     }
     let _ = writeln!(
         s,
-        "\n`runs.csv` has one row per run, in run order; `sweep.toml` reruns the sweep (`formctl sweep sweep.toml`)."
+        "\nThe runs table (`runs.csv` or `runs.parquet`) has one row per run, in run order; `sweep.toml` reruns the sweep (`formctl sweep sweep.toml`)."
     );
     s
 }
