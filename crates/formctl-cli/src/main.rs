@@ -9,6 +9,7 @@ use clap::{Parser, Subcommand, ValueEnum};
 use formctl_io::check::{check_scenario, check_text};
 use formctl_io::output::{DataFormat, OutputError, prepare_directory};
 use formctl_io::reproduce::reproduce;
+use formctl_io::reproduce::studies::Studies;
 use formctl_io::runner::{RunError, RunOptions, run_scenario, summary};
 use formctl_io::scenario::{SHIPPED, parse_scenario_with_overrides};
 use formctl_sim::{Observer, StateView, TopologyPreset, presets};
@@ -85,7 +86,7 @@ enum Command {
         #[arg(long)]
         strict: bool,
     },
-    /// Reproduce the paper's Section V (continuous and sampled, h = 0.1).
+    /// Reproduce the paper's Section V (continuous and sampled, h = 0.1) and run the studies it leaves out.
     Reproduce {
         /// Output directory.
         #[arg(long, default_value = "reproduce")]
@@ -96,6 +97,12 @@ enum Command {
         /// No progress bars.
         #[arg(long)]
         quiet: bool,
+        /// Skip the studies (sweeps of h, the starting square, c and the closest approach).
+        #[arg(long)]
+        no_studies: bool,
+        /// Run the studies with at most N seeds per grid point: a quick look, wide intervals.
+        #[arg(long, value_name = "N", conflicts_with = "no_studies")]
+        study_seeds: Option<u64>,
     },
     /// Sweep a scenario over parameters and seeds, in parallel, sharded if asked (`sweep merge DIR` joins shards).
     Sweep(sweep::SweepCmd),
@@ -303,13 +310,24 @@ fn main() -> ExitCode {
             out,
             no_plots,
             quiet,
+            no_studies,
+            study_seeds,
         } => {
             if let Err(e) = prepare_directory(&out) {
                 return fail(format!("--out: {e}"));
             }
-            let result = reproduce(&out, DataFormat::Csv, !no_plots, &mut |label| {
-                Box::new(Progress::new(label, formctl_sim::paper::DURATION, quiet))
-            });
+            let which = match (no_studies, study_seeds) {
+                (true, _) => Studies::Skip,
+                (false, Some(n)) => Studies::Seeds(n),
+                (false, None) => Studies::Full,
+            };
+            let result = reproduce(
+                &out,
+                DataFormat::Csv,
+                !no_plots,
+                &mut |label| Box::new(Progress::new(label, formctl_sim::paper::DURATION, quiet)),
+                which,
+            );
             match result {
                 Ok(rep) => {
                     if !quiet {

@@ -1,5 +1,8 @@
 //! `formctl reproduce`: the paper's Section V, both cases, and a summary
-//! that sets the paper's statements beside what this run measured.
+//! that sets the paper's statements beside what this run measured, and
+//! the studies the paper is missing ([`studies`]).
+
+pub mod studies;
 
 use crate::output::DataFormat;
 use crate::runner::{self, RunError, RunOptions, RunOutcome};
@@ -48,18 +51,22 @@ pub struct Reproduction {
     pub stability_boundary: Option<f64>,
     /// The survey of random starts.
     pub survey: Survey,
+    /// The studies from sweeps (`out/studies/`).
+    pub studies: Vec<studies::Study>,
     /// `summary.md`'s path.
     pub summary_path: PathBuf,
 }
 
 /// Runs both cases into `out/continuous` and `out/sampled`, the extra
-/// measurements, and writes `out/summary.md`. `observer` makes an observer
+/// measurements, the studies (`which`) into `out/studies`, and writes
+/// `out/summary.md`. `observer` makes an observer
 /// per case (a progress bar, say).
 pub fn reproduce(
     out: &Path,
     format: DataFormat,
     plots: bool,
     observer: &mut dyn FnMut(&str) -> Box<dyn Observer>,
+    which: studies::Studies,
 ) -> Result<Reproduction, RunError> {
     let cont_s = paper_scenario(false);
     let samp_s = paper_scenario(true);
@@ -105,6 +112,7 @@ pub fn reproduce(
         None => None,
     };
     let survey = survey(&samp_s, h)?;
+    let studies = studies::run_studies(out, plots, which)?;
     let rep = Reproduction {
         predicted_offset: eq
             .as_ref()
@@ -112,11 +120,15 @@ pub fn reproduce(
         stability_boundary: analysis::stability_boundary(problem),
         static_equilibrium_error,
         survey,
+        studies,
         summary_path: out.join("summary.md"),
         continuous,
         sampled,
     };
-    let text = summary_markdown(&cont_s, &samp_s, &rep);
+    let mut text = summary_markdown(&cont_s, &samp_s, &rep);
+    if !rep.studies.is_empty() {
+        text.push_str(&studies::studies_markdown(&rep.studies, plots));
+    }
     std::fs::write(&rep.summary_path, text).map_err(|e| crate::output::OutputError::Io {
         path: rep.summary_path.clone(),
         message: e.to_string(),

@@ -4,7 +4,9 @@
 //! * one varied key: `success` — the converged share (95% Wilson band) and
 //!   the diverged share against the key, and the convergence time (median,
 //!   5–95% band) below; the theorems' bounds marked (`h_max` and the true
-//!   `h*` for `simulation.period`, `c_min` for `controller.c`);
+//!   `h*` for `simulation.period`, `c_min` for `controller.c`); a
+//!   logarithmic axis for a `log` range, or positive values spanning a
+//!   factor of 20 or more;
 //! * two varied keys: `heatmaps` — the converged share and the median
 //!   convergence time over the grid;
 //! * seeds only: `histograms` — of the convergence time and of the closest
@@ -804,7 +806,12 @@ pub fn write_figures(
                 key: &v.key,
                 labels: &labels,
                 x: numbers.as_deref(),
-                log_x: v.spacing == Spacing::Log,
+                log_x: v.spacing == Spacing::Log
+                    || numbers.as_ref().is_some_and(|x| {
+                        let lo = x.iter().cloned().fold(f64::INFINITY, f64::min);
+                        let hi = x.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
+                        lo > 0.0 && hi / lo >= 20.0
+                    }),
                 success: &success,
                 diverged: &diverged,
                 time: &time,
