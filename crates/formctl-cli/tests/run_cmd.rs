@@ -570,3 +570,33 @@ fn scenario_name_cannot_escape_the_runs_directory() {
         out.expect_code(1).stderr_has(&["name"]);
     }
 }
+
+/// The run summary prints times as the output interval resolves them: the
+/// paper's continuous case converges at the recorded time 786 x 0.05, which
+/// is 39.300000000000004 in floating point.
+#[test]
+fn run_summary_prints_times_rounded_to_the_output_interval() {
+    let s = Scratch::new("run-summary-times");
+    let out = formctl(&[
+        "run".as_ref(),
+        shipped("paper-continuous").as_os_str(),
+        "--out".as_ref(),
+        s.path("r").as_os_str(),
+        "--no-plots".as_ref(),
+    ]);
+    out.expect_code(0);
+    let m = read_json(&s.path("r").join("metrics.json"));
+    let t = f(&m["convergence_time"], "convergence_time");
+    assert_eq!(
+        t.to_string(),
+        "39.300000000000004",
+        "the recorded time itself"
+    );
+    assert!(
+        out.stdout
+            .contains("converged (both errors < 0.001) from t = 39.30\n"),
+        "{}",
+        out.stdout
+    );
+    assert!(!out.stdout.contains("39.300000000000004"), "{}", out.stdout);
+}

@@ -264,3 +264,35 @@ fn the_parquet_table_reads_back_bit_for_bit() {
     }
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// Recorded times are printed with the decimals their output interval
+/// resolves (`39.30`, not `39.300000000000004`).
+#[test]
+fn time_decimals_resolve_the_output_interval() {
+    use formctl_io::runner::time_decimals;
+    use formctl_sim::{Mode, SimulationConfig};
+    let cont = |dt: f64| {
+        SimulationConfig::new(
+            Mode::Continuous {
+                rtol: 1e-9,
+                atol: 1e-12,
+            },
+            10.0,
+            dt,
+        )
+        .unwrap()
+    };
+    assert_eq!(time_decimals(&cont(0.05)), 2);
+    assert_eq!(time_decimals(&cont(0.1)), 1);
+    assert_eq!(time_decimals(&cont(1.0)), 0);
+    assert_eq!(time_decimals(&cont(0.025)), 3);
+    assert_eq!(time_decimals(&cont(2.5)), 1);
+    // Sampled: records every round(dt / h) periods, here 3 x 0.1 = 0.3.
+    let s = SimulationConfig::new(Mode::Sampled { period: 0.1 }, 10.0, 0.29).unwrap();
+    assert_eq!(time_decimals(&s), 1);
+    // 39.300000000000004 is a recorded time of the paper's run.
+    assert_eq!(
+        format!("{:.*}", time_decimals(&cont(0.05)), 786.0 * 0.05),
+        "39.30"
+    );
+}

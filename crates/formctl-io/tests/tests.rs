@@ -1,4 +1,5 @@
 //! formctl-io tests, one binary.
+mod docs;
 mod output;
 mod plot;
 mod scenario;

@@ -8,7 +8,7 @@ use crate::output::{DataFormat, OutputError};
 use crate::runner::RunError;
 use crate::scenario::{PAPER_CONTINUOUS, PAPER_SAMPLED};
 use crate::sweep::stats::{Z95, quantile, sorted_finite, wilson};
-use crate::sweep::summary::{PointStats, point_stats};
+use crate::sweep::summary::{PointStats, bound, point_stats};
 use crate::sweep::{
     Plan, RunRow, SweepArgs, SweepDefinition, SweepError, SweepOptions, run_sweep, spec,
 };
@@ -200,7 +200,12 @@ fn pct(k: u64, n: u64) -> String {
 
 fn share_ci(k: u64, n: u64) -> String {
     match wilson(k, n, Z95) {
-        Some((lo, hi)) => format!("{} ({:.1}–{:.1}%)", pct(k, n), 100.0 * lo, 100.0 * hi),
+        Some((lo, hi)) => format!(
+            "{} ({}–{})",
+            pct(k, n),
+            bound(lo).trim_end_matches('%'),
+            bound(hi)
+        ),
         None => "–".into(),
     }
 }

@@ -84,6 +84,17 @@ fn pct(k: u64, n: u64) -> String {
     }
 }
 
+/// A share in percent for an interval bound: one decimal, or three below
+/// 0.1% (so that 0 of 10 000 reads 0.0–0.038%, not 0.0–0.0%).
+pub fn bound(x: f64) -> String {
+    let v = 100.0 * x;
+    if v > 0.0 && v < 0.1 {
+        format!("{v:.3}%")
+    } else {
+        format!("{v:.1}%")
+    }
+}
+
 fn yes_no(v: Option<bool>) -> &'static str {
     match v {
         Some(true) => "yes",
@@ -226,7 +237,7 @@ pub fn summary_markdown(
         let dec = time_decimals(plan.points[p].scenario.simulation());
         let ci = st
             .converged_ci
-            .map(|(a, b)| format!("{:.1}–{:.1}%", 100.0 * a, 100.0 * b))
+            .map(|(a, b)| format!("{}–{}", bound(a).trim_end_matches('%'), bound(b)))
             .unwrap_or_else(|| "–".into());
         let _ = writeln!(
             s,
@@ -312,6 +323,22 @@ pub fn summary_markdown(
             key_cells(p),
             pct(st.converged, st.runs),
             pct(st.diverged, st.runs)
+        );
+    }
+    let stuck: Vec<usize> = (0..plan.points.len())
+        .filter(|&p| {
+            let pt = &plan.points[p];
+            pt.prediction
+                .settled_offset
+                .is_some_and(|o| o >= pt.scenario.simulation().tolerance)
+        })
+        .collect();
+    if !stuck.is_empty() {
+        let _ = writeln!(
+            s,
+            "\nAt {} of {} grid point(s) the sampled loop's settled offset rho* - R (computed for a static target) is at least the tolerance: a run there that settles counts as *not* converged to R_i. To count settling at rho*, raise the tolerance (`--set simulation.tolerance=0.05`).",
+            stuck.len(),
+            plan.points.len()
         );
     }
     if !plan.warnings.is_empty() {
