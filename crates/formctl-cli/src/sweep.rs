@@ -101,11 +101,7 @@ fn sweep_failed(e: SweepError) -> ExitCode {
 }
 
 fn share(k: usize, n: usize) -> String {
-    if n == 0 {
-        "–".into()
-    } else {
-        format!("{:.1}%", 100.0 * k as f64 / n as f64)
-    }
+    formctl_io::sweep::summary::pct(k as u64, n as u64)
 }
 
 /// `formctl sweep ...`.

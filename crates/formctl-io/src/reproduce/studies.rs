@@ -8,7 +8,7 @@ use crate::output::{DataFormat, OutputError};
 use crate::runner::RunError;
 use crate::scenario::{PAPER_CONTINUOUS, PAPER_SAMPLED};
 use crate::sweep::stats::{Z95, quantile, sorted_finite, wilson};
-use crate::sweep::summary::{PointStats, bound, point_stats};
+use crate::sweep::summary::{PointStats, bound, pct, point_stats};
 use crate::sweep::{
     Plan, RunRow, SweepArgs, SweepDefinition, SweepError, SweepOptions, run_sweep, spec,
 };
@@ -188,14 +188,6 @@ pub fn run_studies(out: &Path, plots: bool, which: Studies) -> Result<Vec<Study>
         });
     }
     Ok(studies)
-}
-
-fn pct(k: u64, n: u64) -> String {
-    if n == 0 {
-        "–".into()
-    } else {
-        format!("{:.1}%", 100.0 * k as f64 / n as f64)
-    }
 }
 
 fn share_ci(k: u64, n: u64) -> String {
@@ -404,13 +396,7 @@ pub fn studies_markdown(studies: &[Study], plots: bool) -> String {
         .filter_map(|d| find(studies, d))
         .collect();
     if let Some(first) = closest.first() {
-        let r_min = first.plan.points[0]
-            .scenario
-            .formation()
-            .radii()
-            .iter()
-            .cloned()
-            .fold(f64::INFINITY, f64::min);
+        let r_min = first.plan.points[0].r_min();
         let _ = writeln!(
             s,
             "\n### How close do agents come? The closest approach over {} seeds\n\nThe paper remarks that the agents do not collide. Over seeds 0..{} of its scenario, the smallest distance between two agents over the recorded states (every 0.05 s; agents may pass closer between records), against R_min = min_i R_i = {r_min:.6}.\n",

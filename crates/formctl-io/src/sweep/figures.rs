@@ -274,14 +274,7 @@ where
             .label(m.label.clone())
             .legend(move |(x, y)| PathElement::new([(x, y), (x + 24, y)], c.stroke_width(2)));
     }
-    chart
-        .configure_series_labels()
-        .background_style(WHITE.mix(0.85))
-        .border_style(GREY)
-        .label_font(font(15))
-        .position(SeriesLabelPosition::UpperLeft)
-        .draw()
-        .map_err(err)?;
+    legend(&mut chart, SeriesLabelPosition::UpperLeft)?;
 
     // Convergence time.
     let hi = fig
@@ -352,24 +345,52 @@ where
     Ok(())
 }
 
-/// The one-key figure as SVG.
-pub fn series_svg(fig: &SeriesFigure<'_>) -> Result<String, String> {
+/// An SVG document of `size` with a title, drawn by `draw` below it.
+fn svg_document(
+    size: (u32, u32),
+    title: &str,
+    draw: impl FnOnce(&DrawingArea<SVGBackend<'_>, Shift>) -> Result<(), String>,
+) -> Result<String, String> {
     ensure_font()?;
-    let (w, h) = SERIES_SIZE;
     let mut svg = String::new();
     {
-        let root = SVGBackend::with_string(&mut svg, (w, h)).into_drawing_area();
+        let root = SVGBackend::with_string(&mut svg, size).into_drawing_area();
         root.fill(&WHITE).map_err(err)?;
-        let root = root.titled(fig.title, font(24)).map_err(err)?;
+        let root = root.titled(title, font(24)).map_err(err)?;
+        draw(&root)?;
+        root.present().map_err(err)?;
+    }
+    Ok(svg)
+}
+
+/// The legend of a panel's labelled series.
+fn legend<'a, DB: DrawingBackend + 'a, X: Ranged, Y: Ranged>(
+    chart: &mut ChartContext<'a, DB, Cartesian2d<X, Y>>,
+    position: SeriesLabelPosition,
+) -> Result<(), String> {
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.85))
+        .border_style(GREY)
+        .label_font(font(15))
+        .position(position)
+        .draw()
+        .map_err(err)
+}
+
+/// The one-key figure as SVG.
+pub fn series_svg(fig: &SeriesFigure<'_>) -> Result<String, String> {
+    let (_, h) = SERIES_SIZE;
+    svg_document(SERIES_SIZE, fig.title, |root| {
         let (top, bottom) = root.split_vertically((h - 40) / 2);
         let n = fig.labels.len();
         match fig.x {
             Some(x) if fig.log_x && x.iter().all(|v| *v > 0.0) => {
-                let (lo, hi) = (x[0].min(x[n - 1]), x[0].max(x[n - 1]));
-                let (lo, hi) = (lo / 1.15, hi * 1.15);
+                let lo = x.iter().cloned().fold(f64::INFINITY, f64::min) / 1.15;
+                let hi = x.iter().cloned().fold(f64::NEG_INFINITY, f64::max) * 1.15;
                 series_panels(&top, &bottom, fig, x, || (lo..hi).log_scale(), &|v| {
                     nice(*v)
-                })?;
+                })
             }
             Some(x) => {
                 let lo = x.iter().cloned().fold(f64::INFINITY, f64::min);
@@ -377,7 +398,7 @@ pub fn series_svg(fig: &SeriesFigure<'_>) -> Result<String, String> {
                 let pad = if hi > lo { 0.04 * (hi - lo) } else { 1.0 };
                 series_panels(&top, &bottom, fig, x, || (lo - pad)..(hi + pad), &|v| {
                     nice(*v)
-                })?;
+                })
             }
             None => {
                 let xs: Vec<f64> = (0..n).map(|k| k as f64).collect();
@@ -390,12 +411,10 @@ pub fn series_svg(fig: &SeriesFigure<'_>) -> Result<String, String> {
                         String::new()
                     }
                 };
-                series_panels(&top, &bottom, fig, &xs, || -0.5..(n as f64 - 0.5), &fmt)?;
+                series_panels(&top, &bottom, fig, &xs, || -0.5..(n as f64 - 0.5), &fmt)
             }
         }
-        root.present().map_err(err)?;
-    }
-    Ok(svg)
+    })
 }
 
 /// A colour of the viridis map for `t` in `[0, 1]` (five stops, linear
@@ -498,13 +517,8 @@ fn heatmap_panel<DB: DrawingBackend>(
 
 /// The two-key figure as SVG.
 pub fn heatmap_svg(fig: &HeatmapFigure<'_>) -> Result<String, String> {
-    ensure_font()?;
-    let (w, h) = HEATMAP_SIZE;
-    let mut svg = String::new();
-    {
-        let root = SVGBackend::with_string(&mut svg, (w, h)).into_drawing_area();
-        root.fill(&WHITE).map_err(err)?;
-        let root = root.titled(fig.title, font(24)).map_err(err)?;
+    let (w, _) = HEATMAP_SIZE;
+    svg_document(HEATMAP_SIZE, fig.title, |root| {
         let (left, right) = root.split_horizontally(w / 2);
         heatmap_panel(
             &left,
@@ -542,10 +556,8 @@ pub fn heatmap_svg(fig: &HeatmapFigure<'_>) -> Result<String, String> {
             fig.median_time,
             scale,
             &|v| nice(v),
-        )?;
-        root.present().map_err(err)?;
-    }
-    Ok(svg)
+        )
+    })
 }
 
 fn histogram_panel<DB: DrawingBackend>(
@@ -629,27 +641,15 @@ fn histogram_panel<DB: DrawingBackend>(
             .legend(move |(x, y)| PathElement::new([(x, y), (x + 24, y)], c.stroke_width(2)));
     }
     if !marks.is_empty() {
-        chart
-            .configure_series_labels()
-            .background_style(WHITE.mix(0.85))
-            .border_style(GREY)
-            .label_font(font(15))
-            .position(SeriesLabelPosition::UpperRight)
-            .draw()
-            .map_err(err)?;
+        legend(&mut chart, SeriesLabelPosition::UpperRight)?;
     }
     Ok(())
 }
 
 /// The seeds-only figure as SVG.
 pub fn histogram_svg(fig: &HistogramFigure<'_>) -> Result<String, String> {
-    ensure_font()?;
-    let (w, h) = HISTOGRAM_SIZE;
-    let mut svg = String::new();
-    {
-        let root = SVGBackend::with_string(&mut svg, (w, h)).into_drawing_area();
-        root.fill(&WHITE).map_err(err)?;
-        let root = root.titled(fig.title, font(24)).map_err(err)?;
+    let (_, h) = HISTOGRAM_SIZE;
+    svg_document(HISTOGRAM_SIZE, fig.title, |root| {
         let (top, bottom) = root.split_vertically((h - 40) / 2);
         histogram_panel(
             &top,
@@ -672,10 +672,8 @@ pub fn histogram_svg(fig: &HistogramFigure<'_>) -> Result<String, String> {
             fig.closest_approach,
             fig.closest_marks,
             ORANGE,
-        )?;
-        root.present().map_err(err)?;
-    }
-    Ok(svg)
+        )
+    })
 }
 
 /// Bounds to mark against a varied key: Theorem 2's `h_max` and the true
@@ -754,13 +752,7 @@ pub fn write_figures(
                 .filter_map(|r| r.min_pair_distance)
                 .filter(|d| d.is_finite())
                 .collect();
-            let r_min = plan.points[0]
-                .scenario
-                .formation()
-                .radii()
-                .iter()
-                .cloned()
-                .fold(f64::INFINITY, f64::min);
+            let r_min = plan.points[0].r_min();
             let marks: Vec<Mark> = [0.01, 0.05, 0.1]
                 .iter()
                 .map(|f| Mark {

@@ -55,6 +55,18 @@ pub struct Point {
     pub prediction: Prediction,
 }
 
+impl Point {
+    /// `R_min = min_i R_i` of the point's formation.
+    pub fn r_min(&self) -> f64 {
+        self.scenario
+            .formation()
+            .radii()
+            .iter()
+            .cloned()
+            .fold(f64::INFINITY, f64::min)
+    }
+}
+
 /// One kind of warning and how many runs raised it.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct WarningCount {

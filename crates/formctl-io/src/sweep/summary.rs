@@ -76,7 +76,8 @@ pub fn point_stats(plan: &Plan, rows: &[RunRow]) -> Vec<PointStats> {
         .collect()
 }
 
-fn pct(k: u64, n: u64) -> String {
+/// `k` of `n` in percent, one decimal (`–` for `n = 0`).
+pub fn pct(k: u64, n: u64) -> String {
     if n == 0 {
         "–".into()
     } else {
