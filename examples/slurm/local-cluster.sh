@@ -76,6 +76,9 @@ SchedulerType=sched/builtin
 SelectType=select/cons_tres
 SelectTypeParameters=CR_Core
 ReturnToService=2
+# A job whose dependency can no longer be met (the merge after a failed
+# shard) is cancelled rather than left pending.
+DependencyParameters=kill_invalid_depend
 SlurmdTimeout=60
 InactiveLimit=0
 KillWait=5

@@ -827,3 +827,60 @@ fn ctrl_c_writes_what_finished_marked_incomplete() {
     );
     row_matches_metrics(&csv, r, &m, Some(seed));
 }
+
+/// Shards run at the same time into one directory (as on a cluster) do not
+/// get in each other's way.
+#[test]
+fn concurrent_shards_share_one_directory() {
+    use std::process::Command;
+    let s = Scratch::new("sweep-concurrent");
+    let dir = s.path("d");
+    let file = shipped("paper-sampled");
+    let running: Vec<_> = (0..6)
+        .map(|k| {
+            Command::new(bin())
+                .args([
+                    "sweep".as_ref(),
+                    file.as_os_str(),
+                    "--out".as_ref(),
+                    dir.as_os_str(),
+                ])
+                .args([
+                    "--seeds",
+                    "0..12",
+                    "--set",
+                    "simulation.duration=5",
+                    "--no-plots",
+                    "--quiet",
+                ])
+                .args(["--threads", "1", "--shard", &format!("{k}/6")])
+                .stderr(std::process::Stdio::piped())
+                .spawn()
+                .expect("cannot start formctl")
+        })
+        .collect();
+    for (k, c) in running.into_iter().enumerate() {
+        let o = c.wait_with_output().unwrap();
+        assert_eq!(
+            o.status.code(),
+            Some(0),
+            "shard {k}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+    }
+    formctl(&args(&[
+        &"sweep",
+        &"merge",
+        &dir,
+        &"--quiet",
+        &"--no-plots",
+    ]))
+    .expect_code(0);
+    assert_eq!(Csv::read(&dir.join("runs.csv")).rows.len(), 12);
+    let leftovers: Vec<String> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| n.starts_with(".formctl-write-test"))
+        .collect();
+    assert!(leftovers.is_empty(), "{leftovers:?}");
+}

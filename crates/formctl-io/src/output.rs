@@ -51,10 +51,14 @@ pub enum DataFormat {
 }
 
 /// Creates `dir` (and parents) and checks that a file can be written in it,
-/// before anything runs.
+/// before anything runs. The probe file is named after this process and
+/// call, so that processes (the shards of a sweep) or threads sharing the
+/// directory do not remove each other's.
 pub fn prepare_directory(dir: &Path) -> Result<(), OutputError> {
+    static CALLS: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
     std::fs::create_dir_all(dir).map_err(io_err(dir))?;
-    let probe = dir.join(".formctl-write-test");
+    let call = CALLS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    let probe = dir.join(format!(".formctl-write-test-{}-{call}", std::process::id()));
     File::create(&probe).map_err(io_err(dir))?;
     std::fs::remove_file(&probe).map_err(io_err(&probe))?;
     Ok(())

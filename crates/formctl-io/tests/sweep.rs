@@ -296,3 +296,22 @@ fn time_decimals_resolve_the_output_interval() {
         "39.30"
     );
 }
+
+/// Shards prepare one output directory at the same time: each probe of
+/// `prepare_directory` is its own, so none fails on another's removal.
+#[test]
+fn prepare_directory_is_safe_to_call_concurrently() {
+    let dir = std::env::temp_dir().join(format!("formctl-io-prepare-race-{}", std::process::id()));
+    std::thread::scope(|s| {
+        for _ in 0..8 {
+            s.spawn(|| {
+                for _ in 0..300 {
+                    formctl_io::output::prepare_directory(&dir).expect("prepare_directory");
+                }
+            });
+        }
+    });
+    let left: Vec<_> = std::fs::read_dir(&dir).unwrap().collect();
+    assert!(left.is_empty(), "probe files left behind: {left:?}");
+    std::fs::remove_dir_all(&dir).ok();
+}
