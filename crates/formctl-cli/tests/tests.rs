@@ -2,9 +2,12 @@
 
 mod common;
 
+mod animate_cmd;
 mod bad_input;
 mod check_cmd;
+mod claims;
 mod divergence;
+mod figures;
 mod init_presets;
 mod reproduce_cmd;
 mod run_cmd;

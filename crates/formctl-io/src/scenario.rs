@@ -31,11 +31,15 @@ mod write;
 
 use std::fmt;
 use std::path::Path;
+use std::sync::Arc;
 
 use formctl_core::{Gains, Vec2};
+use formctl_sim::variants::Variants;
 use formctl_sim::{
-    Formation, FormationSpec, InitialSpec, Problem, Region, SimulationConfig, Target, Topology,
+    Formation, FormationSpec, InitialSpec, Problem, Region, SimError, Simulation, SimulationConfig,
+    Target, Topology,
 };
+use formctl_viz::animation::AnimationSettings;
 
 pub use overrides::{KNOWN_KEYS, apply_override, apply_overrides};
 pub use raw::RawScenario;
@@ -70,7 +74,7 @@ pub const SHIPPED: [(&str, &str); 6] = [
 
 /// The largest number of agents a scenario may have (a guard against a
 /// `count` that would exhaust memory, not a limit of the law).
-pub const MAX_AGENTS: usize = 100_000;
+pub const MAX_AGENTS: usize = 1_000_000;
 
 /// The largest `N` for the `complete` topology preset, which has `N (N - 1)`
 /// edges.
@@ -198,10 +202,11 @@ impl RandomSpec {
 pub struct Scenario {
     name: String,
     formation_spec: FormationSpec,
-    problem: Problem,
+    problem: Arc<Problem>,
     target: Target,
     initial_spec: InitialSpec,
-    initial_positions: Vec<Vec2>,
+    initial_positions: Arc<Vec<Vec2>>,
+    variants: Variants,
     simulation: SimulationConfig,
     rtol: f64,
     atol: f64,
@@ -209,6 +214,7 @@ pub struct Scenario {
     seed: Option<u64>,
     generated_from: Option<RandomSpec>,
     notes: Vec<String>,
+    output: AnimationSettings,
 }
 
 impl Scenario {
@@ -253,6 +259,24 @@ impl Scenario {
     /// The validated problem: gains, graph and formation.
     pub fn problem(&self) -> &Problem {
         &self.problem
+    }
+
+    /// The law's variants and the stresses of `[controller]` (and, later,
+    /// the robot-side tables).
+    pub fn variants(&self) -> &Variants {
+        &self.variants
+    }
+
+    /// The simulation this scenario describes; it shares the problem and
+    /// the initial positions with the scenario (no copy).
+    pub fn simulation_spec(&self) -> Result<Simulation, SimError> {
+        Simulation::new(
+            Arc::clone(&self.problem),
+            self.target.clone(),
+            Arc::clone(&self.initial_positions),
+            self.simulation,
+        )?
+        .with_variants(self.variants.clone())
     }
 
     /// `N`, the number of agents.
@@ -308,6 +332,11 @@ impl Scenario {
     /// or the informational `initial.generated_from`.
     pub fn generated_from(&self) -> Option<RandomSpec> {
         self.generated_from
+    }
+
+    /// `[output]`: how `animation.gif` is made (defaults when the table is absent).
+    pub fn output(&self) -> &AnimationSettings {
+        &self.output
     }
 
     /// What is allowed but questionable: Theorem 1's `c > c_min` failing,

@@ -1,6 +1,8 @@
 //! formctl-io tests, one binary.
+mod browser;
 mod docs;
 mod output;
-mod plot;
 mod scenario;
+mod scenario_fuzz;
 mod sweep;
+mod visuals;

@@ -11,7 +11,7 @@ const RANDOM_KEYS: &[&str] = &["region", "half_width", "radius", "seed", "stream
 
 /// Every table of a scenario file (`""` is the top level) with the keys it
 /// may hold. `--set` refuses any other key.
-pub const KNOWN_KEYS: [(&str, &[&str]); 9] = [
+pub const KNOWN_KEYS: [(&str, &[&str]); 10] = [
     (
         "",
         &[
@@ -22,9 +22,21 @@ pub const KNOWN_KEYS: [(&str, &[&str]); 9] = [
             "target",
             "initial",
             "simulation",
+            "output",
         ],
     ),
-    ("controller", &["lambda", "gamma", "mu", "c"]),
+    (
+        "controller",
+        &[
+            "lambda",
+            "gamma",
+            "mu",
+            "c",
+            "angle_error",
+            "compensate_hold",
+            "max_speed",
+        ],
+    ),
     (
         "formation",
         &[
@@ -65,8 +77,12 @@ pub const KNOWN_KEYS: [(&str, &[&str]); 9] = [
             "atol",
             "tolerance",
             "runaway_factor",
+            "method",
+            "max_steps",
+            "engine",
         ],
     ),
+    ("output", &["fps", "animation_seconds", "animation_size"]),
 ];
 
 fn keys_of(table: &str) -> Option<&'static [&'static str]> {

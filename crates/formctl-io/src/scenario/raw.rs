@@ -27,6 +27,8 @@ pub struct RawScenario {
     pub initial: Option<RawInitial>,
     /// `[simulation]`.
     pub simulation: Option<RawSimulation>,
+    /// `[output]`.
+    pub output: Option<RawOutput>,
 }
 
 /// `[controller]`: the gains.
@@ -41,6 +43,12 @@ pub struct RawController {
     pub mu: Option<f64>,
     /// `c`.
     pub c: Option<f64>,
+    /// `angle_error`: `"continuous"`, `"wrapped"` or `"shortest"`.
+    pub angle_error: Option<String>,
+    /// `compensate_hold`.
+    pub compensate_hold: Option<bool>,
+    /// `max_speed` (length/s).
+    pub max_speed: Option<f64>,
 }
 
 /// `[formation]`: one of preset, points, radii + angles, radii + spacing.
@@ -155,4 +163,22 @@ pub struct RawSimulation {
     pub tolerance: Option<f64>,
     /// `runaway_factor`.
     pub runaway_factor: Option<f64>,
+    /// `method`: `"dopri5"`, `"dopri5-de"` or `"dop853"`.
+    pub method: Option<String>,
+    /// `max_steps`.
+    pub max_steps: Option<i64>,
+    /// `engine`: `"auto"`, `"fast"` or `"reference"`.
+    pub engine: Option<String>,
+}
+
+/// `[output]`: how the run is shown (the animation's settings).
+#[derive(Debug, Clone, Default, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawOutput {
+    /// `fps`: frames per second of `animation.gif`.
+    pub fps: Option<i64>,
+    /// `animation_seconds`: length of `animation.gif` (s).
+    pub animation_seconds: Option<f64>,
+    /// `animation_size`: the longer side of `animation.gif` (px).
+    pub animation_size: Option<i64>,
 }

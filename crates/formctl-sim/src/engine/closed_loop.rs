@@ -2,19 +2,56 @@
 //! local measurements, rotated back to the global frame.
 
 use crate::problem::Problem;
+use crate::variants::{AngleError, LawVariant};
 use formctl_core::{ContinuousAngle, Gains, LocalFrame, LocalMeasurement, Vec2, alphahat, law};
 
-/// The problem flattened into structure-of-arrays form for the engines:
-/// agent i's edges are `offsets[i]..offsets[i + 1]`, each with its measured
-/// agent, weight and desired spacing.
+/// The problem flattened for the reference engines: agent i's edges are
+/// `offsets[i]..offsets[i + 1]`, each with its measured agent, weight and
+/// desired spacing; the law's variant alongside.
 #[derive(Debug, Clone)]
 pub(crate) struct ClosedLoop {
     pub gains: Gains,
-    pub radii: Vec<f64>,
+    /// The squared radius of the radial term (`R_i^2`, or the compensated
+    /// `Rtilde_i^2`).
+    pub radii_sq: Vec<f64>,
+    pub angle_error: AngleError,
+    /// `controller.max_speed`, `INFINITY` without a limit.
+    pub max_speed: f64,
     pub offsets: Vec<usize>,
     pub measured: Vec<usize>,
     pub weight: Vec<f64>,
     pub spacing: Vec<f64>,
+}
+
+/// A sensor's perturbation of one measured vector: turned by an angle
+/// (given by its cosine and sine) and scaled.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Perturbation {
+    pub cos: f64,
+    pub sin: f64,
+    pub scale: f64,
+}
+
+impl Perturbation {
+    /// The perturbed vector.
+    #[inline]
+    pub fn apply(&self, v: Vec2) -> Vec2 {
+        self.scale
+            * Vec2::new(
+                self.cos * v.x - self.sin * v.y,
+                self.sin * v.x + self.cos * v.y,
+            )
+    }
+}
+
+/// One agent's current noise draws: its target measurement, each of its
+/// edges' (edge `first_edge + m` at index `m`), and the offset of `v_0^i`.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Draws<'a> {
+    pub target: Perturbation,
+    pub first_edge: usize,
+    pub edges: &'a [Perturbation],
+    pub velocity: Vec2,
 }
 
 /// Agent `agent` sits on the target: its local frame is undefined.
@@ -24,12 +61,16 @@ pub(crate) struct OnTarget {
 }
 
 impl ClosedLoop {
-    pub fn new(problem: &Problem) -> Self {
+    /// The loop of `problem` with the variant's options; `radii_sq` from
+    /// [`LawVariant::radii_squared`].
+    pub fn new(problem: &Problem, variant: &LawVariant, radii_sq: Vec<f64>) -> Self {
         let t = problem.topology();
         let n = t.agents();
         ClosedLoop {
             gains: *problem.gains(),
-            radii: problem.formation().radii().to_vec(),
+            radii_sq,
+            angle_error: variant.angle_error,
+            max_speed: variant.max_speed.unwrap_or(f64::INFINITY),
             offsets: (0..=n)
                 .map(|i| {
                     if i < n {
@@ -46,7 +87,7 @@ impl ClosedLoop {
     }
 
     pub fn agents(&self) -> usize {
-        self.radii.len()
+        self.radii_sq.len()
     }
 
     pub fn edges(&self) -> usize {
@@ -58,9 +99,11 @@ impl ClosedLoop {
     ///
     /// Everything the law sees is local: the engine builds agent i's frame,
     /// expresses `p_0`, `v_0` and each neighbour in it, computes the raw
-    /// `alphahat_ij` in `[0, 2pi)` from those local vectors, and lets `track`
-    /// turn it into the continuous `alphahat_ij` (edge index, raw reading ->
-    /// continuous value). The command `u_i^i` is rotated back to the global
+    /// `alphahat_ij` in `[0, 2pi)` from those local vectors, and lets
+    /// `error` turn it into the spacing error `e_ij` the law uses (edge
+    /// index, raw reading -> error; the engine tracks the continuous angle
+    /// there and applies the angle-error mode). The command `u_i^i`, with
+    /// the variant's radius and saturation, is rotated back to the global
     /// frame as the agent's actuators would.
     #[inline]
     pub fn command<F>(
@@ -70,29 +113,79 @@ impl ClosedLoop {
         ys: &[f64],
         p0: Vec2,
         v0: Vec2,
-        mut track: F,
+        mut error: F,
     ) -> Result<Vec2, OnTarget>
     where
         F: FnMut(usize, f64) -> f64,
     {
-        let me = Vec2::new(xs[i], ys[i]);
+        self.command_with(
+            i,
+            |j| Vec2::new(xs[j], ys[j]),
+            p0,
+            v0,
+            None,
+            None,
+            |k, raw, _| error(k, raw),
+        )
+    }
+
+    /// [`ClosedLoop::command`] in general: positions through `pos`, the
+    /// agent's sensors perturbed by `noise` (its current draws), edges to
+    /// agents that have left skipped (`edge_active[k] = false`). `error`
+    /// receives the edge, the reading the agent makes (noisy) and the exact
+    /// one (the same number without noise).
+    #[allow(clippy::too_many_arguments)]
+    #[inline]
+    pub fn command_with<P, F>(
+        &self,
+        i: usize,
+        pos: P,
+        p0: Vec2,
+        v0: Vec2,
+        noise: Option<&Draws<'_>>,
+        edge_active: Option<&[bool]>,
+        mut error: F,
+    ) -> Result<Vec2, OnTarget>
+    where
+        P: Fn(usize) -> Vec2,
+        F: FnMut(usize, f64, f64) -> f64,
+    {
+        let me = pos(i);
         let frame = LocalFrame::of_agent(me, p0).map_err(|_| OnTarget { agent: i })?;
-        let measurement = LocalMeasurement {
-            target: frame.measure_point(me, p0),
-            target_velocity: frame.to_local(v0),
+        let exact_target = frame.measure_point(me, p0);
+        let measurement = match noise {
+            None => LocalMeasurement {
+                target: exact_target,
+                target_velocity: frame.to_local(v0),
+            },
+            Some(d) => LocalMeasurement {
+                target: d.target.apply(exact_target),
+                target_velocity: frame.to_local(v0) + d.velocity,
+            },
         };
         let range = self.offsets[i]..self.offsets[i + 1];
         let f = law::spacing_factor(
             &self.gains,
-            range.map(|k| {
-                let j = self.measured[k];
-                let local = frame.measure_point(me, Vec2::new(xs[j], ys[j]));
-                let a = track(k, alphahat(measurement.target, local));
-                (self.weight[k], a - self.spacing[k])
-            }),
+            range
+                .filter(|&k| edge_active.is_none_or(|a| a[k]))
+                .map(|k| {
+                    let j = self.measured[k];
+                    let local = frame.measure_point(me, pos(j));
+                    let raw = match noise {
+                        None => alphahat(measurement.target, local),
+                        Some(d) => {
+                            alphahat(measurement.target, d.edges[k - d.first_edge].apply(local))
+                        }
+                    };
+                    let exact = match noise {
+                        None => raw,
+                        Some(_) => alphahat(exact_target, local),
+                    };
+                    (self.weight[k], error(k, raw, exact))
+                }),
         );
-        let u_local = law::command(&self.gains, self.radii[i], &measurement, f);
-        Ok(frame.to_global(u_local))
+        let u_local = law::command_sq(&self.gains, self.radii_sq[i], &measurement, f);
+        Ok(frame.to_global(law::saturate(u_local, self.max_speed)))
     }
 
     /// The raw `alphahat_ij` in `[0, 2pi)` of every edge, from local

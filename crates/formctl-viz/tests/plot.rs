@@ -4,11 +4,12 @@
 use std::f64::consts::TAU;
 use std::path::PathBuf;
 
-use formctl_io::plot::{
-    ERROR_SIZE, ErrorFigure, ImageFormat, PALETTE, PlotError, TOPOLOGY_SIZE, TRAJECTORY_SIZE,
-    TopologyFigure, TrajectoryFigure, draw_errors, draw_topology, draw_trajectories,
-    render_errors_rgb, render_errors_svg, render_topology_rgb, render_topology_svg,
-    render_trajectories_rgb, render_trajectories_svg,
+use formctl_viz::plot::{
+    ERROR_SIZE, ErrorFigure, ImageFormat, MAX_DRAWN_POINTS, PALETTE, PlotError, TOPOLOGY_SIZE,
+    TRAJECTORY_SIZE, TopologyFigure, TrajectoryFigure, draw_errors, draw_topology,
+    draw_trajectories, render_errors, render_errors_rgb, render_errors_svg, render_topology,
+    render_topology_rgb, render_topology_svg, render_trajectories, render_trajectories_rgb,
+    render_trajectories_svg,
 };
 
 /// A fresh, unique scratch directory under the system temp dir.
@@ -169,6 +170,28 @@ fn png_size(bytes: &[u8]) -> (u32, u32) {
     (be(&bytes[16..20]), be(&bytes[20..24]))
 }
 
+/// A PNG decoded to 8-bit RGB: `(width, height, pixels)`.
+fn decode_png(bytes: &[u8]) -> (u32, u32, Vec<u8>) {
+    let mut decoder = png::Decoder::new(std::io::Cursor::new(bytes));
+    decoder.set_transformations(png::Transformations::normalize_to_color8());
+    let mut reader = decoder.read_info().expect("not a PNG");
+    let mut buf = vec![0; reader.output_buffer_size().expect("a frame size")];
+    let info = reader
+        .next_frame(&mut buf)
+        .expect("the PNG does not decode");
+    buf.truncate(info.buffer_size());
+    let rgb = match info.color_type {
+        png::ColorType::Rgb => buf,
+        png::ColorType::Rgba => buf
+            .chunks_exact(4)
+            .flat_map(|p| [p[0], p[1], p[2]])
+            .collect(),
+        other => panic!("unexpected PNG colour type {other:?}"),
+    };
+    assert_eq!(rgb.len(), (info.width * info.height * 3) as usize);
+    (info.width, info.height, rgb)
+}
+
 fn pixels_of(rgb: &[u8], c: (u8, u8, u8)) -> usize {
     rgb.chunks_exact(3)
         .filter(|p| (p[0], p[1], p[2]) == c)
@@ -242,6 +265,14 @@ fn png_files_decode_with_the_requested_size() {
     ] {
         let bytes = std::fs::read(path).unwrap();
         assert_eq!(png_size(&bytes), size, "{}", path.display());
+        // Decoded in full: the pixels are there, and not a blank canvas.
+        let (w, h, rgb) = decode_png(&bytes);
+        assert_eq!((w, h), size, "{}", path.display());
+        assert!(
+            distinct_colours(&rgb) > 20,
+            "{} looks blank",
+            path.display()
+        );
     }
     // No temporary files are left behind.
     let names: Vec<_> = std::fs::read_dir(&dir)
@@ -278,13 +309,29 @@ fn trajectory_image_shows_every_agent_colour_and_the_target() {
         assert!(n > 400, "agent {} colour {c:?}: only {n} pixels", k + 1);
     }
     // Colours beyond the agents are not used (apart from anti-aliasing, which
-    // never hits a palette colour exactly).
-    for &c in &PALETTE[7..] {
+    // rarely hits a palette colour exactly; the palette's grey is skipped,
+    // since anti-aliased black text on white passes through every grey).
+    for &c in PALETTE[7..].iter().filter(|c| !(c.0 == c.1 && c.1 == c.2)) {
         assert!(pixels_of(&rgb, c) < 20, "unused colour {c:?} drawn");
     }
+    // The target's dashed path and markers are dark, like the frame and the
+    // text: compare with the same figure without a target (anti-aliased,
+    // so count the pixels tinted towards black).
+    let no_target = TrajectoryFigure {
+        target: &[],
+        ..data.trajectories()
+    };
+    let without = render_trajectories_rgb(&no_target, w, h).unwrap();
+    let dark = |img: &[u8]| {
+        tinted_pixels(img, (0, 0, 0))
+            .into_iter()
+            .filter(|&h| h)
+            .count()
+    };
+    let (with_dark, without_dark) = (dark(&rgb), dark(&without));
     assert!(
-        pixels_of(&rgb, (0, 0, 0)) > 500,
-        "target line / text missing"
+        with_dark > without_dark + 100,
+        "target path missing: {with_dark} dark pixels with it, {without_dark} without"
     );
 }
 
@@ -438,7 +485,22 @@ fn topology_image_shows_nodes_and_arrows() {
         assert!(pixels_of(&rgb, c) > 100, "node colour {c:?} missing");
     }
     assert!(pixels_of(&rgb, (70, 70, 70)) > 500, "arrows missing");
-    assert!(pixels_of(&rgb, (0, 0, 0)) > 300, "target marker missing");
+    // The target marker is black, like the frame and the text: move the
+    // target (inside the agents' box, so the axes stay) and the black
+    // pixels that appear and disappear are its marker's.
+    let moved = TopologyFigure {
+        target: (-1.5, 0.2),
+        ..fig
+    };
+    let other = render_topology_rgb(&moved, 700, 700).unwrap();
+    let black = |rgb: &[u8]| -> Vec<bool> { rgb.chunks_exact(3).map(|p| p == [0, 0, 0]).collect() };
+    let (a, b) = (black(&rgb), black(&other));
+    let gone = a.iter().zip(&b).filter(|(x, y)| **x && !**y).count();
+    let came = a.iter().zip(&b).filter(|(x, y)| !**x && **y).count();
+    assert!(
+        gone > 100 && came > 100,
+        "target marker missing: {gone} black pixels left, {came} came"
+    );
 }
 
 #[test]
@@ -601,7 +663,11 @@ fn non_finite_data_do_not_panic() {
     data.t[5] = f64::NAN;
     data.min_pair[9] = f64::NEG_INFINITY;
     let rgb = render_trajectories_rgb(&data.trajectories(), 500, 500).unwrap();
-    assert!(pixels_of(&rgb, PALETTE[0]) > 50);
+    let drawn = tinted_pixels(&rgb, PALETTE[0])
+        .into_iter()
+        .filter(|&h| h)
+        .count();
+    assert!(drawn > 50, "agent 1 drawn on {drawn} pixels");
     render_errors_rgb(&data.errors(), 500, 600).unwrap();
     render_errors_svg(&data.errors(), 500, 600).unwrap();
 
@@ -681,13 +747,25 @@ fn large_data_and_many_series() {
         pairs: &[],
         min_pair: &t,
     };
-    let start = std::time::Instant::now();
     let rgb = render_errors_rgb(&fig, 1000, 1100).unwrap();
     assert!(distinct_colours(&rgb) > 50);
     let svg = render_errors_svg(&fig, 1000, 1100).unwrap();
-    // Decimated: far fewer than 60 * 10^5 points end up in the SVG, and no
-    // legend is drawn for 60 series.
-    assert!(svg.len() < 40_000_000, "SVG has {} bytes", svg.len());
+    // Decimated: no polyline has more than MAX_DRAWN_POINTS (+2 for the
+    // ends of a bucket) points, and all of them together are a small
+    // fraction of the 2 * 60 * 10^5 given; no legend is drawn for 60 series.
+    let lines = polyline_points(&svg);
+    assert!(
+        lines.len() >= 120,
+        "{} polylines for 120 series",
+        lines.len()
+    );
+    let longest = lines.iter().copied().max().unwrap();
+    assert!(
+        longest <= MAX_DRAWN_POINTS + 2,
+        "a polyline of {longest} points"
+    );
+    let total: usize = lines.iter().sum();
+    assert!(total < 2 * 60 * 100_000 / 20, "{total} points drawn in all");
     assert!(
         !svg_texts(&svg).iter().any(|t| t == "agent 17"),
         "legend drawn for 60 series"
@@ -710,17 +788,30 @@ fn large_data_and_many_series() {
         svg.contains("agents 1–60"),
         "compact legend for many agents"
     );
+    let longest = polyline_points(&svg).into_iter().max().unwrap();
     assert!(
-        start.elapsed().as_secs() < 120,
-        "took {:?}",
-        start.elapsed()
+        longest <= MAX_DRAWN_POINTS + 2,
+        "a path of {longest} points"
     );
+}
+
+/// The number of points of every `<polyline>` of an SVG.
+fn polyline_points(svg: &str) -> Vec<usize> {
+    svg.split("<polyline")
+        .skip(1)
+        .map(|el| {
+            let at = el.find("points=\"").expect("a polyline without points") + 8;
+            let end = at + el[at..].find('"').unwrap();
+            el[at..end].split_whitespace().count()
+        })
+        .collect()
 }
 
 #[test]
 fn sample_figures_for_inspection() {
     // Writes the synthetic run's figures to <tmp>/formctl-plots/ for a human
-    // to look at (PNG and SVG); the assertions only check they exist.
+    // to look at (PNG and SVG), and checks that each decodes at its size
+    // and carries its title.
     let dir = std::env::temp_dir().join("formctl-plots");
     std::fs::create_dir_all(&dir).unwrap();
     let data = synthetic(7, 0.01);
@@ -764,8 +855,120 @@ fn sample_figures_for_inspection() {
         ..big.trajectories()
     };
     draw_trajectories(&traj, &dir.join("trajectories-20.png"), ImageFormat::Png).unwrap();
-    for name in ["trajectories", "errors", "topology", "topology-weighted"] {
-        assert!(dir.join(format!("{name}.png")).exists());
-        assert!(dir.join(format!("{name}.svg")).exists());
+    // What was written decodes at the figure's size and draws its title.
+    for (name, size, title) in [
+        (
+            "trajectories",
+            TRAJECTORY_SIZE,
+            "Trajectories (continuous case)",
+        ),
+        ("errors", ERROR_SIZE, "Errors (continuous case)"),
+        (
+            "topology",
+            TOPOLOGY_SIZE,
+            "Measurement graph (directed ring)",
+        ),
+        (
+            "topology-weighted",
+            TOPOLOGY_SIZE,
+            "Measurement graph (directed ring)",
+        ),
+        ("errors-20", ERROR_SIZE, ""),
+        ("trajectories-20", TRAJECTORY_SIZE, ""),
+    ] {
+        let (w, h, rgb) = decode_png(&std::fs::read(dir.join(format!("{name}.png"))).unwrap());
+        assert_eq!((w, h), size, "{name}.png");
+        assert!(distinct_colours(&rgb) > 20, "{name}.png looks blank");
+        if !title.is_empty() {
+            let svg = std::fs::read_to_string(dir.join(format!("{name}.svg"))).unwrap();
+            assert!(
+                svg_texts(&svg).iter().any(|t| t == title),
+                "{name}.svg has no title"
+            );
+        }
     }
+}
+
+#[test]
+fn figures_are_byte_reproducible_png_and_svg() {
+    let data = synthetic(7, 0.05);
+    let (pos, edges) = dipper();
+    let topo = TopologyFigure {
+        title: "Measurement graph",
+        positions: &pos,
+        target: (0.0, 0.0),
+        edges: &edges,
+    };
+    let a = [
+        render_trajectories(&data.trajectories(), 900, 900).unwrap(),
+        render_errors(&data.errors(), 1000, 1100).unwrap(),
+        render_topology(&topo, 700, 700).unwrap(),
+    ];
+    let b = [
+        render_trajectories(&data.trajectories(), 900, 900).unwrap(),
+        render_errors(&data.errors(), 1000, 1100).unwrap(),
+        render_topology(&topo, 700, 700).unwrap(),
+    ];
+    for (x, y) in a.iter().zip(&b) {
+        assert!(x.svg == y.svg, "{}: SVG differs between renders", x.name);
+        assert!(
+            x.to_png().unwrap() == y.to_png().unwrap(),
+            "{}: PNG differs between renders",
+            x.name
+        );
+    }
+    // The PNG file is the SVG rasterised: decoded, it has the SVG's pixels.
+    let dir = scratch("same-picture");
+    let path = dir.join("t.png");
+    a[0].write(&path, ImageFormat::Png).unwrap();
+    let decoder = png::Decoder::new(std::io::BufReader::new(std::fs::File::open(&path).unwrap()));
+    let mut reader = decoder.read_info().unwrap();
+    let mut buf = vec![0; reader.output_buffer_size().unwrap()];
+    let info = reader.next_frame(&mut buf).unwrap();
+    assert_eq!((info.width, info.height), (900, 900));
+    assert_eq!(info.color_type, png::ColorType::Rgb);
+    assert!(buf == formctl_viz::raster::svg_to_rgb(&a[0].svg, 900, 900).unwrap());
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn svg_names_the_embedded_font_and_the_png_text_has_its_metrics() {
+    let title = "Trajectories: seven agents, WAVY target";
+    let data = synthetic(3, 0.5);
+    let fig = TrajectoryFigure {
+        title,
+        ..data.trajectories()
+    };
+    let f = render_trajectories(&fig, 900, 900).unwrap();
+    assert!(f.svg.contains("font-family=\"DejaVu Sans, sans-serif\""));
+    assert!(!f.svg.contains("font-family=\"sans-serif\""));
+    // The title is centred at the top: its ink spans about its advance
+    // width in DejaVu Sans at the em size written into the SVG.
+    let size: f64 = {
+        let at = f.svg.find(title).unwrap();
+        let tag = &f.svg[f.svg[..at].rfind("<text").unwrap()..at];
+        let fs = &tag[tag.find("font-size=\"").unwrap() + 11..];
+        fs[..fs.find('"').unwrap()].parse().unwrap()
+    };
+    let em = size / 4.0; // the SVG is drawn four times larger
+    let advance = formctl_viz::raster::text_advance(title, em);
+    let rgb = f.to_rgb().unwrap();
+    let (mut x0, mut x1) = (900, 0);
+    for y in 0..45 {
+        for x in 0..900 {
+            let k = 3 * (y * 900 + x);
+            if rgb[k] < 128 && rgb[k + 1] < 128 && rgb[k + 2] < 128 {
+                x0 = x0.min(x);
+                x1 = x1.max(x);
+            }
+        }
+    }
+    assert!(x1 > x0, "no title drawn");
+    let ink = (x1 - x0 + 1) as f64;
+    assert!(
+        (ink - advance).abs() < 0.03 * advance,
+        "title ink {ink} px, advance {advance:.1} px"
+    );
+    let centre = 0.5 * (x0 + x1) as f64;
+    assert!((centre - 450.0).abs() < 4.0, "title centred at {centre}");
 }

@@ -1,0 +1,428 @@
+//! The fast engines: the same closed loops as the reference engines, on
+//! structure-of-arrays state, vectorised across agents and edges.
+//!
+//! The law is evaluated in two passes of branch-free kernels over blocks of
+//! [`LANES`](super::simd::LANES) (see [`super::simd`]):
+//!
+//! 1. **edges**: the spacing error `e_k` of every edge `k` ("agent i
+//!    measures agent j") and its term `a_k tanh(e_k)`;
+//! 2. **agents**: `f_i = c + mu sum_k a_k tanh(e_k)` over i's edges, then the
+//!    command.
+//!
+//! The continuous engine integrates each agent's position *relative to the
+//! target* `r_i = p_i - p_0` and its unwrapped angle `theta_i`. With the
+//! feed-forward term the relative motion is exactly the static law,
+//! `r_i' = lambda f_i (gamma (R_i^2 - |r_i|^2) r_i + mu r_i^perp)`,
+//! `theta_i' = lambda mu f_i`, and `alphahat_ij = theta_j - theta_i + 2 pi
+//! n_ij` exactly (the reference engine reads the same angle from local
+//! measurements; the tests check the two agree): no `sqrt`, no `atan2`, no
+//! target in the right-hand side, one `tanh` per edge. Saturation brings the
+//! target's velocity back in (the clip acts on the absolute velocity).
+//!
+//! The sampled engine keeps absolute positions as the reference one does
+//! and computes `alphahat_ij = atan2(r_i x r_j, r_i . r_j)` per edge (the
+//! reading agent i makes in its local frame, in global components), tracked
+//! from sample to sample, then the held command.
+//!
+//! Above [`PARALLEL_MIN`] agents both passes run on rayon's pool in fixed
+//! chunks of agents; every value depends only on the previous state, so
+//! the result is the same bits whatever the number of threads.
+//!
+//! What the fast engines do not cover (noise, delays, asynchronous
+//! sampling, agent events, unicycles) runs on the reference engine:
+//! [`uncovered`] says why.
+
+pub mod continuous;
+pub mod sampled;
+
+use super::Simulation;
+use super::math;
+use super::simd::{LANES, Lanes};
+use crate::variants::AngleError;
+use formctl_core::{LocalFrame, TWO_PI, Vec2, alphahat};
+use std::f64::consts::PI;
+
+/// Agents from which the fast engines split their passes across threads
+/// (measured: below it the pool's overhead outweighs the gain; see
+/// BENCHMARKS.md).
+pub const PARALLEL_MIN: usize = 8192;
+/// The fixed chunk of agents of the parallel passes.
+pub const AGENT_CHUNK: usize = 2048;
+
+/// What keeps a simulation off the fast engines (`None` when they cover
+/// it).
+pub fn uncovered(sim: &Simulation) -> Option<String> {
+    let v = sim.variants();
+    if v.noise.is_some_and(|n| !n.is_zero()) {
+        return Some("measurement noise ([noise])".into());
+    }
+    if !v.sampling.is_synchronous() && sim.config().mode.period().is_some() {
+        return Some("delayed, asynchronous or jittered sampling".into());
+    }
+    if !v.events.is_empty() {
+        return Some("agent events ([[events]])".into());
+    }
+    None
+}
+
+/// The law in structure-of-arrays form. Edges are in the topology's order
+/// (sorted by measuring agent), agent i's being `offsets[i]..offsets[i+1]`.
+#[derive(Debug, Clone)]
+pub(crate) struct SoaLaw<'a> {
+    pub n: usize,
+    pub lambda: f64,
+    pub gamma: f64,
+    pub mu: f64,
+    pub c: f64,
+    /// `R_i^2`, or the compensated `Rtilde_i^2`.
+    pub r2: Vec<f64>,
+    /// Borrowed from the topology.
+    pub offsets: &'a [usize],
+    pub src: Vec<u32>,
+    pub dst: Vec<u32>,
+    /// Empty when every weight is 1 (see `unit_weights`).
+    pub weight: Vec<f64>,
+    /// Borrowed from the formation.
+    pub spacing: &'a [f64],
+    pub mode: AngleError,
+    /// `INFINITY` without a limit.
+    pub max_speed: f64,
+    /// Every agent measures exactly one agent (edge k is agent k's): `f_i`
+    /// needs no per-agent sum, and the two passes fuse into one.
+    pub one_edge_each: bool,
+    /// Moreover agent k measures agent k + 1 (mod N): the paper's ring,
+    /// whose neighbours load contiguously.
+    pub ring: bool,
+    /// Every `a_ij = 1`.
+    pub unit_weights: bool,
+}
+
+impl<'a> SoaLaw<'a> {
+    pub fn new(sim: &'a Simulation) -> Result<Self, crate::error::SimError> {
+        let p = sim.problem();
+        let t = p.topology();
+        let n = t.agents();
+        let g = p.gains();
+        let v = sim.variants().law;
+        let offsets = t.offsets();
+        let one_edge_each = t.edges().len() == n && (0..n).all(|i| offsets[i] == i);
+        let ring = one_edge_each
+            && t.edges()
+                .iter()
+                .enumerate()
+                .all(|(k, e)| e.j == (k + 1) % n);
+        let unit_weights = t.edges().iter().all(|e| e.weight == 1.0);
+        Ok(SoaLaw {
+            n,
+            lambda: g.lambda(),
+            gamma: g.gamma(),
+            mu: g.mu(),
+            c: g.c(),
+            r2: v.radii_squared(p, &sim.config().mode)?,
+            offsets,
+            src: t.edges().iter().map(|e| e.i as u32).collect(),
+            dst: t.edges().iter().map(|e| e.j as u32).collect(),
+            weight: if unit_weights {
+                Vec::new()
+            } else {
+                t.edges().iter().map(|e| e.weight).collect()
+            },
+            spacing: p.formation().spacing(),
+            mode: v.angle_error,
+            max_speed: v.max_speed.unwrap_or(f64::INFINITY),
+            one_edge_each,
+            ring,
+            unit_weights,
+        })
+    }
+
+    pub fn edges(&self) -> usize {
+        self.src.len()
+    }
+
+    /// `f_i` for the agents `a0..a0 + LANES` (lanes past `n` are padding),
+    /// from the edge terms `terms[k] = a_k tanh(e_k)` (indexed from edge
+    /// `k0`, the first edge of agent `a0`).
+    #[inline(always)]
+    pub fn spacing_factors(&self, a0: usize, terms: &[f64], k0: usize) -> Lanes {
+        let mut sum = [0.0; LANES];
+        if self.one_edge_each {
+            let width = LANES.min(self.n - a0);
+            let t = load(terms, a0 - k0, width);
+            for l in 0..LANES {
+                sum[l] = 0.0 + t[l];
+            }
+        } else {
+            for (l, s) in sum.iter_mut().enumerate() {
+                let a = a0 + l;
+                if a < self.n {
+                    let mut acc = 0.0;
+                    for t in &terms[self.offsets[a] - k0..self.offsets[a + 1] - k0] {
+                        acc += t;
+                    }
+                    *s = acc;
+                }
+            }
+        }
+        self.factors(&sum)
+    }
+
+    /// `f = c + mu sum` over a block.
+    #[inline(always)]
+    pub fn factors(&self, sum: &Lanes) -> Lanes {
+        let mut f = [0.0; LANES];
+        for l in 0..LANES {
+            f[l] = self.c + self.mu * sum[l];
+        }
+        f
+    }
+}
+
+/// `v[start..start + width]` as a block (lanes past `width` repeat the first
+/// element, so that every lane computes something finite).
+#[inline(always)]
+pub(crate) fn load(v: &[f64], start: usize, width: usize) -> Lanes {
+    if width == LANES {
+        let block: &[f64; LANES] = v[start..start + LANES].try_into().expect("a full block");
+        return *block;
+    }
+    let mut b = [v[start]; LANES];
+    // An element loop, not `copy_from_slice`: a partial block is a few
+    // elements, and a `memcpy` call costs more than it.
+    #[allow(clippy::manual_memcpy)]
+    for l in 0..width {
+        b[l] = v[start + l];
+    }
+    b
+}
+
+/// `v[index[start + l]]` for the lanes of a block (padded as [`load`]).
+#[inline(always)]
+pub(crate) fn gather(v: &[f64], index: &[u32], start: usize, width: usize) -> Lanes {
+    let mut b = [v[index[start] as usize]; LANES];
+    for l in 0..width {
+        b[l] = v[index[start + l] as usize];
+    }
+    b
+}
+
+/// The measured agents' values of a block of agents `a..a + width` that
+/// measure one agent each: contiguous from `a + 1` on the ring (but for the
+/// block that wraps around), gathered otherwise.
+#[inline(always)]
+pub(crate) fn neighbours(law: &SoaLaw<'_>, v: &[f64], a: usize, width: usize) -> Lanes {
+    if law.ring && a + width < law.n {
+        load(v, a + 1, width)
+    } else {
+        gather(v, &law.dst, a, width)
+    }
+}
+
+/// Writes the first `width` lanes of `b` to `v[start..]`.
+#[inline(always)]
+pub(crate) fn store(v: &mut [f64], start: usize, width: usize, b: &Lanes) {
+    if width == LANES {
+        let block: &mut [f64; LANES] = (&mut v[start..start + LANES])
+            .try_into()
+            .expect("a full block");
+        *block = *b;
+        return;
+    }
+    #[allow(clippy::manual_memcpy)]
+    for l in 0..width {
+        v[start + l] = b[l];
+    }
+}
+
+/// `a tanh(e)` over a block, skipping the product when every `a = 1`
+/// (`1 * x = x` exactly).
+#[inline(always)]
+pub(crate) fn edge_terms(law: &SoaLaw<'_>, k: usize, width: usize, e: &Lanes) -> Lanes {
+    let mut t = [0.0; LANES];
+    for l in 0..LANES {
+        t[l] = math::tanh(e[l]);
+    }
+    if !law.unit_weights {
+        let w = load(&law.weight, k, width);
+        for l in 0..LANES {
+            t[l] *= w[l];
+        }
+    }
+    t
+}
+
+/// `x` in `[0, 2pi)` exactly as `formctl_core::wrap_to_two_pi` does for the
+/// values `atan2` returns (`[-pi, pi]`), branch-free.
+#[inline(always)]
+pub(crate) fn wrap_atan2_to_two_pi(x: f64) -> f64 {
+    let r = if x >= 0.0 { x } else { x + TWO_PI };
+    if r < TWO_PI { r } else { 0.0 }
+}
+
+/// `formctl_core::wrap_to_two_pi`, branch-free.
+#[inline(always)]
+fn wrap_to_two_pi(y: f64) -> f64 {
+    let r0 = y - TWO_PI * (y / TWO_PI).floor();
+    let r = if (0.0..TWO_PI).contains(&r0) { r0 } else { 0.0 };
+    if (0.0..TWO_PI).contains(&y) { y } else { r }
+}
+
+/// `formctl_core::wrap_to_pi`, branch-free: `x` reduced to `(-pi, pi]`.
+#[inline(always)]
+pub(crate) fn wrap_to_pi(x: f64) -> f64 {
+    let w = wrap_to_two_pi(x + PI) - PI;
+    let w = if w == -PI { PI } else { w };
+    if x > -PI && x <= PI { x } else { w }
+}
+
+/// `formctl_core::wrap_shortest`, branch-free: `x` reduced to `[-pi, pi)`.
+#[inline(always)]
+pub(crate) fn wrap_shortest(x: f64) -> f64 {
+    let w = wrap_to_two_pi(x + PI) - PI;
+    let w = if w < PI { w } else { -PI };
+    if (-PI..PI).contains(&x) { x } else { w }
+}
+
+/// The spacing errors of a block from the readings in `[0, 2pi)` and the
+/// tracked continuous values, per mode (as `AngleError::from_reading`); the
+/// mode is chosen once per block, so each loop is branch-free.
+#[inline(always)]
+pub(crate) fn mode_errors(mode: AngleError, raw: &Lanes, cont: &Lanes, d: &Lanes) -> Lanes {
+    let mut e = [0.0; LANES];
+    match mode {
+        AngleError::Continuous => {
+            for l in 0..LANES {
+                e[l] = cont[l] - d[l];
+            }
+        }
+        AngleError::Wrapped => {
+            for l in 0..LANES {
+                e[l] = raw[l] - d[l];
+            }
+        }
+        AngleError::Shortest => {
+            for l in 0..LANES {
+                e[l] = wrap_shortest(raw[l] - d[l]);
+            }
+        }
+    }
+    e
+}
+
+/// The raw readings `alphahat_k(0)` in `[0, 2pi)` through the core's local
+/// frame (bit for bit the reference engines' first reading), and the
+/// unwrapped angles `theta_i(0)`; `None` names an agent on the target.
+pub(crate) fn first_readings(
+    law: &SoaLaw<'_>,
+    xs: &[f64],
+    ys: &[f64],
+    p0: Vec2,
+) -> Result<(Vec<f64>, Vec<f64>), usize> {
+    let mut raw = vec![0.0; law.edges()];
+    for i in 0..law.n {
+        let me = Vec2::new(xs[i], ys[i]);
+        let frame = LocalFrame::of_agent(me, p0).map_err(|_| i)?;
+        let target = frame.measure_point(me, p0);
+        let edges = law.offsets[i]..law.offsets[i + 1];
+        for (slot, &j) in raw[edges.clone()].iter_mut().zip(&law.dst[edges]) {
+            let j = j as usize;
+            *slot = alphahat(target, frame.measure_point(me, Vec2::new(xs[j], ys[j])));
+        }
+    }
+    let theta = (0..law.n)
+        .map(|i| (ys[i] - p0.y).atan2(xs[i] - p0.x))
+        .collect();
+    Ok((raw, theta))
+}
+
+/// Disjoint chunks of agents (and their edges) for the parallel passes.
+pub(crate) fn chunks(law: &SoaLaw<'_>) -> Vec<(usize, usize)> {
+    (0..law.n.div_ceil(AGENT_CHUNK))
+        .map(|c| (c * AGENT_CHUNK, ((c + 1) * AGENT_CHUNK).min(law.n)))
+        .collect()
+}
+
+/// Splits `v` (per edge) into the edge ranges of `chunks`.
+pub(crate) fn split_edges<'a>(
+    law: &SoaLaw<'_>,
+    chunks: &[(usize, usize)],
+    v: &'a mut [f64],
+) -> Vec<&'a mut [f64]> {
+    let mut out = Vec::with_capacity(chunks.len());
+    let mut rest = v;
+    let mut at = 0;
+    for &(_, a1) in chunks {
+        let end = law.offsets[a1];
+        let (head, tail) = rest.split_at_mut(end - at);
+        out.push(head);
+        rest = tail;
+        at = end;
+    }
+    out
+}
+
+/// Splits `v` (per agent) into the agent ranges of `chunks`.
+pub(crate) fn split_agents<'a>(chunks: &[(usize, usize)], v: &'a mut [f64]) -> Vec<&'a mut [f64]> {
+    let mut out = Vec::with_capacity(chunks.len());
+    let mut rest = v;
+    for &(a0, a1) in chunks {
+        let (head, tail) = rest.split_at_mut(a1 - a0);
+        out.push(head);
+        rest = tail;
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use formctl_core::{
+        wrap_shortest as core_shortest, wrap_to_pi as core_pi, wrap_to_two_pi as core_two_pi,
+    };
+
+    #[test]
+    fn branch_free_wraps_match_the_core_ones() {
+        let mut xs = vec![
+            0.0,
+            -0.0,
+            PI,
+            -PI,
+            TWO_PI,
+            -TWO_PI,
+            1e-17,
+            -1e-17,
+            3.0 * PI,
+            -3.0 * PI,
+        ];
+        let mut v = 0.123_f64;
+        for _ in 0..20_000 {
+            v = (v * 7919.0 + 0.37).fract();
+            xs.push((v - 0.5) * 200.0);
+            xs.push((v - 0.5) * 7.0);
+        }
+        for &x in &xs {
+            assert_eq!(
+                wrap_to_two_pi(x).to_bits(),
+                core_two_pi(x).to_bits(),
+                "wrap_to_two_pi({x})"
+            );
+            assert_eq!(
+                wrap_to_pi(x).to_bits(),
+                core_pi(x).to_bits(),
+                "wrap_to_pi({x})"
+            );
+            assert_eq!(
+                wrap_shortest(x).to_bits(),
+                core_shortest(x).to_bits(),
+                "wrap_shortest({x})"
+            );
+            if (-PI..=PI).contains(&x) {
+                assert_eq!(
+                    wrap_atan2_to_two_pi(x).to_bits(),
+                    core_two_pi(x).to_bits(),
+                    "wrap2pi({x})"
+                );
+            }
+        }
+    }
+}

@@ -1,0 +1,5 @@
+//! formctl-viz tests, one binary.
+mod animation;
+mod plot;
+mod sweep;
+mod viewer;
