@@ -769,7 +769,7 @@ fn ctrl_c_writes_what_finished_marked_incomplete() {
         .args(["--out".as_ref(), out.as_os_str()])
         .args([
             "--seeds",
-            "0..2000",
+            "0..20000",
             "--threads",
             "1",
             "--no-plots",
@@ -807,11 +807,11 @@ fn ctrl_c_writes_what_finished_marked_incomplete() {
     assert!(def.contains("complete = false"), "{def}");
     let csv = Csv::read(&out.join("runs.csv"));
     let done = csv.rows.len();
-    assert!(done > 0 && done < 2000, "{done} runs finished");
+    assert!(done > 0 && done < 20_000, "{done} runs finished");
     assert!(def.contains(&format!("runs_done = {done}")), "{def}");
     let summary = text(&out.join("summary.md"));
     assert!(
-        summary.contains(&format!("INCOMPLETE: {done} of 2000 runs finished")),
+        summary.contains(&format!("INCOMPLETE: {done} of 20000 runs finished")),
         "{summary}"
     );
     // The finished rows are in run order and are what `run` measures.
