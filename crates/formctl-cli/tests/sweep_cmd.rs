@@ -611,6 +611,10 @@ fn bad_vary_is_refused_with_the_key_named() {
         ),
         ("name=a,b", &["name: cannot be varied"]),
         (
+            "output.fps=10,20",
+            &["output.fps: cannot be varied", "animation"],
+        ),
+        (
             "initial.random.seed=1,2",
             &["initial.random.seed: cannot be varied", "--seeds"],
         ),

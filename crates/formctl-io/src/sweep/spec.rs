@@ -138,6 +138,10 @@ const NOT_VARIED: &[(&str, &str)] = &[
         "initial.generated_from",
         "informational (it records where explicit positions came from): varying it changes no run",
     ),
+    (
+        "output",
+        "it sets the animation of `formctl run`; a sweep writes none, so varying it changes nothing",
+    ),
 ];
 
 /// Keys whose value is a list (a point, a list of points or of numbers):
