@@ -557,6 +557,7 @@ fn summary_numbers_agree_with_the_rows() {
     }
 }
 
+#[cfg(feature = "parquet")]
 #[test]
 fn parquet_shards_merge_to_the_csv_summary() {
     let s = Scratch::new("sweep-parquet");
@@ -887,4 +888,21 @@ fn concurrent_shards_share_one_directory() {
         .filter(|n| n.starts_with(".formctl-write-test"))
         .collect();
     assert!(leftovers.is_empty(), "{leftovers:?}");
+}
+
+/// Built without Parquet, `--format parquet` is refused before anything
+/// runs or is written.
+#[cfg(not(feature = "parquet"))]
+#[test]
+fn sweep_parquet_without_the_feature_is_refused() {
+    let s = Scratch::new("sweep-no-parquet");
+    let out = s.path("never");
+    sweep(
+        &shipped("paper-sampled"),
+        &out,
+        &["--format", "parquet", "--seeds", "0..2"],
+        1,
+    )
+    .stderr_has(&["--format parquet", "without Parquet support"]);
+    assert!(!out.exists());
 }
