@@ -221,19 +221,12 @@ where
         .caption("share of runs (95% Wilson interval shaded)", font(20))
         .build_cartesian_2d(x_range(), 0.0..1.0)
         .map_err(|e| drawing(FIGURE, e))?;
-    chart
-        .configure_mesh()
+    style_mesh(&mut chart.configure_mesh())
         .x_desc(fig.key)
         .y_desc("share")
         .x_labels(8)
         .x_label_formatter(x_fmt)
         .y_label_formatter(&|v| format!("{:.0}%", 100.0 * v))
-        .label_style(font(15))
-        .axis_desc_style(font(17))
-        .light_line_style(WHITE)
-        .bold_line_style(RGBColor(225, 225, 225).stroke_width(px(1)))
-        .axis_style(RGBColor(80, 80, 80).stroke_width(px(1)))
-        .set_all_tick_mark_size(px(4))
         .draw()
         .map_err(|e| drawing(FIGURE, e))?;
     for seg in segments(
@@ -311,18 +304,11 @@ where
         )
         .build_cartesian_2d(x_range(), 0.0..y_max)
         .map_err(|e| drawing(FIGURE, e))?;
-    chart
-        .configure_mesh()
+    style_mesh(&mut chart.configure_mesh())
         .x_desc(fig.key)
         .y_desc("convergence time (s)")
         .x_labels(8)
         .x_label_formatter(x_fmt)
-        .label_style(font(15))
-        .axis_desc_style(font(17))
-        .light_line_style(WHITE)
-        .bold_line_style(RGBColor(225, 225, 225).stroke_width(px(1)))
-        .axis_style(RGBColor(80, 80, 80).stroke_width(px(1)))
-        .set_all_tick_mark_size(px(4))
         .draw()
         .map_err(|e| drawing(FIGURE, e))?;
     for seg in segments(xs, fig.time.iter().map(|q| q[0].zip(q[2]))) {
@@ -363,6 +349,23 @@ where
             .map_err(|e| drawing(FIGURE, e))?;
     }
     Ok(())
+}
+
+/// The axes and grid every chart panel shares.
+fn style_mesh<'m, 'a, 'b, X, Y, DB>(
+    mesh: &'m mut plotters::chart::MeshStyle<'a, 'b, X, Y, DB>,
+) -> &'m mut plotters::chart::MeshStyle<'a, 'b, X, Y, DB>
+where
+    X: Ranged,
+    Y: Ranged,
+    DB: DrawingBackend,
+{
+    mesh.label_style(font(15))
+        .axis_desc_style(font(17))
+        .light_line_style(WHITE)
+        .bold_line_style(RGBColor(225, 225, 225).stroke_width(px(1)))
+        .axis_style(RGBColor(80, 80, 80).stroke_width(px(1)))
+        .set_all_tick_mark_size(px(4))
 }
 
 /// The legend of a panel's labelled series.
@@ -640,18 +643,11 @@ fn histogram_panel<DB: DrawingBackend>(
         .caption(caption, font(19))
         .build_cartesian_2d(lo..hi, 0.0..top)
         .map_err(|e| drawing(FIGURE, e))?;
-    chart
-        .configure_mesh()
+    style_mesh(&mut chart.configure_mesh())
         .x_desc(desc)
         .y_desc("runs")
         .x_label_formatter(&|v| nice(*v))
         .y_label_formatter(&|v| format!("{v:.0}"))
-        .label_style(font(15))
-        .axis_desc_style(font(17))
-        .light_line_style(WHITE)
-        .bold_line_style(RGBColor(225, 225, 225).stroke_width(px(1)))
-        .axis_style(RGBColor(80, 80, 80).stroke_width(px(1)))
-        .set_all_tick_mark_size(px(4))
         .draw()
         .map_err(|e| drawing(FIGURE, e))?;
     chart
