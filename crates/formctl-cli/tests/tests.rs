@@ -11,3 +11,4 @@ mod figures;
 mod init_presets;
 mod reproduce_cmd;
 mod run_cmd;
+mod sweep_cmd;
