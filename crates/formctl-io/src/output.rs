@@ -84,6 +84,46 @@ fn min_pair(rec: &Recording, r: usize) -> Option<f64> {
     closest_pair(rec.agents, |i| rec.position(r, i)).map(|(d, _, _)| d)
 }
 
+/// The error series of a recording, as `errors.csv` writes them (and the
+/// Python module returns them), record-major:
+/// `radial[r * N + i] = |p_i - p_0| - R_i`,
+/// `spacing[r * E + k] = alphahat_k - d_k`, and the smallest pairwise
+/// distance of each record (`None` above the pairwise limit).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ErrorSeries {
+    /// `rho_i - R_i`, `radial[r * N + i]`.
+    pub radial: Vec<f64>,
+    /// `alphahat_ij - d_ij` per edge, `spacing[r * E + k]`.
+    pub spacing: Vec<f64>,
+    /// The minimum pairwise distance of each record.
+    pub min_pair_distance: Vec<Option<f64>>,
+}
+
+impl ErrorSeries {
+    /// The series of `rec` against the scenario's formation.
+    pub fn of(rec: &Recording, scenario: &Scenario) -> ErrorSeries {
+        let formation = scenario.problem().formation();
+        let radii = formation.radii();
+        let spacing = formation.spacing();
+        let mut out = ErrorSeries {
+            radial: Vec::with_capacity(rec.len() * radii.len()),
+            spacing: Vec::with_capacity(rec.len() * spacing.len()),
+            min_pair_distance: Vec::with_capacity(rec.len()),
+        };
+        for r in 0..rec.len() {
+            let p0 = rec.target[r];
+            for (i, radius) in radii.iter().enumerate() {
+                out.radial.push((rec.position(r, i) - p0).norm() - radius);
+            }
+            for (k, d) in spacing.iter().enumerate() {
+                out.spacing.push(rec.alphahat(r, k) - d);
+            }
+            out.min_pair_distance.push(min_pair(rec, r));
+        }
+        out
+    }
+}
+
 /// `t`, `radial_error_<i>` per agent, `spacing_error_<i>_<j>` per edge,
 /// `min_pair_distance` (empty above the pairwise limit).
 pub fn write_errors_csv(
@@ -94,10 +134,7 @@ pub fn write_errors_csv(
     let file = File::create(path).map_err(io_err(path))?;
     let mut w = BufWriter::new(file);
     let e = io_err(path);
-    let problem = scenario.problem();
-    let radii = problem.formation().radii();
-    let spacing = problem.formation().spacing();
-    let edges = problem.topology().edges();
+    let edges = scenario.problem().topology().edges();
     let mut header = String::from("t");
     for i in 0..rec.agents {
         header.push_str(&format!(",radial_error_{}", i + 1));
@@ -107,22 +144,24 @@ pub fn write_errors_csv(
     }
     header.push_str(",min_pair_distance");
     writeln!(w, "{header}").map_err(&e)?;
+    let series = ErrorSeries::of(rec, scenario);
+    let n = scenario.problem().formation().radii().len();
+    let m = edges.len();
     let mut line = String::new();
     for r in 0..rec.len() {
         line.clear();
         line.push_str(&rec.t[r].to_string());
-        let p0 = rec.target[r];
-        for (i, radius) in radii.iter().enumerate() {
+        for v in &series.radial[r * n..(r + 1) * n] {
             line.push(',');
-            line.push_str(&((rec.position(r, i) - p0).norm() - radius).to_string());
+            line.push_str(&v.to_string());
         }
-        for (k, d) in spacing.iter().enumerate() {
+        for v in &series.spacing[r * m..(r + 1) * m] {
             line.push(',');
-            line.push_str(&(rec.alphahat(r, k) - d).to_string());
+            line.push_str(&v.to_string());
         }
         line.push(',');
-        if let Some(m) = min_pair(rec, r) {
-            line.push_str(&m.to_string());
+        if let Some(d) = series.min_pair_distance[r] {
+            line.push_str(&d.to_string());
         }
         writeln!(w, "{line}").map_err(&e)?;
     }

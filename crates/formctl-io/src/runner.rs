@@ -58,13 +58,7 @@ pub fn run_scenario(
 ) -> Result<RunOutcome, RunError> {
     output::prepare_directory(&opts.out)?;
     let sim = simulation(s)?;
-    let mut files = Vec::new();
-    let path = opts.out.join("scenario.toml");
-    std::fs::write(&path, s.to_resolved_toml()).map_err(|e| OutputError::Io {
-        path: path.clone(),
-        message: e.to_string(),
-    })?;
-    files.push(path);
+    let mut files = vec![write_resolved_scenario(s, &opts.out)?];
     let mut recording = Recording::default();
     let started = Instant::now();
     let report = sim.run(&mut Both(&mut recording, observer))?;
@@ -76,6 +70,31 @@ pub fn run_scenario(
         wall_time_s,
         files,
     })
+}
+
+/// Writes every output of a run that has already finished into
+/// `opts.out` (created if missing): exactly what [`run_scenario`] writes,
+/// `scenario.toml` first. `wall_time_s` goes into `metrics.json`.
+pub fn write_run(
+    s: &Scenario,
+    report: &RunReport,
+    recording: &Recording,
+    wall_time_s: f64,
+    opts: &RunOptions,
+) -> Result<Vec<PathBuf>, OutputError> {
+    output::prepare_directory(&opts.out)?;
+    let mut files = vec![write_resolved_scenario(s, &opts.out)?];
+    files.extend(write_outputs(s, report, recording, wall_time_s, opts)?);
+    Ok(files)
+}
+
+fn write_resolved_scenario(s: &Scenario, dir: &Path) -> Result<PathBuf, OutputError> {
+    let path = dir.join("scenario.toml");
+    std::fs::write(&path, s.to_resolved_toml()).map_err(|e| OutputError::Io {
+        path: path.clone(),
+        message: e.to_string(),
+    })?;
+    Ok(path)
 }
 
 fn write_outputs(

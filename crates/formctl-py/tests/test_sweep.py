@@ -1,0 +1,158 @@
+"""formctl.sweep: run k is grid point k // S with the (k % S)-th seed, its row
+is what formctl.run measures for that scenario, whatever the thread count,
+and the table is the sweep command's runs.csv."""
+
+from __future__ import annotations
+
+import csv
+import math
+import subprocess
+
+import numpy as np
+import pandas as pd
+import pytest
+
+import formctl
+from conftest import SCENARIOS
+
+PERIODS = [0.05, 0.1, 3.0]  # 3.0 diverges
+SEEDS = range(4, 8)
+EXPECTED_COLUMNS = ["run", "simulation.period", *formctl.SWEEP_COLUMNS]
+
+
+@pytest.fixture(scope="module")
+def paper():
+    return formctl.Scenario.load(SCENARIOS / "paper-sampled.toml")
+
+
+@pytest.fixture(scope="module")
+def table(paper):
+    return formctl.sweep(paper, vary={"simulation.period": PERIODS}, seeds=SEEDS, as_pandas=False)
+
+
+def nan_or(v):
+    return math.nan if v is None else v
+
+
+def same(a, b) -> bool:
+    return (isinstance(a, float) and isinstance(b, float) and math.isnan(a) and math.isnan(b)) or a == b
+
+
+def test_columns_and_order(table):
+    assert list(table) == EXPECTED_COLUMNS
+    n = len(PERIODS) * len(SEEDS)
+    assert all(len(col) == n for col in table.values())
+    np.testing.assert_array_equal(table["run"], np.arange(n))
+    assert table["simulation.period"].tolist() == [p for p in PERIODS for _ in SEEDS]
+    assert table["seed"].tolist() == [s for _ in PERIODS for s in SEEDS]
+    assert table["converged"].dtype == bool and table["winding_ok"].dtype == bool
+    assert table["steps"].dtype == np.int64 and table["convergence_time"].dtype == np.float64
+    assert table["diverged"].dtype == object
+
+
+def test_each_row_is_a_run(table, paper):
+    diverged = 0
+    for k in range(len(table["run"])):
+        sc = paper.with_values({"simulation.period": table["simulation.period"][k],
+                                "initial.random.seed": int(table["seed"][k])})
+        m = formctl.run(sc).metrics
+        d = m["diverged"]
+        row = {c: table[c][k] for c in table}
+        if d is False:
+            assert row["diverged"] is None and math.isnan(row["diverged_t"])
+            assert same(row["convergence_time"], nan_or(m["convergence_time"]))
+            assert row["converged"] == (m["convergence_time"] is not None)
+        else:
+            diverged += 1
+            reason = d["reason"] if d["agent"] is None else f"agent {d['agent']}: {d['reason']}"
+            assert row["diverged"] == reason and row["diverged_t"] == d["t"]
+            assert not row["converged"] and math.isnan(row["convergence_time"])
+        assert row["final_radial_error_max"] == m["final"]["radial_error_max"]
+        assert row["final_spacing_error_max"] == m["final"]["spacing_error_max"]
+        assert row["min_pair_distance"] == m["min_pair_distance"]["value"]
+        assert row["min_pair_t"] == m["min_pair_distance"]["t"]
+        assert row["steps"] == m["solver"]["steps"]
+        assert row["wall_time_s"] > 0
+        # The winding check, as `check` reports it for that start.
+        unreachable = any(w.startswith("initial:") for w in formctl.check(sc)["warnings"])
+        assert row["winding_ok"] == (not unreachable)
+    assert diverged == len(SEEDS), "every run at h = 3 diverges"
+    assert 0 < table["winding_ok"].sum() < len(table["run"])
+
+
+def test_threads_do_not_change_a_byte(paper, table):
+    for threads in (1, 2):
+        t = formctl.sweep(paper, vary={"simulation.period": PERIODS}, seeds=SEEDS, threads=threads,
+                          as_pandas=False)
+        for c in EXPECTED_COLUMNS:
+            if c != "wall_time_s":
+                a, b = t[c], table[c]
+                if a.dtype == object:
+                    assert a.tolist() == b.tolist(), c
+                else:
+                    np.testing.assert_array_equal(a, b, err_msg=c)
+
+
+def test_pandas_and_grids(paper, table):
+    df = formctl.sweep(paper, vary={"simulation.period": PERIODS}, seeds=SEEDS)
+    assert isinstance(df, pd.DataFrame) and list(df.columns) == EXPECTED_COLUMNS
+    np.testing.assert_array_equal(df["final_radial_error_max"].to_numpy(), table["final_radial_error_max"])
+    # Two keys: the last varies fastest; no seeds: the scenario's own seed.
+    g = formctl.sweep(paper, vary={"controller.c": [1.2, 1.5], "simulation.period": [0.05, 0.1, 0.15]},
+                      as_pandas=False)
+    assert g["controller.c"].tolist() == [1.2] * 3 + [1.5] * 3
+    assert g["simulation.period"].tolist() == [0.05, 0.1, 0.15] * 2
+    assert g["seed"].tolist() == [paper.seed] * 6
+    one = formctl.run(paper.with_values({"controller.c": 1.5, "simulation.period": 0.1})).metrics
+    assert g["final_radial_error_max"][4] == one["final"]["radial_error_max"]
+    # Continuous mode through `mode`, as run's.
+    c = formctl.sweep(paper, seeds=[4], mode="continuous", as_pandas=False)
+    assert c["steps"][0] == formctl.run(paper.with_values({"initial.random.seed": 4}), mode="continuous").metrics["solver"]["steps"]
+
+
+def test_bad_sweeps_name_the_key(paper):
+    def key_of(**kw):
+        with pytest.raises(formctl.ScenarioError) as ex:
+            formctl.sweep(paper, **kw)
+        return [k for k, _ in ex.value.errors], str(ex.value)
+
+    assert key_of(vary={"controller.cc": [1, 2]})[0] == ["controller.cc"]
+    keys, msg = key_of(vary={"controller.gamma": [1.0, -1.0]})
+    assert keys == ["controller.gamma"] and "controller.gamma = -1.0" in msg
+    assert key_of(vary={"controller.c": []})[0] == ["controller.c"]
+    assert key_of(vary={"simulation.mode": "sampled"})[0] == ["simulation.mode"]
+    assert key_of(seeds=[1, -2])[0] == ["seeds"]
+    assert key_of(seeds=range(0))[0] == ["seeds"]
+    assert key_of(seeds=range(3), threads=0)[0] == ["threads"]
+    star = formctl.Scenario.load(SCENARIOS / "star.toml")
+    with pytest.raises(formctl.ScenarioError) as ex:
+        formctl.sweep(star, seeds=range(2))
+    assert [k for k, _ in ex.value.errors] == ["seeds"]
+
+
+def _has_sweep_command(cli) -> bool:
+    return subprocess.run([str(cli), "sweep", "--help"], capture_output=True).returncode == 0
+
+
+def test_table_is_runs_csv(cli, tmp_path, paper):
+    if not _has_sweep_command(cli):
+        pytest.skip("this formctl has no `sweep` command yet (issue 7): nothing to compare runs.csv with")
+    subprocess.run([str(cli), "sweep", str(SCENARIOS / "paper-sampled.toml"), "--vary",
+                    "simulation.period=" + ",".join(map(str, PERIODS)), "--seeds", f"{SEEDS.start}..{SEEDS.stop}",
+                    "--out", str(tmp_path), "--no-plots", "--quiet"], check=True, capture_output=True)
+    with open(tmp_path / "runs.csv", newline="") as f:
+        rows = list(csv.DictReader(f))
+    t = formctl.sweep(paper, vary={"simulation.period": PERIODS}, seeds=SEEDS, as_pandas=False)
+    assert list(rows[0]) == EXPECTED_COLUMNS
+    parse = {
+        "converged": lambda s: {"true": True, "false": False}[s],
+        "winding_ok": lambda s: {"true": True, "false": False}[s],
+        "diverged": lambda s: s or None,
+        "run": int, "seed": int, "steps": int,
+    }
+    for k, row in enumerate(rows):
+        for c in EXPECTED_COLUMNS:
+            if c == "wall_time_s":
+                continue
+            want = parse.get(c, lambda s: float(s) if s else math.nan)(row[c])
+            assert same(t[c][k].item() if hasattr(t[c][k], "item") else t[c][k], want), (k, c)
