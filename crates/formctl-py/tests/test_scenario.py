@@ -78,8 +78,16 @@ def test_check_is_check_json(cli, name):
     out = run_cli(cli, ["check", str(path), "--json"])
     assert formctl.check(formctl.Scenario.load(path)) == json.loads(out.stdout)
     assert formctl.check(path) == json.loads(out.stdout)
-    strict = run_cli(cli, ["check", str(path), "--json", "--strict"], expect=(0, 1))
-    assert formctl.check(path, strict=True) == json.loads(strict.stdout)
+
+
+def test_check_strict_is_check_json_strict(cli):
+    # The paper's sampled case has warnings (h > h_max, and a winding the
+    # formation cannot be reached from): --strict makes them errors.
+    path = SCENARIOS / "paper-sampled.toml"
+    strict = run_cli(cli, ["check", str(path), "--json", "--strict"], expect=(1,))
+    report = formctl.check(path, strict=True)
+    assert report == json.loads(strict.stdout)
+    assert report["ok"] is False and len(report["errors"]) == len(report["warnings"]) > 0
 
 
 def test_check_of_an_invalid_file_is_check_json(cli, tmp_path):
