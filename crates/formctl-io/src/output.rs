@@ -5,10 +5,9 @@
 //! scenario and seed give the same bytes (`metrics.json`'s `wall_time_s`
 //! excepted, which measures this machine).
 
-use crate::plot::{self, ErrorFigure, ImageFormat, TopologyFigure, TrajectoryFigure};
 use crate::scenario::Scenario;
-use formctl_sim::engine::metrics::closest_pair;
-use formctl_sim::{Recording, RunReport};
+use formctl_sim::{Edge, Recording, RunReport};
+use formctl_viz::plot::{self, ErrorFigure, ImageFormat, TopologyFigure, TrajectoryFigure};
 use serde_json::{Value, json};
 use std::fs::File;
 use std::io::{BufWriter, Write};
@@ -29,6 +28,9 @@ pub enum OutputError {
     /// A figure could not be drawn.
     #[error(transparent)]
     Plot(#[from] plot::PlotError),
+    /// The animation could not be made.
+    #[error(transparent)]
+    Animation(#[from] formctl_viz::animation::AnimationError),
     /// The format was not compiled in.
     #[error("{0}")]
     Unsupported(String),
@@ -71,6 +73,10 @@ pub fn write_trajectory_csv(path: &Path, rec: &Recording) -> Result<(), OutputEr
         let p0 = rec.target[r];
         writeln!(w, "{t},0,{},{}", p0.x, p0.y).map_err(&e)?;
         for i in 0..rec.agents {
+            // An agent that left the run has no rows from then on.
+            if !rec.is_active(r, i) {
+                continue;
+            }
             let p = rec.position(r, i);
             writeln!(w, "{t},{},{},{}", i + 1, p.x, p.y).map_err(&e)?;
         }
@@ -81,44 +87,67 @@ pub fn write_trajectory_csv(path: &Path, rec: &Recording) -> Result<(), OutputEr
 /// The minimum pairwise distance of record r (`None` above the pairwise
 /// limit).
 fn min_pair(rec: &Recording, r: usize) -> Option<f64> {
-    closest_pair(rec.agents, |i| rec.position(r, i)).map(|(d, _, _)| d)
+    formctl_sim::engine::metrics::closest_active_pair(
+        rec.agents,
+        |i| rec.position(r, i),
+        |i| rec.is_active(r, i),
+    )
+    .map(|(d, _, _)| d)
 }
 
-/// The error series of a recording, as `errors.csv` writes them (and the
-/// Python module returns them), record-major:
-/// `radial[r * N + i] = |p_i - p_0| - R_i`,
-/// `spacing[r * E + k] = alphahat_k - d_k`, and the smallest pairwise
-/// distance of each record (`None` above the pairwise limit).
+/// Agent i's radial error `|p_i - p_0| - R_i` in record r, as `errors.csv`
+/// writes it; `None` once the agent has left the run.
+pub fn radial_error(rec: &Recording, r: usize, i: usize, radius: f64) -> Option<f64> {
+    rec.is_active(r, i)
+        .then(|| (rec.position(r, i) - rec.target[r]).norm() - radius)
+}
+
+/// Edge k's spacing error in record r as the law forms it (the angle-error
+/// mode's error of `alphahat_ij` against `d_ij`), as `errors.csv` writes it;
+/// `None` once either end has left the run.
+pub fn spacing_error(rec: &Recording, r: usize, k: usize, edge: &Edge, d: f64) -> Option<f64> {
+    (rec.is_active(r, edge.i) && rec.is_active(r, edge.j))
+        .then(|| rec.angle_error.error(rec.alphahat(r, k), d))
+}
+
+/// The error series of a recording, record-major, with the numbers
+/// `errors.csv` writes ([`radial_error`], [`spacing_error`], the closest
+/// pair) and NaN where it leaves a cell empty: `radial[r * N + i]`,
+/// `spacing[r * E + k]`, `min_pair_distance[r]`. (The Python module's
+/// arrays.)
 #[derive(Debug, Clone, PartialEq)]
 pub struct ErrorSeries {
     /// `rho_i - R_i`, `radial[r * N + i]`.
     pub radial: Vec<f64>,
-    /// `alphahat_ij - d_ij` per edge, `spacing[r * E + k]`.
+    /// The spacing error of edge k, `spacing[r * E + k]`.
     pub spacing: Vec<f64>,
     /// The minimum pairwise distance of each record.
-    pub min_pair_distance: Vec<Option<f64>>,
+    pub min_pair_distance: Vec<f64>,
 }
 
 impl ErrorSeries {
     /// The series of `rec` against the scenario's formation.
     pub fn of(rec: &Recording, scenario: &Scenario) -> ErrorSeries {
-        let formation = scenario.problem().formation();
-        let radii = formation.radii();
-        let spacing = formation.spacing();
+        let problem = scenario.problem();
+        let radii = problem.formation().radii();
+        let spacing = problem.formation().spacing();
+        let edges = problem.topology().edges();
         let mut out = ErrorSeries {
             radial: Vec::with_capacity(rec.len() * radii.len()),
             spacing: Vec::with_capacity(rec.len() * spacing.len()),
             min_pair_distance: Vec::with_capacity(rec.len()),
         };
         for r in 0..rec.len() {
-            let p0 = rec.target[r];
             for (i, radius) in radii.iter().enumerate() {
-                out.radial.push((rec.position(r, i) - p0).norm() - radius);
+                out.radial
+                    .push(radial_error(rec, r, i, *radius).unwrap_or(f64::NAN));
             }
             for (k, d) in spacing.iter().enumerate() {
-                out.spacing.push(rec.alphahat(r, k) - d);
+                out.spacing
+                    .push(spacing_error(rec, r, k, &edges[k], *d).unwrap_or(f64::NAN));
             }
-            out.min_pair_distance.push(min_pair(rec, r));
+            out.min_pair_distance
+                .push(min_pair(rec, r).unwrap_or(f64::NAN));
         }
         out
     }
@@ -134,7 +163,10 @@ pub fn write_errors_csv(
     let file = File::create(path).map_err(io_err(path))?;
     let mut w = BufWriter::new(file);
     let e = io_err(path);
-    let edges = scenario.problem().topology().edges();
+    let problem = scenario.problem();
+    let radii = problem.formation().radii();
+    let spacing = problem.formation().spacing();
+    let edges = problem.topology().edges();
     let mut header = String::from("t");
     for i in 0..rec.agents {
         header.push_str(&format!(",radial_error_{}", i + 1));
@@ -144,26 +176,26 @@ pub fn write_errors_csv(
     }
     header.push_str(",min_pair_distance");
     writeln!(w, "{header}").map_err(&e)?;
-    let series = ErrorSeries::of(rec, scenario);
-    let n = scenario.problem().formation().radii().len();
-    let m = edges.len();
-    let mut line = String::new();
+    // Streamed cell by cell (a swarm's row is millions of cells). The
+    // spacing error is the one the law forms (the angle-error mode's); an
+    // agent that left, and its edges, have empty cells from then on.
+    let cell = |w: &mut BufWriter<File>, v: Option<f64>| match v {
+        Some(v) => write!(w, ",{v}"),
+        None => w.write_all(b","),
+    };
     for r in 0..rec.len() {
-        line.clear();
-        line.push_str(&rec.t[r].to_string());
-        for v in &series.radial[r * n..(r + 1) * n] {
-            line.push(',');
-            line.push_str(&v.to_string());
+        write!(w, "{}", rec.t[r]).map_err(&e)?;
+        for (i, radius) in radii.iter().enumerate() {
+            cell(&mut w, radial_error(rec, r, i, *radius)).map_err(&e)?;
         }
-        for v in &series.spacing[r * m..(r + 1) * m] {
-            line.push(',');
-            line.push_str(&v.to_string());
+        for (k, d) in spacing.iter().enumerate() {
+            cell(&mut w, spacing_error(rec, r, k, &edges[k], *d)).map_err(&e)?;
         }
-        line.push(',');
-        if let Some(d) = series.min_pair_distance[r] {
-            line.push_str(&d.to_string());
+        w.write_all(b",").map_err(&e)?;
+        if let Some(m) = min_pair(rec, r) {
+            write!(w, "{m}").map_err(&e)?;
         }
-        writeln!(w, "{line}").map_err(&e)?;
+        w.write_all(b"\n").map_err(&e)?;
     }
     w.flush().map_err(&e)
 }
@@ -200,6 +232,27 @@ pub fn metrics_json(scenario: &Scenario, report: &RunReport, wall_time_s: f64) -
         }
     };
     let sim = scenario.simulation();
+    let events: Vec<Value> = report
+        .events
+        .iter()
+        .map(|e| {
+            json!({
+                "t": num(e.t),
+                "agent": e.agent + 1,
+                "kind": e.kind.name(),
+                "spanning_tree": e.spanning_tree,
+            })
+        })
+        .collect();
+    let noise_seed = scenario
+        .variants()
+        .noise
+        .filter(|n| !n.is_zero())
+        .map(|n| n.seed);
+    let sampling = &scenario.variants().sampling;
+    let sampling_seed = (sampling.phases == formctl_sim::variants::Phases::Random
+        || sampling.jitter > 0.0)
+        .then_some(sampling.seed);
     json!({
         "formctl_version": env!("CARGO_PKG_VERSION"),
         "scenario": scenario.name(),
@@ -224,6 +277,9 @@ pub fn metrics_json(scenario: &Scenario, report: &RunReport, wall_time_s: f64) -
         "tolerance": num(m.tolerance),
         "diverged": diverged,
         "chattering": chattering,
+        "events": events,
+        "noise_seed": noise_seed,
+        "sampling_seed": sampling_seed,
         "solver": {
             "steps": report.solver.steps,
             "rejected": report.solver.rejected,
@@ -409,23 +465,21 @@ pub fn write_figures(
         .map(|e| (e.i, e.j, e.weight))
         .collect();
     let layout: Vec<(f64, f64)> = points.iter().map(|q| (q.x, q.y)).collect();
-    let mut written = Vec::new();
-    for format in [ImageFormat::Png, ImageFormat::Svg] {
-        let ext = format.extension();
-        let p = dir.join(format!("trajectories.{ext}"));
-        plot::draw_trajectories(
+    let (tw, th) = plot::TRAJECTORY_SIZE;
+    let (ew, eh) = plot::ERROR_SIZE;
+    let (gw, gh) = plot::TOPOLOGY_SIZE;
+    let figures = [
+        plot::render_trajectories(
             &TrajectoryFigure {
                 title,
                 agents: &agents,
                 target: &target,
                 desired_final: &desired,
             },
-            &p,
-            format,
-        )?;
-        written.push(p);
-        let p = dir.join(format!("errors.{ext}"));
-        plot::draw_errors(
+            tw,
+            th,
+        )?,
+        plot::render_errors(
             &ErrorFigure {
                 title,
                 t: &rec.t,
@@ -434,22 +488,112 @@ pub fn write_figures(
                 pairs: &pairs,
                 min_pair: &min_pair_series,
             },
-            &p,
-            format,
-        )?;
-        written.push(p);
-        let p = dir.join(format!("topology.{ext}"));
-        plot::draw_topology(
+            ew,
+            eh,
+        )?,
+        plot::render_topology(
             &TopologyFigure {
                 title: &format!("{} — who measures whom", scenario.name()),
                 positions: &layout,
                 target: (0.0, 0.0),
                 edges: &edges,
             },
-            &p,
-            format,
-        )?;
-        written.push(p);
+            gw,
+            gh,
+        )?,
+    ];
+    // Each figure is drawn once; the PNG is its SVG rasterised.
+    let mut written = Vec::new();
+    for format in [ImageFormat::Png, ImageFormat::Svg] {
+        for fig in &figures {
+            let p = dir.join(format!("{}.{}", fig.name, format.extension()));
+            fig.write(&p, format)?;
+            written.push(p);
+        }
     }
     Ok(written)
+}
+
+/// The run as `formctl-viz` takes it (the desired shape as offsets from
+/// the target).
+pub fn run_data<'a>(
+    rec: &'a Recording,
+    formation: &'a [formctl_core::Vec2],
+    title: &'a str,
+) -> formctl_viz::RunData<'a> {
+    formctl_viz::RunData {
+        title,
+        t: &rec.t,
+        target: &rec.target,
+        positions: &rec.positions,
+        agents: rec.agents,
+        formation,
+    }
+}
+
+/// Writes `animation.gif` into `dir` with the scenario's `[output]`
+/// settings; returns its path and what was made.
+pub fn write_animation(
+    dir: &Path,
+    scenario: &Scenario,
+    rec: &Recording,
+    title: &str,
+) -> Result<(PathBuf, formctl_viz::animation::AnimationStats), OutputError> {
+    let path = dir.join("animation.gif");
+    let points = scenario.problem().formation().points();
+    let stats = formctl_viz::animation::write_gif(
+        &run_data(rec, &points, title),
+        scenario.output(),
+        &path,
+    )?;
+    Ok((path, stats))
+}
+
+/// Writes `view.html` into `dir`: the run's interactive viewer, with the
+/// resolved scenario and `metrics` (whose `wall_time_s` is left out, so the
+/// page is byte-reproducible).
+pub fn write_viewer(
+    dir: &Path,
+    scenario: &Scenario,
+    rec: &Recording,
+    title: &str,
+    metrics: &Value,
+) -> Result<PathBuf, OutputError> {
+    let path = dir.join("view.html");
+    let problem = scenario.problem();
+    let points = problem.formation().points();
+    let edges: Vec<(usize, usize)> = problem
+        .topology()
+        .edges()
+        .iter()
+        .map(|e| (e.i, e.j))
+        .collect();
+    let min_pair: Vec<f64> = (0..rec.len()).map_while(|r| min_pair(rec, r)).collect();
+    let min_pair = if min_pair.len() == rec.len() {
+        min_pair
+    } else {
+        Vec::new()
+    };
+    let mut metrics = metrics.clone();
+    if let Some(m) = metrics.as_object_mut() {
+        m.remove("wall_time_s");
+    }
+    let alphahat_ok = rec.alphahat.len() == rec.len() * edges.len();
+    let html = formctl_viz::viewer::viewer_html(&formctl_viz::viewer::ViewerData {
+        run: run_data(rec, &points, title),
+        radii: problem.formation().radii(),
+        edges: &edges,
+        alphahat: if alphahat_ok { &rec.alphahat } else { &[] },
+        spacing: if alphahat_ok {
+            problem.formation().spacing()
+        } else {
+            &[]
+        },
+        min_pair: &min_pair,
+        scenario_toml: &scenario.to_resolved_toml(),
+        metrics: Some(&metrics),
+    })
+    .map_err(|e| OutputError::Unsupported(e.to_string()))?;
+    std::fs::write(&path, html).map_err(io_err(&path))?;
+    Ok(path)
 }

@@ -1,4 +1,6 @@
 //! formctl-io tests, one binary.
+mod browser;
 mod output;
-mod plot;
 mod scenario;
+mod scenario_fuzz;
+mod visuals;

@@ -31,11 +31,14 @@ pub struct Finished {
 ///
 /// Arrays (float64 unless noted, copies owned by Python):
 ///   t                 (R,)       recorded times (s)
-///   positions         (R, N, 2)  agents, global frame (agent k + 1 at [:, k])
+///   positions         (R, N, 2)  agents, global frame (agent k + 1 at [:, k]);
+///                                NaN after an agent left the run
+///   active            (R, N)     bool, whether each agent is in the run
 ///   target            (R, 2)     the target
 ///   alphahat          (R, E)     the continuous alphahat of each edge (rad)
 ///   radial_error      (R, N)     |p_i - p_0| - R_i
-///   spacing_error     (R, E)     alphahat_ij - d_ij (rad)
+///   spacing_error     (R, E)     the law's spacing error, alphahat_ij - d_ij
+///                                in the paper's mode (rad)
 ///   min_pair_distance (R,)       closest pair of agents (NaN above the
 ///                                pairwise limit)
 ///   edges             (E, 2)     int64, (i, j): agent i measures agent j,
@@ -51,6 +54,7 @@ pub struct RunResult {
     wall_time_s: f64,
     t: Py<PyArray1<f64>>,
     positions: Py<PyArray3<f64>>,
+    active: Py<PyArray2<bool>>,
     target: Py<PyArray2<f64>>,
     alphahat: Py<PyArray2<f64>>,
     radial_error: Py<PyArray2<f64>>,
@@ -72,12 +76,24 @@ impl RunResult {
         let n = scenario.inner().agents();
         let e = scenario.inner().topology().edges().len();
         let t = Array1::from(rec.t.clone()).into_pyarray(py);
-        let positions = Array3::from_shape_vec(
-            (r, n, 2),
-            rec.positions.iter().flat_map(|p| [p.x, p.y]).collect(),
-        )
-        .map_err(shape_err)?
-        .into_pyarray(py);
+        // An agent that left the run (an event) has no position from then
+        // on: NaN, where trajectory.csv has no row.
+        let mut xy = Vec::with_capacity(r * n * 2);
+        let mut active = Vec::with_capacity(r * n);
+        for k in 0..r {
+            for i in 0..n {
+                let here = rec.is_active(k, i);
+                let p = rec.position(k, i);
+                xy.extend(if here { [p.x, p.y] } else { [f64::NAN; 2] });
+                active.push(here);
+            }
+        }
+        let positions = Array3::from_shape_vec((r, n, 2), xy)
+            .map_err(shape_err)?
+            .into_pyarray(py);
+        let active = Array2::from_shape_vec((r, n), active)
+            .map_err(shape_err)?
+            .into_pyarray(py);
         let target =
             Array2::from_shape_vec((r, 2), rec.target.iter().flat_map(|p| [p.x, p.y]).collect())
                 .map_err(shape_err)?
@@ -91,13 +107,7 @@ impl RunResult {
         let spacing_error = Array2::from_shape_vec((r, e), f.errors.spacing)
             .map_err(shape_err)?
             .into_pyarray(py);
-        let min_pair_distance = Array1::from_iter(
-            f.errors
-                .min_pair_distance
-                .iter()
-                .map(|d| d.unwrap_or(f64::NAN)),
-        )
-        .into_pyarray(py);
+        let min_pair_distance = Array1::from(f.errors.min_pair_distance).into_pyarray(py);
         let edges = edge_array(py, scenario.inner());
         let metrics = json::to_python(py, &f.metrics)?.cast_into::<PyDict>()?;
         Ok(RunResult {
@@ -107,6 +117,7 @@ impl RunResult {
             wall_time_s: f.wall_time_s,
             t: t.unbind(),
             positions: positions.unbind(),
+            active: active.unbind(),
             target: target.unbind(),
             alphahat: alphahat.unbind(),
             radial_error: radial_error.unbind(),
@@ -133,6 +144,14 @@ impl RunResult {
         self.positions.clone_ref(py)
     }
 
+    /// Whether each agent is still in the run, shape (R, N), bool (an
+    /// agent removed by an event is False from then on; its positions
+    /// and errors are NaN there).
+    #[getter]
+    fn active(&self, py: Python<'_>) -> Py<PyArray2<bool>> {
+        self.active.clone_ref(py)
+    }
+
     /// The target's position, shape (R, 2).
     #[getter]
     fn target(&self, py: Python<'_>) -> Py<PyArray2<f64>> {
@@ -152,7 +171,9 @@ impl RunResult {
         self.radial_error.clone_ref(py)
     }
 
-    /// alphahat_ij - d_ij (rad), shape (R, E).
+    /// The spacing error the law forms (rad), shape (R, E): alphahat_ij -
+    /// d_ij with the paper's continuous angle error, wrapped or shortest
+    /// with `controller.angle_error`; as errors.csv writes it.
     #[getter]
     fn spacing_error(&self, py: Python<'_>) -> Py<PyArray2<f64>> {
         self.spacing_error.clone_ref(py)

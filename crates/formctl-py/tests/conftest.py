@@ -55,29 +55,25 @@ def run_cli(cli: Path, args: Sequence[str], expect: Sequence[int] = (0,)) -> sub
     return out
 
 
-def read_trajectory(path: Path) -> Dict[str, np.ndarray]:
-    """trajectory.csv as arrays: t (R,), target (R, 2), positions (R, N, 2)."""
+def read_trajectory(path: Path, agents: int) -> Dict[str, np.ndarray]:
+    """trajectory.csv as arrays: t (R,), target (R, 2), positions (R, N, 2),
+    NaN where an agent that left the run has no row."""
     with open(path, newline="") as f:
         rows = list(csv.reader(f))
     assert rows[0] == ["t", "agent", "x", "y"]
-    rows = rows[1:]
-    agents = max(int(r[1]) for r in rows)
-    per = agents + 1
-    assert len(rows) % per == 0
-    records = len(rows) // per
-    t = np.empty(records)
-    target = np.empty((records, 2))
-    positions = np.empty((records, agents, 2))
-    for k, (tt, agent, x, y) in enumerate(rows):
-        r, a = divmod(k, per)
-        assert int(agent) == a, "rows are agent 0..N per record"
-        if a == 0:
-            t[r] = float(tt)
-            target[r] = (float(x), float(y))
+    t: List[float] = []
+    target: List[tuple] = []
+    positions: List[np.ndarray] = []
+    for tt, agent, x, y in rows[1:]:
+        a = int(agent)
+        if a == 0:  # a record starts with the target
+            t.append(float(tt))
+            target.append((float(x), float(y)))
+            positions.append(np.full((agents, 2), np.nan))
         else:
-            assert float(tt) == t[r]
-            positions[r, a - 1] = (float(x), float(y))
-    return {"t": t, "target": target, "positions": positions}
+            assert float(tt) == t[-1]
+            positions[-1][a - 1] = (float(x), float(y))
+    return {"t": np.array(t), "target": np.array(target), "positions": np.array(positions)}
 
 
 def read_errors(path: Path) -> Dict[str, object]:

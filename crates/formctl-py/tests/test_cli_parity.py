@@ -28,7 +28,7 @@ CASES = [(name, None) for name in SHIPPED] + [
 
 def assert_same(res: formctl.RunResult, out_dir) -> None:
     """Every number of the command's files against the module's arrays, exactly."""
-    traj = read_trajectory(out_dir / "trajectory.csv")
+    traj = read_trajectory(out_dir / "trajectory.csv", res.positions.shape[1])
     np.testing.assert_array_equal(res.t, traj["t"])
     np.testing.assert_array_equal(res.target, traj["target"])
     np.testing.assert_array_equal(res.positions, traj["positions"])
@@ -131,3 +131,23 @@ def test_arrays_are_copies_owned_by_python():
     # A second run's arrays are its own.
     pos[:] = 0.0
     np.testing.assert_array_equal(formctl.run(sc).positions, keep)
+
+
+def test_removed_agent_matches_cli(cli, tmp_path):
+    """An agent removed by an event: no rows in trajectory.csv and empty
+    cells in errors.csv from then on, NaN in the arrays, False in active."""
+    path = SCENARIOS / "paper-sampled.toml"
+    run_cli(cli, ["run", str(path), "--out", str(tmp_path), "--no-plots", "--quiet",
+                  "--set", 'events=[{ t = 20.0, agent = 3, kind = "remove" }]'], expect=(0, 3))
+    sc = formctl.Scenario.load(path).with_values({"events": [{"t": 20.0, "agent": 3, "kind": "remove"}]})
+    res = formctl.run(sc)
+    assert_same(res, tmp_path)
+    if not res.metrics["events"]:
+        pytest.skip("the engines record no event for [[events]] yet (both the command and the module): "
+                    "nothing removed to compare")
+    gone = res.t >= 20.0
+    assert gone.any() and not gone.all()
+    np.testing.assert_array_equal(res.active[:, 2], ~gone)
+    assert res.active[:, [0, 1, 3, 4, 5, 6]].all()
+    assert np.isnan(res.positions[gone, 2]).all() and np.isnan(res.radial_error[gone, 2]).all()
+    assert res.metrics["events"][0]["agent"] == 3

@@ -33,7 +33,7 @@ def test_with_values_is_set(cli, tmp_path, values, sets):
     sc = formctl.Scenario.load(path).with_values(values)
     assert sc.to_toml() == (tmp_path / "scenario.toml").read_text()
     res = formctl.run(sc)
-    np.testing.assert_array_equal(res.positions, read_trajectory(tmp_path / "trajectory.csv")["positions"])
+    np.testing.assert_array_equal(res.positions, read_trajectory(tmp_path / "trajectory.csv", sc.agents)["positions"])
     m = dict(res.metrics)
     m.pop("wall_time_s")
     ref = read_json(tmp_path / "metrics.json")

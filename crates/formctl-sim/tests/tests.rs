@@ -1,7 +1,10 @@
 //! formctl-sim tests, one binary.
 #![allow(clippy::needless_range_loop)]
 mod batch;
+mod claims;
 mod engines;
 mod fast;
 mod math;
 mod model;
+mod references;
+mod winding;

@@ -11,7 +11,7 @@ const RANDOM_KEYS: &[&str] = &["region", "half_width", "radius", "seed", "stream
 
 /// Every table of a scenario file (`""` is the top level) with the keys it
 /// may hold. `--set` refuses any other key.
-pub const KNOWN_KEYS: [(&str, &[&str]); 9] = [
+pub const KNOWN_KEYS: [(&str, &[&str]); 11] = [
     (
         "",
         &[
@@ -22,6 +22,9 @@ pub const KNOWN_KEYS: [(&str, &[&str]); 9] = [
             "target",
             "initial",
             "simulation",
+            "output",
+            "noise",
+            "events",
         ],
     ),
     (
@@ -79,7 +82,16 @@ pub const KNOWN_KEYS: [(&str, &[&str]); 9] = [
             "method",
             "max_steps",
             "engine",
+            "delay",
+            "phases",
+            "jitter",
+            "sampling_seed",
         ],
+    ),
+    ("output", &["fps", "animation_seconds", "animation_size"]),
+    (
+        "noise",
+        &["bearing", "range", "target_velocity", "seed", "interval"],
     ),
 ];
 

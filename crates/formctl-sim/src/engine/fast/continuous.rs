@@ -37,7 +37,7 @@ use std::ops::ControlFlow;
 
 /// The rates of the agents `a0..a1`.
 struct Rates<'a> {
-    law: &'a SoaLaw,
+    law: &'a SoaLaw<'a>,
     rx: &'a [f64],
     ry: &'a [f64],
     theta: &'a [f64],
@@ -149,7 +149,7 @@ impl Kernel for Rates<'_> {
 }
 
 struct FastSystem<'a> {
-    law: &'a SoaLaw,
+    law: &'a SoaLaw<'a>,
     target: &'a Target,
     level: SimdLevel,
     parts: Vec<(usize, usize)>,
@@ -243,7 +243,7 @@ impl OdeSystem for FastSystem<'_> {
 
 struct Reporter<'a> {
     sim: &'a Simulation,
-    law: &'a SoaLaw,
+    law: &'a SoaLaw<'a>,
     system: &'a FastSystem<'a>,
     angles: &'a EdgeAngles,
     xs: Vec<f64>,
@@ -316,6 +316,7 @@ impl Reporter<'_> {
             alphahat: &self.alphahat,
             problem: self.sim.problem(),
             angle_error: self.law.mode,
+            active: None,
         };
         self.metrics.update(&view);
         self.last_t = t;
@@ -387,7 +388,7 @@ pub fn rates_at(sim: &Simulation, t: f64) -> Result<Vec<f64>, SimError> {
         dst: law.dst.iter().map(|&j| j as usize).collect(),
         offset: offset.clone(),
     };
-    let switching = Switching::new(law.mode, &law.spacing, &angles, &y, sim.config().duration);
+    let switching = Switching::new(law.mode, law.spacing, &angles, &y, sim.config().duration);
     let system = FastSystem {
         law: &law,
         target: sim.target(),
@@ -449,7 +450,7 @@ pub fn run(
         dst: law.dst.iter().map(|&j| j as usize).collect(),
         offset: offset.clone(),
     };
-    let switching = Switching::new(law.mode, &law.spacing, &angles, &y, cfg.duration);
+    let switching = Switching::new(law.mode, law.spacing, &angles, &y, cfg.duration);
     let system = FastSystem {
         law: &law,
         target: sim.target(),
@@ -496,6 +497,8 @@ pub fn run(
         &mut reporter,
         &mut stats,
         stopped,
+        &[],
+        &mut |_, _| {},
     )?;
     let t_end = match &reporter.divergence {
         Some(d) => d.t,
@@ -510,6 +513,7 @@ pub fn run(
         divergence: reporter.divergence,
         stopped_by_observer: reporter.observer_stopped,
         chattering: switching.chattering(),
+        events: Vec::new(),
         solver: SolverStats {
             switches: switching.switches(),
             ..stats

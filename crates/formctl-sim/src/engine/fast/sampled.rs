@@ -25,7 +25,7 @@ use rayon::prelude::*;
 /// One sample of the agents `a0..a1`: the edge pass over their edges, then
 /// their commands. Returns whether one of them sits on the target.
 struct Sample<'a> {
-    law: &'a SoaLaw,
+    law: &'a SoaLaw<'a>,
     xs: &'a [f64],
     ys: &'a [f64],
     p0: Vec2,
@@ -60,7 +60,7 @@ impl Sample<'_> {
             }
         }
         store(self.ahat, k - k0, width, &cont);
-        let d = load(&law.spacing, k, width);
+        let d = load(law.spacing, k, width);
         let err = mode_errors(law.mode, &raw, &cont, &d);
         edge_terms(law, k, width, &err)
     }
@@ -315,6 +315,7 @@ pub fn run(sim: &Simulation, h: f64, observer: &mut dyn Observer) -> Result<RunR
                 alphahat: &ahat,
                 problem: sim.problem(),
                 angle_error: law.mode,
+                active: None,
             };
             metrics.update(&view);
             if observer.observe(&view).is_break() {
@@ -397,5 +398,6 @@ pub fn run(sim: &Simulation, h: f64, observer: &mut dyn Observer) -> Result<RunR
         divergence,
         stopped_by_observer: observer_stopped,
         chattering: None,
+        events: Vec::new(),
     })
 }

@@ -8,8 +8,8 @@ use super::common::{
     Bounds, LegendEntry, MAX_DRAWN_POINTS, Mapper, Marker, PixelRect, Swatch, colour, dash_pattern,
     decimate_path, draw_legend, draw_marker, equal_aspect, sample_pixels, scaled, titled,
 };
-use super::paint::Painter;
-use super::{PlotError, Surface, TrajectoryFigure};
+use super::shapes::Painter;
+use super::{PlotError, TrajectoryFigure};
 
 pub(super) const FIGURE: &str = "trajectories";
 
@@ -21,7 +21,6 @@ const MAX_LEGEND_AGENTS: usize = 12;
 pub(super) fn draw<DB: DrawingBackend>(
     fig: &TrajectoryFigure,
     root: &DrawingArea<DB, Shift>,
-    mode: Surface,
 ) -> Result<(), PlotError> {
     if fig.agents.iter().all(Vec::is_empty) && fig.target.is_empty() {
         return Err(PlotError::EmptyData {
@@ -49,7 +48,7 @@ pub(super) fn draw<DB: DrawingBackend>(
 
     let (w, h) = root.dim_in_pixel();
     let s = (f64::from(w.min(h)) / 900.0).max(0.4);
-    let area = titled(root, FIGURE, fig.title, scaled(26.0, s), mode)?;
+    let area = titled(root, FIGURE, fig.title, scaled(26.0, s))?;
 
     // Equal axes: one scale and one tick step for x and y.
     let plot = PixelRect::of(&area).inner(
@@ -61,8 +60,7 @@ pub(super) fn draw<DB: DrawingBackend>(
     let (xr, yr) = equal_aspect(&bounds, 0.06, plot.width(), plot.height());
     let map = Mapper::new(plot, xr, yr);
     let step = nice_step((xr.1 - xr.0).max(yr.1 - yr.0), 10);
-    let paint = Painter::new(root, FIGURE, mode, s);
-    let clipped = paint.clipped(plot);
+    let paint = Painter::new(root, FIGURE, s);
     draw_axes(
         &paint,
         plot,
@@ -85,13 +83,13 @@ pub(super) fn draw<DB: DrawingBackend>(
     for (k, runs) in agent_runs.iter().enumerate() {
         for run in runs {
             let px = map.map_all(run);
-            clipped.polyline(&px, colour(k), line_w, None)?;
+            paint.polyline(&px, colour(k), line_w, None)?;
             sample_pixels(&px, 6.0, &mut occupied);
         }
     }
     for run in &target_runs {
         let px = map.map_all(run);
-        clipped.polyline(&px, BLACK, line_w, Some(dash_pattern(line_w)))?;
+        paint.polyline(&px, BLACK, line_w, Some(dash_pattern(line_w)))?;
         sample_pixels(&px, 6.0, &mut occupied);
     }
 
@@ -100,7 +98,7 @@ pub(super) fn draw<DB: DrawingBackend>(
     for (k, p) in fig.desired_final.iter().enumerate() {
         if p.0.is_finite() && p.1.is_finite() {
             let at = map.map(*p);
-            draw_marker(&clipped, at, Marker::Ring, colour(k), r_desired)?;
+            draw_marker(&paint, at, Marker::Ring, colour(k), r_desired)?;
             occupied.push((at.0 as i32, at.1 as i32));
         }
     }
@@ -113,19 +111,19 @@ pub(super) fn draw<DB: DrawingBackend>(
     for (k, runs) in agent_runs.iter().enumerate() {
         let (first, last) = ends(runs);
         if let Some(p) = last {
-            draw_marker(&clipped, map.map(p), Marker::Square, colour(k), r_end)?;
+            draw_marker(&paint, map.map(p), Marker::Square, colour(k), r_end)?;
         }
         if let Some(p) = first {
-            draw_marker(&clipped, map.map(p), Marker::Disc, colour(k), r_start)?;
+            draw_marker(&paint, map.map(p), Marker::Disc, colour(k), r_start)?;
             has_start = true;
         }
     }
     let (first, last) = ends(&target_runs);
     if let Some(p) = last {
-        draw_marker(&clipped, map.map(p), Marker::Square, BLACK, r_end)?;
+        draw_marker(&paint, map.map(p), Marker::Square, BLACK, r_end)?;
     }
     if let Some(p) = first {
-        draw_marker(&clipped, map.map(p), Marker::Disc, BLACK, r_start)?;
+        draw_marker(&paint, map.map(p), Marker::Disc, BLACK, r_start)?;
         has_start = true;
     }
 
