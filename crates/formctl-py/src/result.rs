@@ -230,9 +230,10 @@ impl RunResult {
     /// Writes everything `formctl run --out OUT` writes into the directory
     /// `out` (created if missing): scenario.toml, trajectory.csv (or
     /// .parquet with format="parquet"), errors.csv, metrics.json and,
-    /// unless plots=False, the figures as PNG and SVG. The same bytes as
-    /// the command (metrics.json's wall_time_s measures this run). Returns
-    /// the paths written. Releases the GIL while it writes.
+    /// unless plots=False, the figures (PNG and SVG), animation.gif and
+    /// view.html. The same bytes as the command (metrics.json's
+    /// wall_time_s measures this run). Returns the paths written. Releases
+    /// the GIL while it writes.
     #[pyo3(signature = (out, format = "csv", plots = true))]
     fn save(
         &self,
