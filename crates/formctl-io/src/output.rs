@@ -6,7 +6,7 @@
 //! excepted, which measures this machine).
 
 use crate::scenario::Scenario;
-use formctl_sim::{Recording, RunReport};
+use formctl_sim::{Edge, Recording, RunReport};
 use formctl_viz::plot::{self, ErrorFigure, ImageFormat, TopologyFigure, TrajectoryFigure};
 use serde_json::{Value, json};
 use std::fs::File;
@@ -99,6 +99,64 @@ fn min_pair(rec: &Recording, r: usize) -> Option<f64> {
     .map(|(d, _, _)| d)
 }
 
+/// Agent i's radial error `|p_i - p_0| - R_i` in record r, as `errors.csv`
+/// writes it; `None` once the agent has left the run.
+pub fn radial_error(rec: &Recording, r: usize, i: usize, radius: f64) -> Option<f64> {
+    rec.is_active(r, i)
+        .then(|| (rec.position(r, i) - rec.target[r]).norm() - radius)
+}
+
+/// Edge k's spacing error in record r as the law forms it (the angle-error
+/// mode's error of `alphahat_ij` against `d_ij`), as `errors.csv` writes it;
+/// `None` once either end has left the run.
+pub fn spacing_error(rec: &Recording, r: usize, k: usize, edge: &Edge, d: f64) -> Option<f64> {
+    (rec.is_active(r, edge.i) && rec.is_active(r, edge.j))
+        .then(|| rec.angle_error.error(rec.alphahat(r, k), d))
+}
+
+/// The error series of a recording, record-major, with the numbers
+/// `errors.csv` writes ([`radial_error`], [`spacing_error`], the closest
+/// pair) and NaN where it leaves a cell empty: `radial[r * N + i]`,
+/// `spacing[r * E + k]`, `min_pair_distance[r]`. (The Python module's
+/// arrays.)
+#[derive(Debug, Clone, PartialEq)]
+pub struct ErrorSeries {
+    /// `rho_i - R_i`, `radial[r * N + i]`.
+    pub radial: Vec<f64>,
+    /// The spacing error of edge k, `spacing[r * E + k]`.
+    pub spacing: Vec<f64>,
+    /// The minimum pairwise distance of each record.
+    pub min_pair_distance: Vec<f64>,
+}
+
+impl ErrorSeries {
+    /// The series of `rec` against the scenario's formation.
+    pub fn of(rec: &Recording, scenario: &Scenario) -> ErrorSeries {
+        let problem = scenario.problem();
+        let radii = problem.formation().radii();
+        let spacing = problem.formation().spacing();
+        let edges = problem.topology().edges();
+        let mut out = ErrorSeries {
+            radial: Vec::with_capacity(rec.len() * radii.len()),
+            spacing: Vec::with_capacity(rec.len() * spacing.len()),
+            min_pair_distance: Vec::with_capacity(rec.len()),
+        };
+        for r in 0..rec.len() {
+            for (i, radius) in radii.iter().enumerate() {
+                out.radial
+                    .push(radial_error(rec, r, i, *radius).unwrap_or(f64::NAN));
+            }
+            for (k, d) in spacing.iter().enumerate() {
+                out.spacing
+                    .push(spacing_error(rec, r, k, &edges[k], *d).unwrap_or(f64::NAN));
+            }
+            out.min_pair_distance
+                .push(min_pair(rec, r).unwrap_or(f64::NAN));
+        }
+        out
+    }
+}
+
 /// `t`, `radial_error_<i>` per agent, `spacing_error_<i>_<j>` per edge,
 /// `min_pair_distance` (empty above the pairwise limit).
 pub fn write_errors_csv(
@@ -125,22 +183,17 @@ pub fn write_errors_csv(
     // Streamed cell by cell (a swarm's row is millions of cells). The
     // spacing error is the one the law forms (the angle-error mode's); an
     // agent that left, and its edges, have empty cells from then on.
+    let cell = |w: &mut BufWriter<File>, v: Option<f64>| match v {
+        Some(v) => write!(w, ",{v}"),
+        None => w.write_all(b","),
+    };
     for r in 0..rec.len() {
         write!(w, "{}", rec.t[r]).map_err(&e)?;
-        let p0 = rec.target[r];
         for (i, radius) in radii.iter().enumerate() {
-            if rec.is_active(r, i) {
-                write!(w, ",{}", (rec.position(r, i) - p0).norm() - radius).map_err(&e)?;
-            } else {
-                w.write_all(b",").map_err(&e)?;
-            }
+            cell(&mut w, radial_error(rec, r, i, *radius)).map_err(&e)?;
         }
         for (k, d) in spacing.iter().enumerate() {
-            if rec.is_active(r, edges[k].i) && rec.is_active(r, edges[k].j) {
-                write!(w, ",{}", rec.angle_error.error(rec.alphahat(r, k), *d)).map_err(&e)?;
-            } else {
-                w.write_all(b",").map_err(&e)?;
-            }
+            cell(&mut w, spacing_error(rec, r, k, &edges[k], *d)).map_err(&e)?;
         }
         w.write_all(b",").map_err(&e)?;
         if let Some(m) = min_pair(rec, r) {
