@@ -315,3 +315,93 @@ fn prepare_directory_is_safe_to_call_concurrently() {
     assert!(left.is_empty(), "probe files left behind: {left:?}");
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn value_lists_are_checked_as_vary_checks_them() {
+    use formctl_io::sweep::Vary;
+    let d = doc();
+    let v = Vary::list(
+        &d,
+        "controller.c",
+        vec![Value::Float(1.2), Value::Integer(2)],
+    )
+    .unwrap();
+    assert_eq!(
+        (v.spacing, v.assignment(1)),
+        (Spacing::List, "controller.c=2".into())
+    );
+    let refused = |key: &str, values: Vec<Value>, fragment: &str| {
+        let e = Vary::list(&d, key, values).unwrap_err();
+        assert_eq!(e.field, key);
+        assert!(e.message.contains(fragment), "{key}: {}", e.message);
+    };
+    refused("controller.c", vec![], "no values");
+    refused(
+        "controller.c",
+        vec![Value::Integer(1), Value::Float(1.0)],
+        "listed twice",
+    );
+    refused(
+        "controller.c",
+        vec![Value::Float(f64::INFINITY)],
+        "not finite",
+    );
+    refused(
+        "controller.c",
+        vec![Value::Array(vec![])],
+        "not a number or a word",
+    );
+    refused("initial.random.seed", vec![Value::Integer(1)], "--seeds");
+    refused(
+        "formation.radii",
+        vec![Value::Integer(1)],
+        "formation.radii[0]",
+    );
+    assert!(Vary::list(&d, "controller.cc", vec![Value::Integer(1)]).is_err());
+}
+
+/// `run_rows` (what `runs.csv` is written from, and what the Python
+/// module returns) gives each run's row as a run of its own scenario does.
+#[test]
+fn rows_in_memory_are_each_runs_own_metrics() {
+    use formctl_io::sweep::{run_rows, shard_runs};
+    use formctl_sim::batch::BatchOptions;
+    let args = SweepArgs {
+        sets: vec!["simulation.duration=8".into()],
+        vary: vec!["simulation.period=0.05,3".into()],
+        seeds: Some("2..4".into()),
+        ..SweepArgs::default()
+    };
+    let plan = Plan::new(SweepDefinition::parse(PAPER_SAMPLED, &args).unwrap(), false).unwrap();
+    let runs = shard_runs(plan.runs(), None);
+    let out = run_rows(&plan, &runs[1..], &BatchOptions::default()).unwrap();
+    assert!(out.failures.is_empty());
+    assert_eq!(
+        out.rows.iter().map(|r| r.run).collect::<Vec<_>>(),
+        [1, 2, 3]
+    );
+    for row in &out.rows {
+        let sets = plan.definition.run_overrides(row.run);
+        let sc = formctl_io::scenario::parse_scenario_with_overrides(
+            PAPER_SAMPLED,
+            &[&args.sets[..], &sets[..]].concat(),
+        )
+        .unwrap();
+        let report = formctl_io::runner::simulation(&sc)
+            .unwrap()
+            .run(&mut formctl_sim::engine::NoObserver)
+            .unwrap();
+        let want = RunRow::new(
+            row.run,
+            row.values.clone(),
+            sc.seed(),
+            row.winding_ok,
+            &report,
+            row.wall_time_s,
+        );
+        assert_eq!(*row, want);
+        assert_eq!(row.seed, Some(2 + row.run % 2));
+    }
+    // Period 3 diverges, 0.05 does not.
+    assert!(out.rows[0].diverged.is_none() && out.rows[1].diverged.is_some());
+}

@@ -99,7 +99,7 @@ impl PyScenario {
 /// A Python value as the TOML value `--set` would be given: bools, ints,
 /// floats, strings, sequences (lists, tuples, NumPy arrays) and mappings
 /// (inline tables), nested.
-fn toml_value(key: &str, v: &Bound<'_, PyAny>) -> Result<Value, ScenarioError> {
+pub(crate) fn toml_value(key: &str, v: &Bound<'_, PyAny>) -> Result<Value, ScenarioError> {
     let bad = |what: String| ScenarioError::new(key, what);
     if v.is_instance_of::<PyBool>() {
         return Ok(Value::Boolean(v.extract::<bool>().unwrap_or_default()));

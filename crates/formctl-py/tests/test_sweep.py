@@ -118,41 +118,74 @@ def test_bad_sweeps_name_the_key(paper):
 
     assert key_of(vary={"controller.cc": [1, 2]})[0] == ["controller.cc"]
     keys, msg = key_of(vary={"controller.gamma": [1.0, -1.0]})
-    assert keys == ["controller.gamma"] and "controller.gamma = -1.0" in msg
+    # The point is named as `formctl sweep` names it (runs.csv's value).
+    assert keys == ["controller.gamma"] and "(at controller.gamma = -1)" in msg
     assert key_of(vary={"controller.c": []})[0] == ["controller.c"]
     assert key_of(vary={"simulation.mode": "sampled"})[0] == ["simulation.mode"]
     assert key_of(seeds=[1, -2])[0] == ["seeds"]
     assert key_of(seeds=range(0))[0] == ["seeds"]
     assert key_of(seeds=range(3), threads=0)[0] == ["threads"]
+    # The seeds are --seeds A..B: consecutive, increasing.
+    keys, msg = key_of(seeds=[3, 5])
+    assert keys == ["seeds"] and "5 follows 3" in msg
+    assert key_of(seeds=range(0, 10, 2))[0] == ["seeds"]
+    # Values are checked as --vary checks a list.
+    keys, msg = key_of(vary={"controller.c": [1.5, 1.5]})
+    assert keys == ["controller.c"] and "listed twice" in msg
+    assert key_of(vary={"controller.c": [1.5, float("nan")]})[0] == ["controller.c"]
+    keys, msg = key_of(vary={"initial.random.seed": [1, 2]})
+    assert keys == ["initial.random.seed"] and "--seeds" in msg
     star = formctl.Scenario.load(SCENARIOS / "star.toml")
     with pytest.raises(formctl.ScenarioError) as ex:
         formctl.sweep(star, seeds=range(2))
     assert [k for k, _ in ex.value.errors] == ["seeds"]
 
 
-def _has_sweep_command(cli) -> bool:
-    return subprocess.run([str(cli), "sweep", "--help"], capture_output=True).returncode == 0
+GRIDS = {
+    # One numeric key, a diverging point, four seeds.
+    "period": ({"simulation.period": PERIODS}, SEEDS,
+               ["--vary", "simulation.period=" + ",".join(map(str, PERIODS)),
+                "--seeds", f"{SEEDS.start}..{SEEDS.stop}"]),
+    # A number column of an int and a float, and a word column.
+    "gain-graph": ({"controller.c": [1.2, 2], "topology.preset": ["ring", "complete"]}, range(0, 2),
+                   ["--vary", "controller.c=1.2,2", "--vary", "topology.preset=ring,complete",
+                    "--seeds", "0..2"]),
+}
 
 
-def test_table_is_runs_csv(cli, tmp_path, paper):
-    if not _has_sweep_command(cli):
-        pytest.skip("this formctl has no `sweep` command yet (issue 7): nothing to compare runs.csv with")
-    subprocess.run([str(cli), "sweep", str(SCENARIOS / "paper-sampled.toml"), "--vary",
-                    "simulation.period=" + ",".join(map(str, PERIODS)), "--seeds", f"{SEEDS.start}..{SEEDS.stop}",
+@pytest.mark.parametrize("grid", sorted(GRIDS))
+def test_table_is_runs_csv(cli, tmp_path, paper, grid):
+    """formctl.sweep's table is the runs.csv `formctl sweep --no-plots` writes:
+    the same columns in the same order, every value (wall_time_s excepted),
+    and the types a CSV reader gives them."""
+    vary, seeds, args = GRIDS[grid]
+    subprocess.run([str(cli), "sweep", str(SCENARIOS / "paper-sampled.toml"), *args,
                     "--out", str(tmp_path), "--no-plots", "--quiet"], check=True, capture_output=True)
     with open(tmp_path / "runs.csv", newline="") as f:
         rows = list(csv.DictReader(f))
-    t = formctl.sweep(paper, vary={"simulation.period": PERIODS}, seeds=SEEDS, as_pandas=False)
-    assert list(rows[0]) == EXPECTED_COLUMNS
+    t = formctl.sweep(paper, vary=vary, seeds=seeds, as_pandas=False)
+    columns = ["run", *vary, *formctl.SWEEP_COLUMNS]
+    assert list(rows[0]) == columns and list(t) == columns
+    assert len(rows) == len(t["run"]) == math.prod(len(v) for v in vary.values()) * len(seeds)
     parse = {
         "converged": lambda s: {"true": True, "false": False}[s],
         "winding_ok": lambda s: {"true": True, "false": False}[s],
         "diverged": lambda s: s or None,
+        "topology.preset": str,
         "run": int, "seed": int, "steps": int,
     }
     for k, row in enumerate(rows):
-        for c in EXPECTED_COLUMNS:
+        for c in columns:
             if c == "wall_time_s":
                 continue
             want = parse.get(c, lambda s: float(s) if s else math.nan)(row[c])
-            assert same(t[c][k].item() if hasattr(t[c][k], "item") else t[c][k], want), (k, c)
+            got = t[c][k].item() if hasattr(t[c][k], "item") else t[c][k]
+            assert same(got, want) and type(got) is type(want), (k, c, got, want)
+    # The DataFrame has the dtypes pandas reads runs.csv with.
+    df = formctl.sweep(paper, vary=vary, seeds=seeds)
+    csv_df = pd.read_csv(tmp_path / "runs.csv")
+    for c in columns:
+        if c != "diverged":  # None in the table, NaN for pandas' empty cells
+            assert df[c].dtype == csv_df[c].dtype, (c, df[c].dtype, csv_df[c].dtype)
+            if c != "wall_time_s":
+                pd.testing.assert_series_equal(df[c], csv_df[c], check_names=True)

@@ -337,24 +337,6 @@ fn read_sweep_table(
                 ));
                 continue;
             };
-            if let Err(e) = spec::check_key(base, key) {
-                errors.push(e);
-                continue;
-            }
-            if values.is_empty() {
-                errors.push(ScenarioError::new(key, "has no values"));
-                continue;
-            }
-            if let Some(bad) = values
-                .iter()
-                .find(|v| v.is_array() || v.is_table() || v.is_datetime())
-            {
-                errors.push(ScenarioError::new(
-                    key,
-                    format!("value {bad} is not a number or a word"),
-                ));
-                continue;
-            }
             if vary.iter().any(|w| w.key == key) {
                 errors.push(ScenarioError::new(
                     key,
@@ -362,11 +344,10 @@ fn read_sweep_table(
                 ));
                 continue;
             }
-            vary.push(Vary {
-                key: key.to_string(),
-                values: values.clone(),
-                spacing,
-            });
+            match Vary::list(base, key, values.clone()) {
+                Ok(v) => vary.push(Vary { spacing, ..v }),
+                Err(e) => errors.push(e),
+            }
         }
     }
     if errors.is_empty() {

@@ -184,36 +184,19 @@ pub fn run_sweep(
             runs_done: 0,
         }),
     )?;
-    let started = Instant::now();
-    let batch = run_batch(
-        runs.len(),
+    let RunRows {
+        rows,
+        failures,
+        wall_time_s,
+    } = run_rows(
+        plan,
+        &runs,
         &BatchOptions {
             threads: opts.threads,
             cancel,
             on_finished,
         },
-        |j| plan.simulation(runs[j]),
     )?;
-    let wall_time_s = started.elapsed().as_secs_f64();
-    let mut rows = Vec::with_capacity(batch.len());
-    let mut failures = Vec::new();
-    for (j, b) in batch.iter().enumerate() {
-        let Some(b) = b else { continue };
-        let k = runs[j];
-        match &b.result {
-            Ok(report) => rows.push(RunRow::new(
-                k,
-                run_values(plan, k),
-                def.run_point(k)
-                    .1
-                    .or_else(|| plan.points[def.run_point(k).0 as usize].scenario.seed()),
-                plan.winding_ok[k as usize],
-                report,
-                b.wall_time_s,
-            )),
-            Err(e) => failures.push(format!("run {k}: {e}")),
-        }
-    }
     let complete = rows.len() == runs.len();
     let mut files = vec![def_path.clone()];
     let data = opts.out.join(runs_file(opts.shard, opts.format));
@@ -236,6 +219,53 @@ pub fn run_sweep(
         complete,
         failures,
         files,
+        wall_time_s,
+    })
+}
+
+/// The rows of some runs of a plan, computed in memory.
+#[derive(Debug, Clone)]
+pub struct RunRows {
+    /// The rows of the runs that finished, in run order.
+    pub rows: Vec<RunRow>,
+    /// Runs the engine refused (`run k: reason`).
+    pub failures: Vec<String>,
+    /// Wall-clock time of the batch (s).
+    pub wall_time_s: f64,
+}
+
+/// Runs the runs `runs` of the plan (indices `k`, in order) in parallel
+/// through [`formctl_sim::batch`] and returns their rows in that order,
+/// without writing anything: the rows [`run_sweep`] writes to `runs.csv`
+/// (the Python module's `formctl.sweep` returns them as columns). Runs
+/// skipped by `opts.cancel` have no row; runs the engine refuses are listed
+/// in `failures`.
+pub fn run_rows(plan: &Plan, runs: &[u64], opts: &BatchOptions<'_>) -> Result<RunRows, SweepError> {
+    let def = &plan.definition;
+    let started = Instant::now();
+    let batch = run_batch(runs.len(), opts, |j| plan.simulation(runs[j]))?;
+    let wall_time_s = started.elapsed().as_secs_f64();
+    let mut rows = Vec::with_capacity(batch.len());
+    let mut failures = Vec::new();
+    for (j, b) in batch.iter().enumerate() {
+        let Some(b) = b else { continue };
+        let k = runs[j];
+        let (p, seed) = def.run_point(k);
+        match &b.result {
+            Ok(report) => rows.push(RunRow::new(
+                k,
+                run_values(plan, k),
+                seed.or_else(|| plan.points[p as usize].scenario.seed()),
+                plan.winding_ok[k as usize],
+                report,
+                b.wall_time_s,
+            )),
+            Err(e) => failures.push(format!("run {k}: {e}")),
+        }
+    }
+    Ok(RunRows {
+        rows,
+        failures,
         wall_time_s,
     })
 }

@@ -54,6 +54,46 @@ pub struct Vary {
 }
 
 impl Vary {
+    /// A list of values for `key` given as TOML values (a `[[sweep.vary]]`
+    /// table, or the Python module's `vary`), checked against the base
+    /// document `doc` as `--vary KEY=v1,v2,...` is: the key must be one a
+    /// sweep may vary ([`check_key`]), the list non-empty, each value a
+    /// number (finite), a string or a boolean, and no value listed twice.
+    pub fn list(doc: &Table, key: &str, values: Vec<Value>) -> Result<Vary, ScenarioError> {
+        check_key(doc, key)?;
+        if values.is_empty() {
+            return Err(ScenarioError::new(key, "has no values"));
+        }
+        for (k, v) in values.iter().enumerate() {
+            match v {
+                Value::Array(_) | Value::Table(_) | Value::Datetime(_) => {
+                    return Err(ScenarioError::new(
+                        key,
+                        format!("value {v} is not a number or a word"),
+                    ));
+                }
+                Value::Float(x) if !x.is_finite() => {
+                    return Err(ScenarioError::new(
+                        key,
+                        format!("value {} is not finite", toml_text(v)),
+                    ));
+                }
+                _ => {}
+            }
+            if values[..k].iter().any(|w| same(w, v)) {
+                return Err(ScenarioError::new(
+                    key,
+                    format!("value {} is listed twice", toml_text(v)),
+                ));
+            }
+        }
+        Ok(Vary {
+            key: key.to_string(),
+            values,
+            spacing: Spacing::List,
+        })
+    }
+
     /// The value of entry `k` as `--set` takes it (`key=value`).
     pub fn assignment(&self, k: usize) -> String {
         format!("{}={}", self.key, toml_text(&self.values[k]))

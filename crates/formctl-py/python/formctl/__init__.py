@@ -82,17 +82,22 @@ def sweep(
 
     ``vary`` maps scenario keys (any key ``with_values`` accepts) to lists of
     values; several keys make the cartesian product, the last key varying
-    fastest. ``seeds`` (a range or list) repeats every grid point once per
-    value of ``initial.random.seed`` (an error when the scenario has explicit
-    initial positions). Run ``k`` is grid point ``k // S`` with the
-    ``k % S``-th seed, and its row is exactly what ``formctl.run`` (or
+    fastest. ``seeds`` (``range(A, B)``, or a list of the consecutive whole
+    numbers A, A + 1, ..., B - 1) repeats every grid point once per value of
+    ``initial.random.seed`` (an error when the scenario has explicit initial
+    positions). This is ``formctl sweep BASE --vary ... --seeds A..B``, run
+    by the same code: run ``k`` is grid point ``k // S`` with seed
+    ``A + k % S``, and its row is exactly what ``formctl.run`` (or
     ``formctl run --set ...``) measures for that scenario, whatever
     ``threads`` is (``None``: all cores). ``mode`` overrides
-    ``simulation.mode``. Every run is validated before any starts; an invalid
-    one raises ScenarioError naming the key, the values and the reason.
+    ``simulation.mode``. Every grid point and every seed's start is
+    validated before any run starts; an invalid one raises ScenarioError
+    naming the key, the values and the reason.
 
-    The columns are those of the sweep command's ``runs.csv``: ``run``, one
-    column per varied key (named by the key), ``seed``, ``converged``,
+    The columns are those of the sweep command's ``runs.csv``, with the
+    types a CSV reader gives them: ``run``, one column per varied key (named
+    by the key; int64 when every value is an integer, float64 when every
+    value is a number, else the values as strings), ``seed``, ``converged``,
     ``convergence_time``, ``final_radial_error_max``,
     ``final_spacing_error_max``, ``min_pair_distance``, ``min_pair_t``,
     ``diverged``, ``diverged_t``, ``winding_ok``, ``steps``, ``wall_time_s``.
