@@ -24,9 +24,10 @@
 //! `toClient(x, y)` (a world point in CSS pixels of the viewport) and
 //! `decimated`.
 //!
-//! [`sweep_html`] writes the page of a sweep directory: its summary table,
-//! each row opening that run's viewer or, when the run's directory is not
-//! there, showing the command that regenerates it.
+//! [`sweep_html`] writes the page of a sweep directory: notes, figures and
+//! sortable tables (the summary per grid point, the runs), each run's row
+//! opening that run's viewer or, when the run's directory is not there,
+//! showing the command that regenerates it.
 
 use base64::Engine as _;
 use serde_json::{Value, json};
@@ -338,7 +339,7 @@ pub fn viewer_html(data: &ViewerData) -> Result<String, ViewerError> {
     ))
 }
 
-/// One row of a sweep's summary table.
+/// One row of a table of a sweep's page.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct SweepRow {
     /// The cells, one per column, as text.
@@ -351,47 +352,90 @@ pub struct SweepRow {
     pub command: Option<String>,
 }
 
-/// A sweep's summary as the page shows it.
+/// One table of a sweep's page.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct SweepTable {
-    /// The sweep's title.
+    /// Its heading; the table's `id` is `table-K`, K its place on the page.
     pub title: String,
     /// Column names.
     pub columns: Vec<String>,
-    /// One row per run.
+    /// The rows, in order.
     pub rows: Vec<SweepRow>,
 }
 
-/// The `view.html` of a sweep directory: the summary table (click a
-/// heading to sort by it); a row whose run directory exists opens its
-/// viewer, the others show the command that regenerates the run.
-pub fn sweep_html(table: &SweepTable) -> String {
+/// The page of a sweep directory.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct SweepPage {
+    /// The sweep's title.
+    pub title: String,
+    /// Paragraphs of plain text below the title.
+    pub notes: Vec<String>,
+    /// Images to show (paths relative to the page, e.g. `success.png`).
+    pub figures: Vec<String>,
+    /// The tables, in order.
+    pub tables: Vec<SweepTable>,
+}
+
+fn sweep_table_html(k: usize, table: &SweepTable) -> String {
+    // The last column says how to see the run, when any row has a way.
+    let reproduce = table
+        .rows
+        .iter()
+        .any(|r| r.link.is_some() || r.command.is_some());
     let mut head = String::new();
-    for (k, c) in table.columns.iter().enumerate() {
-        head.push_str(&format!("<th data-col=\"{k}\">{}</th>", escape_html(c)));
+    for (c, name) in table.columns.iter().enumerate() {
+        head.push_str(&format!("<th data-col=\"{c}\">{}</th>", escape_html(name)));
     }
-    head.push_str("<th>run</th>");
+    if reproduce {
+        head.push_str("<th>reproduce</th>");
+    }
     let mut body = String::new();
     for row in &table.rows {
         body.push_str("<tr>");
-        for k in 0..table.columns.len() {
-            let cell = row.cells.get(k).map(String::as_str).unwrap_or("");
+        for c in 0..table.columns.len() {
+            let cell = row.cells.get(c).map(String::as_str).unwrap_or("");
             body.push_str(&format!("<td>{}</td>", escape_html(cell)));
         }
-        match (&row.link, &row.command) {
-            (Some(link), _) => body.push_str(&format!(
-                "<td><a href=\"{}\">open viewer</a></td>",
-                escape_html(link)
-            )),
-            (None, Some(cmd)) => body.push_str(&format!(
-                "<td>not kept; regenerate with <code>{}</code></td>",
-                escape_html(cmd)
-            )),
-            (None, None) => body.push_str("<td>not kept</td>"),
+        if reproduce {
+            match (&row.link, &row.command) {
+                (Some(link), _) => body.push_str(&format!(
+                    "<td><a href=\"{}\">open viewer</a></td>",
+                    escape_html(link)
+                )),
+                (None, Some(cmd)) => {
+                    body.push_str(&format!("<td><code>{}</code></td>", escape_html(cmd)))
+                }
+                (None, None) => body.push_str("<td></td>"),
+            }
         }
         body.push_str("</tr>\n");
     }
-    let title = escape_html(&table.title);
+    format!(
+        "<h2>{}</h2>\n<table id=\"table-{k}\" class=\"sortable\">\n<thead><tr>{head}</tr></thead>\n<tbody>\n{body}</tbody>\n</table>\n",
+        escape_html(&table.title)
+    )
+}
+
+/// The `view.html` of a sweep directory: the title, the notes, the figures
+/// and the tables (click a heading to sort a table by it). In a table whose
+/// rows have a link or a command, the last column opens the run's viewer or
+/// shows the command that regenerates the run. Offline: no script, style or
+/// image from elsewhere; every text is escaped.
+pub fn sweep_html(page: &SweepPage) -> String {
+    let title = escape_html(&page.title);
+    let mut content = String::new();
+    for n in &page.notes {
+        content.push_str(&format!("<p>{}</p>\n", escape_html(n)));
+    }
+    for f in &page.figures {
+        let src = escape_html(f);
+        content.push_str(&format!(
+            "<figure><img src=\"{src}\" alt=\"{src}\"></figure>\n"
+        ));
+    }
+    for (k, t) in page.tables.iter().enumerate() {
+        content.push_str(&sweep_table_html(k, t));
+    }
     format!(
         r#"<!DOCTYPE html>
 <html lang="en">
@@ -400,48 +444,44 @@ pub fn sweep_html(table: &SweepTable) -> String {
 <title>formctl · {title}</title>
 <style>
 body {{ font: 14px/1.4 "DejaVu Sans", system-ui, sans-serif; margin: 1.5em; color: #222; }}
-table {{ border-collapse: collapse; }}
-th, td {{ border-bottom: 1px solid #ddd; padding: 0.3em 0.8em; text-align: right; }}
+table {{ border-collapse: collapse; margin-bottom: 1.5em; }}
+th, td {{ border-bottom: 1px solid #ddd; padding: 0.3em 0.8em; text-align: right; white-space: nowrap; }}
 th {{ cursor: pointer; background: #f4f4f4; position: sticky; top: 0; }}
 td:last-child {{ text-align: left; }}
 code {{ background: #f4f4f4; padding: 0 0.3em; }}
+figure {{ display: inline-block; margin: 0 1em 1em 0; }}
+figure img {{ max-width: 100%; }}
 </style>
 </head>
 <body>
 <h1>{title}</h1>
-<p>{count} runs. Click a heading to sort.</p>
-<table id="summary">
-<thead><tr>{head}</tr></thead>
-<tbody>
-{body}</tbody>
-</table>
-<script>
+{content}<script>
 "use strict";
 (function () {{
-  const table = document.getElementById("summary");
-  const body = table.tBodies[0];
-  let last = -1, dir = 1;
-  for (const th of table.tHead.rows[0].cells) {{
-    if (th.dataset.col === undefined) continue;
-    th.addEventListener("click", () => {{
-      const col = Number(th.dataset.col);
-      dir = col === last ? -dir : 1;
-      last = col;
-      const rows = Array.from(body.rows);
-      const key = (r) => r.cells[col].textContent;
-      rows.sort((a, b) => {{
-        const x = parseFloat(key(a)), y = parseFloat(key(b));
-        const c = Number.isNaN(x) || Number.isNaN(y) ? key(a).localeCompare(key(b)) : x - y;
-        return dir * c;
+  for (const table of document.querySelectorAll("table.sortable")) {{
+    const body = table.tBodies[0];
+    let last = -1, dir = 1;
+    for (const th of table.tHead.rows[0].cells) {{
+      if (th.dataset.col === undefined) continue;
+      th.addEventListener("click", () => {{
+        const col = Number(th.dataset.col);
+        dir = col === last ? -dir : 1;
+        last = col;
+        const rows = Array.from(body.rows);
+        const key = (r) => r.cells[col].textContent;
+        rows.sort((a, b) => {{
+          const x = parseFloat(key(a)), y = parseFloat(key(b));
+          const c = Number.isNaN(x) || Number.isNaN(y) ? key(a).localeCompare(key(b)) : x - y;
+          return dir * c;
+        }});
+        for (const r of rows) body.appendChild(r);
       }});
-      for (const r of rows) body.appendChild(r);
-    }});
+    }}
   }}
 }})();
 </script>
 </body>
 </html>
-"#,
-        count = table.rows.len(),
+"#
     )
 }

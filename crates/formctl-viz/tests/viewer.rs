@@ -6,8 +6,8 @@ use base64::Engine as _;
 use formctl_core::Vec2;
 use formctl_viz::RunData;
 use formctl_viz::viewer::{
-    MAX_VIEW_AGENTS, MAX_VIEW_SAMPLES, SweepRow, SweepTable, ViewerData, ViewerError, sweep_html,
-    viewer_html,
+    MAX_VIEW_AGENTS, MAX_VIEW_SAMPLES, SweepPage, SweepRow, SweepTable, ViewerData, ViewerError,
+    sweep_html, viewer_html,
 };
 use serde_json::{Value, json};
 
@@ -239,37 +239,88 @@ fn inconsistent_data_are_refused() {
     assert!(viewer_html(&r.data("x", "", &m)).is_err());
 }
 
+/// The text of every `<td>` of the table `id` of a page, unescaped, row by
+/// row (markup inside a cell, such as `<code>`, dropped).
+fn table_cells(html: &str, id: &str) -> Vec<Vec<String>> {
+    let start = html
+        .find(&format!("<table id=\"{id}\""))
+        .unwrap_or_else(|| panic!("no table {id}"));
+    let table = &html[start..start + html[start..].find("</table>").unwrap()];
+    let body = table.split("<tbody>").nth(1).unwrap();
+    body.split("<tr>")
+        .skip(1)
+        .map(|row| {
+            row.split("<td>")
+                .skip(1)
+                .map(|cell| {
+                    let cell = cell.split("</td>").next().unwrap();
+                    let mut text = String::new();
+                    let mut in_tag = false;
+                    for c in cell.chars() {
+                        match c {
+                            '<' => in_tag = true,
+                            '>' => in_tag = false,
+                            c if !in_tag => text.push(c),
+                            _ => {}
+                        }
+                    }
+                    text.replace("&lt;", "<")
+                        .replace("&gt;", ">")
+                        .replace("&quot;", "\"")
+                        .replace("&amp;", "&")
+                })
+                .collect()
+        })
+        .collect()
+}
+
 #[test]
 fn sweep_page_links_kept_runs_and_shows_the_command_of_the_others() {
-    let table = SweepTable {
+    let command =
+        "formctl run base.toml --set 'topology.preset=\"ring\"' --set controller.mu=-2 --out run-1";
+    let page = SweepPage {
         title: "gain sweep <mu>".into(),
-        columns: vec!["run".into(), "mu".into(), "converged".into()],
-        rows: vec![
-            SweepRow {
-                cells: vec!["0".into(), "-1".into(), "true".into()],
-                link: Some("runs/0000/view.html".into()),
-                command: None,
+        notes: vec!["sampled & <b>bold</b>".into()],
+        figures: vec!["success.png".into()],
+        tables: vec![
+            SweepTable {
+                title: "Per point".into(),
+                columns: vec!["point".into(), "converged".into()],
+                rows: vec![SweepRow {
+                    cells: vec!["0".into(), "50.0%".into()],
+                    link: None,
+                    command: None,
+                }],
             },
-            SweepRow {
-                cells: vec!["1".into(), "-2".into(), "false".into()],
-                link: None,
-                command: Some(
-                    "formctl run base.toml --set controller.mu=-2 --out runs/0001".into(),
-                ),
+            SweepTable {
+                title: "Runs".into(),
+                columns: vec!["run".into(), "mu".into(), "converged".into()],
+                rows: vec![
+                    SweepRow {
+                        cells: vec!["0".into(), "-1".into(), "true".into()],
+                        link: Some("runs/0000/view.html".into()),
+                        command: None,
+                    },
+                    SweepRow {
+                        cells: vec!["1".into(), "-2".into(), "false".into()],
+                        link: None,
+                        command: Some(command.into()),
+                    },
+                ],
             },
         ],
     };
-    let html = sweep_html(&table);
+    let html = sweep_html(&page);
     assert!(html.contains("<a href=\"runs/0000/view.html\">open viewer</a>"));
-    assert!(
-        html.contains("<code>formctl run base.toml --set controller.mu=-2 --out runs/0001</code>")
-    );
     assert_eq!(
         html.matches("<a href=").count(),
         1,
         "only the kept run is linked"
     );
     assert!(html.contains("gain sweep &lt;mu&gt;"));
+    assert!(html.contains("<p>sampled &amp; &lt;b&gt;bold&lt;/b&gt;</p>"));
+    assert!(!html.contains("<b>"), "text is escaped");
+    assert!(html.contains("<img src=\"success.png\""));
     for c in [
         "<th data-col=\"0\">run</th>",
         "<th data-col=\"1\">mu</th>",
@@ -277,6 +328,21 @@ fn sweep_page_links_kept_runs_and_shows_the_command_of_the_others() {
     ] {
         assert!(html.contains(c), "{c}");
     }
-    assert_eq!(html.matches("<tr>").count(), 3, "header and two rows");
+    // The cells decode to what was given; the per-point table has no
+    // reproduce column (none of its rows has a link or a command).
+    assert_eq!(table_cells(&html, "table-0"), [["0", "50.0%"]]);
+    assert_eq!(
+        table_cells(&html, "table-1"),
+        [
+            vec!["0", "-1", "true", "open viewer"],
+            vec!["1", "-2", "false", command],
+        ]
+    );
+    assert_eq!(html.matches("<th>reproduce</th>").count(), 1);
+    assert_eq!(
+        html.matches("<tr>").count(),
+        5,
+        "two headers and three rows"
+    );
     assert!(!html.contains("http"), "offline");
 }

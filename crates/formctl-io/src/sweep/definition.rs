@@ -184,6 +184,33 @@ impl SweepDefinition {
         self.base.get("name").and_then(Value::as_str)
     }
 
+    /// The base document split into its top-level values and its tables
+    /// (TOML writes the values first).
+    fn base_parts(&self) -> (Table, Table) {
+        let mut top = Table::new();
+        let mut tables = Table::new();
+        for (k, v) in &self.base {
+            if v.is_table() {
+                tables.insert(k.clone(), v.clone());
+            } else {
+                top.insert(k.clone(), v.clone());
+            }
+        }
+        (top, tables)
+    }
+
+    /// The text of `base.toml`: the base scenario document alone, a
+    /// scenario file `formctl run` reads; with run `k`'s overrides
+    /// ([`SweepDefinition::run_overrides`]) as `--set` it runs run `k`.
+    pub fn base_toml(&self) -> String {
+        let (top, tables) = self.base_parts();
+        let mut out = String::from(BASE_HEADER);
+        out.push_str(&toml::to_string(&top).unwrap_or_default());
+        out.push('\n');
+        out.push_str(&toml::to_string(&tables).unwrap_or_default());
+        out
+    }
+
     /// The text of `sweep.toml` (or of a shard's file, with `status.shard`).
     /// The layout is fixed and floats are written in their shortest
     /// round-trip form, so [`SweepDefinition::parse`] of the text gives the
@@ -225,15 +252,7 @@ impl SweepDefinition {
         if !vary.is_empty() {
             sweep.insert("vary".into(), Value::Array(vary));
         }
-        let mut top = Table::new();
-        let mut tables = Table::new();
-        for (k, v) in &self.base {
-            if v.is_table() {
-                tables.insert(k.clone(), v.clone());
-            } else {
-                top.insert(k.clone(), v.clone());
-            }
-        }
+        let (top, tables) = self.base_parts();
         let mut wrapped = Table::new();
         wrapped.insert("sweep".into(), Value::Table(sweep));
         let mut out = String::from(HEADER);
@@ -249,6 +268,12 @@ impl SweepDefinition {
 const HEADER: &str = "\
 # A sweep resolved by formctl. `formctl sweep THIS_FILE` runs it again and
 # gives the same bytes (runs.csv's wall_time_s excepted).
+";
+
+const BASE_HEADER: &str = "\
+# The base scenario of a sweep (its sweep.toml's, with --set and --mode folded
+# in). `formctl run base.toml --set KEY=VALUE ...` with a run's overrides runs
+# that run; view.html lists each run's command.
 ";
 
 /// How run `k` is made, as `sweep.toml` records it.

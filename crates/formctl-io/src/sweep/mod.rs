@@ -19,7 +19,10 @@
 //! * `runs.csv` (or `runs.parquet`): one row per run ([`table`]);
 //! * `summary.md`: per grid point, measured shares and quantiles beside the
 //!   theorems' predictions ([`summary`]);
-//! * figures, as PNG and SVG ([`figures`]).
+//! * `base.toml`: the base scenario alone, which `formctl run` reads
+//!   ([`SweepDefinition::base_toml`]);
+//! * figures, as PNG and SVG ([`figures`]), and `view.html`, the page with
+//!   the summary's tables and every run's regenerating command ([`page`]).
 //!
 //! A shard (`--shard K/N`) runs the runs with `k % N == K` and writes
 //! `sweep.K-of-N.toml` and `runs.K-of-N.csv`; [`merge`] checks that all N
@@ -28,6 +31,7 @@
 
 pub mod definition;
 pub mod figures;
+pub mod page;
 pub mod plan;
 pub mod spec;
 pub mod stats;
@@ -291,7 +295,8 @@ fn write_rows(
     }
 }
 
-/// `summary.md` and the figures.
+/// `base.toml`, `summary.md` and, with `plots`, the figures and
+/// `view.html`.
 fn write_report(
     plan: &Plan,
     rows: &[RunRow],
@@ -299,7 +304,9 @@ fn write_report(
     out: &Path,
     plots: bool,
 ) -> Result<Vec<PathBuf>, OutputError> {
-    let mut files = Vec::new();
+    let p = out.join(page::BASE_FILE);
+    write_text(&p, &plan.definition.base_toml())?;
+    let mut files = vec![p];
     let mut shown = Vec::new();
     if plots {
         for f in figures::write_figures(plan, rows, out)? {
@@ -314,6 +321,12 @@ fn write_report(
     let p = out.join("summary.md");
     write_text(&p, &summary::summary_markdown(plan, rows, complete, &shown))?;
     files.push(p);
+    if plots {
+        let p = out.join("view.html");
+        let html = formctl_viz::viewer::sweep_html(&page::sweep_page(plan, rows, complete, &shown));
+        write_text(&p, &html)?;
+        files.push(p);
+    }
     Ok(files)
 }
 

@@ -96,14 +96,6 @@ pub fn bound(x: f64) -> String {
     }
 }
 
-fn yes_no(v: Option<bool>) -> &'static str {
-    match v {
-        Some(true) => "yes",
-        Some(false) => "**no**",
-        None => "–",
-    }
-}
-
 fn triple(q: &[Option<f64>; 3], f: impl Fn(f64) -> String) -> String {
     q.iter()
         .map(|v| v.map(&f).unwrap_or_else(|| "–".into()))
@@ -134,27 +126,155 @@ fn cmp_key(a: &(f64, f64, f64, u64), b: &(f64, f64, f64, u64)) -> std::cmp::Orde
         .then(a.3.cmp(&b.3))
 }
 
-/// `summary.md` of the finished rows. `complete` says whether every run
-/// finished; `figures` lists the PNG files drawn, to be shown.
-pub fn summary_markdown(
+/// The varied keys' values at grid point `p`, as written.
+fn point_values(plan: &Plan, p: usize) -> Vec<String> {
+    plan.points[p]
+        .indices
+        .iter()
+        .zip(&plan.definition.vary)
+        .map(|(&i, v)| display(&v.values[i]))
+        .collect()
+}
+
+/// `point`, then the varied keys: the first columns of the per-point tables.
+fn point_columns(plan: &Plan) -> Vec<String> {
+    let mut c = vec!["point".to_string()];
+    c.extend(plan.definition.vary.iter().map(|v| v.key.clone()));
+    c
+}
+
+/// The per-point table of what was measured (as `summary.md` and
+/// `view.html` show it): the column names and, per grid point, its cells.
+pub fn measured_table(plan: &Plan, stats: &[PointStats]) -> (Vec<String>, Vec<Vec<String>>) {
+    let mut columns = point_columns(plan);
+    columns.extend(
+        [
+            "runs",
+            "converged",
+            "95% interval",
+            "diverged",
+            "winding unreachable",
+            "converged, of the reachable",
+            "convergence time (s) 5% / 50% / 95%",
+            "closest approach 5% / 50% / 95%",
+        ]
+        .map(String::from),
+    );
+    let rows = stats
+        .iter()
+        .enumerate()
+        .map(|(p, st)| {
+            let dec = time_decimals(plan.points[p].scenario.simulation());
+            let ci = st
+                .converged_ci
+                .map(|(a, b)| format!("{}–{}", bound(a).trim_end_matches('%'), bound(b)))
+                .unwrap_or_else(|| "–".into());
+            let mut cells = vec![p.to_string()];
+            cells.extend(point_values(plan, p));
+            cells.extend([
+                st.runs.to_string(),
+                pct(st.converged, st.runs),
+                ci,
+                pct(st.diverged, st.runs),
+                pct(st.winding_unreachable, st.runs),
+                pct(st.converged_reachable, st.runs - st.winding_unreachable),
+                triple(&st.convergence_time, |t| format!("{t:.dec$}")),
+                triple(&st.closest_approach, |d| format!("{d:.4}")),
+            ]);
+            cells
+        })
+        .collect();
+    (columns, rows)
+}
+
+/// The per-point table of what the theorems predict beside what was
+/// measured; `markdown` marks a failed condition `**no**`.
+pub fn predicted_table(
     plan: &Plan,
-    rows: &[RunRow],
-    complete: bool,
-    figures: &[String],
-) -> String {
-    let def = &plan.definition;
-    let stats = point_stats(plan, rows);
-    let name = def.name().unwrap_or("sweep");
-    let mut s = String::new();
-    let _ = writeln!(s, "# Sweep `{name}`\n");
-    if !complete {
-        let _ = writeln!(
-            s,
-            "**INCOMPLETE: {} of {} runs finished** (the sweep was interrupted); every number below is over the finished runs only.\n",
-            rows.len(),
-            plan.runs()
-        );
+    stats: &[PointStats],
+    markdown: bool,
+) -> (Vec<String>, Vec<Vec<String>>) {
+    let mut columns = point_columns(plan);
+    columns.extend(
+        [
+            "c > c_min (Theorem 1)",
+            "h < h_max (Theorem 2)",
+            "h < h* (true boundary)",
+            "settled offset rho* - R",
+            "converged",
+            "diverged",
+        ]
+        .map(String::from),
+    );
+    let yes_no = |v: bool| match (v, markdown) {
+        (true, _) => "yes",
+        (false, true) => "**no**",
+        (false, false) => "no",
+    };
+    let rows = stats
+        .iter()
+        .enumerate()
+        .map(|(p, st)| {
+            let pr = &plan.points[p].prediction;
+            let t1 = format!(
+                "{} (c = {}, c_min = {})",
+                yes_no(pr.theorem1),
+                pr.c,
+                pr.c_min
+            );
+            let t2 = match pr.theorem2 {
+                Some(w) => format!("{} (h_max = {:.6})", yes_no(w), pr.h_max),
+                None => "– (continuous)".into(),
+            };
+            let hs = match (pr.within_h_star, pr.h_star) {
+                (Some(w), Some(h)) => format!("{} (h* = {h:.6})", yes_no(w)),
+                (None, Some(h)) if pr.period.is_none() => format!("– (continuous; h* = {h:.6})"),
+                _ => "– (not computed)".into(),
+            };
+            let off = pr
+                .settled_offset
+                .map(|o| format!("{o:.3e}"))
+                .unwrap_or_else(|| "–".into());
+            let mut cells = vec![p.to_string()];
+            cells.extend(point_values(plan, p));
+            cells.extend([
+                t1,
+                t2,
+                hs,
+                off,
+                pct(st.converged, st.runs),
+                pct(st.diverged, st.runs),
+            ]);
+            cells
+        })
+        .collect();
+    (columns, rows)
+}
+
+/// A Markdown table; columns `1..=keys` (the varied keys) are set as code.
+fn markdown_table(s: &mut String, keys: usize, columns: &[String], rows: &[Vec<String>]) {
+    let head: Vec<String> = columns
+        .iter()
+        .enumerate()
+        .map(|(c, name)| {
+            if (1..=keys).contains(&c) {
+                format!("`{name}`")
+            } else {
+                name.clone()
+            }
+        })
+        .collect();
+    let _ = writeln!(s, "| {} |", head.join(" | "));
+    let _ = writeln!(s, "|{}", "---|".repeat(columns.len()));
+    for r in rows {
+        let _ = writeln!(s, "| {} |", r.join(" | "));
     }
+}
+
+/// What the sweep is, in one line: the mode(s), the varied keys, the
+/// seeds, the counts.
+pub fn description(plan: &Plan) -> String {
+    let def = &plan.definition;
     let first = &plan.points[0].scenario;
     let modes: Vec<&str> = {
         let mut m: Vec<&str> = plan
@@ -191,13 +311,36 @@ pub fn summary_markdown(
             None => "the base's explicit initial positions".to_string(),
         },
     };
-    let _ = writeln!(
-        s,
-        "{} mode; {varied}; {seeds}: {} grid point(s), {} run(s).\n",
+    format!(
+        "{} mode; {varied}; {seeds}: {} grid point(s), {} run(s).",
         modes.join("/"),
         plan.points.len(),
         plan.runs()
-    );
+    )
+}
+
+/// `summary.md` of the finished rows. `complete` says whether every run
+/// finished; `figures` lists the PNG files drawn, to be shown.
+pub fn summary_markdown(
+    plan: &Plan,
+    rows: &[RunRow],
+    complete: bool,
+    figures: &[String],
+) -> String {
+    let def = &plan.definition;
+    let stats = point_stats(plan, rows);
+    let name = def.name().unwrap_or("sweep");
+    let mut s = String::new();
+    let _ = writeln!(s, "# Sweep `{name}`\n");
+    if !complete {
+        let _ = writeln!(
+            s,
+            "**INCOMPLETE: {} of {} runs finished** (the sweep was interrupted); every number below is over the finished runs only.\n",
+            rows.len(),
+            plan.runs()
+        );
+    }
+    let _ = writeln!(s, "{}\n", description(plan));
     let tolerances: Vec<f64> = {
         let mut t: Vec<f64> = plan
             .points
@@ -216,43 +359,9 @@ pub fn summary_markdown(
         s,
         "*Converged*: the largest radial error max_i |rho_i - R_i| and the largest spacing error max |alphahat_ij - d_ij| both below the tolerance ({tol}) from some recorded time to the end, without divergence. Shares come with 95% Wilson score intervals. Quantiles (5%, 50%, 95%) interpolate linearly between order statistics; the convergence time's are over the runs that converged, the closest approach's (the smallest distance between two agents over the recorded states) over every run. *Winding unreachable*: some cycle of the graph starts with a winding of alphahat from which the formation cannot be reached (with alphahat continuous in time it cannot converge); *converged, of the reachable*: the converged share among the other runs.\n"
     );
-    let keys: Vec<&str> = def.vary.iter().map(|v| v.key.as_str()).collect();
-    let key_cells = |p: usize| -> String {
-        let point = &plan.points[p];
-        point
-            .indices
-            .iter()
-            .zip(&def.vary)
-            .map(|(&i, v)| format!(" {} |", display(&v.values[i])))
-            .collect()
-    };
-    let key_head: String = keys.iter().map(|k| format!(" `{k}` |")).collect();
-    let key_rule: String = keys.iter().map(|_| "---|").collect();
     let _ = writeln!(s, "## Measured\n");
-    let _ = writeln!(
-        s,
-        "| point |{key_head} runs | converged | 95% interval | diverged | winding unreachable | converged, of the reachable | convergence time (s) 5% / 50% / 95% | closest approach 5% / 50% / 95% |"
-    );
-    let _ = writeln!(s, "|---|{key_rule}---|---|---|---|---|---|---|---|");
-    for (p, st) in stats.iter().enumerate() {
-        let dec = time_decimals(plan.points[p].scenario.simulation());
-        let ci = st
-            .converged_ci
-            .map(|(a, b)| format!("{}–{}", bound(a).trim_end_matches('%'), bound(b)))
-            .unwrap_or_else(|| "–".into());
-        let _ = writeln!(
-            s,
-            "| {p} |{} {} | {} | {ci} | {} | {} | {} | {} | {} |",
-            key_cells(p),
-            st.runs,
-            pct(st.converged, st.runs),
-            pct(st.diverged, st.runs),
-            pct(st.winding_unreachable, st.runs),
-            pct(st.converged_reachable, st.runs - st.winding_unreachable),
-            triple(&st.convergence_time, |t| format!("{t:.dec$}")),
-            triple(&st.closest_approach, |d| format!("{d:.4}")),
-        );
-    }
+    let (columns, cells) = measured_table(plan, &stats);
+    markdown_table(&mut s, def.vary.len(), &columns, &cells);
     if stats.len() > 1 {
         let mut order: Vec<usize> = (0..stats.len()).filter(|&p| stats[p].runs > 0).collect();
         order.sort_by(|&a, &b| cmp_key(&rank_key(&stats[a]), &rank_key(&stats[b])));
@@ -292,40 +401,8 @@ pub fn summary_markdown(
         s,
         "Theorem 1 guarantees convergence of the continuous law when c > c_min = |mu| max_i sum_j a_ij. Theorem 2 guarantees it for the sampled law when also h < h_max = min(1/(2 gamma lambda R^2 M), 1/(lambda mu^2 d_max)), a sufficient bound. h* is the true local stability boundary of the exact hold map's relative equilibrium (formctl's analysis); the sampled loop settles at rho*_i > R_i, with the largest offset rho*_i - R_i given (a radial error it keeps, to be compared with the tolerance). Neither theorem speaks to the winding: a start whose winding cannot reach the formation never converges.\n"
     );
-    let _ = writeln!(
-        s,
-        "| point |{key_head} c > c_min (Theorem 1) | h < h_max (Theorem 2) | h < h* (true boundary) | settled offset rho* - R | converged | diverged |"
-    );
-    let _ = writeln!(s, "|---|{key_rule}---|---|---|---|---|---|");
-    for (p, st) in stats.iter().enumerate() {
-        let pr = &plan.points[p].prediction;
-        let t1 = format!(
-            "{} (c = {}, c_min = {})",
-            yes_no(Some(pr.theorem1)),
-            pr.c,
-            pr.c_min
-        );
-        let t2 = match pr.theorem2 {
-            Some(w) => format!("{} (h_max = {:.6})", yes_no(Some(w)), pr.h_max),
-            None => "– (continuous)".into(),
-        };
-        let hs = match (pr.within_h_star, pr.h_star) {
-            (Some(w), Some(h)) => format!("{} (h* = {h:.6})", yes_no(Some(w))),
-            (None, Some(h)) if pr.period.is_none() => format!("– (continuous; h* = {h:.6})"),
-            _ => "– (not computed)".into(),
-        };
-        let off = pr
-            .settled_offset
-            .map(|o| format!("{o:.3e}"))
-            .unwrap_or_else(|| "–".into());
-        let _ = writeln!(
-            s,
-            "| {p} |{} {t1} | {t2} | {hs} | {off} | {} | {} |",
-            key_cells(p),
-            pct(st.converged, st.runs),
-            pct(st.diverged, st.runs)
-        );
-    }
+    let (columns, cells) = predicted_table(plan, &stats, true);
+    markdown_table(&mut s, def.vary.len(), &columns, &cells);
     let stuck: Vec<usize> = (0..plan.points.len())
         .filter(|&p| {
             let pt = &plan.points[p];
