@@ -203,7 +203,7 @@ fn main() -> ExitCode {
                     if json {
                         println!(
                             "{}",
-                            serde_json::json!({"ok": false, "errors": [{"field": "file", "message": e}], "warnings": [], "admissible": null, "spanning_tree": null, "bounds": null})
+                            serde_json::json!({"ok": false, "errors": [{"field": "file", "message": e}], "warnings": [], "admissible": null, "spanning_tree": null, "bounds": null, "analysis": null})
                         );
                         return ExitCode::from(1);
                     }

@@ -57,6 +57,7 @@ fn refused_with(test: &str, text: &str, sets: &[&str], field: &str, fragments: &
             "admissible",
             "spanning_tree",
             "bounds",
+            "analysis",
         ],
         "check --json of a bad scenario",
     );
@@ -841,6 +842,7 @@ fn missing_file_is_named() {
             "admissible",
             "spanning_tree",
             "bounds",
+            "analysis",
         ],
         "check --json of a missing file",
     );

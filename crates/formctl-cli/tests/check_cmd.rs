@@ -11,6 +11,7 @@ const TOP_KEYS: &[&str] = &[
     "admissible",
     "spanning_tree",
     "bounds",
+    "analysis",
 ];
 const TREE_KEYS: &[&str] = &["exists", "roots", "unreachable"];
 const BOUND_KEYS: &[&str] = &[
@@ -396,4 +397,86 @@ fn an_unreachable_winding_is_a_warning_and_strict_an_error() {
         "spacing errors add up to {total}"
     );
     assert_eq!(m["convergence_time"], serde_json::Value::Null);
+}
+
+/// `check`'s analysis: the angle-error modes run from the file's start agree
+/// with the winding theorem (a start whose continuous winding cannot reach
+/// the formation never does so in the paper's mode), the engine is named,
+/// and an extremely stiff problem is flagged.
+#[test]
+fn check_reports_modes_engine_and_stiffness() {
+    let paper = shipped("paper-continuous");
+    for seed in [1, 7] {
+        let out = formctl(&[
+            "check".as_ref(),
+            "--json".as_ref(),
+            paper.as_os_str(),
+            "--set".as_ref(),
+            format!("initial.random.seed={seed}").as_ref(),
+        ]);
+        let j = out.json();
+        let a = &j["analysis"];
+        let winding_ok = a["winding_consistent"].as_bool().unwrap();
+        let modes = a["modes"].as_array().unwrap();
+        assert_eq!(modes.len(), 3);
+        assert_eq!(modes[0]["angle_error"], "continuous");
+        // The paper's law reaches the formation exactly when the winding allows.
+        assert_eq!(
+            modes[0]["reaches_formation"].as_bool().unwrap(),
+            winding_ok,
+            "seed {seed}"
+        );
+        assert_eq!(a["engine"], "fast");
+        assert!(a["fast_engine_not_covering"].is_null());
+        assert!(a["stiffness"]["steps_estimate"].as_f64().unwrap() < 1e5);
+        assert!(
+            j["warnings"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .all(|w| !w.as_str().unwrap().contains("stiff"))
+        );
+    }
+    // Seed 7 reaches the Big Dipper in the paper's mode but the shortest
+    // error settles in the twisted state, every edge 2 pi / 7 off.
+    let j = formctl(&["check".as_ref(), "--json".as_ref(), paper.as_os_str()]).json();
+    let shortest = &j["analysis"]["modes"][2];
+    assert_eq!(shortest["reaches_formation"], false);
+    let left = shortest["spacing_error_max"].as_f64().unwrap();
+    assert!((left - std::f64::consts::TAU / 7.0).abs() < 0.02, "{left}");
+    // Extremely stiff: gamma = 1e308.
+    let out = formctl(&[
+        "check".as_ref(),
+        "--json".as_ref(),
+        paper.as_os_str(),
+        "--set".as_ref(),
+        "controller.gamma=1e300".as_ref(),
+    ]);
+    let j = out.json();
+    assert!(
+        j["warnings"].as_array().unwrap().iter().any(|w| w
+            .as_str()
+            .unwrap()
+            .starts_with("simulation.duration: the problem is extremely stiff")),
+        "{}",
+        j["warnings"]
+    );
+    // Noise puts the run on the reference engine, and check says why.
+    let out = formctl(&[
+        "check".as_ref(),
+        "--json".as_ref(),
+        paper.as_os_str(),
+        "--set".as_ref(),
+        "noise.bearing=0.01".as_ref(),
+        "--set".as_ref(),
+        "noise.seed=3".as_ref(),
+    ]);
+    let j = out.json();
+    assert_eq!(j["analysis"]["engine"], "reference");
+    assert!(
+        j["analysis"]["fast_engine_not_covering"]
+            .as_str()
+            .unwrap()
+            .contains("noise")
+    );
 }

@@ -2,13 +2,31 @@
 //! for people and as JSON.
 
 use crate::scenario::{Scenario, ScenarioError, inspect_scenario, parse_scenario_with_overrides};
-use formctl_sim::analysis::{self, SampledEquilibrium, WindingReport};
+use formctl_sim::analysis::{self, SampledEquilibrium, Stiffness, WindingReport};
+use formctl_sim::variants::AngleError;
 use formctl_sim::{SpanningTree, TheoremBounds};
 use serde_json::{Value, json};
 
 /// Above this many agents `check` skips the true stability boundary of the
 /// sampled loop (its cost grows as `N^3`).
 pub const STABILITY_ANALYSIS_LIMIT: usize = 256;
+
+/// Above this many agents `check` does not simulate each angle-error mode
+/// (it runs the scenario three times).
+pub const MODE_TRIAL_LIMIT: usize = 256;
+
+/// What a run of the scenario with one angle-error mode reached.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ModeTrial {
+    /// The mode.
+    pub angle_error: AngleError,
+    /// Whether the run ended within the convergence tolerance.
+    pub reaches_formation: bool,
+    /// Its largest spacing error at the end (rad).
+    pub spacing_error_max: f64,
+    /// Whether it diverged.
+    pub diverged: bool,
+}
 
 /// Everything `check` found.
 #[derive(Debug, Clone)]
@@ -35,6 +53,19 @@ pub struct CheckReport {
     pub stability_boundary: Option<f64>,
     /// The hold map's relative equilibrium at `period`.
     pub equilibrium: Option<SampledEquilibrium>,
+    /// The boundary for the scenario's own sampled law when it differs from
+    /// the paper's (hold compensation, a delay): `(label, h*)`.
+    pub variant_boundary: Option<(String, f64)>,
+    /// The engine a run uses, and why not the fast one when it does not.
+    pub engine: Option<(String, Option<String>)>,
+    /// The scenario run once in each angle-error mode (`None` above
+    /// [`MODE_TRIAL_LIMIT`] agents).
+    pub modes: Option<Vec<ModeTrial>>,
+    /// The continuous law's stiffness.
+    pub stiffness: Option<Stiffness>,
+    /// Whether the sampled law compensates the hold (it then settles at
+    /// `R_i`).
+    pub compensated: bool,
 }
 
 impl CheckReport {
@@ -62,9 +93,34 @@ pub fn check_text(text: &str, sets: &[String], strict: bool) -> CheckReport {
                 winding: None,
                 stability_boundary: None,
                 equilibrium: None,
+                variant_boundary: None,
+                engine: None,
+                modes: None,
+                stiffness: None,
+                compensated: false,
             }
         }
     }
+}
+
+/// The scenario run once in each angle-error mode, for its whole duration.
+fn mode_trials(s: &Scenario) -> Option<Vec<ModeTrial>> {
+    let sim = s.simulation_spec().ok()?;
+    AngleError::ALL
+        .iter()
+        .map(|&(mode, _)| {
+            let mut v = sim.variants().clone();
+            v.law.angle_error = mode;
+            let trial = sim.clone().with_variants(v).ok()?;
+            let r = trial.run(&mut formctl_sim::engine::NoObserver).ok()?;
+            Some(ModeTrial {
+                angle_error: mode,
+                reaches_formation: r.divergence.is_none() && r.metrics.convergence_time.is_some(),
+                spacing_error_max: r.metrics.spacing_error_max,
+                diverged: r.divergence.is_some(),
+            })
+        })
+        .collect()
 }
 
 /// Checks a validated scenario.
@@ -85,13 +141,63 @@ pub fn check_scenario(s: &Scenario, strict: bool) -> CheckReport {
         None
     };
     let equilibrium = period.and_then(|h| analysis::sampled_equilibrium(problem, h));
+    let v = s.variants();
+    let delay = v.sampling.delay;
+    let variant_boundary = match period {
+        Some(_)
+            if (v.law.compensate_hold || delay > 0.0)
+                && problem.agents() <= STABILITY_ANALYSIS_LIMIT / 4 =>
+        {
+            let label = match (v.law.compensate_hold, delay > 0.0) {
+                (true, true) => format!("compensated hold, delay {delay} s"),
+                (true, false) => "compensated hold".to_string(),
+                _ => format!("delay {delay} s"),
+            };
+            analysis::stability_boundary_with(problem, &v.law, delay).map(|h| (label, h))
+        }
+        _ => None,
+    };
     if let Some(h) = period {
-        match stability_boundary {
+        let (label, boundary) = match &variant_boundary {
+            Some((label, hb)) => (format!(" ({label})"), Some(*hb)),
+            None if v.law.compensate_hold || delay > 0.0 => (String::new(), None),
+            None => (String::new(), stability_boundary),
+        };
+        match boundary {
             Some(hb) if h > hb => warnings.push(format!(
-                "simulation.period: h = {h:?} is beyond the true local stability boundary of the sampled loop, h* = {hb:.6} (from the eigenvalues of the exact hold map at its relative equilibrium): the formation is unstable at this period"
+                "simulation.period: h = {h:?} is beyond the true local stability boundary of the sampled loop{label}, h* = {hb:.6} (from the eigenvalues of the exact hold map at its relative equilibrium): the formation is unstable at this period"
             )),
             _ => {}
         }
+    }
+    let sim = s.simulation_spec().ok();
+    let engine = sim.as_ref().and_then(|sim| {
+        sim.engine().ok().map(|k| {
+            (
+                k.name().to_string(),
+                formctl_sim::engine::fast::uncovered(sim),
+            )
+        })
+    });
+    let modes = if problem.agents() <= MODE_TRIAL_LIMIT {
+        mode_trials(s)
+    } else {
+        None
+    };
+    let stiffness = analysis::stiffness(
+        problem,
+        s.initial_positions(),
+        s.target().position(0.0),
+        s.simulation().duration,
+    );
+    if period.is_none() && !(stiffness.steps_estimate <= s.simulation().max_steps as f64 / 2.0) {
+        warnings.push(format!(
+            "simulation.duration: the problem is extremely stiff for an explicit integrator: its fastest rate is about {:.3e} 1/s, so the continuous run needs at least about {:.3e} steps over its {} s (simulation.max_steps = {}); the run will stop, reported as diverged, when the step budget or the smallest step is reached. Smaller gains or distances, a shorter duration, or sampled mode avoid it",
+            stiffness.rate,
+            stiffness.steps_estimate,
+            s.simulation().duration,
+            s.simulation().max_steps
+        ));
     }
     let mut errors = Vec::new();
     if strict {
@@ -111,6 +217,11 @@ pub fn check_scenario(s: &Scenario, strict: bool) -> CheckReport {
         winding: Some(winding),
         stability_boundary,
         equilibrium,
+        variant_boundary,
+        engine,
+        modes,
+        stiffness: Some(stiffness),
+        compensated: v.law.compensate_hold && period.is_some(),
     }
 }
 
@@ -141,6 +252,23 @@ impl CheckReport {
                 "direction": b.direction.map(|d| d.as_str()),
             })
         });
+        let analysis = self.name.as_ref().map(|_| {
+            json!({
+                "stability_boundary": self.stability_boundary.map(num),
+                "variant_boundary": self.variant_boundary.as_ref().map(|(label, h)| json!({"law": label, "h": num(*h)})),
+                "settled_radius_offset_max": self.equilibrium.as_ref().map(|eq| if self.compensated { json!(0.0) } else { num(eq.radial_offset.iter().cloned().fold(0.0, f64::max)) }),
+                "engine": self.engine.as_ref().map(|(name, _)| name.clone()),
+                "fast_engine_not_covering": self.engine.as_ref().and_then(|(_, why)| why.clone()),
+                "winding_consistent": self.winding.as_ref().map(|w| w.consistent),
+                "modes": self.modes.as_ref().map(|m| m.iter().map(|t| json!({
+                    "angle_error": t.angle_error.name(),
+                    "reaches_formation": t.reaches_formation,
+                    "spacing_error_max": num(t.spacing_error_max),
+                    "diverged": t.diverged,
+                })).collect::<Vec<_>>()),
+                "stiffness": self.stiffness.map(|st| json!({"rate": num(st.rate), "steps_estimate": num(st.steps_estimate)})),
+            })
+        });
         json!({
             "ok": self.ok(),
             "errors": self.errors.iter().map(|e| json!({"field": e.field, "message": e.message})).collect::<Vec<_>>(),
@@ -148,6 +276,7 @@ impl CheckReport {
             "admissible": self.admissible,
             "spanning_tree": spanning_tree,
             "bounds": bounds,
+            "analysis": analysis,
         })
     }
 
@@ -227,10 +356,17 @@ impl CheckReport {
             }
             if let Some(eq) = &self.equilibrium {
                 let worst = eq.radial_offset.iter().cloned().fold(0.0, f64::max);
-                line(format!(
-                    "  sampled loop   settles at rho*_i > R_i, not at R_i (largest offset {worst:.3e}); turns {:.6} rad per sample, {:.6} rad/s",
-                    eq.angle_per_sample, eq.rotation_rate
-                ));
+                if self.compensated {
+                    line(format!(
+                        "  sampled loop   with the hold compensated, settles at R_i itself (uncompensated it would settle up to {worst:.3e} above); turns {:.6} rad per sample, {:.6} rad/s",
+                        eq.angle_per_sample, eq.rotation_rate
+                    ));
+                } else {
+                    line(format!(
+                        "  sampled loop   settles at rho*_i > R_i, not at R_i (largest offset {worst:.3e}); turns {:.6} rad per sample, {:.6} rad/s",
+                        eq.angle_per_sample, eq.rotation_rate
+                    ));
+                }
             }
             line(format!(
                 "  rotation       lambda mu c = {} rad/s, {}",
@@ -240,8 +376,46 @@ impl CheckReport {
                     .unwrap_or("not turning (c = 0)")
             ));
         }
+        if let Some((label, hb)) = &self.variant_boundary {
+            line(format!(
+                "  this law       {label}: locally stable for h < {hb:.6}"
+            ));
+        }
         if let Some(w) = &self.winding {
             line(format!("  winding        {}", w.explain()));
+        }
+        if let Some(modes) = &self.modes {
+            let parts: Vec<String> = modes
+                .iter()
+                .map(|m| {
+                    format!(
+                        "{} {}",
+                        m.angle_error.name(),
+                        if m.diverged {
+                            "diverges".to_string()
+                        } else if m.reaches_formation {
+                            "reaches it".to_string()
+                        } else {
+                            format!(
+                                "does not (spacing error {:.3} rad left)",
+                                m.spacing_error_max
+                            )
+                        }
+                    )
+                })
+                .collect();
+            line(format!(
+                "  angle errors   from this start, run for the duration: {}",
+                parts.join("; ")
+            ));
+        }
+        if let Some((name, why)) = &self.engine {
+            line(format!(
+                "  engine         {name}{}",
+                why.as_ref()
+                    .map(|w| format!(" (the fast engine does not cover {w})"))
+                    .unwrap_or_default()
+            ));
         }
         for w in &self.warnings {
             line(format!("  warning {w}"));

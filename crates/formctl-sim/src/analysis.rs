@@ -137,6 +137,43 @@ pub fn winding(
     }
 }
 
+/// How stiff the continuous law is for an explicit integrator.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Stiffness {
+    /// The fastest linear rate of the closed loop (1/s): the radial rate
+    /// `lambda gamma M max_i |R_i^2 - 3 rho_i^2|` at the start and at the
+    /// formation (`rho_i = R_i`, `2 lambda gamma M R_i^2`), or the spacing
+    /// consensus' `lambda mu^2 d_max` (with `M = c + |mu| d_max`, the bound
+    /// of `f_i`).
+    pub rate: f64,
+    /// The fewest steps an explicit Runge-Kutta method needs over the
+    /// duration to stay stable: `rate * duration / 3.3` (3.3 is about where
+    /// Dormand-Prince 5(4)'s stability region meets the negative real axis).
+    pub steps_estimate: f64,
+}
+
+/// The stiffness of the continuous law from `initial` over `duration`.
+pub fn stiffness(
+    problem: &Problem,
+    initial: &[Vec2],
+    target_start: Vec2,
+    duration: f64,
+) -> Stiffness {
+    let g = problem.gains();
+    let b = problem.bounds();
+    let radii = problem.formation().radii();
+    let mut radial = 0.0f64;
+    for (p, r) in initial.iter().zip(radii) {
+        let rho2 = (*p - target_start).norm_squared();
+        radial = radial.max((r * r - 3.0 * rho2).abs()).max(2.0 * r * r);
+    }
+    let rate = (g.lambda() * g.gamma() * b.m * radial).max(g.lambda() * g.mu() * g.mu() * b.d_max);
+    Stiffness {
+        rate,
+        steps_estimate: rate * duration / 3.3,
+    }
+}
+
 /// The relative equilibrium of the true zero-order-hold map, static target.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SampledEquilibrium {
