@@ -190,7 +190,9 @@ pub fn check_scenario(s: &Scenario, strict: bool) -> CheckReport {
         s.target().position(0.0),
         s.simulation().duration,
     );
-    if period.is_none() && !(stiffness.steps_estimate <= s.simulation().max_steps as f64 / 2.0) {
+    let budget = s.simulation().max_steps as f64 / 2.0;
+    if period.is_none() && (stiffness.steps_estimate.is_nan() || stiffness.steps_estimate > budget)
+    {
         warnings.push(format!(
             "simulation.duration: the problem is extremely stiff for an explicit integrator: its fastest rate is about {:.3e} 1/s, so the continuous run needs at least about {:.3e} steps over its {} s (simulation.max_steps = {}); the run will stop, reported as diverged, when the step budget or the smallest step is reached. Smaller gains or distances, a shorter duration, or sampled mode avoid it",
             stiffness.rate,
