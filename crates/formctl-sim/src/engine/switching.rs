@@ -19,7 +19,12 @@
 //!   it (chattering). The first such switch is reported
 //!   (`metrics.json`'s `chattering`); an edge that keeps switching back
 //!   within a vanishing time is then no longer located but re-read at the
-//!   end of every step, so the run finishes.
+//!   end of every step, so the run finishes — on a regularised solution,
+//!   no longer exact past that time. (For the paper's single-integrator law
+//!   sliding cannot happen: crossing a jump of `e_ij` by `2 pi` changes
+//!   `d/dt alphahat_ij` by `-lambda mu^2 a_ij (tanh(e+) - tanh(e-))`, always
+//!   in the direction of the crossing, so the flow pushes through; it can
+//!   with saturation or unicycles, on the reference engine.)
 //!
 //! `alphahat_k` is `theta_j - theta_i + 2 pi n_k` from the state's
 //! unwrapped angles (exact, see the engines).
@@ -291,4 +296,128 @@ fn angle_at(
     let i = dense.component(t, angles.theta + angles.src[k], probe);
     let j = dense.component(t, angles.theta + angles.dst[k], probe);
     j - i + angles.offset[k]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::engine::dopri5::DormandPrinceInPlace;
+    use crate::engine::integrator::{Integrator, StepSink, StepVerdict};
+    use std::ops::ControlFlow;
+
+    /// Two angles, one edge "0 measures 1", the wrapped error with d = 0,
+    /// and a flow that pushes the error towards the nearer end of its
+    /// branch's window `[0, 2pi)`: it reaches 0 and, on the other branch,
+    /// is pushed straight back: a sliding mode, which must be reported
+    /// (and must not stall the integration).
+    struct Toy<'a> {
+        switching: &'a Switching,
+    }
+
+    impl OdeSystem for Toy<'_> {
+        fn dimension(&self) -> usize {
+            2
+        }
+        fn rhs(&self, _t: f64, y: &[f64], dy: &mut [f64]) {
+            let e = y[1] - y[0] - self.switching.bias.borrow()[0];
+            dy[0] = 0.0;
+            dy[1] = if e < PI_ { -1.0 } else { 1.0 };
+        }
+    }
+
+    const PI_: f64 = core::f64::consts::PI;
+
+    struct Sink<'a> {
+        switching: &'a Switching,
+        angles: &'a EdgeAngles,
+        system: &'a Toy<'a>,
+        max_dev_after: f64,
+    }
+
+    impl StepSink for Sink<'_> {
+        fn output(&mut self, _t: f64, _y: &[f64]) -> ControlFlow<()> {
+            ControlFlow::Continue(())
+        }
+        fn step(&mut self, t0: f64, t1: f64, y1: &[f64], dense: &mut dyn Dense) -> StepVerdict {
+            if t1 > 0.6 {
+                self.max_dev_after = self.max_dev_after.max((y1[1] - y1[0]).abs());
+            }
+            match self.switching.after_step(t0, t1, y1, dense, self.angles, self.system) {
+                Some(t) => StepVerdict::Truncate(t),
+                None => StepVerdict::Continue,
+            }
+        }
+    }
+
+    #[test]
+    fn a_sliding_switch_is_reported_and_does_not_stall() {
+        let angles = EdgeAngles {
+            theta: 0,
+            src: vec![0],
+            dst: vec![1],
+            offset: vec![0.0],
+        };
+        let y0 = [0.0, 0.5];
+        let switching = Switching::new(AngleError::Wrapped, &[0.0], &angles, &y0, 2.0);
+        let system = Toy {
+            switching: &switching,
+        };
+        let mut sink = Sink {
+            switching: &switching,
+            angles: &angles,
+            system: &system,
+            max_dev_after: 0.0,
+        };
+        let mut dp = DormandPrinceInPlace::new(1e-9, 1e-12);
+        let end = dp.integrate(&system, 0.0, &y0, 2.0, &[], &mut sink).unwrap();
+        assert_eq!(end.t, 2.0, "the integration finishes");
+        let c = switching.chattering().expect("the sliding switch is reported");
+        assert!((c.t - 0.5).abs() < 1e-9, "at t = {}", c.t);
+        assert_eq!(c.edge, 0);
+        // Past the report the edge is no longer located but re-read at every
+        // step's end: the run finishes, on a regularised (not exact)
+        // solution that stays within a step's motion of the surface.
+        assert!(sink.max_dev_after.is_finite() && sink.max_dev_after < 2.0);
+        assert!(switching.switches() >= 8, "{} switches", switching.switches());
+    }
+
+    #[test]
+    fn a_crossing_that_pushes_through_is_not_sliding() {
+        // The flow drives the angle down through 0 on both sides.
+        struct Down;
+        impl OdeSystem for Down {
+            fn dimension(&self) -> usize {
+                2
+            }
+            fn rhs(&self, _t: f64, _y: &[f64], dy: &mut [f64]) {
+                dy[0] = 0.0;
+                dy[1] = -1.0;
+            }
+        }
+        let angles = EdgeAngles {
+            theta: 0,
+            src: vec![0],
+            dst: vec![1],
+            offset: vec![0.0],
+        };
+        let y0 = [0.0, 0.5];
+        let switching = Switching::new(AngleError::Wrapped, &[0.0], &angles, &y0, 2.0);
+        struct S<'a>(&'a Switching, &'a EdgeAngles);
+        impl StepSink for S<'_> {
+            fn output(&mut self, _t: f64, _y: &[f64]) -> ControlFlow<()> {
+                ControlFlow::Continue(())
+            }
+            fn step(&mut self, t0: f64, t1: f64, y1: &[f64], dense: &mut dyn Dense) -> StepVerdict {
+                match self.0.after_step(t0, t1, y1, dense, self.1, &Down) {
+                    Some(t) => StepVerdict::Truncate(t),
+                    None => StepVerdict::Continue,
+                }
+            }
+        }
+        let mut dp = DormandPrinceInPlace::new(1e-9, 1e-12);
+        dp.integrate(&Down, 0.0, &y0, 2.0, &[], &mut S(&switching, &angles))
+            .unwrap();
+        assert_eq!(switching.switches(), 1);
+        assert!(switching.chattering().is_none());
+    }
 }
