@@ -15,6 +15,14 @@ pub const STABILITY_ANALYSIS_LIMIT: usize = 256;
 /// (it runs the scenario three times).
 pub const MODE_TRIAL_LIMIT: usize = 256;
 
+/// How close to the formation a mode's trial run must end to count as
+/// reaching it: every spacing error and every radial error below this (rad,
+/// length). Loose on purpose: the sampled loop settles up to 2e-2 off `R_i`
+/// and a moving target keeps the spacings a few thousandths off, while a
+/// start that cannot reach the formation is off by a tenth of a turn or
+/// more.
+pub const MODE_TRIAL_TOLERANCE: f64 = 0.05;
+
 /// What a run of the scenario with one angle-error mode reached.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ModeTrial {
@@ -115,7 +123,9 @@ fn mode_trials(s: &Scenario) -> Option<Vec<ModeTrial>> {
             let r = trial.run(&mut formctl_sim::engine::NoObserver).ok()?;
             Some(ModeTrial {
                 angle_error: mode,
-                reaches_formation: r.divergence.is_none() && r.metrics.convergence_time.is_some(),
+                reaches_formation: r.divergence.is_none()
+                    && r.metrics.spacing_error_max < MODE_TRIAL_TOLERANCE
+                    && r.metrics.radial_error_max < MODE_TRIAL_TOLERANCE,
                 spacing_error_max: r.metrics.spacing_error_max,
                 diverged: r.divergence.is_some(),
             })
@@ -407,7 +417,7 @@ impl CheckReport {
                 })
                 .collect();
             line(format!(
-                "  angle errors   from this start, run for the duration: {}",
+                "  angle errors   from this start, run for the duration (formation reached: errors below 0.05): {}",
                 parts.join("; ")
             ));
         }

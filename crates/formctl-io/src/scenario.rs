@@ -54,7 +54,7 @@ pub const PAPER_CONTINUOUS: &str = include_str!("../../../scenarios/paper-contin
 pub const PAPER_SAMPLED: &str = include_str!("../../../scenarios/paper-sampled.toml");
 
 /// Every scenario shipped in `scenarios/`, as `(file name, text)`.
-pub const SHIPPED: [(&str, &str); 6] = [
+pub const SHIPPED: [(&str, &str); 13] = [
     ("paper-continuous.toml", PAPER_CONTINUOUS),
     ("paper-sampled.toml", PAPER_SAMPLED),
     (
@@ -69,6 +69,34 @@ pub const SHIPPED: [(&str, &str); 6] = [
     (
         "waypoints.toml",
         include_str!("../../../scenarios/waypoints.toml"),
+    ),
+    (
+        "shortest-twisted.toml",
+        include_str!("../../../scenarios/shortest-twisted.toml"),
+    ),
+    (
+        "compensated-hold.toml",
+        include_str!("../../../scenarios/compensated-hold.toml"),
+    ),
+    (
+        "noisy-sensors.toml",
+        include_str!("../../../scenarios/noisy-sensors.toml"),
+    ),
+    (
+        "delayed-sampling.toml",
+        include_str!("../../../scenarios/delayed-sampling.toml"),
+    ),
+    (
+        "asynchronous-sampling.toml",
+        include_str!("../../../scenarios/asynchronous-sampling.toml"),
+    ),
+    (
+        "saturated.toml",
+        include_str!("../../../scenarios/saturated.toml"),
+    ),
+    (
+        "agent-failures.toml",
+        include_str!("../../../scenarios/agent-failures.toml"),
     ),
 ];
 

@@ -1083,7 +1083,13 @@ fn every_shipped_file_parses() {
             *name,
             "the name key should match the file name"
         );
-        if *name != "paper-sampled.toml" {
+        // The sampled files at the paper's h = 0.1 > h_max carry exactly the
+        // h_max warning; every other shipped file has none.
+        let sampled_at_paper_h =
+            text.contains("mode = \"sampled\"") && text.contains("period = 0.1 ");
+        if sampled_at_paper_h {
+            assert_eq!(s.warnings().len(), 1, "{name}: {:?}", s.warnings());
+        } else {
             assert!(s.warnings().is_empty(), "{name}: {:?}", s.warnings());
         }
     }
@@ -1421,9 +1427,9 @@ fn every_key_is_documented() {
     }
 }
 
-/// Every shipped scenario but the paper's sampled case (which runs, as the
-/// paper does, at h > h_max) passes the whole `check`: no warning at all,
-/// the winding from its initial positions included.
+/// Every shipped scenario passes the whole `check`, the winding from its
+/// initial positions included: no warning at all, but for the sampled ones
+/// at the paper's h = 0.1 > h_max, which have exactly that one.
 #[test]
 fn shipped_scenarios_pass_the_whole_check() {
     for (name, text) in SHIPPED {
@@ -1434,7 +1440,9 @@ fn shipped_scenarios_pass_the_whole_check() {
             .as_ref()
             .expect("a valid scenario has a winding check");
         assert!(w.consistent, "{name}: {}", w.explain());
-        if name != "paper-sampled.toml" {
+        let sampled_at_paper_h =
+            text.contains("mode = \"sampled\"") && text.contains("period = 0.1 ");
+        if !sampled_at_paper_h {
             assert!(report.warnings.is_empty(), "{name}: {:?}", report.warnings);
         } else {
             assert_eq!(report.warnings.len(), 1, "{:?}", report.warnings);

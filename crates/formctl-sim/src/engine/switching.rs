@@ -342,7 +342,10 @@ mod tests {
             if t1 > 0.6 {
                 self.max_dev_after = self.max_dev_after.max((y1[1] - y1[0]).abs());
             }
-            match self.switching.after_step(t0, t1, y1, dense, self.angles, self.system) {
+            match self
+                .switching
+                .after_step(t0, t1, y1, dense, self.angles, self.system)
+            {
                 Some(t) => StepVerdict::Truncate(t),
                 None => StepVerdict::Continue,
             }
@@ -369,16 +372,24 @@ mod tests {
             max_dev_after: 0.0,
         };
         let mut dp = DormandPrinceInPlace::new(1e-9, 1e-12);
-        let end = dp.integrate(&system, 0.0, &y0, 2.0, &[], &mut sink).unwrap();
+        let end = dp
+            .integrate(&system, 0.0, &y0, 2.0, &[], &mut sink)
+            .unwrap();
         assert_eq!(end.t, 2.0, "the integration finishes");
-        let c = switching.chattering().expect("the sliding switch is reported");
+        let c = switching
+            .chattering()
+            .expect("the sliding switch is reported");
         assert!((c.t - 0.5).abs() < 1e-9, "at t = {}", c.t);
         assert_eq!(c.edge, 0);
         // Past the report the edge is no longer located but re-read at every
         // step's end: the run finishes, on a regularised (not exact)
         // solution that stays within a step's motion of the surface.
         assert!(sink.max_dev_after.is_finite() && sink.max_dev_after < 2.0);
-        assert!(switching.switches() >= 8, "{} switches", switching.switches());
+        assert!(
+            switching.switches() >= 8,
+            "{} switches",
+            switching.switches()
+        );
     }
 
     #[test]
