@@ -906,3 +906,100 @@ fn sweep_parquet_without_the_feature_is_refused() {
     .stderr_has(&["--format parquet", "without Parquet support"]);
     assert!(!out.exists());
 }
+
+/// The words of a command as `page::shell_word` quotes them (plain words,
+/// or single-quoted with `'\''` for a quote), split back.
+fn shell_split(cmd: &str) -> Vec<String> {
+    let mut words = Vec::new();
+    let mut w = String::new();
+    let mut chars = cmd.chars().peekable();
+    let mut quoted = false;
+    let mut any = false;
+    while let Some(c) = chars.next() {
+        match c {
+            '\'' => {
+                quoted = !quoted;
+                any = true;
+            }
+            '\\' if !quoted => {
+                if let Some(n) = chars.next() {
+                    w.push(n);
+                }
+            }
+            ' ' if !quoted => {
+                if any || !w.is_empty() {
+                    words.push(std::mem::take(&mut w));
+                    any = false;
+                }
+            }
+            c => w.push(c),
+        }
+    }
+    if any || !w.is_empty() {
+        words.push(w);
+    }
+    words
+}
+
+/// view.html lists each run with a `formctl run base.toml --set ...`
+/// command; run in the sweep directory, that command measures the row of
+/// runs.csv bit for bit (base.toml is the base scenario, the overrides the
+/// run's, a string-valued key quoted for the shell).
+#[test]
+fn view_html_commands_regenerate_their_rows() {
+    let s = Scratch::new("sweep-page");
+    let file = shipped("paper-sampled");
+    let out = s.path("sw");
+    sweep(
+        &file,
+        &out,
+        &[
+            "--vary",
+            "controller.c=1.2,2",
+            "--vary",
+            "controller.angle_error=continuous,shortest",
+            "--seeds",
+            "3..5",
+        ],
+        0,
+    );
+    let page = text(&out.join("view.html"));
+    assert!(!page.contains("http"), "offline");
+    let csv = Csv::read(&out.join("runs.csv"));
+    assert_eq!(csv.rows.len(), 8);
+    // Every run's command, in run order, from the runs table's <code> cells.
+    let commands: Vec<String> = page
+        .split("<code>")
+        .skip(1)
+        .map(|c| {
+            c.split("</code>")
+                .next()
+                .unwrap()
+                .replace("&#39;", "'")
+                .replace("&quot;", "\"")
+                .replace("&amp;", "&")
+        })
+        .filter(|c| c.starts_with("formctl run base.toml"))
+        .collect();
+    assert_eq!(commands.len(), 8, "one command per run");
+    for r in [0usize, 5, 7] {
+        let words = shell_split(&commands[r]);
+        assert_eq!(words[..3], ["formctl", "run", "base.toml"]);
+        assert_eq!(
+            words.last().map(String::as_str),
+            Some(format!("run-{r}").as_str())
+        );
+        let mut a: Vec<String> = words[1..].to_vec();
+        a.extend(["--no-plots".into(), "--quiet".into()]);
+        let o = formctl_in(Some(&out), &a);
+        let m = read_json(&out.join(format!("run-{r}")).join("metrics.json"));
+        assert!(o.code == 0 || o.code == 3, "{}", o.stderr);
+        let seed = 3 + (r % 2) as u64;
+        row_matches_metrics(&csv, r, &m, Some(seed));
+        assert_eq!(
+            m["angle_error"].as_str(),
+            Some(csv.rows[r][csv.column("controller.angle_error")].as_str()),
+            "run {r}"
+        );
+    }
+}
