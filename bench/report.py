@@ -2,11 +2,13 @@
 
     python3 bench/report.py [target/criterion] [bench/baseline-results.jsonl]
 
-formctl: criterion's median and mean (95% CI) of one full run, from
-target/criterion/<group>/<N>/new/estimates.json; agent evaluations per run
-from the throughput recorded with it. Baseline: median over its runs of its
-own timer (bench/run-baseline.sh). Ratio = baseline median / formctl median
-(> 1: formctl is faster).
+formctl: criterion's median (95% CI) of one full run, from
+target/criterion/<group>/<bench>/new/estimates.json; agent evaluations per
+run from the throughput recorded with it. Baseline: median over its runs of
+its own timer (bench/run-baseline.sh), on the same instance (the JSON line
+says `instance_matches`). Ratio = baseline median / formctl median (> 1:
+formctl is faster). Nothing here is typed in by hand: every number is read
+from those files.
 """
 import json
 import os
@@ -27,11 +29,14 @@ def fmt_t(s):
 
 def load(group, bench):
     d = os.path.join(crit, group, bench, "new")
+    if not os.path.isfile(os.path.join(d, "estimates.json")):
+        return None
     est = json.load(open(os.path.join(d, "estimates.json")))
     meta = json.load(open(os.path.join(d, "benchmark.json")))
     ns = lambda k: (est[k]["point_estimate"] * 1e-9, est[k]["confidence_interval"]["lower_bound"] * 1e-9,
                     est[k]["confidence_interval"]["upper_bound"] * 1e-9)
-    return ns("median"), ns("mean"), meta["throughput"]["Elements"]
+    thr = meta.get("throughput") or {}
+    return ns("median"), thr.get("Elements")
 
 
 base = {}
@@ -41,30 +46,60 @@ if os.path.exists(base_path):
             r = json.loads(line[5:])
             base.setdefault((r["mode"], r["N"]), []).append(r)
 
-print("| benchmark | formctl median [95% CI] | formctl mean [95% CI] | formctl agent-evals/s |")
-print("|---|---|---|---|")
-for bench in ("continuous", "sampled"):
-    (m, ml, mu), (a, al, au), ev = load("paper", bench)
-    print(f"| paper/{bench} | {fmt_t(m)} [{fmt_t(ml)}, {fmt_t(mu)}] | {fmt_t(a)} [{fmt_t(al)}, {fmt_t(au)}] | {ev / m:.3g} |")
+print("| paper scenario | formctl median [95% CI] | agent-evals/s |")
+print("|---|---|---|")
+for bench in ("continuous-fast", "continuous-reference", "sampled-fast", "sampled-reference"):
+    r = load("paper", bench)
+    if r:
+        (m, lo, hi), ev = r
+        print(f"| paper/{bench} | {fmt_t(m)} [{fmt_t(lo)}, {fmt_t(hi)}] | {ev / m:.3g} |")
 print()
+
+print("| case | N | formctl median [95% CI] | formctl agent-evals/s | NumPy median (runs) | NumPy agent-evals/s | speed-up NumPy / formctl |")
+print("|---|---|---|---|---|---|---|")
 for mode in ("continuous", "sampled"):
-    group = f"baseline-{mode}"
-    if not os.path.isdir(os.path.join(crit, group)):
-        continue
-    ns = sorted(int(n) for n in os.listdir(os.path.join(crit, group)) if n.isdigit())
-    print(f"| {group} N | formctl median [95% CI] | formctl mean [95% CI] | NumPy median (runs) | speed-up NumPy/formctl | formctl agent-evals/s | NumPy agent-evals/s | formctl / NumPy agent-evals per run |")
-    print("|---|---|---|---|---|---|---|---|")
-    for n in ns:
-        (m, ml, mu), (a, al, au), ev = load(group, str(n))
-        rs = base.get((mode, n), [])
-        if rs:
-            bm = statistics.median(r["seconds"] for r in rs)
-            bw = rs[0]["work"]
-            b = f"{fmt_t(bm)} ({len(rs)})"
-            ratio = f"{bm / m:.2f}"
-            beps = f"{bw / bm:.3g}"
-            work = f"{ev} / {bw}"
-        else:
-            b = ratio = beps = work = "-"
-        print(f"| {n} | {fmt_t(m)} [{fmt_t(ml)}, {fmt_t(mu)}] | {fmt_t(a)} [{fmt_t(al)}, {fmt_t(au)}] | {b} | {ratio} | {ev / m:.3g} | {beps} | {work} |")
-    print()
+    for suffix in ("", "-1t"):
+        group = f"baseline-{mode}{suffix}"
+        gdir = os.path.join(crit, group)
+        if not os.path.isdir(gdir):
+            continue
+        for n in sorted(int(x) for x in os.listdir(gdir) if x.isdigit()):
+            r = load(group, str(n))
+            if not r:
+                continue
+            (m, lo, hi), ev = r
+            rs = base.get((mode, n), [])
+            if rs:
+                bm = statistics.median(x["seconds"] for x in rs)
+                same = all(x.get("instance_matches") for x in rs)
+                b = f"{fmt_t(bm)} ({len(rs)}{'' if same else ', INSTANCE DIFFERS'})"
+                beps = f"{rs[0]['work'] / bm:.3g}"
+                ratio = f"**{bm / m:.1f}x**"
+            else:
+                b = beps = ratio = "-"
+            threads = "1 thread" if suffix else "all cores"
+            print(f"| {mode}, {threads} | {n} | {fmt_t(m)} [{fmt_t(lo)}, {fmt_t(hi)}] | {ev / m:.3g} | {b} | {beps} | {ratio} |")
+print()
+
+print("| batch | median wall [95% CI] | runs/s |")
+print("|---|---|---|")
+for bench in ("sampled-10000", "continuous-1000"):
+    r = load("montecarlo", bench)
+    if r:
+        (m, lo, hi), runs = r
+        print(f"| montecarlo/{bench} | {fmt_t(m)} [{fmt_t(lo)}, {fmt_t(hi)}] | {runs / m:.3g} |")
+print()
+
+gdir = os.path.join(crit, "roofline")
+if os.path.isdir(gdir):
+    print("| roofline kernel | agents | median | agent-updates/s |")
+    print("|---|---|---|---|")
+    for level in sorted(os.listdir(gdir)):
+        ldir = os.path.join(gdir, level)
+        if not os.path.isdir(ldir) or level == "report":
+            continue
+        for n in sorted(int(x) for x in os.listdir(ldir) if x.isdigit()):
+            r = load(os.path.join("roofline", level), str(n))
+            if r:
+                (m, _, _), ev = r
+                print(f"| {level} | {n} | {fmt_t(m)} | {ev / m:.3g} |")

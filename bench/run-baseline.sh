@@ -29,15 +29,15 @@ run() { # repeats mode N T [h]
   done
 }
 
-# Continuous, RK45 rtol 1e-6 atol 1e-9 (fixed in the baseline): N = 7, 100, 1000, T = 60.
+# The cases of crates/formctl-sim/benches/engines.rs (baseline-*), issue 13's
+# targets. Continuous, RK45 rtol 1e-6 atol 1e-9 (fixed in the baseline).
 run "$REPEATS" continuous 7 60
-run "$REPEATS" continuous 100 60
 run 3 continuous 1000 60
-# Sampled, h = 0.1: N = 7, 100, 1000, 10000, T = 60.
+run 3 continuous 100000 10
+# Sampled, h = 0.1.
 run "$REPEATS" sampled 7 60 0.1
-run "$REPEATS" sampled 100 60 0.1
 run "$REPEATS" sampled 1000 60 0.1
-run 3 sampled 10000 60 0.1
+run 3 sampled 100000 10 0.1
 
 python3 - "$out" <<'PY'
 import json, statistics, sys

@@ -273,6 +273,9 @@ fn main() -> ExitCode {
                     eprintln!("warning: {w}");
                 }
             }
+            // The analysis holds per-agent vectors (the settled radii, the
+            // winding's forest): not kept through the run.
+            drop(report);
             let data_format = match format {
                 FormatArg::Csv => DataFormat::Csv,
                 FormatArg::Parquet => {

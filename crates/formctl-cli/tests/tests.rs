@@ -9,6 +9,7 @@ mod claims;
 mod divergence;
 mod figures;
 mod init_presets;
+mod regressions;
 mod reproduce_cmd;
 mod run_cmd;
 mod sweep_cmd;

@@ -158,7 +158,7 @@ impl ErrorSeries {
 }
 
 /// `t`, `radial_error_<i>` per agent, `spacing_error_<i>_<j>` per edge,
-/// `min_pair_distance` (empty above the pairwise limit).
+/// `min_pair_distance` (empty when fewer than two agents are left).
 pub fn write_errors_csv(
     path: &Path,
     rec: &Recording,
@@ -213,11 +213,24 @@ fn num(v: f64) -> Value {
 pub fn metrics_json(scenario: &Scenario, report: &RunReport, wall_time_s: f64) -> Value {
     let m = &report.metrics;
     let edges = scenario.problem().topology().edges();
+    let mut v = metrics_skeleton(scenario, report, wall_time_s);
     let spacing: Vec<Value> = edges
         .iter()
         .zip(&m.final_spacing_error)
         .map(|(e, v)| json!({"i": e.i + 1, "j": e.j + 1, "value": num(*v)}))
         .collect();
+    let fin = &mut v["final"];
+    fin["radius"] = m.final_radius.iter().map(|v| num(*v)).collect();
+    fin["radial_error"] = m.final_radial_error.iter().map(|v| num(*v)).collect();
+    fin["spacing_error"] = Value::Array(spacing);
+    v
+}
+
+/// `metrics.json` without the per-agent and per-edge arrays of `final`
+/// ([`PER_AGENT_FINAL`]): every other key, with its value.
+fn metrics_skeleton(scenario: &Scenario, report: &RunReport, wall_time_s: f64) -> Value {
+    let m = &report.metrics;
+    let edges = scenario.problem().topology().edges();
     let min_pair = match &m.min_pair_distance {
         Some(p) => {
             json!({"value": num(p.value), "t": num(p.t), "agents": [p.agents.0, p.agents.1]})
@@ -270,9 +283,6 @@ pub fn metrics_json(scenario: &Scenario, report: &RunReport, wall_time_s: f64) -
         "seed": scenario.seed(),
         "final": {
             "t": num(m.final_t),
-            "radius": m.final_radius.iter().map(|v| num(*v)).collect::<Vec<_>>(),
-            "radial_error": m.final_radial_error.iter().map(|v| num(*v)).collect::<Vec<_>>(),
-            "spacing_error": spacing,
             "radial_error_max": num(m.radial_error_max),
             "spacing_error_max": num(m.spacing_error_max),
         },
@@ -292,6 +302,169 @@ pub fn metrics_json(scenario: &Scenario, report: &RunReport, wall_time_s: f64) -
         },
         "wall_time_s": num(wall_time_s),
     })
+}
+
+/// The keys of `metrics.json`'s `final` object that hold one entry per
+/// agent or per edge: [`write_metrics_json`] writes them from the metrics
+/// as it goes instead of building them as JSON values first.
+const PER_AGENT_FINAL: [&str; 3] = ["radius", "radial_error", "spacing_error"];
+
+/// `metrics.json` ([`metrics_json`]) written to `path` as it is made: the
+/// same bytes as [`write_json`] of [`metrics_json`], but the per-agent and
+/// per-edge arrays of `final` go straight from the metrics to the file, so
+/// at 10^6 agents no tree of millions of JSON values is held (it took over
+/// 600 bytes per agent).
+pub fn write_metrics_json(
+    path: &Path,
+    scenario: &Scenario,
+    report: &RunReport,
+    wall_time_s: f64,
+) -> Result<(), OutputError> {
+    use serde::Serialize;
+    use serde::ser::{SerializeMap, SerializeSeq};
+    let m = &report.metrics;
+    let edges = scenario.problem().topology().edges();
+
+    /// A number as [`num`] writes it.
+    fn number<S: serde::Serializer>(s: S, v: f64) -> Result<S::Ok, S::Error> {
+        if v.is_finite() {
+            s.serialize_f64(v)
+        } else {
+            s.serialize_none()
+        }
+    }
+    struct Numbers<'a>(&'a [f64]);
+    impl Serialize for Numbers<'_> {
+        fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+            struct N(f64);
+            impl Serialize for N {
+                fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+                    number(s, self.0)
+                }
+            }
+            let mut seq = s.serialize_seq(Some(self.0.len()))?;
+            for &v in self.0 {
+                seq.serialize_element(&N(v))?;
+            }
+            seq.end()
+        }
+    }
+    struct Spacing<'a>(&'a [formctl_sim::Edge], &'a [f64]);
+    impl Serialize for Spacing<'_> {
+        fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+            struct Item(usize, usize, f64);
+            impl Serialize for Item {
+                fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+                    // The keys in the order a serde_json map keeps them.
+                    struct V(f64);
+                    impl Serialize for V {
+                        fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+                            number(s, self.0)
+                        }
+                    }
+                    let mut map = s.serialize_map(Some(3))?;
+                    map.serialize_entry("i", &self.0)?;
+                    map.serialize_entry("j", &self.1)?;
+                    map.serialize_entry("value", &V(self.2))?;
+                    map.end()
+                }
+            }
+            let n = self.0.len().min(self.1.len());
+            let mut seq = s.serialize_seq(Some(n))?;
+            for (e, &v) in self.0.iter().zip(self.1) {
+                seq.serialize_element(&Item(e.i + 1, e.j + 1, v))?;
+            }
+            seq.end()
+        }
+    }
+    enum Entry<'a> {
+        Value(&'a Value),
+        Numbers(Numbers<'a>),
+        Spacing(Spacing<'a>),
+    }
+    impl Serialize for Entry<'_> {
+        fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+            match self {
+                Entry::Value(v) => v.serialize(s),
+                Entry::Numbers(n) => n.serialize(s),
+                Entry::Spacing(e) => e.serialize(s),
+            }
+        }
+    }
+    /// An object whose entries are written in the order of their keys, as
+    /// serde_json's map (a `BTreeMap`) writes them.
+    struct Object<'a>(Vec<(&'a str, Entry<'a>)>);
+    impl Serialize for Object<'_> {
+        fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+            let mut map = s.serialize_map(Some(self.0.len()))?;
+            for (k, v) in &self.0 {
+                map.serialize_entry(k, v)?;
+            }
+            map.end()
+        }
+    }
+    struct Doc<'a>(Vec<(&'a str, DocEntry<'a>)>);
+    enum DocEntry<'a> {
+        Value(&'a Value),
+        Final(Object<'a>),
+    }
+    impl Serialize for Doc<'_> {
+        fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+            let mut map = s.serialize_map(Some(self.0.len()))?;
+            for (k, v) in &self.0 {
+                match v {
+                    DocEntry::Value(v) => map.serialize_entry(k, v)?,
+                    DocEntry::Final(o) => map.serialize_entry(k, o)?,
+                }
+            }
+            map.end()
+        }
+    }
+
+    // Everything but the big arrays, from the one definition of the keys.
+    let small = metrics_skeleton(scenario, report, wall_time_s);
+    let top = small.as_object().expect("metrics.json is an object");
+    let empty = serde_json::Map::new();
+    let fin = top
+        .get("final")
+        .and_then(Value::as_object)
+        .unwrap_or(&empty);
+    let mut final_entries: Vec<(&str, Entry<'_>)> = fin
+        .iter()
+        .filter(|(k, _)| !PER_AGENT_FINAL.contains(&k.as_str()))
+        .map(|(k, v)| (k.as_str(), Entry::Value(v)))
+        .collect();
+    final_entries.push(("radius", Entry::Numbers(Numbers(&m.final_radius))));
+    final_entries.push((
+        "radial_error",
+        Entry::Numbers(Numbers(&m.final_radial_error)),
+    ));
+    final_entries.push((
+        "spacing_error",
+        Entry::Spacing(Spacing(edges, &m.final_spacing_error)),
+    ));
+    final_entries.sort_by(|a, b| a.0.cmp(b.0));
+    let mut final_obj = Some(Object(final_entries));
+    let doc = Doc(top
+        .iter()
+        .map(|(k, v)| {
+            let e = if k == "final" {
+                DocEntry::Final(final_obj.take().expect("one final key"))
+            } else {
+                DocEntry::Value(v)
+            };
+            (k.as_str(), e)
+        })
+        .collect());
+    let err = io_err(path);
+    let file = File::create(path).map_err(err)?;
+    let mut w = std::io::BufWriter::new(file);
+    serde_json::to_writer_pretty(&mut w, &doc).map_err(|e| OutputError::Io {
+        path: path.to_path_buf(),
+        message: e.to_string(),
+    })?;
+    w.write_all(b"\n").map_err(io_err(path))?;
+    w.flush().map_err(io_err(path))
 }
 
 /// Writes a JSON value, pretty-printed, with a final newline.
@@ -377,8 +550,16 @@ pub fn write_trajectory_parquet(_path: &Path, _rec: &Recording) -> Result<(), Ou
     ))
 }
 
+/// The figures draw at most this many agents (every k-th beyond, as the
+/// animation does: [`formctl_viz::animation::MAX_ANIMATED_AGENTS`]), and
+/// the graph figure is drawn only up to this many agents (a graph of more
+/// nodes is not readable).
+pub const MAX_FIGURE_AGENTS: usize = formctl_viz::animation::MAX_ANIMATED_AGENTS;
+
 /// Draws the three figures (`trajectories`, `errors`, `topology`) as PNG
-/// and SVG into `dir`; returns the paths written.
+/// and SVG into `dir`; returns the paths written. Above
+/// [`MAX_FIGURE_AGENTS`] agents every k-th agent is drawn (the titles say
+/// so) and `topology` is not drawn.
 pub fn write_figures(
     dir: &Path,
     scenario: &Scenario,
@@ -387,8 +568,20 @@ pub fn write_figures(
 ) -> Result<Vec<PathBuf>, OutputError> {
     let n = rec.agents;
     let problem = scenario.problem();
-    let agents: Vec<Vec<(f64, f64)>> = (0..n)
-        .map(|i| {
+    // A swarm is drawn by every k-th agent (and the edges those agents
+    // measure), as the animation and the viewer draw it; the titles say so.
+    let stride = n.div_ceil(MAX_FIGURE_AGENTS).max(1);
+    let shown: Vec<usize> = (0..n).step_by(stride).collect();
+    let note;
+    let title = if stride > 1 {
+        note = format!("{title}; every {stride}th of {n} agents drawn");
+        note.as_str()
+    } else {
+        title
+    };
+    let agents: Vec<Vec<(f64, f64)>> = shown
+        .iter()
+        .map(|&i| {
             (0..rec.len())
                 .map(|r| {
                     let p = rec.position(r, i);
@@ -413,6 +606,7 @@ pub fn write_figures(
     let (s, c) = turn.sin_cos();
     let desired: Vec<(f64, f64)> = points
         .iter()
+        .step_by(stride)
         .map(|q| {
             (
                 last_target.x + c * q.x - s * q.y,
@@ -420,8 +614,9 @@ pub fn write_figures(
             )
         })
         .collect();
-    let radial: Vec<(String, Vec<f64>)> = (0..n)
-        .map(|i| {
+    let radial: Vec<(String, Vec<f64>)> = shown
+        .iter()
+        .map(|&i| {
             let r_i = problem.formation().radii()[i];
             (
                 format!("agent {}", i + 1),
@@ -436,6 +631,8 @@ pub fn write_figures(
         .edges()
         .iter()
         .enumerate()
+        .filter(|(_, e)| e.i % stride == 0)
+        .take(4 * MAX_FIGURE_AGENTS)
         .map(|(k, e)| {
             let d = problem.formation().spacing()[k];
             (
@@ -462,13 +659,19 @@ pub fn write_figures(
             .map(|r| min_pair(rec, r).unwrap_or(f64::NAN))
             .collect();
     }
+    let small = n <= MAX_FIGURE_AGENTS;
     let edges: Vec<(usize, usize, f64)> = problem
         .topology()
         .edges()
         .iter()
+        .filter(|_| small)
         .map(|e| (e.i, e.j, e.weight))
         .collect();
-    let layout: Vec<(f64, f64)> = points.iter().map(|q| (q.x, q.y)).collect();
+    let layout: Vec<(f64, f64)> = points
+        .iter()
+        .filter(|_| small)
+        .map(|q| (q.x, q.y))
+        .collect();
     let (tw, th) = plot::TRAJECTORY_SIZE;
     let (ew, eh) = plot::ERROR_SIZE;
     let (gw, gh) = plot::TOPOLOGY_SIZE;
@@ -495,7 +698,10 @@ pub fn write_figures(
             ew,
             eh,
         )?,
-        plot::render_topology(
+    ];
+    let mut figures = figures.to_vec();
+    if n <= MAX_FIGURE_AGENTS {
+        figures.push(plot::render_topology(
             &TopologyFigure {
                 title: &format!("{} — who measures whom", scenario.name()),
                 positions: &layout,
@@ -504,8 +710,8 @@ pub fn write_figures(
             },
             gw,
             gh,
-        )?,
-    ];
+        )?);
+    }
     // Each figure is drawn once; the PNG is its SVG rasterised.
     let mut written = Vec::new();
     for format in [ImageFormat::Png, ImageFormat::Svg] {
@@ -553,6 +759,66 @@ pub fn write_animation(
     Ok((path, stats))
 }
 
+/// The first `keep` bytes written to it (cut back to a character
+/// boundary) and how many were written in all.
+struct Prefix {
+    text: String,
+    bytes: Vec<u8>,
+    keep: usize,
+    total: usize,
+}
+
+impl Prefix {
+    fn new(keep: usize) -> Self {
+        Prefix {
+            text: String::new(),
+            bytes: Vec::new(),
+            keep,
+            total: 0,
+        }
+    }
+}
+
+impl std::io::Write for Prefix {
+    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+        let room = self.keep.saturating_sub(self.bytes.len());
+        self.bytes.extend_from_slice(&buf[..room.min(buf.len())]);
+        self.total += buf.len();
+        Ok(buf.len())
+    }
+
+    fn flush(&mut self) -> std::io::Result<()> {
+        let valid = match std::str::from_utf8(&self.bytes) {
+            Ok(t) => t.len(),
+            Err(e) => e.valid_up_to(),
+        };
+        self.text = String::from_utf8_lossy(&self.bytes[..valid]).into_owned();
+        Ok(())
+    }
+}
+
+/// The metrics as `view.html` shows them: [`metrics_json`], but above
+/// [`formctl_viz::viewer::MAX_VIEW_AGENTS`] agents the per-agent and
+/// per-edge arrays of `final` are replaced by a sentence naming their
+/// length and the file that has them (a swarm's would be a tree of
+/// millions of values, cut by the panel anyway).
+pub fn metrics_for_page(scenario: &Scenario, report: &RunReport, wall_time_s: f64) -> Value {
+    if scenario.agents() <= formctl_viz::viewer::MAX_VIEW_AGENTS {
+        return metrics_json(scenario, report, wall_time_s);
+    }
+    let m = &report.metrics;
+    let mut v = metrics_skeleton(scenario, report, wall_time_s);
+    let fin = &mut v["final"];
+    for (key, len) in [
+        ("radius", m.final_radius.len()),
+        ("radial_error", m.final_radial_error.len()),
+        ("spacing_error", m.final_spacing_error.len()),
+    ] {
+        fin[key] = json!(format!("({len} values: see metrics.json)"));
+    }
+    v
+}
+
 /// Writes `view.html` into `dir`: the run's interactive viewer, with the
 /// resolved scenario and `metrics` (whose `wall_time_s` is left out, so the
 /// page is byte-reproducible).
@@ -582,6 +848,10 @@ pub fn write_viewer(
     if let Some(m) = metrics.as_object_mut() {
         m.remove("wall_time_s");
     }
+    // The page shows the resolved file's beginning only: a swarm's is not
+    // made whole in memory for it.
+    let mut scenario_text = Prefix::new(formctl_viz::viewer::MAX_PANEL_TEXT + 4);
+    let _ = scenario.write_resolved_toml(&mut scenario_text);
     let alphahat_ok = rec.alphahat.len() == rec.len() * edges.len();
     let html = formctl_viz::viewer::viewer_html(&formctl_viz::viewer::ViewerData {
         run: run_data(rec, &points, title),
@@ -594,7 +864,8 @@ pub fn write_viewer(
             &[]
         },
         min_pair: &min_pair,
-        scenario_toml: &scenario.to_resolved_toml(),
+        scenario_toml: &scenario_text.text,
+        scenario_toml_bytes: scenario_text.total,
         metrics: Some(&metrics),
     })
     .map_err(|e| OutputError::Unsupported(e.to_string()))?;

@@ -90,10 +90,13 @@ pub fn write_run(
 
 fn write_resolved_scenario(s: &Scenario, dir: &Path) -> Result<PathBuf, OutputError> {
     let path = dir.join("scenario.toml");
-    std::fs::write(&path, s.to_resolved_toml()).map_err(|e| OutputError::Io {
+    let err = |e: std::io::Error| OutputError::Io {
         path: path.clone(),
         message: e.to_string(),
-    })?;
+    };
+    let file = std::fs::File::create(&path).map_err(err)?;
+    s.write_resolved_toml(&mut std::io::BufWriter::new(file))
+        .map_err(err)?;
     Ok(path)
 }
 
@@ -123,10 +126,10 @@ fn write_outputs(
     output::write_errors_csv(&p, rec, s)?;
     files.push(p);
     let p = dir.join("metrics.json");
-    let metrics = output::metrics_json(s, report, wall);
-    output::write_json(&p, &metrics)?;
+    output::write_metrics_json(&p, s, report, wall)?;
     files.push(p);
     if opts.plots && !rec.is_empty() {
+        let metrics = output::metrics_for_page(s, report, wall);
         let title = format!("{} ({})", s.name(), report.mode);
         files.extend(output::write_figures(dir, s, rec, &title)?);
         files.push(output::write_animation(dir, s, rec, &title)?.0);
@@ -215,8 +218,15 @@ pub fn summary(s: &Scenario, o: &RunOutcome) -> String {
     }
     if let Some(p) = &m.min_pair_distance {
         line(format!(
-            "  closest approach: agents {} and {} at {:.4} (t = {:.dec$} s)",
-            p.agents.0, p.agents.1, p.value, p.t
+            "  closest approach: agents {} and {} at {} (t = {:.dec$} s)",
+            p.agents.0,
+            p.agents.1,
+            if p.value >= 1e-3 || p.value == 0.0 {
+                format!("{:.4}", p.value)
+            } else {
+                format!("{:.3e}", p.value)
+            },
+            p.t
         ));
     }
     line(format!(
@@ -232,6 +242,14 @@ pub fn summary(s: &Scenario, o: &RunOutcome) -> String {
             o.files.len(),
             dir.display()
         ));
+        let n = s.agents();
+        let plotted = o.files.iter().any(|f| f.ends_with("trajectories.png"));
+        if plotted && n > output::MAX_FIGURE_AGENTS {
+            line(format!(
+                "  {n} agents: the figures, the animation and view.html draw every {}th agent; topology.png/svg not drawn (a graph of {n} nodes is not readable)",
+                n.div_ceil(output::MAX_FIGURE_AGENTS)
+            ));
+        }
     }
     out
 }

@@ -401,6 +401,13 @@ impl Scenario {
     pub fn to_resolved_toml(&self) -> String {
         write::resolved_toml(self)
     }
+
+    /// [`Scenario::to_resolved_toml`] written to `w` as it is made, the
+    /// same bytes without holding them (a resolved file of 10^6 agents is
+    /// over 100 MB).
+    pub fn write_resolved_toml(&self, w: &mut dyn std::io::Write) -> std::io::Result<()> {
+        write::write_resolved_toml(self, w)
+    }
 }
 
 /// Reads a scenario from TOML text.

@@ -156,3 +156,45 @@ fn trajectory_parquet_reads_back() {
     assert_eq!(count, rec.len() * (rec.agents + 1));
     std::fs::remove_dir_all(dir).ok();
 }
+
+/// `metrics.json` as the run writes it (streamed, the per-agent arrays
+/// straight from the metrics) is byte for byte the pretty-printed value
+/// that `metrics_json` builds (what Python's `res.metrics` and the viewer
+/// get), on a run that converges, one that diverges (a non-finite number
+/// becomes `null`) and the resolved scenario streamed the same way.
+#[test]
+fn streamed_metrics_and_scenario_are_the_built_ones() {
+    use formctl_io::output::{metrics_json, write_json, write_metrics_json};
+    let dir = scratch("stream");
+    for (k, sets) in [vec![], vec!["simulation.period=0.3".to_string()]]
+        .into_iter()
+        .enumerate()
+    {
+        let s = formctl_io::scenario::parse_scenario_with_overrides(
+            formctl_io::scenario::PAPER_SAMPLED,
+            &sets,
+        )
+        .unwrap();
+        let sim = formctl_io::runner::simulation(&s).unwrap();
+        let report = sim.run(&mut formctl_sim::engine::NoObserver).unwrap();
+        assert_eq!(report.divergence.is_some(), k == 1, "run {k}");
+        let (a, b) = (
+            dir.join(format!("a{k}.json")),
+            dir.join(format!("b{k}.json")),
+        );
+        write_metrics_json(&a, &s, &report, 0.25).unwrap();
+        let built = metrics_json(&s, &report, 0.25);
+        write_json(&b, &built).unwrap();
+        let streamed = std::fs::read(&a).unwrap();
+        assert_eq!(
+            String::from_utf8_lossy(&streamed),
+            String::from_utf8_lossy(&std::fs::read(&b).unwrap())
+        );
+        let back: serde_json::Value = serde_json::from_slice(&streamed).unwrap();
+        assert_eq!(back["final"]["radius"].as_array().unwrap().len(), 7);
+        assert_eq!(back["final"]["spacing_error"].as_array().unwrap().len(), 7);
+        let mut text = Vec::new();
+        s.write_resolved_toml(&mut text).unwrap();
+        assert_eq!(String::from_utf8(text).unwrap(), s.to_resolved_toml());
+    }
+}

@@ -39,8 +39,8 @@ pub struct Finished {
 ///   radial_error      (R, N)     |p_i - p_0| - R_i
 ///   spacing_error     (R, E)     the law's spacing error, alphahat_ij - d_ij
 ///                                in the paper's mode (rad)
-///   min_pair_distance (R,)       closest pair of agents (NaN above the
-///                                pairwise limit)
+///   min_pair_distance (R,)       the distance of the closest pair of
+///                                agents
 ///   edges             (E, 2)     int64, (i, j): agent i measures agent j,
 ///                                numbered 1..N
 /// metrics is exactly metrics.json as a dict; save(dir) writes everything
@@ -180,7 +180,7 @@ impl RunResult {
     }
 
     /// The smallest distance between two agents at each record, shape (R,)
-    /// (NaN above the pairwise limit, where errors.csv leaves it empty).
+    /// (NaN where errors.csv leaves it empty: fewer than two agents left).
     #[getter]
     fn min_pair_distance(&self, py: Python<'_>) -> Py<PyArray1<f64>> {
         self.min_pair_distance.clone_ref(py)

@@ -88,8 +88,8 @@ def read_errors(path: Path) -> Dict[str, object]:
     return {
         "header": header,
         "t": np.array([float(r[0]) for r in body]),
-        "radial_error": np.array([[float(r[k]) for k in radial] for r in body]).reshape(len(body), len(radial)),
-        "spacing_error": np.array([[float(r[k]) for k in spacing] for r in body]).reshape(len(body), len(spacing)),
+        "radial_error": np.array([[value(r[k]) for k in radial] for r in body]).reshape(len(body), len(radial)),
+        "spacing_error": np.array([[value(r[k]) for k in spacing] for r in body]).reshape(len(body), len(spacing)),
         "spacing_edges": [tuple(int(x) for x in header[k].split("_")[2:]) for k in spacing],
         "min_pair_distance": np.array([value(r[-1]) for r in body]),
     }

@@ -42,11 +42,28 @@ impl Forest {
     /// The BFS forest, each component rooted at its smallest agent.
     pub fn new(topology: &Topology) -> Self {
         let n = topology.agents();
-        let mut adj: Vec<Vec<(usize, usize, f64)>> = vec![Vec::new(); n];
-        for (k, e) in topology.edges().iter().enumerate() {
-            adj[e.i].push((e.j, k, 1.0));
-            adj[e.j].push((e.i, k, -1.0));
+        // The undirected adjacency in compressed-row form (one flat array
+        // and offsets, 48 bytes per edge): a `Vec` per agent would cost an
+        // allocation each and a third more memory at 10^6 agents.
+        let edges = topology.edges();
+        let mut offset = vec![0usize; n + 1];
+        for e in edges {
+            offset[e.i + 1] += 1;
+            offset[e.j + 1] += 1;
         }
+        for u in 0..n {
+            offset[u + 1] += offset[u];
+        }
+        let mut fill = offset.clone();
+        let mut flat = vec![(0usize, 0usize, 0.0f64); 2 * edges.len()];
+        for (k, e) in edges.iter().enumerate() {
+            flat[fill[e.i]] = (e.j, k, 1.0);
+            fill[e.i] += 1;
+            flat[fill[e.j]] = (e.i, k, -1.0);
+            fill[e.j] += 1;
+        }
+        drop(fill);
+        let adj = |u: usize| &flat[offset[u]..offset[u + 1]];
         let mut parent = vec![None; n];
         let mut depth = vec![0usize; n];
         let mut seen = vec![false; n];
@@ -60,7 +77,7 @@ impl Forest {
             let mut queue = VecDeque::from([start]);
             while let Some(u) = queue.pop_front() {
                 order.push(u);
-                for &(v, k, sign) in &adj[u] {
+                for &(v, k, sign) in adj(u) {
                     if !seen[v] {
                         seen[v] = true;
                         parent[v] = Some((u, k, sign));

@@ -107,7 +107,8 @@ impl Topology {
         if agents < 2 {
             return Err(SimError::TooFewAgents { count: agents });
         }
-        let mut list: Vec<Edge> = Vec::new();
+        let edges = edges.into_iter();
+        let mut list: Vec<Edge> = Vec::with_capacity(edges.size_hint().0);
         for e in edges {
             for agent in [e.i, e.j] {
                 if agent >= agents {
@@ -131,6 +132,7 @@ impl Topology {
             }
             list.push(e);
         }
+        list.shrink_to_fit();
         list.sort_by_key(|e| (e.i, e.j));
         for w in list.windows(2) {
             if (w[0].i, w[0].j) == (w[1].i, w[1].j) {

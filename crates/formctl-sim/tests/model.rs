@@ -394,3 +394,33 @@ proptest! {
         }
     }
 }
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(64))]
+    /// The sweep-line closest pair (used above the pairwise limit) is the
+    /// pairwise search's answer, distance and pair, on random clouds with
+    /// duplicated points (ties), points on one vertical line (every x
+    /// equal) and absent agents.
+    #[test]
+    fn sweep_closest_pair_is_the_pairwise_one(
+        pts in proptest::collection::vec((-5i32..5, -5i32..5, 0.0f64..1.0), 2..200),
+        scale in prop_oneof![Just(1.0), Just(1e-3), Just(0.37)],
+        line in any::<bool>(),
+        absent in proptest::collection::vec(any::<bool>(), 200),
+    ) {
+        use formctl_sim::engine::metrics::{closest_active_pair_pairwise, closest_active_pair_sweep};
+        // Coarse integer coordinates make exact ties common; the jitter
+        // (scaled) makes near-ties.
+        let pos = |i: usize| {
+            let (a, b, j) = pts[i];
+            let x = if line { 0.5 } else { a as f64 + j * scale };
+            Vec2::new(x, b as f64 * 0.5 + j * scale * 0.25)
+        };
+        let active = |i: usize| !absent[i] || i < 2;
+        let n = pts.len();
+        prop_assert_eq!(
+            closest_active_pair_sweep(n, pos, active),
+            closest_active_pair_pairwise(n, pos, active)
+        );
+    }
+}

@@ -65,8 +65,13 @@ pub struct ViewerData<'a> {
     pub spacing: &'a [f64],
     /// The closest pairwise distance at each record; may be empty.
     pub min_pair: &'a [f64],
-    /// The resolved scenario (TOML), shown as is.
+    /// The resolved scenario (TOML), shown as is; it may be only the
+    /// file's first [`MAX_PANEL_TEXT`] bytes or more (a swarm's file is
+    /// over 100 MB, and is not held whole to draw a page).
     pub scenario_toml: &'a str,
+    /// The length of the whole resolved scenario in bytes (at least
+    /// `scenario_toml.len()`), which the panel names when it cuts.
+    pub scenario_toml_bytes: usize,
     /// The run's metrics, shown as JSON.
     pub metrics: Option<&'a Value>,
 }
@@ -98,18 +103,19 @@ fn escape_html(s: &str) -> String {
 
 /// `text` cut to [`MAX_PANEL_TEXT`] bytes (at a character boundary), saying
 /// so and naming the file that holds it all.
-fn panel_text(text: &str, file: &str) -> String {
-    if text.len() <= MAX_PANEL_TEXT {
+fn panel_text(text: &str, total_bytes: usize, file: &str) -> String {
+    let total_bytes = total_bytes.max(text.len());
+    if total_bytes <= MAX_PANEL_TEXT {
         return text.to_string();
     }
-    let mut end = MAX_PANEL_TEXT;
+    let mut end = MAX_PANEL_TEXT.min(text.len());
     while !text.is_char_boundary(end) {
         end -= 1;
     }
     format!(
         "{}\n… (cut at {MAX_PANEL_TEXT} of {} bytes: the whole text is {file}, next to this page)",
         &text[..end],
-        text.len()
+        total_bytes
     )
 }
 
@@ -333,8 +339,12 @@ pub fn viewer_html(data: &ViewerData) -> Result<String, ViewerError> {
 </body>
 </html>
 "#,
-        metrics = escape_html(&panel_text(&metrics, "metrics.json")),
-        scenario = escape_html(&panel_text(data.scenario_toml, "scenario.toml")),
+        metrics = escape_html(&panel_text(&metrics, metrics.len(), "metrics.json")),
+        scenario = escape_html(&panel_text(
+            data.scenario_toml,
+            data.scenario_toml_bytes,
+            "scenario.toml"
+        )),
         data = script_json(&payload),
     ))
 }

@@ -74,6 +74,7 @@ impl Run {
             spacing: &self.spacing,
             min_pair: &self.min_pair,
             scenario_toml: toml,
+            scenario_toml_bytes: toml.len(),
             metrics: Some(metrics),
         }
     }

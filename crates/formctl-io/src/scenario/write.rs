@@ -44,19 +44,62 @@ fn point(p: Vec2) -> String {
     format!("[{}, {}]", float(p.x), float(p.y))
 }
 
-fn floats(v: &[f64]) -> String {
-    let items: Vec<String> = v.iter().map(|&x| float(x)).collect();
-    format!("[{}]", items.join(", "))
+/// `[a, b, ...]` on one line, formatted as it is written.
+fn floats(v: &[f64]) -> impl std::fmt::Display + '_ {
+    struct Floats<'a>(&'a [f64]);
+    impl std::fmt::Display for Floats<'_> {
+        fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+            f.write_str("[")?;
+            for (k, x) in self.0.iter().enumerate() {
+                if k > 0 {
+                    f.write_str(", ")?;
+                }
+                write!(f, "{x:?}")?;
+            }
+            f.write_str("]")
+        }
+    }
+    Floats(v)
 }
 
-/// A multi-line array, one entry per line.
-fn lines(key: &str, items: impl IntoIterator<Item = String>) -> String {
-    let mut out = format!("{key} = [\n");
+/// A multi-line array, one entry per line, written as it goes (a million
+/// points are never one string).
+fn lines(o: &mut Out<'_>, key: &str, items: impl IntoIterator<Item = String>) {
+    let _ = writeln!(o, "{key} = [");
     for item in items {
-        let _ = writeln!(out, "    {item},");
+        let _ = writeln!(o, "    {item},");
     }
-    out.push_str("]\n");
-    out
+    o.push_str("]\n");
+}
+
+/// Where the resolved file goes: a byte sink written as the text is made
+/// (a buffered file, or a `Vec` for [`resolved_toml`]), so a scenario of
+/// 10^6 agents is never held as one string. Its `push_str`/`push` mirror
+/// `String`'s; the first I/O error is kept and returned at the end.
+struct Out<'a> {
+    w: &'a mut dyn std::io::Write,
+    error: Option<std::io::Error>,
+}
+
+impl Out<'_> {
+    fn push_str(&mut self, s: &str) {
+        if self.error.is_none() {
+            if let Err(e) = self.w.write_all(s.as_bytes()) {
+                self.error = Some(e);
+            }
+        }
+    }
+
+    fn push(&mut self, c: char) {
+        self.push_str(c.encode_utf8(&mut [0; 4]));
+    }
+}
+
+impl std::fmt::Write for Out<'_> {
+    fn write_str(&mut self, s: &str) -> std::fmt::Result {
+        self.push_str(s);
+        Ok(())
+    }
 }
 
 fn random(r: &RandomSpec) -> String {
@@ -70,7 +113,15 @@ fn random(r: &RandomSpec) -> String {
 }
 
 pub(super) fn resolved_toml(s: &Scenario) -> String {
-    let mut o = String::new();
+    let mut bytes = Vec::new();
+    // Writing to a Vec cannot fail, and every piece written is a &str.
+    let _ = write_resolved_toml(s, &mut bytes);
+    String::from_utf8(bytes).unwrap_or_default()
+}
+
+/// [`resolved_toml`] written to `w` as it is made.
+pub(super) fn write_resolved_toml(s: &Scenario, w: &mut dyn std::io::Write) -> std::io::Result<()> {
+    let mut o = Out { w, error: None };
     let _ = writeln!(
         o,
         "# Scenario {} resolved by formctl: formation presets as points, the graph",
@@ -101,34 +152,34 @@ pub(super) fn resolved_toml(s: &Scenario) -> String {
 
     o.push_str("\n[formation]\n");
     match s.formation_spec() {
-        FormationSpec::Points(points) => {
-            o.push_str(&lines("points", points.iter().map(|&p| point(p))))
-        }
+        FormationSpec::Points(points) => lines(&mut o, "points", points.iter().map(|&p| point(p))),
         FormationSpec::Polar { radii, angles } => {
             let _ = writeln!(o, "radii = {}", floats(radii));
             let _ = writeln!(o, "angles = {}", floats(angles));
         }
         FormationSpec::Spacings { radii, spacing } => {
             let _ = writeln!(o, "radii = {}", floats(radii));
-            o.push_str(&lines(
+            lines(
+                &mut o,
                 "spacing",
                 spacing
                     .iter()
                     .map(|&(i, j, d)| format!("[{}, {}, {}]", i + 1, j + 1, float(d))),
-            ));
+            );
         }
     }
 
     o.push_str(
         "\n[topology]\n# [i, j, a_ij]: agent i measures agent j with weight a_ij (agents 1..N).\n",
     );
-    o.push_str(&lines(
+    lines(
+        &mut o,
         "measures",
         s.topology()
             .edges()
             .iter()
             .map(|e| format!("[{}, {}, {}]", e.i + 1, e.j + 1, float(e.weight))),
-    ));
+    );
 
     o.push_str("\n[target]\n");
     match s.target().motion() {
@@ -175,16 +226,17 @@ pub(super) fn resolved_toml(s: &Scenario) -> String {
         }
         TargetMotion::Waypoints { points, speed } => {
             o.push_str("motion = \"waypoints\"\n");
-            o.push_str(&lines("points", points.iter().map(|&p| point(p))));
+            lines(&mut o, "points", points.iter().map(|&p| point(p)));
             let _ = writeln!(o, "speed = {}", float(*speed));
         }
     }
 
     o.push_str("\n[initial]\n");
-    o.push_str(&lines(
+    lines(
+        &mut o,
         "positions",
         s.initial_positions().iter().map(|&p| point(p)),
-    ));
+    );
     if let Some(seed) = s.seed() {
         let _ = writeln!(o, "seed = {seed}");
     }
@@ -252,5 +304,8 @@ pub(super) fn resolved_toml(s: &Scenario) -> String {
     let _ = writeln!(o, "fps = {}", out.fps);
     let _ = writeln!(o, "animation_seconds = {}", float(out.seconds));
     let _ = writeln!(o, "animation_size = {}", out.size);
-    o
+    match o.error {
+        Some(e) => Err(e),
+        None => o.w.flush(),
+    }
 }

@@ -3,13 +3,15 @@
 use super::StateView;
 use formctl_core::Vec2;
 
-/// Above this many agents the `O(N^2)` pairwise distances are not computed
-/// (the minimum pair distance is then `None`).
+/// Up to this many agents the closest pair is found by comparing every
+/// pair (`O(N^2)`, the clear reference); above it by a sweep line
+/// ([`closest_active_pair_sweep`], `O(N log N)`), which the tests check
+/// against the pairwise search.
 pub const PAIRWISE_LIMIT: usize = 2048;
 
 /// The closest pair among `n` agents at positions `pos(i)`: `(distance, i,
-/// j)` with `i < j` (0-based, the first such pair on ties); `None` for fewer
-/// than two agents or above [`PAIRWISE_LIMIT`].
+/// j)` with `i < j` (0-based; on ties the smallest `(i, j)`); `None` for
+/// fewer than two agents.
 pub fn closest_pair(n: usize, pos: impl Fn(usize) -> Vec2) -> Option<(f64, usize, usize)> {
     closest_active_pair(n, pos, |_| true)
 }
@@ -21,8 +23,20 @@ pub fn closest_active_pair(
     active: impl Fn(usize) -> bool,
 ) -> Option<(f64, usize, usize)> {
     if n > PAIRWISE_LIMIT {
-        return None;
+        closest_active_pair_sweep(n, pos, active)
+    } else {
+        closest_active_pair_pairwise(n, pos, active)
     }
+}
+
+/// [`closest_active_pair`] by comparing every pair: `O(N^2)`, any `N`.
+/// Pairs whose squared distance is not a number (a position not finite)
+/// are passed over.
+pub fn closest_active_pair_pairwise(
+    n: usize,
+    pos: impl Fn(usize) -> Vec2,
+    active: impl Fn(usize) -> bool,
+) -> Option<(f64, usize, usize)> {
     let mut best: Option<(f64, usize, usize)> = None;
     for i in 0..n {
         if !active(i) {
@@ -34,10 +48,77 @@ pub fn closest_active_pair(
                 continue;
             }
             let d2 = (pos(j) - pi).norm_squared();
+            if d2.is_nan() {
+                continue;
+            }
             if best.is_none_or(|b| d2 < b.0) {
                 best = Some((d2, i, j));
             }
         }
+    }
+    best.map(|(d2, i, j)| (d2.sqrt(), i, j))
+}
+
+/// [`closest_active_pair`] by a sweep line, `O(N log N)`: the agents in
+/// order of `x`; a window of those within the best distance `d` so far
+/// behind the sweep, kept ordered by `y`; each new agent compared only with
+/// the window's agents within `d` of its `y` (at most a few, by the packing
+/// argument). The same answer as the pairwise search, ties included (the
+/// window is widened by a relative 1e-9 so that a pair at exactly the best
+/// distance is never pruned by rounding). Agents whose position is not
+/// finite are left out (the pairwise search passes over them too, but an
+/// infinite coordinate with a finite one can give it an infinite distance).
+pub fn closest_active_pair_sweep(
+    n: usize,
+    pos: impl Fn(usize) -> Vec2,
+    active: impl Fn(usize) -> bool,
+) -> Option<(f64, usize, usize)> {
+    use std::collections::BTreeSet;
+    /// `y` ordered totally (finite values only ever enter).
+    #[derive(Clone, Copy, PartialEq, PartialOrd)]
+    struct Y(f64);
+    impl Eq for Y {}
+    impl Ord for Y {
+        fn cmp(&self, o: &Self) -> std::cmp::Ordering {
+            self.0.total_cmp(&o.0)
+        }
+    }
+    let mut order: Vec<(f64, f64, usize)> = (0..n)
+        .filter(|&i| active(i))
+        .filter_map(|i| {
+            let p = pos(i);
+            (p.x.is_finite() && p.y.is_finite()).then_some((p.x, p.y, i))
+        })
+        .collect();
+    order.sort_by(|a, b| {
+        a.0.total_cmp(&b.0)
+            .then(a.1.total_cmp(&b.1))
+            .then(a.2.cmp(&b.2))
+    });
+    let mut window: BTreeSet<(Y, usize)> = BTreeSet::new();
+    let mut best: Option<(f64, usize, usize)> = None;
+    let mut left = 0;
+    for k in 0..order.len() {
+        let (x, y, i) = order[k];
+        let reach = best.map_or(f64::INFINITY, |b| b.0.sqrt() * (1.0 + 1e-9));
+        while left < k && x - order[left].0 > reach {
+            window.remove(&(Y(order[left].1), order[left].2));
+            left += 1;
+        }
+        let lo = (Y(y - reach), 0);
+        let hi = (Y(y + reach), usize::MAX);
+        for &(_, j) in window.range(lo..=hi) {
+            let d2 = (Vec2::new(x, y) - pos(j)).norm_squared();
+            let pair = (i.min(j), i.max(j));
+            let better = match best {
+                None => true,
+                Some((b, bi, bj)) => d2 < b || (d2 == b && pair < (bi, bj)),
+            };
+            if better {
+                best = Some((d2, pair.0, pair.1));
+            }
+        }
+        window.insert((Y(y), i));
     }
     best.map(|(d2, i, j)| (d2.sqrt(), i, j))
 }

@@ -1,0 +1,133 @@
+//! Regression tests of the bugs found when formctl was tried as a new user
+//! would (issue 13), each named after what broke, through the real binary.
+
+use crate::common::*;
+
+/// A random ring of 100 000 agents: what used to overflow the main
+/// thread's stack (a recursive search of the graph as deep as the ring is
+/// long), for `check` and for `run`.
+const RING_100K: &str = r#"
+name = "ring-100k"
+[controller]
+lambda = 0.5
+gamma = 1.0
+mu = 1.0
+c = 1.1
+[formation]
+preset = "polygon"
+count = 100000
+radius = 2.0
+[topology]
+preset = "ring"
+[target]
+motion = "static"
+start = [0.0, 0.0]
+[initial]
+random = { region = "disk", radius = 3.0, seed = 11 }
+[simulation]
+mode = "sampled"
+period = 0.1
+duration = 0.2
+output_interval = 0.2
+"#;
+
+#[test]
+fn check_and_run_on_a_ring_of_100_000_agents_do_not_overflow_the_stack() {
+    let s = Scratch::new("ring-100k");
+    let file = s.write("ring.toml", RING_100K);
+    let out = formctl(&["check".as_ref(), "--json".as_ref(), file.as_os_str()]);
+    out.no_panic().expect_code(0);
+    let j = out.json();
+    assert_eq!(j["ok"], true, "{}", out.stdout);
+    assert_eq!(j["admissible"], true);
+    // The random start winds the ring: the one warning is the winding's.
+    let warnings = j["warnings"].as_array().unwrap();
+    assert_eq!(warnings.len(), 1, "{warnings:?}");
+    assert!(warnings[0].as_str().unwrap().contains("(100000 agents)"));
+    let dir = s.path("run");
+    formctl(&[
+        "run".as_ref(),
+        file.as_os_str(),
+        "--out".as_ref(),
+        dir.as_os_str(),
+        "--no-plots".as_ref(),
+        "--quiet".as_ref(),
+    ])
+    .no_panic()
+    .expect_code(0);
+    let m = read_json(&dir.join("metrics.json"));
+    assert_eq!(m["agents"], 100_000);
+    assert_eq!(m["final"]["radius"].as_array().unwrap().len(), 100_000);
+    // Two records (t = 0 and t = 0.2) of 100 001 rows each, and a header.
+    let rows = std::fs::read_to_string(dir.join("trajectory.csv"))
+        .unwrap()
+        .lines()
+        .count();
+    assert_eq!(rows, 1 + 2 * 100_001);
+    // The closest pair is found at this size too (by the sweep line).
+    assert!(m["min_pair_distance"]["value"].as_f64().unwrap() > 0.0);
+}
+
+/// The winding warning on that ring used to print the whole cycle, 1 -> 2
+/// -> ... -> 100000 -> 1 (hundreds of kilobytes on one line): a long cycle
+/// is named by its length and its first and last agents.
+#[test]
+fn winding_warning_names_a_long_cycle_by_its_length_and_ends() {
+    let s = Scratch::new("ring-100k-winding");
+    let file = s.write("ring.toml", RING_100K);
+    let out = formctl(&["check".as_ref(), file.as_os_str()]);
+    out.no_panic().expect_code(0);
+    let line = out
+        .stdout
+        .lines()
+        .chain(out.stderr.lines())
+        .find(|l| l.starts_with("  warning initial:") || l.starts_with("warning: initial:"))
+        .unwrap_or_else(|| panic!("no winding warning in\n{}", out.stdout));
+    assert!(
+        line.contains("1 -> 2 -> 3 -> ... -> 99999 -> 100000 -> 1 (100000 agents)"),
+        "{line}"
+    );
+    assert!(line.len() < 600, "{} bytes: {line}", line.len());
+    // A short cycle is named in full.
+    let out = formctl(&["check".as_ref(), shipped("paper-continuous").as_os_str()]);
+    out.expect_code(0);
+    assert!(!out.stdout.contains("..."), "{}", out.stdout);
+}
+
+/// Extreme but valid gains used to make the continuous integrator shrink
+/// its step without end (the run never finished). Now the run stops at the
+/// smallest step allowed, or at the step budget, with `diverged` naming
+/// the cause, exit code 3, and everything up to then written.
+#[test]
+fn extreme_gains_and_the_step_budget_stop_the_run_as_diverged() {
+    let s = Scratch::new("extreme");
+    let paper = shipped("paper-continuous");
+    for (k, (set, cause)) in [
+        ("controller.gamma=1e308", "the step size fell to"),
+        ("controller.lambda=1e308", "the step size fell to"),
+        ("simulation.max_steps=50", "50 steps"),
+    ]
+    .into_iter()
+    .enumerate()
+    {
+        let dir = s.path(&format!("run{k}"));
+        formctl(&[
+            "run".as_ref(),
+            paper.as_os_str(),
+            "--set".as_ref(),
+            set.as_ref(),
+            "--out".as_ref(),
+            dir.as_os_str(),
+            "--no-plots".as_ref(),
+            "--quiet".as_ref(),
+        ])
+        .no_panic()
+        .expect_code(3);
+        let m = read_json(&dir.join("metrics.json"));
+        let reason = m["diverged"]["reason"].as_str().unwrap_or_default();
+        assert!(reason.contains(cause), "{set}: {reason}");
+        assert!(m["diverged"]["t"].as_f64().unwrap().is_finite(), "{set}");
+        assert!(dir.join("trajectory.csv").is_file(), "{set}");
+        assert!(dir.join("errors.csv").is_file(), "{set}");
+    }
+}
