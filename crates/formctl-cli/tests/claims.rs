@@ -889,3 +889,178 @@ fn readme_polygon_chain_agents_pass_through_each_other() {
         "the recorded minimum's time",
     );
 }
+
+/// The README's shares of seeds 0..999 of the paper's continuous scenario
+/// from which each angle-error mode reaches the Big Dipper, every run made
+/// here (3000 runs through the batch API; a run "reaches" it when it
+/// converges to the file's tolerance without diverging, as `runs.csv`
+/// counts it); the paper mode's successes are exactly the starts whose
+/// winding allows it (the analysis of the initial angles, a second route);
+/// no run chatters.
+#[test]
+fn readme_angle_error_mode_shares_over_seeds_0_to_999() {
+    use formctl_sim::batch::{BatchOptions, run_simulations};
+    let text = readme();
+    let file = shipped("paper-continuous");
+    let runs = number_after(&text, "none of the ");
+    assert!(runs.integer);
+    let seeds = runs.value as u64 / 3;
+    assert_eq!(seeds, 1000, "seeds 0..999, three modes");
+    let mut share = Vec::new();
+    for mode in ["continuous", "wrapped", "shortest"] {
+        let scenarios: Vec<Scenario> = (0..seeds)
+            .map(|k| {
+                load_scenario_with_overrides(
+                    &file,
+                    &[
+                        format!("initial.random.seed={k}"),
+                        format!("controller.angle_error=\"{mode}\""),
+                    ],
+                )
+                .unwrap()
+            })
+            .collect();
+        let sims: Vec<_> = scenarios
+            .iter()
+            .map(|s| formctl_io::runner::simulation(s).unwrap())
+            .collect();
+        let out = run_simulations(&sims, &BatchOptions::default()).unwrap();
+        let mut reached = 0;
+        for (k, r) in out.into_iter().enumerate() {
+            let r = r.expect("not cancelled").result.expect("runs");
+            assert!(r.chattering.is_none(), "{mode} seed {k} chatters");
+            let ok = r.divergence.is_none() && r.metrics.convergence_time.is_some();
+            if mode == "continuous" {
+                let s = &scenarios[k];
+                let w = formctl_sim::analysis::winding(
+                    s.problem(),
+                    s.initial_positions(),
+                    s.target().position(0.0),
+                    8,
+                );
+                assert_eq!(ok, w.consistent, "seed {k}: reached {ok}, winding {w:?}");
+            }
+            reached += usize::from(ok);
+        }
+        share.push(100.0 * reached as f64 / seeds as f64);
+    }
+    same(
+        number_after(&text, "reaches the Big Dipper from "),
+        share[0],
+        "the paper mode's share (%)",
+    );
+    same(
+        number_after(&text, "(`wrapped`) from "),
+        share[1],
+        "the wrapped share (%)",
+    );
+    same(
+        number_after(&text, "(`shortest`) from "),
+        share[2],
+        "the shortest share (%)",
+    );
+}
+
+/// The README's numbers on the law's variants, each recomputed: the twisted
+/// state of `shortest` from the paper's start, the compensated hold around a
+/// static target (settles within the quoted bound of `R_i`; the plain hold's
+/// offset from the closed form), both boundaries, the delayed map's
+/// boundary, saturation's convergence times, the stopped agent's spacing
+/// error.
+#[test]
+fn readme_variant_numbers_are_the_measured_ones() {
+    use formctl_sim::analysis::stability_boundary_with;
+    use formctl_sim::engine::NoObserver;
+    use formctl_sim::variants::LawVariant;
+    let text = readme();
+    let run = |stem: &str, sets: &[&str]| {
+        let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
+        let s = load_scenario_with_overrides(&shipped(stem), &sets).unwrap();
+        let r = formctl_io::runner::simulation(&s)
+            .unwrap()
+            .run(&mut NoObserver)
+            .unwrap();
+        (s, r)
+    };
+    // The twisted state: about 2 pi / 7 left on every edge.
+    let (s, r) = run("shortest-twisted", &[]);
+    assert!(s.seed() == Some(number_after(&text, "start (seed ").value as u64));
+    assert!(r.metrics.convergence_time.is_none());
+    same(
+        number_after(&text, "off ("),
+        r.metrics.spacing_error_max,
+        "the twisted error",
+    );
+    assert!((r.metrics.spacing_error_max - TWO_PI / 7.0).abs() < 0.01);
+    // The compensated hold around a static target.
+    let (_, plain) = run(
+        "paper-sampled",
+        &["target.motion=\"static\"", "simulation.duration=120"],
+    );
+    let (_, comp) = run(
+        "compensated-hold",
+        &["target.motion=\"static\"", "simulation.duration=120"],
+    );
+    let bound = number_after(&text, "settles within ").value;
+    assert!(
+        comp.metrics.radial_error_max < bound,
+        "compensated: {:e}",
+        comp.metrics.radial_error_max
+    );
+    same(
+        number_after(&text, "instead of up to "),
+        plain
+            .metrics
+            .final_radial_error
+            .iter()
+            .fold(0.0f64, |a, &b| a.max(b)),
+        "the plain hold's offset",
+    );
+    let p = formctl_io::scenario::paper_scenario(true);
+    let compensated = LawVariant {
+        compensate_hold: true,
+        ..LawVariant::default()
+    };
+    same(
+        number_after(&text, "the compensated map's boundary is `h* = "),
+        stability_boundary_with(p.problem(), &compensated, 0.0).unwrap(),
+        "the compensated boundary",
+    );
+    same(
+        number_after(&text, "0.1452` instead of "),
+        stability_boundary_with(p.problem(), &LawVariant::default(), 0.0).unwrap(),
+        "the plain boundary",
+    );
+    // Half a period of delay.
+    let delay = number_after(&text, "`simulation.delay = ").value;
+    same(
+        number_after(&text, "boundary of the augmented hold map is `h* = "),
+        stability_boundary_with(p.problem(), &LawVariant::default(), delay).unwrap(),
+        "the delayed boundary",
+    );
+    // Saturation.
+    let limit = number_after(&text, "Clipping every command to ").value;
+    let (s, sat) = run("saturated", &[]);
+    assert_eq!(s.variants().law.max_speed, Some(limit));
+    same(
+        number_after(&text, "the Big Dipper at t = "),
+        sat.metrics.convergence_time.unwrap(),
+        "the saturated convergence time",
+    );
+    let (_, free) = run("paper-continuous", &[]);
+    same(
+        number_after(&text, "33.55 s instead of "),
+        free.metrics.convergence_time.unwrap(),
+        "the unclipped convergence time",
+    );
+    let low = number_after(&text, "s; at ").value;
+    let (_, slow) = run("saturated", &[&format!("controller.max_speed={low}")]);
+    assert!(slow.metrics.convergence_time.is_none() && slow.divergence.is_none());
+    // The stopped agent.
+    let (_, failed) = run("agent-failures", &[]);
+    same(
+        number_after(&text, "the spacing errors around it reach "),
+        failed.metrics.spacing_error_max,
+        "the lapped agent's spacing error",
+    );
+}

@@ -542,6 +542,25 @@ fn spacing_error_grows_linearly_with_bearing_noise() {
     assert!(slope > 0.0 && r2 > 0.98, "slope {slope}, R^2 {r2}");
     // Through the origin within the scatter: no noise, no spread.
     assert!(intercept.abs() < 0.2 * sds[0], "intercept {intercept}");
+    // The README quotes this fit: "slope 0.349 rad per rad, R^2 = 0.993".
+    let readme = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../../README.md"))
+        .unwrap()
+        .split_whitespace()
+        .collect::<Vec<_>>()
+        .join(" ");
+    let quoted = |after: &str| -> f64 {
+        let at = readme
+            .find(after)
+            .unwrap_or_else(|| panic!("README has no {after:?}: update this test"));
+        readme[at + after.len()..]
+            .split(|c: char| !(c.is_ascii_digit() || c == '.'))
+            .next()
+            .unwrap()
+            .parse()
+            .unwrap()
+    };
+    assert!((quoted("in `sigma` through the origin: slope ") - slope).abs() <= 5e-4);
+    assert!((quoted("rad per rad, R^2 = ") - r2).abs() <= 5e-4);
 }
 
 /// A stopped agent stays where it stopped and is still measured; a removed

@@ -83,10 +83,10 @@ struct Out<'a> {
 
 impl Out<'_> {
     fn push_str(&mut self, s: &str) {
-        if self.error.is_none() {
-            if let Err(e) = self.w.write_all(s.as_bytes()) {
-                self.error = Some(e);
-            }
+        if self.error.is_none()
+            && let Err(e) = self.w.write_all(s.as_bytes())
+        {
+            self.error = Some(e);
         }
     }
 

@@ -75,9 +75,19 @@ pub fn closest_active_pair_sweep(
 ) -> Option<(f64, usize, usize)> {
     use std::collections::BTreeSet;
     /// `y` ordered totally (finite values only ever enter).
-    #[derive(Clone, Copy, PartialEq, PartialOrd)]
+    #[derive(Clone, Copy)]
     struct Y(f64);
+    impl PartialEq for Y {
+        fn eq(&self, o: &Self) -> bool {
+            self.0.total_cmp(&o.0).is_eq()
+        }
+    }
     impl Eq for Y {}
+    impl PartialOrd for Y {
+        fn partial_cmp(&self, o: &Self) -> Option<std::cmp::Ordering> {
+            Some(self.cmp(o))
+        }
+    }
     impl Ord for Y {
         fn cmp(&self, o: &Self) -> std::cmp::Ordering {
             self.0.total_cmp(&o.0)
