@@ -694,3 +694,89 @@ fn run_summary_prints_times_rounded_to_the_output_interval() {
     );
     assert!(!out.stdout.contains("39.300000000000004"), "{}", out.stdout);
 }
+
+/// The README's table row for `metrics.json` names exactly the file's
+/// top-level keys, in its order of listing, and every object's keys.
+#[test]
+fn readme_lists_exactly_the_metrics_keys() {
+    let readme =
+        std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("../../README.md"))
+            .unwrap();
+    let row = readme
+        .lines()
+        .find(|l| l.starts_with("| `metrics.json` |"))
+        .expect("README has a metrics.json row");
+    let list = row.split('`').nth(3).expect("the key list in backticks");
+    // Top-level names and the names inside each `{...}` at depth 1.
+    let (mut top, mut inner) = (Vec::new(), std::collections::BTreeMap::new());
+    let (mut depth, mut word, mut owner) = (0, String::new(), String::new());
+    for c in list.chars().chain([',']) {
+        match c {
+            '{' | '[' => {
+                if depth == 0 && !word.trim().is_empty() {
+                    owner = word.trim().to_string();
+                    top.push(owner.clone());
+                } else if depth == 1 && !word.trim().is_empty() {
+                    inner
+                        .entry(owner.clone())
+                        .or_insert_with(Vec::new)
+                        .push(word.trim().to_string());
+                }
+                word.clear();
+                depth += 1;
+            }
+            '}' | ']' => {
+                if depth == 1 && !word.trim().is_empty() {
+                    inner
+                        .entry(owner.clone())
+                        .or_insert_with(Vec::new)
+                        .push(word.trim().to_string());
+                }
+                word.clear();
+                depth -= 1;
+            }
+            ',' => {
+                let w = word.trim().to_string();
+                if depth == 0 && !w.is_empty() {
+                    top.push(w);
+                } else if depth == 1 && !w.is_empty() {
+                    inner.entry(owner.clone()).or_insert_with(Vec::new).push(w);
+                }
+                word.clear();
+            }
+            c => word.push(c),
+        }
+    }
+    let s = Scratch::new("readme-metrics");
+    let dir = s.path("out");
+    formctl(&[
+        "run".as_ref(),
+        shipped("agent-failures").as_os_str(),
+        "--no-plots".as_ref(),
+        "--quiet".as_ref(),
+        "--out".as_ref(),
+        dir.as_os_str(),
+    ])
+    .expect_code(0);
+    let m = read_json(&dir.join("metrics.json"));
+    let mut listed = top.clone();
+    listed.sort();
+    let mut actual: Vec<String> = m.as_object().unwrap().keys().cloned().collect();
+    actual.sort();
+    assert_eq!(listed, actual, "README's metrics.json keys");
+    for (owner, keys) in inner {
+        let v = &m[owner.as_str()];
+        let obj = match v {
+            serde_json::Value::Array(a) => a.first().and_then(|x| x.as_object()),
+            v => v.as_object(),
+        };
+        let Some(obj) = obj else { continue };
+        let mut keys = keys.clone();
+        keys.sort();
+        let mut got: Vec<String> = obj.keys().cloned().collect();
+        got.sort();
+        // `final` lists spacing_error's item keys in brackets: compare the
+        // object's own keys only.
+        assert_eq!(keys, got, "README's keys of {owner}");
+    }
+}

@@ -1503,3 +1503,17 @@ fn a_table_in_place_of_a_value_names_its_key() {
         "expected f64",
     );
 }
+
+/// The README's million-agent example is a valid scenario of 10^6 agents
+/// whose states are recorded at the start and the end only (what its
+/// memory figure assumes).
+#[test]
+fn the_million_agent_example_is_valid() {
+    let path =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/swarm/million.toml");
+    let s = load_scenario(&path).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(s.agents(), 1_000_000);
+    assert_eq!(s.simulation().mode.period(), Some(0.1));
+    assert_eq!(s.simulation().output_interval, s.simulation().duration);
+    assert!(s.warnings().is_empty(), "{:?}", s.warnings());
+}

@@ -778,16 +778,13 @@ fn large_data_and_many_series() {
         })
         .collect();
     let traj = TrajectoryFigure {
-        title: "60 agents",
+        title: "a crowd",
         agents: &agents,
         target: &[],
         desired_final: &[],
     };
     let svg = render_trajectories_svg(&traj, 900, 900).unwrap();
-    assert!(
-        svg.contains("agents 1–60"),
-        "compact legend for many agents"
-    );
+    assert!(svg.contains("60 agents"), "compact legend for many agents");
     let longest = polyline_points(&svg).into_iter().max().unwrap();
     assert!(
         longest <= MAX_DRAWN_POINTS + 2,

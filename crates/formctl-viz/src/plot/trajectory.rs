@@ -14,7 +14,7 @@ use super::{PlotError, TrajectoryFigure};
 pub(super) const FIGURE: &str = "trajectories";
 
 /// Agents listed one by one in the legend up to this many; beyond, one
-/// "agents 1–N" entry.
+/// "N agents" entry (true also when the caller passes every k-th agent of a swarm).
 const MAX_LEGEND_AGENTS: usize = 12;
 
 /// Draws the figure on `root` (the whole image).
@@ -144,7 +144,7 @@ pub(super) fn draw<DB: DrawingBackend>(
             ));
         }
     } else {
-        entries.push(LegendEntry::new(format!("agents 1–{n}"), Swatch::Palette));
+        entries.push(LegendEntry::new(format!("{n} agents"), Swatch::Palette));
     }
     if !fig.target.is_empty() {
         entries.push(LegendEntry::new(
