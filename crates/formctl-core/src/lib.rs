@@ -20,6 +20,9 @@
 //!   evaluation taken at the sampling instants and held ([`law::HeldCommand`]).
 //! * [`AgentController`]: all of the above for one agent, borrowing its
 //!   configuration and tracker storage from the caller.
+//! * [`robot`]: differential-drive robots: the single-integrator command of
+//!   the point `l` ahead of the axle mapped to `(v, omega)` and wheel
+//!   speeds with actuator limits ([`Unicycle`], [`UnicycleController`]).
 //!
 //! Every transcendental function comes from `libm`, so the law gives the same
 //! bits on every platform.
@@ -36,6 +39,7 @@ pub mod error;
 pub mod frame;
 pub mod gains;
 pub mod law;
+pub mod robot;
 pub mod vec2;
 
 pub use angle::{AngleError, ContinuousAngle, alphahat, wrap_shortest, wrap_to_pi, wrap_to_two_pi};
@@ -44,6 +48,10 @@ pub use error::CoreError;
 pub use frame::LocalFrame;
 pub use gains::{Direction, Gains};
 pub use law::{HeldCommand, LocalCommand, LocalMeasurement};
+pub use robot::{
+    LimitFlags, Pose, Unicycle, UnicycleCommand, UnicycleController, UnicycleOutput, Wheels,
+    controlled_point, si_to_uni, wheel_speeds,
+};
 pub use vec2::Vec2;
 
 /// `2 pi`, the period of every angle here.

@@ -1,4 +1,5 @@
 //! The core crate's tests, one binary.
 mod law;
 mod properties;
+mod robot;
 mod variants;
