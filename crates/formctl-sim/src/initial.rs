@@ -1,6 +1,7 @@
 //! Initial positions: explicit, or seeded random around the target's start.
 
 use crate::error::{SimError, require_positive};
+use crate::variants::{HEADING_STREAM, Headings};
 use formctl_core::{TWO_PI, Vec2};
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -113,4 +114,38 @@ pub fn initial_positions(
         }
     }
     Ok(positions)
+}
+
+/// The initial headings of unicycles whose axles start at `axles`, the
+/// target at `target_start` (rad).
+///
+/// * [`Headings::FacingTarget`]: `atan2(p_0 - a_i)` (0 for an axle on the
+///   target's start, where no direction is preferred);
+/// * [`Headings::Given`]: as given (checked by `Variants::validate`);
+/// * [`Headings::Random`]: uniform in `[-pi, pi)`, robot k taking the k-th
+///   draw of `ChaCha8Rng::seed_from_u64(seed)` on stream
+///   `HEADING_STREAM + stream`, independent of the positions' stream.
+pub fn initial_headings(headings: &Headings, axles: &[Vec2], target_start: Vec2) -> Vec<f64> {
+    match headings {
+        Headings::FacingTarget => axles
+            .iter()
+            .map(|a| {
+                let d = target_start - *a;
+                if d.x == 0.0 && d.y == 0.0 {
+                    0.0
+                } else {
+                    d.y.atan2(d.x)
+                }
+            })
+            .collect(),
+        Headings::Given(h) => h.clone(),
+        Headings::Random { seed, stream } => {
+            let mut rng = ChaCha8Rng::seed_from_u64(*seed);
+            rng.set_stream(HEADING_STREAM.wrapping_add(*stream));
+            axles
+                .iter()
+                .map(|_| rng.random_range(-std::f64::consts::PI..std::f64::consts::PI))
+                .collect()
+        }
+    }
 }

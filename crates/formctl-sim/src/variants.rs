@@ -210,6 +210,71 @@ pub struct AgentEvent {
     pub kind: EventKind,
 }
 
+/// How unicycles start turned (`initial.headings`,
+/// `initial.random.headings`).
+#[derive(Debug, Clone, PartialEq, Default)]
+pub enum Headings {
+    /// Every robot faces the target's start: `theta_i = atan2(p_0 - a_i)`,
+    /// `a_i` its axle (the default).
+    #[default]
+    FacingTarget,
+    /// Given headings (rad), one per robot.
+    Given(Vec<f64>),
+    /// Uniform in `[-pi, pi)`, drawn from the initial positions' seed on
+    /// stream [`HEADING_STREAM`]` + stream` (see
+    /// [`crate::initial::initial_headings`]).
+    Random {
+        /// The positions' seed (`initial.random.seed`).
+        seed: u64,
+        /// The positions' stream (0 for a single run, the run's index in a
+        /// batch).
+        stream: u64,
+    },
+}
+
+/// The ChaCha8 stream offset of random headings: the positions of run `s`
+/// use stream `s`, its headings stream `HEADING_STREAM + s`, so the two
+/// never share draws and adding headings changes no position.
+pub const HEADING_STREAM: u64 = 1 << 62;
+
+/// What the agents are (`[robot]`): the paper's single integrators, or
+/// differential-drive unicycles whose controlled point, `projection` ahead
+/// of the axle, is the law's agent.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub enum RobotModel {
+    /// `p_i' = u_i` (the paper; the default).
+    #[default]
+    SingleIntegrator,
+    /// Unicycles `(x, y, theta)`: the initial positions are the axles, the
+    /// controlled points `l (cos theta, sin theta)` ahead of them; the law's
+    /// command for the point is mapped to `(v, omega)` and limited (see
+    /// `formctl_core::robot`). Reference engines only.
+    Unicycle {
+        /// Projection and limits.
+        robot: formctl_core::Unicycle,
+        /// Initial headings.
+        headings: Headings,
+    },
+}
+
+impl RobotModel {
+    /// `"single-integrator"` or `"unicycle"`.
+    pub fn name(&self) -> &'static str {
+        match self {
+            RobotModel::SingleIntegrator => "single-integrator",
+            RobotModel::Unicycle { .. } => "unicycle",
+        }
+    }
+
+    /// The unicycle model, if any.
+    pub fn unicycle(&self) -> Option<&formctl_core::Unicycle> {
+        match self {
+            RobotModel::SingleIntegrator => None,
+            RobotModel::Unicycle { robot, .. } => Some(robot),
+        }
+    }
+}
+
 /// Everything a simulation may add to the paper's setting.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct Variants {
@@ -221,12 +286,14 @@ pub struct Variants {
     pub sampling: Sampling,
     /// Agents that stop or disappear, in time order.
     pub events: Vec<AgentEvent>,
+    /// What the agents are (`[robot]`).
+    pub robot: RobotModel,
 }
 
 impl Variants {
     /// Whether this is the paper's setting exactly.
     pub fn is_paper(&self) -> bool {
-        self.law.is_paper() && self.has_no_stress()
+        self.law.is_paper() && self.has_no_stress() && self.robot == RobotModel::SingleIntegrator
     }
 
     /// Whether nothing beyond the law's variant is asked for: no noise (or
@@ -332,6 +399,38 @@ impl Variants {
         }
         if self.events.windows(2).any(|w| w[1].t < w[0].t) {
             return bad("events", f64::NAN, "events must be listed in time order");
+        }
+        if let RobotModel::Unicycle { headings, .. } = &self.robot {
+            if let Headings::Given(h) = headings {
+                if h.len() != problem.agents() {
+                    return Err(SimError::LengthMismatch {
+                        field: "initial.headings".into(),
+                        expected: problem.agents(),
+                        found: h.len(),
+                    });
+                }
+                for (k, &th) in h.iter().enumerate() {
+                    if !th.is_finite() {
+                        return bad(&format!("initial.headings[{k}]"), th, "must be finite");
+                    }
+                }
+            }
+            let unsupported = if !self.has_no_stress() {
+                Some("measurement noise, timing stresses (delay, phases, jitter) or [[events]]")
+            } else if matches!(mode, Mode::Continuous { .. })
+                && self.law.angle_error != AngleError::Continuous
+            {
+                Some("controller.angle_error other than \"continuous\" in continuous mode")
+            } else {
+                None
+            };
+            if let Some(what) = unsupported {
+                return bad(
+                    "robot.model",
+                    f64::NAN,
+                    &format!("the unicycle engines do not (yet) combine with {what}"),
+                );
+            }
         }
         Ok(())
     }

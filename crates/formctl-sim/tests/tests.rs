@@ -7,5 +7,6 @@ mod fast;
 mod math;
 mod model;
 mod references;
+mod unicycle;
 mod variants;
 mod winding;

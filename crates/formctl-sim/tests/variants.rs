@@ -57,6 +57,7 @@ fn neutral_values_change_nothing() {
                 seed: 5,
             },
             events: Vec::new(),
+            robot: Default::default(),
         };
         let (r1, rec1) = run(&with(base.clone(), neutral));
         assert_eq!(rec0, rec1, "{}", mode.name());

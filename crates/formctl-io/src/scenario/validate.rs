@@ -301,6 +301,7 @@ pub(super) fn from_raw(raw: RawScenario) -> Result<Scenario, ScenarioErrors> {
             Sampling::default()
         },
         events,
+        robot: Default::default(),
     };
     if let Err(err) = variants.validate(&problem, &sim.config.mode, sim.config.duration) {
         return Err(ScenarioError::new(sim_field(&err, "controller"), err.to_string()).into());

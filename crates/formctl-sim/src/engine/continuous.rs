@@ -216,6 +216,7 @@ impl Reporter<'_> {
             problem: self.sim.problem(),
             angle_error: self.law.angle_error,
             active: dynamics.any_removed.then_some(&dynamics.present[..]),
+            robot: None,
         };
         self.metrics.update(&view);
         self.last_t = t;
@@ -464,6 +465,7 @@ pub fn run(
         None => cfg.duration,
     };
     Ok(RunReport {
+        robot: None,
         mode: "continuous",
         engine: "reference",
         t_end,

@@ -34,6 +34,7 @@ pub mod sampled;
 pub mod sampled_events;
 pub mod simd;
 pub mod switching;
+pub mod unicycle;
 
 use crate::config::{EngineChoice, Method, Mode, SimulationConfig};
 use crate::error::SimError;
@@ -45,6 +46,7 @@ pub use metrics::{Metrics, MinPairDistance};
 use std::ops::ControlFlow;
 use std::sync::Arc;
 pub use switching::Chattering;
+pub use unicycle::{RobotRecording, RobotReport, RobotView};
 
 /// One recorded state of the closed loop, as the engines hand it to an
 /// [`Observer`]. Positions are global, in structure-of-arrays form.
@@ -69,6 +71,9 @@ pub struct StateView<'a> {
     /// left (an `[[events]]` removal) keeps its last position here and is
     /// skipped by the metrics and the writers.
     pub active: Option<&'a [bool]>,
+    /// Unicycles: axles, headings and commands (`None` for single
+    /// integrators). `xs`, `ys` are then the controlled points.
+    pub robot: Option<RobotView<'a>>,
 }
 
 impl StateView<'_> {
@@ -151,6 +156,9 @@ pub struct Recording {
     /// When each agent left the run (`None`: it stayed); empty when none
     /// did. Records from that time on do not describe it.
     pub removed_at: Vec<Option<f64>>,
+    /// Unicycles: axles, headings and commands of every record (`None` for
+    /// single integrators; `positions` are then the controlled points).
+    pub robot: Option<RobotRecording>,
 }
 
 impl Recording {
@@ -201,6 +209,11 @@ impl Observer for Recording {
         self.positions
             .extend(s.xs.iter().zip(s.ys).map(|(&x, &y)| Vec2::new(x, y)));
         self.alphahat.extend_from_slice(s.alphahat);
+        if let Some(r) = &s.robot {
+            self.robot
+                .get_or_insert_with(|| RobotRecording::new(*r.model))
+                .push(r);
+        }
         ControlFlow::Continue(())
     }
 }
@@ -285,6 +298,9 @@ pub struct RunReport {
     pub chattering: Option<Chattering>,
     /// What each `[[events]]` entry did, in time order.
     pub events: Vec<EventOutcome>,
+    /// Unicycles: the time each robot spent at each limit (`None` for
+    /// single integrators).
+    pub robot: Option<RobotReport>,
 }
 
 /// A problem with its target, initial positions and run configuration:
@@ -475,7 +491,14 @@ impl Simulation {
                 reason: format!("the fast engine does not cover {what}"),
             });
         }
+        let unicycle = self.variants.robot.unicycle().is_some();
         match (engine, self.config.mode) {
+            (EngineKind::Reference, Mode::Continuous { .. }) if unicycle => {
+                unicycle::run_continuous(self, self.integrator().as_mut(), observer)
+            }
+            (EngineKind::Reference, Mode::Sampled { period }) if unicycle => {
+                unicycle::run_sampled(self, period, observer)
+            }
             (EngineKind::Fast, Mode::Continuous { .. }) => {
                 fast::continuous::run(self, self.integrator().as_mut(), observer)
             }

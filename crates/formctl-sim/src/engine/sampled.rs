@@ -97,6 +97,7 @@ pub fn run(sim: &Simulation, h: f64, observer: &mut dyn Observer) -> Result<RunR
                 problem: sim.problem(),
                 angle_error: mode,
                 active: None,
+                robot: None,
             };
             metrics.update(&view);
             if observer.observe(&view).is_break() {
@@ -142,6 +143,7 @@ pub fn run(sim: &Simulation, h: f64, observer: &mut dyn Observer) -> Result<RunR
         }
     }
     Ok(RunReport {
+        robot: None,
         mode: "sampled",
         engine: "reference",
         chattering: None,

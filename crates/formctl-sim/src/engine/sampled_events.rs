@@ -408,6 +408,7 @@ pub fn run(sim: &Simulation, h: f64, observer: &mut dyn Observer) -> Result<RunR
                     } else {
                         Some(&active)
                     },
+                    robot: None,
                 };
                 metrics.update(&view);
                 if observer.observe(&view).is_break() {
@@ -421,6 +422,7 @@ pub fn run(sim: &Simulation, h: f64, observer: &mut dyn Observer) -> Result<RunR
         t_end = d.t;
     }
     Ok(RunReport {
+        robot: None,
         mode: "sampled",
         engine: "reference",
         t_end,

@@ -317,6 +317,7 @@ impl Reporter<'_> {
             problem: self.sim.problem(),
             angle_error: self.law.mode,
             active: None,
+            robot: None,
         };
         self.metrics.update(&view);
         self.last_t = t;
@@ -506,6 +507,7 @@ pub fn run(
         None => cfg.duration,
     };
     Ok(RunReport {
+        robot: None,
         mode: "continuous",
         engine: "fast",
         t_end,

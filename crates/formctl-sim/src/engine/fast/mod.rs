@@ -62,6 +62,9 @@ pub fn uncovered(sim: &Simulation) -> Option<String> {
     if !v.events.is_empty() {
         return Some("agent events ([[events]])".into());
     }
+    if v.robot.unicycle().is_some() {
+        return Some("unicycle robots ([robot] model = \"unicycle\")".into());
+    }
     None
 }
 

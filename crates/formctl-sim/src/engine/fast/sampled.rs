@@ -316,6 +316,7 @@ pub fn run(sim: &Simulation, h: f64, observer: &mut dyn Observer) -> Result<RunR
                 problem: sim.problem(),
                 angle_error: law.mode,
                 active: None,
+                robot: None,
             };
             metrics.update(&view);
             if observer.observe(&view).is_break() {
@@ -390,6 +391,7 @@ pub fn run(sim: &Simulation, h: f64, observer: &mut dyn Observer) -> Result<RunR
         }
     }
     Ok(RunReport {
+        robot: None,
         mode: "sampled",
         engine: "fast",
         t_end,
