@@ -129,6 +129,7 @@ fn check_run_directory(dir: &Path, n: usize, edges: &[(usize, usize)], plots: bo
             "noise_seed",
             "sampling_seed",
             "solver",
+            "robot",
             "wall_time_s",
         ],
         "metrics.json",

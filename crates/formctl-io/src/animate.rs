@@ -170,9 +170,18 @@ pub fn read_trajectory_csv(path: &Path, agents: usize) -> Result<Recording, Anim
     };
     let text = std::fs::read_to_string(path).map_err(|e| bad(None, e.to_string()))?;
     let mut lines = text.lines();
-    if lines.next().map(str::trim) != Some("t,agent,x,y") {
-        return Err(bad(Some(1), "the header must be `t,agent,x,y`".into()));
-    }
+    // Unicycle runs add `axle_x,axle_y,theta`; the animation shows the
+    // controlled points, `x, y`.
+    let fields = match lines.next().map(str::trim) {
+        Some("t,agent,x,y") => 4,
+        Some("t,agent,x,y,axle_x,axle_y,theta") => 7,
+        _ => {
+            return Err(bad(
+                Some(1),
+                "the header must be `t,agent,x,y` (or, for unicycles, `t,agent,x,y,axle_x,axle_y,theta`)".into(),
+            ));
+        }
+    };
     let mut rec = Recording {
         agents,
         ..Recording::default()
@@ -183,10 +192,10 @@ pub fn read_trajectory_csv(path: &Path, agents: usize) -> Result<Recording, Anim
             continue;
         }
         let f: Vec<&str> = line.split(',').collect();
-        if f.len() != 4 {
+        if f.len() != fields {
             return Err(bad(
                 Some(n),
-                format!("expected 4 fields, found {}", f.len()),
+                format!("expected {fields} fields, found {}", f.len()),
             ));
         }
         let num = |s: &str, what: &str| {

@@ -66,6 +66,9 @@ pub struct CheckReport {
     pub variant_boundary: Option<(String, f64)>,
     /// The engine a run uses, and why not the fast one when it does not.
     pub engine: Option<(String, Option<String>)>,
+    /// The robot model and its limits (`None`: the paper's single
+    /// integrators).
+    pub robot: Option<String>,
     /// The scenario run once in each angle-error mode (`None` above
     /// [`MODE_TRIAL_LIMIT`] agents).
     pub modes: Option<Vec<ModeTrial>>,
@@ -103,6 +106,7 @@ pub fn check_text(text: &str, sets: &[String], strict: bool) -> CheckReport {
                 equilibrium: None,
                 variant_boundary: None,
                 engine: None,
+                robot: None,
                 modes: None,
                 stiffness: None,
                 compensated: false,
@@ -231,10 +235,38 @@ pub fn check_scenario(s: &Scenario, strict: bool) -> CheckReport {
         equilibrium,
         variant_boundary,
         engine,
+        robot: v.robot.unicycle().map(describe_robot),
         modes,
         stiffness: Some(stiffness),
         compensated: v.law.compensate_hold && period.is_some(),
     }
+}
+
+/// One line on a unicycle model: projection, limits, wheels.
+fn describe_robot(u: &formctl_core::Unicycle) -> String {
+    let lim = |v: f64, unit: &str| {
+        if v.is_finite() {
+            format!("{v} {unit}")
+        } else {
+            "none".into()
+        }
+    };
+    let wheels = match u.wheels() {
+        None => "no wheels modelled".to_string(),
+        Some(w) => format!(
+            "wheels r = {}, axle {}, max wheel speed {}",
+            w.wheel_radius,
+            w.axle_length,
+            w.max_wheel_speed
+                .map_or("none".to_string(), |m| format!("{m} rad/s"))
+        ),
+    };
+    format!(
+        "unicycle: projection l = {}, max |v| {}, max |omega| {}, {wheels}; metrics are the controlled points'",
+        u.projection(),
+        lim(u.max_linear(), "/s"),
+        lim(u.max_angular(), "rad/s")
+    )
 }
 
 fn num(v: f64) -> Value {
@@ -270,6 +302,7 @@ impl CheckReport {
                 "variant_boundary": self.variant_boundary.as_ref().map(|(label, h)| json!({"law": label, "h": num(*h)})),
                 "settled_radius_offset_max": self.equilibrium.as_ref().map(|eq| if self.compensated { json!(0.0) } else { num(eq.radial_offset.iter().cloned().fold(0.0, f64::max)) }),
                 "engine": self.engine.as_ref().map(|(name, _)| name.clone()),
+                "robot": self.robot,
                 "fast_engine_not_covering": self.engine.as_ref().and_then(|(_, why)| why.clone()),
                 "winding_consistent": self.winding.as_ref().map(|w| w.consistent),
                 "modes": self.modes.as_ref().map(|m| m.iter().map(|t| json!({
@@ -420,6 +453,9 @@ impl CheckReport {
                 "  angle errors   from this start, run for the duration (formation reached: errors below 0.05): {}",
                 parts.join("; ")
             ));
+        }
+        if let Some(r) = &self.robot {
+            line(format!("  robot          {r}"));
         }
         if let Some((name, why)) = &self.engine {
             line(format!(

@@ -66,26 +66,135 @@ pub fn prepare_directory(dir: &Path) -> Result<(), OutputError> {
     Ok(())
 }
 
-/// `t,agent,x,y`, one row per agent per record, agent 0 the target.
+/// `t,agent,x,y`, one row per agent per record, agent 0 the target. For
+/// unicycles `x, y` are the controlled points (the law's agents) and three
+/// columns follow, `axle_x,axle_y,theta` (empty on the target's rows).
 pub fn write_trajectory_csv(path: &Path, rec: &Recording) -> Result<(), OutputError> {
     let file = File::create(path).map_err(io_err(path))?;
     let mut w = BufWriter::new(file);
     let e = io_err(path);
-    writeln!(w, "t,agent,x,y").map_err(&e)?;
+    let robot = rec.robot.as_ref();
+    if robot.is_some() {
+        writeln!(w, "t,agent,x,y,axle_x,axle_y,theta").map_err(&e)?;
+    } else {
+        writeln!(w, "t,agent,x,y").map_err(&e)?;
+    }
+    let target_tail = if robot.is_some() { ",,," } else { "" };
     for r in 0..rec.len() {
         let t = rec.t[r];
         let p0 = rec.target[r];
-        writeln!(w, "{t},0,{},{}", p0.x, p0.y).map_err(&e)?;
+        writeln!(w, "{t},0,{},{}{target_tail}", p0.x, p0.y).map_err(&e)?;
         for i in 0..rec.agents {
             // An agent that left the run has no rows from then on.
             if !rec.is_active(r, i) {
                 continue;
             }
             let p = rec.position(r, i);
-            writeln!(w, "{t},{},{},{}", i + 1, p.x, p.y).map_err(&e)?;
+            match robot {
+                None => writeln!(w, "{t},{},{},{}", i + 1, p.x, p.y).map_err(&e)?,
+                Some(rb) => {
+                    let k = r * rec.agents + i;
+                    let a = rb.axle[k];
+                    writeln!(
+                        w,
+                        "{t},{},{},{},{},{},{}",
+                        i + 1,
+                        p.x,
+                        p.y,
+                        a.x,
+                        a.y,
+                        rb.theta[k]
+                    )
+                    .map_err(&e)?
+                }
+            }
         }
     }
     w.flush().map_err(&e)
+}
+
+/// Unicycles' `robot.csv`: `t,agent,v,omega,wheel_right,wheel_left,
+/// at_linear,at_angular,at_wheel`, one row per robot per record: the
+/// command after the limits (length/s, rad/s), the wheel speeds (rad/s,
+/// empty without wheels) and which limits were active (0 or 1). Nothing is
+/// written for single integrators.
+pub fn write_robot_csv(path: &Path, rec: &Recording) -> Result<bool, OutputError> {
+    let Some(rb) = rec.robot.as_ref() else {
+        return Ok(false);
+    };
+    let file = File::create(path).map_err(io_err(path))?;
+    let mut w = BufWriter::new(file);
+    let e = io_err(path);
+    writeln!(
+        w,
+        "t,agent,v,omega,wheel_right,wheel_left,at_linear,at_angular,at_wheel"
+    )
+    .map_err(&e)?;
+    for r in 0..rec.len() {
+        for i in 0..rec.agents {
+            let k = r * rec.agents + i;
+            let (wr, wl) = match rb.wheel_speeds(k) {
+                Some((a, b)) => (a.to_string(), b.to_string()),
+                None => (String::new(), String::new()),
+            };
+            let f = formctl_core::LimitFlags(rb.limits[k]);
+            let bit = |b| u8::from(f.has(b));
+            writeln!(
+                w,
+                "{},{},{},{},{wr},{wl},{},{},{}",
+                rec.t[r],
+                i + 1,
+                rb.v[k],
+                rb.omega[k],
+                bit(formctl_core::LimitFlags::LINEAR),
+                bit(formctl_core::LimitFlags::ANGULAR),
+                bit(formctl_core::LimitFlags::WHEEL)
+            )
+            .map_err(&e)?;
+        }
+    }
+    w.flush().map_err(&e)?;
+    Ok(true)
+}
+
+/// The `robot` object of `metrics.json` (`null` for single integrators):
+/// the model, its projection and limits (`null`: none) and the time each
+/// robot spent at each limit (s), with the largest and the total over
+/// robots.
+pub fn robot_json(report: &RunReport) -> Value {
+    let Some(r) = &report.robot else {
+        return Value::Null;
+    };
+    let m = &r.model;
+    let lim = |v: f64| if v.is_finite() { json!(v) } else { Value::Null };
+    let wheels = match m.wheels() {
+        None => Value::Null,
+        Some(w) => json!({
+            "wheel_radius": num(w.wheel_radius),
+            "axle_length": num(w.axle_length),
+            "max_wheel_speed": w.max_wheel_speed.map(num),
+        }),
+    };
+    let series = |v: &[f64]| {
+        json!({
+            "per_robot": v.iter().map(|x| num(*x)).collect::<Vec<_>>(),
+            "max": num(v.iter().copied().fold(0.0, f64::max)),
+            "total": num(v.iter().sum()),
+        })
+    };
+    json!({
+        "model": "unicycle",
+        "projection": num(m.projection()),
+        "max_linear": lim(m.max_linear()),
+        "max_angular": lim(m.max_angular()),
+        "wheels": wheels,
+        "time_at_limit": {
+            "linear": series(&r.at_linear),
+            "angular": series(&r.at_angular),
+            "wheel": series(&r.at_wheel),
+            "any": series(&r.at_any),
+        },
+    })
 }
 
 /// The minimum pairwise distance of record r (`None` above the pairwise
@@ -290,6 +399,7 @@ pub fn metrics_json(scenario: &Scenario, report: &RunReport, wall_time_s: f64) -
             "rhs_evaluations": report.solver.rhs_evaluations,
             "switches": report.solver.switches,
         },
+        "robot": robot_json(report),
         "wall_time_s": num(wall_time_s),
     })
 }
@@ -310,10 +420,14 @@ pub fn write_trajectory_parquet(path: &Path, rec: &Recording) -> Result<(), Outp
     use parquet::file::writer::SerializedFileWriter;
     use parquet::schema::parser::parse_message_type;
     use std::sync::Arc;
-    let schema = Arc::new(
-        parse_message_type("message trajectory { REQUIRED DOUBLE t; REQUIRED INT32 agent; REQUIRED DOUBLE x; REQUIRED DOUBLE y; }")
-            .map_err(|e| OutputError::Unsupported(e.to_string()))?,
-    );
+    let robot = rec.robot.as_ref();
+    let message = if robot.is_some() {
+        "message trajectory { REQUIRED DOUBLE t; REQUIRED INT32 agent; REQUIRED DOUBLE x; REQUIRED DOUBLE y; OPTIONAL DOUBLE axle_x; OPTIONAL DOUBLE axle_y; OPTIONAL DOUBLE theta; }"
+    } else {
+        "message trajectory { REQUIRED DOUBLE t; REQUIRED INT32 agent; REQUIRED DOUBLE x; REQUIRED DOUBLE y; }"
+    };
+    let schema =
+        Arc::new(parse_message_type(message).map_err(|e| OutputError::Unsupported(e.to_string()))?);
     let perr = |e: parquet::errors::ParquetError| OutputError::Io {
         path: path.to_path_buf(),
         message: e.to_string(),
@@ -327,17 +441,27 @@ pub fn write_trajectory_parquet(path: &Path, rec: &Recording) -> Result<(), Outp
     let mut agent = Vec::with_capacity(rows);
     let mut x = Vec::with_capacity(rows);
     let mut y = Vec::with_capacity(rows);
+    // Unicycles: the axle and heading columns, null on the target's rows.
+    let (mut ax, mut ay, mut th, mut def) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
     for r in 0..rec.len() {
         t.push(rec.t[r]);
         agent.push(0i32);
         x.push(rec.target[r].x);
         y.push(rec.target[r].y);
+        def.push(0i16);
         for i in 0..rec.agents {
             let p = rec.position(r, i);
             t.push(rec.t[r]);
             agent.push(i as i32 + 1);
             x.push(p.x);
             y.push(p.y);
+            if let Some(rb) = robot {
+                let k = r * rec.agents + i;
+                ax.push(rb.axle[k].x);
+                ay.push(rb.axle[k].y);
+                th.push(rb.theta[k]);
+                def.push(1i16);
+            }
         }
     }
     let mut group = writer.next_row_group().map_err(perr)?;
@@ -347,6 +471,18 @@ pub fn write_trajectory_parquet(path: &Path, rec: &Recording) -> Result<(), Outp
             1 => c
                 .typed::<Int32Type>()
                 .write_batch(&agent, None, None)
+                .map_err(perr)?,
+            k @ 4..=6 => c
+                .typed::<DoubleType>()
+                .write_batch(
+                    match k {
+                        4 => &ax,
+                        5 => &ay,
+                        _ => &th,
+                    },
+                    Some(&def),
+                    None,
+                )
                 .map_err(perr)?,
             k => c
                 .typed::<DoubleType>()
@@ -472,17 +608,51 @@ pub fn write_figures(
     let (tw, th) = plot::TRAJECTORY_SIZE;
     let (ew, eh) = plot::ERROR_SIZE;
     let (gw, gh) = plot::TOPOLOGY_SIZE;
-    let figures = [
-        plot::render_trajectories(
-            &TrajectoryFigure {
-                title,
-                agents: &agents,
-                target: &target,
-                desired_final: &desired,
-            },
-            tw,
-            th,
-        )?,
+    let traj = TrajectoryFigure {
+        title,
+        agents: &agents,
+        target: &target,
+        desired_final: &desired,
+    };
+    let trajectories = match rec.robot.as_ref() {
+        None => plot::render_trajectories(&traj, tw, th)?,
+        Some(rb) => {
+            let axles: Vec<Vec<(f64, f64)>> = (0..n)
+                .map(|i| {
+                    (0..rec.len())
+                        .map(|r| {
+                            let a = rb.axle[r * n + i];
+                            (a.x, a.y)
+                        })
+                        .collect()
+                })
+                .collect();
+            // Headings at 16 regular instants (and the last).
+            let every = (rec.len() / 16).max(1);
+            let headings: Vec<Vec<(f64, f64, f64)>> = (0..n)
+                .map(|i| {
+                    (0..rec.len())
+                        .filter(|r| r % every == 0 || r + 1 == rec.len())
+                        .map(|r| {
+                            let k = r * n + i;
+                            (rb.axle[k].x, rb.axle[k].y, rb.theta[k])
+                        })
+                        .collect()
+                })
+                .collect();
+            plot::render_robot_trajectories(
+                &traj,
+                &plot::RobotOverlay {
+                    axles: &axles,
+                    headings: &headings,
+                },
+                tw,
+                th,
+            )?
+        }
+    };
+    let mut figures = vec![
+        trajectories,
         plot::render_errors(
             &ErrorFigure {
                 title,
@@ -506,6 +676,19 @@ pub fn write_figures(
             gh,
         )?,
     ];
+    if let Some(rb) = rec.robot.as_ref() {
+        let panels = wheel_panels(rec, rb);
+        let (ww, wh) = plot::WHEEL_SPEED_SIZE;
+        figures.push(plot::render_wheel_speeds(
+            &plot::WheelSpeedFigure {
+                title,
+                t: &rec.t,
+                panels: &panels,
+            },
+            ww,
+            wh,
+        )?);
+    }
     // Each figure is drawn once; the PNG is its SVG rasterised.
     let mut written = Vec::new();
     for format in [ImageFormat::Png, ImageFormat::Svg] {
@@ -516,6 +699,61 @@ pub fn write_figures(
         }
     }
     Ok(written)
+}
+
+/// The panels of `wheel_speeds.{png,svg}`: with wheels, the right and
+/// the left wheel speeds of every robot (rad/s) against `+-max_wheel_speed`;
+/// without, `v` against `+-max_linear` and `omega` against `+-max_angular`.
+fn wheel_panels(
+    rec: &Recording,
+    rb: &formctl_sim::engine::RobotRecording,
+) -> Vec<plot::WheelPanel> {
+    let n = rec.agents;
+    let series = |f: &dyn Fn(usize) -> f64| -> Vec<(String, Vec<f64>)> {
+        (0..n)
+            .map(|i| {
+                (
+                    format!("robot {}", i + 1),
+                    (0..rec.len()).map(|r| f(r * n + i)).collect(),
+                )
+            })
+            .collect()
+    };
+    let pm = |v: f64| vec![v, -v];
+    match rb.model.wheels() {
+        Some(w) => {
+            let lim = pm(w.max_wheel_speed.unwrap_or(f64::INFINITY));
+            let wheel = |k: usize, right: bool| {
+                rb.wheel_speeds(k)
+                    .map(|(a, b)| if right { a } else { b })
+                    .unwrap_or(f64::NAN)
+            };
+            vec![
+                plot::WheelPanel {
+                    caption: "right wheel speed (rad/s)".into(),
+                    series: series(&|k| wheel(k, true)),
+                    limits: lim.clone(),
+                },
+                plot::WheelPanel {
+                    caption: "left wheel speed (rad/s)".into(),
+                    series: series(&|k| wheel(k, false)),
+                    limits: lim,
+                },
+            ]
+        }
+        None => vec![
+            plot::WheelPanel {
+                caption: "linear speed v".into(),
+                series: series(&|k| rb.v[k]),
+                limits: pm(rb.model.max_linear()),
+            },
+            plot::WheelPanel {
+                caption: "angular speed ω (rad/s)".into(),
+                series: series(&|k| rb.omega[k]),
+                limits: pm(rb.model.max_angular()),
+            },
+        ],
+    }
 }
 
 /// The run as `formctl-viz` takes it (the desired shape as offsets from

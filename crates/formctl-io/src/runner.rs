@@ -122,6 +122,10 @@ fn write_outputs(
     let p = dir.join("errors.csv");
     output::write_errors_csv(&p, rec, s)?;
     files.push(p);
+    let p = dir.join("robot.csv");
+    if output::write_robot_csv(&p, rec)? {
+        files.push(p);
+    }
     let p = dir.join("metrics.json");
     let metrics = output::metrics_json(s, report, wall);
     output::write_json(&p, &metrics)?;

@@ -54,7 +54,7 @@ pub const PAPER_CONTINUOUS: &str = include_str!("../../../scenarios/paper-contin
 pub const PAPER_SAMPLED: &str = include_str!("../../../scenarios/paper-sampled.toml");
 
 /// Every scenario shipped in `scenarios/`, as `(file name, text)`.
-pub const SHIPPED: [(&str, &str); 13] = [
+pub const SHIPPED: [(&str, &str); 14] = [
     ("paper-continuous.toml", PAPER_CONTINUOUS),
     ("paper-sampled.toml", PAPER_SAMPLED),
     (
@@ -97,6 +97,10 @@ pub const SHIPPED: [(&str, &str); 13] = [
     (
         "agent-failures.toml",
         include_str!("../../../scenarios/agent-failures.toml"),
+    ),
+    (
+        "robotarium.toml",
+        include_str!("../../../scenarios/robotarium.toml"),
     ),
 ];
 

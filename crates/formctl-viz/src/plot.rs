@@ -35,6 +35,7 @@ mod errors;
 pub(crate) mod shapes;
 mod topology;
 mod trajectory;
+mod wheels;
 
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
@@ -90,6 +91,66 @@ pub struct TrajectoryFigure<'a> {
     /// (absolute coordinates), one per agent (index k is agent k+1); drawn as
     /// hollow markers so the reader sees where agents should be. May be empty.
     pub desired_final: &'a [(f64, f64)],
+}
+
+/// What a trajectory figure adds for unicycles: the axles' paths (drawn
+/// thin and dashed beside the controlled points') and the headings, as
+/// small oriented triangles at regular times.
+#[derive(Debug, Clone, Copy)]
+pub struct RobotOverlay<'a> {
+    /// One axle polyline per robot, in time order.
+    pub axles: &'a [Vec<(f64, f64)>],
+    /// Per robot: `(x, y, theta)` of the axle at the instants to mark.
+    pub headings: &'a [Vec<(f64, f64, f64)>],
+}
+
+/// One panel of the wheel-speed figure.
+#[derive(Debug, Clone)]
+pub struct WheelPanel {
+    /// The caption above the panel.
+    pub caption: String,
+    /// `(label, values)`, one value per entry of `t`.
+    pub series: Vec<(String, Vec<f64>)>,
+    /// Values drawn as dashed horizontal lines (the limits; infinite ones
+    /// are skipped).
+    pub limits: Vec<f64>,
+}
+
+/// Unicycles' actuators over time (`wheel_speeds.{png,svg}`).
+#[derive(Debug, Clone, Copy)]
+pub struct WheelSpeedFigure<'a> {
+    /// Title drawn above the panels.
+    pub title: &'a str,
+    /// Times (s).
+    pub t: &'a [f64],
+    /// The panels, top to bottom.
+    pub panels: &'a [WheelPanel],
+}
+
+/// The wheel-speed figure's size in pixels.
+pub const WHEEL_SPEED_SIZE: (u32, u32) = (1000, 800);
+
+/// Draws the wheel-speed figure at `width` x `height` pixels.
+pub fn render_wheel_speeds(
+    fig: &WheelSpeedFigure,
+    width: u32,
+    height: u32,
+) -> Result<Figure, PlotError> {
+    figure(wheels::FIGURE, (width, height), &|root| {
+        wheels::draw(fig, root)
+    })
+}
+
+/// Draws the trajectory figure with the unicycles' axles and headings.
+pub fn render_robot_trajectories(
+    fig: &TrajectoryFigure,
+    robots: &RobotOverlay,
+    width: u32,
+    height: u32,
+) -> Result<Figure, PlotError> {
+    figure(trajectory::FIGURE, (width, height), &|root| {
+        trajectory::draw_with(fig, Some(robots), root)
+    })
 }
 
 /// Fig. 2(b)/(d): three stacked panels against time.

@@ -8,10 +8,18 @@ use super::validate::motion_keys;
 use super::{ScenarioError, ScenarioErrors};
 
 const RANDOM_KEYS: &[&str] = &["region", "half_width", "radius", "seed", "stream"];
+const INITIAL_RANDOM_KEYS: &[&str] = &[
+    "region",
+    "half_width",
+    "radius",
+    "seed",
+    "stream",
+    "headings",
+];
 
 /// Every table of a scenario file (`""` is the top level) with the keys it
 /// may hold. `--set` refuses any other key.
-pub const KNOWN_KEYS: [(&str, &[&str]); 11] = [
+pub const KNOWN_KEYS: [(&str, &[&str]); 12] = [
     (
         "",
         &[
@@ -25,6 +33,7 @@ pub const KNOWN_KEYS: [(&str, &[&str]); 11] = [
             "output",
             "noise",
             "events",
+            "robot",
         ],
     ),
     (
@@ -64,9 +73,9 @@ pub const KNOWN_KEYS: [(&str, &[&str]); 11] = [
     ),
     (
         "initial",
-        &["random", "positions", "seed", "generated_from"],
+        &["random", "positions", "seed", "generated_from", "headings"],
     ),
-    ("initial.random", RANDOM_KEYS),
+    ("initial.random", INITIAL_RANDOM_KEYS),
     ("initial.generated_from", RANDOM_KEYS),
     (
         "simulation",
@@ -92,6 +101,18 @@ pub const KNOWN_KEYS: [(&str, &[&str]); 11] = [
     (
         "noise",
         &["bearing", "range", "target_velocity", "seed", "interval"],
+    ),
+    (
+        "robot",
+        &[
+            "model",
+            "projection",
+            "max_linear",
+            "max_angular",
+            "wheel_radius",
+            "axle_length",
+            "max_wheel_speed",
+        ],
     ),
 ];
 

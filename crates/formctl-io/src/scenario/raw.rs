@@ -33,6 +33,29 @@ pub struct RawScenario {
     pub noise: Option<RawNoise>,
     /// `[[events]]`.
     pub events: Option<Vec<RawEvent>>,
+    /// `[robot]`.
+    pub robot: Option<RawRobot>,
+}
+
+/// `[robot]`: what the agents are.
+#[derive(Debug, Clone, Default, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawRobot {
+    /// `model`: `"single-integrator"` (default) or `"unicycle"`.
+    pub model: Option<String>,
+    /// `projection` (length): the controlled point's distance ahead of the
+    /// axle.
+    pub projection: Option<f64>,
+    /// `max_linear` (length/s).
+    pub max_linear: Option<f64>,
+    /// `max_angular` (rad/s).
+    pub max_angular: Option<f64>,
+    /// `wheel_radius` (length).
+    pub wheel_radius: Option<f64>,
+    /// `axle_length` (length).
+    pub axle_length: Option<f64>,
+    /// `max_wheel_speed` (rad/s).
+    pub max_wheel_speed: Option<f64>,
 }
 
 /// `[noise]`: measurement noise.
@@ -166,6 +189,9 @@ pub struct RawInitial {
     /// `generated_from = { region, ..., seed, stream }`: informational, next
     /// to `positions` only.
     pub generated_from: Option<RawRandom>,
+    /// `headings = [theta_1, ..., theta_N]` (rad): unicycles' initial
+    /// headings.
+    pub headings: Option<Vec<f64>>,
 }
 
 /// A random draw: `{ region = "square", half_width, seed, stream }` or
@@ -183,6 +209,9 @@ pub struct RawRandom {
     pub seed: Option<i64>,
     /// `stream` (default 0).
     pub stream: Option<i64>,
+    /// `headings`: `"facing-target"` (default) or `"random"` (unicycles;
+    /// `initial.random` only).
+    pub headings: Option<String>,
 }
 
 /// `[simulation]`.

@@ -3,14 +3,15 @@
 
 use std::collections::HashMap;
 
-use formctl_core::{Gains, TWO_PI, Vec2};
+use formctl_core::{Gains, TWO_PI, Unicycle, Vec2, Wheels};
 use formctl_sim::config::{
     DEFAULT_ATOL, DEFAULT_CONVERGENCE_TOLERANCE, DEFAULT_MAX_STEPS, DEFAULT_RTOL,
     DEFAULT_RUNAWAY_FACTOR, EngineChoice, Method,
 };
 use formctl_sim::presets::{SHAPES, big_dipper, polygon};
 use formctl_sim::variants::{
-    AgentEvent, AngleError, EventKind, LawVariant, Noise, Phases, Sampling, Variants,
+    AgentEvent, AngleError, EventKind, Headings, LawVariant, Noise, Phases, RobotModel, Sampling,
+    Variants,
 };
 use formctl_sim::{
     Edge, Formation, FormationSpec, InitialSpec, Mode, Problem, Region, SimError, SimulationConfig,
@@ -19,7 +20,7 @@ use formctl_sim::{
 
 use super::raw::{
     RawController, RawEvent, RawFormation, RawInitial, RawNoise, RawOutput, RawPhases, RawRandom,
-    RawScenario, RawSimulation, RawTarget, RawTopology,
+    RawRobot, RawScenario, RawSimulation, RawTarget, RawTopology,
 };
 use super::{MAX_AGENTS, MAX_COMPLETE_AGENTS, RandomSpec, Scenario, ScenarioError, ScenarioErrors};
 use formctl_viz::animation::{self, AnimationSettings};
@@ -250,6 +251,7 @@ pub(super) fn from_raw(raw: RawScenario) -> Result<Scenario, ScenarioErrors> {
     };
     let sim = simulation(&mut e, raw.simulation.as_ref());
     let output = output(&mut e, raw.output.as_ref());
+    let robot_model = robot(&mut e, raw.robot.as_ref(), raw.initial.as_ref());
 
     if !e.0.is_empty() {
         return Err(ScenarioErrors(e.0));
@@ -267,9 +269,21 @@ pub(super) fn from_raw(raw: RawScenario) -> Result<Scenario, ScenarioErrors> {
         Some(law),
         Some(output),
         Some((noise, sampling, events)),
+        Some(robot_model),
     ) = (
-        name, gains, spec, topology, formation, target, initial, positions, sim, law, output,
+        name,
+        gains,
+        spec,
+        topology,
+        formation,
+        target,
+        initial,
+        positions,
+        sim,
+        law,
+        output,
         stress,
+        robot_model,
     )
     else {
         // Every `None` above comes with an error; this is a safety net.
@@ -301,10 +315,30 @@ pub(super) fn from_raw(raw: RawScenario) -> Result<Scenario, ScenarioErrors> {
             Sampling::default()
         },
         events,
-        robot: Default::default(),
+        robot: robot_model,
     };
     if let Err(err) = variants.validate(&problem, &sim.config.mode, sim.config.duration) {
         return Err(ScenarioError::new(sim_field(&err, "controller"), err.to_string()).into());
+    }
+    if let RobotModel::Unicycle { robot, headings } = &variants.robot {
+        let start = target.position(0.0);
+        let theta = formctl_sim::initial::initial_headings(headings, &positions, start);
+        for (k, (a, th)) in positions.iter().zip(&theta).enumerate() {
+            let p = formctl_core::controlled_point(
+                formctl_core::Pose::new(a.x, a.y, *th),
+                robot.projection(),
+            );
+            if p == start {
+                return Err(ScenarioError::new(
+                    "robot.projection",
+                    format!(
+                        "robot {}'s controlled point, projection ahead of its axle, starts on the target: its local frame is undefined",
+                        k + 1
+                    ),
+                )
+                .into());
+            }
+        }
     }
     Ok(Scenario {
         name,
@@ -1637,4 +1671,170 @@ fn output(e: &mut Errs, raw: Option<&RawOutput>) -> Option<AnimationSettings> {
         seconds: seconds?,
         size: size?,
     })
+}
+
+/// `[robot]` with the unicycles' initial headings (`initial.headings`,
+/// `initial.random.headings`). Every key that does not belong to the model
+/// is refused, naming it.
+fn robot(e: &mut Errs, raw: Option<&RawRobot>, init: Option<&RawInitial>) -> Option<RobotModel> {
+    let empty = RawRobot::default();
+    let r = raw.unwrap_or(&empty);
+    let given = init.and_then(|i| i.headings.as_ref());
+    let drawn = init
+        .and_then(|i| i.random.as_ref())
+        .and_then(|r| r.headings.as_deref());
+    if init
+        .and_then(|i| i.generated_from.as_ref())
+        .is_some_and(|g| g.headings.is_some())
+    {
+        e.push(
+            "initial.generated_from.headings",
+            "not used: generated_from records where the positions came from; give the headings as initial.headings",
+        );
+    }
+    match r.model.as_deref() {
+        None | Some("single-integrator") => {
+            let why = "only for robot.model = \"unicycle\" (a single integrator has no heading, projection or wheels)";
+            for (key, v) in [
+                ("robot.projection", r.projection),
+                ("robot.max_linear", r.max_linear),
+                ("robot.max_angular", r.max_angular),
+                ("robot.wheel_radius", r.wheel_radius),
+                ("robot.axle_length", r.axle_length),
+                ("robot.max_wheel_speed", r.max_wheel_speed),
+            ] {
+                e.forbid(key, &v, why);
+            }
+            e.forbid("initial.headings", &given, why);
+            e.forbid("initial.random.headings", &drawn, why);
+            Some(RobotModel::SingleIntegrator)
+        }
+        Some("unicycle") => {
+            let projection = e
+                .required(
+                    "robot.projection",
+                    r.projection,
+                    "a unicycle needs projection (> 0, length units): the distance of the controlled point ahead of the axle (the Robotarium uses 0.05 m)",
+                )
+                .and_then(|l| e.positive("robot.projection", l));
+            let limit = |e: &mut Errs, key: &str, v: Option<f64>| match v {
+                None => Some(f64::INFINITY),
+                Some(v) => e.positive(key, v),
+            };
+            let max_linear = limit(e, "robot.max_linear", r.max_linear);
+            let max_angular = limit(e, "robot.max_angular", r.max_angular);
+            let wheels = match (r.wheel_radius, r.axle_length) {
+                (None, None) => {
+                    e.forbid(
+                        "robot.max_wheel_speed",
+                        &r.max_wheel_speed,
+                        "a wheel speed limit needs the wheels: give wheel_radius and axle_length",
+                    );
+                    Some(None)
+                }
+                (Some(_), None) => {
+                    e.push(
+                        "robot.axle_length",
+                        "missing: wheel_radius is given, and wheel speeds need both wheel_radius and axle_length",
+                    );
+                    None
+                }
+                (None, Some(_)) => {
+                    e.push(
+                        "robot.wheel_radius",
+                        "missing: axle_length is given, and wheel speeds need both wheel_radius and axle_length",
+                    );
+                    None
+                }
+                (Some(rr), Some(b)) => {
+                    let rr = e.positive("robot.wheel_radius", rr);
+                    let b = e.positive("robot.axle_length", b);
+                    let m = match r.max_wheel_speed {
+                        None => Some(None),
+                        Some(m) => e.positive("robot.max_wheel_speed", m).map(Some),
+                    };
+                    match (rr, b, m) {
+                        (Some(wheel_radius), Some(axle_length), Some(max_wheel_speed)) => {
+                            Some(Some(Wheels {
+                                wheel_radius,
+                                axle_length,
+                                max_wheel_speed,
+                            }))
+                        }
+                        _ => None,
+                    }
+                }
+            };
+            let headings = match (given, drawn) {
+                (Some(_), Some(_)) => {
+                    e.push(
+                        "initial.headings",
+                        "give either initial.headings or initial.random.headings, not both",
+                    );
+                    None
+                }
+                (Some(list), None) => {
+                    let mut ok = true;
+                    for (k, &h) in list.iter().enumerate() {
+                        ok &= e.finite(&format!("initial.headings[{k}]"), h).is_some();
+                    }
+                    ok.then(|| Headings::Given(list.clone()))
+                }
+                (None, None) | (None, Some("facing-target")) => Some(Headings::FacingTarget),
+                (None, Some("random")) => {
+                    let rr = init.and_then(|i| i.random.as_ref());
+                    let seed = rr.and_then(|r| r.seed).and_then(|s| u64::try_from(s).ok());
+                    let stream = rr
+                        .map(|r| r.stream.unwrap_or(0))
+                        .and_then(|s| u64::try_from(s).ok());
+                    // A bad seed or stream is reported by initial.random.
+                    match (seed, stream) {
+                        (Some(seed), Some(stream)) => Some(Headings::Random { seed, stream }),
+                        _ => None,
+                    }
+                }
+                (None, Some(other)) => {
+                    e.push(
+                        "initial.random.headings",
+                        format!(
+                            "unknown headings `{other}`: \"facing-target\" (the default) or \"random\""
+                        ),
+                    );
+                    None
+                }
+            };
+            let robot = match (projection, max_linear, max_angular) {
+                (Some(l), Some(v), Some(w)) => match Unicycle::new(l, v, w) {
+                    Ok(u) => Some(u),
+                    Err(err) => {
+                        e.push("robot", err.to_string());
+                        None
+                    }
+                },
+                _ => None,
+            };
+            let robot = match (robot, wheels?) {
+                (Some(u), None) => Some(u),
+                (Some(u), Some(w)) => match u.with_wheels(w) {
+                    Ok(u) => Some(u),
+                    Err(err) => {
+                        e.push("robot", err.to_string());
+                        None
+                    }
+                },
+                (None, _) => None,
+            };
+            Some(RobotModel::Unicycle {
+                robot: robot?,
+                headings: headings?,
+            })
+        }
+        Some(other) => {
+            e.push(
+                "robot.model",
+                format!("unknown model `{other}`: \"single-integrator\" (the default, the paper's) or \"unicycle\""),
+            );
+            None
+        }
+    }
 }

@@ -9,7 +9,8 @@
 use std::fmt::Write as _;
 
 use formctl_core::Vec2;
-use formctl_sim::variants::Phases;
+use formctl_sim::initial::initial_headings;
+use formctl_sim::variants::{Headings, Phases, RobotModel};
 use formctl_sim::{FormationSpec, Mode, Region, TargetMotion};
 
 use super::{RandomSpec, Scenario};
@@ -191,6 +192,15 @@ pub(super) fn resolved_toml(s: &Scenario) -> String {
     if let Some(g) = s.generated_from() {
         let _ = writeln!(o, "generated_from = {}", random(&g));
     }
+    if let RobotModel::Unicycle { headings, .. } = &s.variants().robot {
+        let resolved = initial_headings(headings, s.initial_positions(), s.target().position(0.0));
+        let how = match headings {
+            Headings::FacingTarget => "  # facing the target",
+            Headings::Random { .. } => "  # drawn from initial.random.seed",
+            Headings::Given(_) => "",
+        };
+        let _ = writeln!(o, "headings = {}{how}", floats(&resolved));
+    }
 
     let sim = s.simulation();
     o.push_str("\n[simulation]\n");
@@ -245,6 +255,24 @@ pub(super) fn resolved_toml(s: &Scenario) -> String {
             ev.agent + 1,
             string(ev.kind.name())
         );
+    }
+
+    if let RobotModel::Unicycle { robot, .. } = &v.robot {
+        o.push_str("\n[robot]\nmodel = \"unicycle\"\n");
+        let _ = writeln!(o, "projection = {}", float(robot.projection()));
+        if robot.max_linear().is_finite() {
+            let _ = writeln!(o, "max_linear = {}", float(robot.max_linear()));
+        }
+        if robot.max_angular().is_finite() {
+            let _ = writeln!(o, "max_angular = {}", float(robot.max_angular()));
+        }
+        if let Some(w) = robot.wheels() {
+            let _ = writeln!(o, "wheel_radius = {}", float(w.wheel_radius));
+            let _ = writeln!(o, "axle_length = {}", float(w.axle_length));
+            if let Some(m) = w.max_wheel_speed {
+                let _ = writeln!(o, "max_wheel_speed = {}", float(m));
+            }
+        }
     }
 
     let out = s.output();

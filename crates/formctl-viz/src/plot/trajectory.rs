@@ -9,7 +9,7 @@ use super::common::{
     decimate_path, draw_legend, draw_marker, equal_aspect, sample_pixels, scaled, titled,
 };
 use super::shapes::Painter;
-use super::{PlotError, TrajectoryFigure};
+use super::{PlotError, RobotOverlay, TrajectoryFigure};
 
 pub(super) const FIGURE: &str = "trajectories";
 
@@ -20,6 +20,15 @@ const MAX_LEGEND_AGENTS: usize = 12;
 /// Draws the figure on `root` (the whole image).
 pub(super) fn draw<DB: DrawingBackend>(
     fig: &TrajectoryFigure,
+    root: &DrawingArea<DB, Shift>,
+) -> Result<(), PlotError> {
+    draw_with(fig, None, root)
+}
+
+/// [`draw`], with the unicycles' axles and headings when given.
+pub(super) fn draw_with<DB: DrawingBackend>(
+    fig: &TrajectoryFigure,
+    robots: Option<&RobotOverlay>,
     root: &DrawingArea<DB, Shift>,
 ) -> Result<(), PlotError> {
     if fig.agents.iter().all(Vec::is_empty) && fig.target.is_empty() {
@@ -38,6 +47,9 @@ pub(super) fn draw<DB: DrawingBackend>(
         });
     }
     fig.desired_final.iter().for_each(|&p| bounds.include(p));
+    if let Some(r) = robots {
+        r.axles.iter().flatten().for_each(|&p| bounds.include(p));
+    }
 
     let agent_runs: Vec<_> = fig
         .agents
@@ -91,6 +103,34 @@ pub(super) fn draw<DB: DrawingBackend>(
         let px = map.map_all(run);
         paint.polyline(&px, BLACK, line_w, Some(dash_pattern(line_w)))?;
         sample_pixels(&px, 6.0, &mut occupied);
+    }
+    if let Some(r) = robots {
+        // Axles: thin dashed lines in the robot's colour.
+        let thin = (1.0 * s).max(0.8);
+        for (k, path) in r.axles.iter().enumerate() {
+            for run in decimate_path(path, MAX_DRAWN_POINTS) {
+                let px = map.map_all(&run);
+                paint.polyline(&px, colour(k), thin, Some(dash_pattern(thin)))?;
+            }
+        }
+        // Headings: an isosceles triangle pointing along theta, its base
+        // on the axle, 14 px long (scaled), in the robot's colour.
+        let (len, half) = (14.0 * s, 5.0 * s);
+        for (k, marks) in r.headings.iter().enumerate() {
+            for &(x, y, th) in marks {
+                if !(x.is_finite() && y.is_finite() && th.is_finite()) {
+                    continue;
+                }
+                let (px, py) = map.map((x, y));
+                // Screen y points down.
+                let (sn, cs) = th.sin_cos();
+                let (dx, dy) = (cs, -sn);
+                let tip = (px + len * dx, py + len * dy);
+                let left = (px - half * dy, py + half * dx);
+                let right = (px + half * dy, py - half * dx);
+                paint.convex(&[tip, left, right], colour(k))?;
+            }
+        }
     }
 
     // Markers on top of all lines: desired positions, then ends and starts.
@@ -170,6 +210,16 @@ pub(super) fn draw<DB: DrawingBackend>(
         entries.push(LegendEntry::new(
             "desired",
             Swatch::Marker(Marker::Ring, BLACK),
+        ));
+    }
+    if robots.is_some() {
+        entries.push(LegendEntry::new(
+            "axle (dashed), heading ▲",
+            Swatch::Line {
+                colour: BLACK,
+                width: (1.0 * s).max(0.8),
+                dashed: true,
+            },
         ));
     }
     draw_legend(&paint, plot, &entries, &occupied, scaled(17.0, s))
