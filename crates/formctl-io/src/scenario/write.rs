@@ -194,12 +194,9 @@ pub(super) fn resolved_toml(s: &Scenario) -> String {
     }
     if let RobotModel::Unicycle { headings, .. } = &s.variants().robot {
         let resolved = initial_headings(headings, s.initial_positions(), s.target().position(0.0));
-        let how = match headings {
-            Headings::FacingTarget => "  # facing the target",
-            Headings::Random { .. } => "  # drawn from initial.random.seed",
-            Headings::Given(_) => "",
-        };
-        let _ = writeln!(o, "headings = {}{how}", floats(&resolved));
+        // Written as the resolved numbers whatever their origin (facing the
+        // target, drawn, given), as the positions are.
+        let _ = writeln!(o, "headings = {}", floats(&resolved));
     }
 
     let sim = s.simulation();
