@@ -125,6 +125,10 @@ fn write_outputs(
     let p = dir.join("errors.csv");
     output::write_errors_csv(&p, rec, s)?;
     files.push(p);
+    let p = dir.join("robot.csv");
+    if output::write_robot_csv(&p, rec)? {
+        files.push(p);
+    }
     let p = dir.join("metrics.json");
     output::write_metrics_json(&p, s, report, wall)?;
     files.push(p);

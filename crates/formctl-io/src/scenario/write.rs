@@ -9,7 +9,8 @@
 use std::fmt::Write as _;
 
 use formctl_core::Vec2;
-use formctl_sim::variants::Phases;
+use formctl_sim::initial::initial_headings;
+use formctl_sim::variants::{Phases, RobotModel};
 use formctl_sim::{FormationSpec, Mode, Region, TargetMotion};
 
 use super::{RandomSpec, Scenario};
@@ -243,6 +244,12 @@ pub(super) fn write_resolved_toml(s: &Scenario, w: &mut dyn std::io::Write) -> s
     if let Some(g) = s.generated_from() {
         let _ = writeln!(o, "generated_from = {}", random(&g));
     }
+    if let RobotModel::Unicycle { headings, .. } = &s.variants().robot {
+        let resolved = initial_headings(headings, s.initial_positions(), s.target().position(0.0));
+        // Written as the resolved numbers whatever their origin (facing the
+        // target, drawn, given), as the positions are.
+        let _ = writeln!(o, "headings = {}", floats(&resolved));
+    }
 
     let sim = s.simulation();
     o.push_str("\n[simulation]\n");
@@ -297,6 +304,24 @@ pub(super) fn write_resolved_toml(s: &Scenario, w: &mut dyn std::io::Write) -> s
             ev.agent + 1,
             string(ev.kind.name())
         );
+    }
+
+    if let RobotModel::Unicycle { robot, .. } = &v.robot {
+        o.push_str("\n[robot]\nmodel = \"unicycle\"\n");
+        let _ = writeln!(o, "projection = {}", float(robot.projection()));
+        if robot.max_linear().is_finite() {
+            let _ = writeln!(o, "max_linear = {}", float(robot.max_linear()));
+        }
+        if robot.max_angular().is_finite() {
+            let _ = writeln!(o, "max_angular = {}", float(robot.max_angular()));
+        }
+        if let Some(w) = robot.wheels() {
+            let _ = writeln!(o, "wheel_radius = {}", float(w.wheel_radius));
+            let _ = writeln!(o, "axle_length = {}", float(w.axle_length));
+            if let Some(m) = w.max_wheel_speed {
+                let _ = writeln!(o, "max_wheel_speed = {}", float(m));
+            }
+        }
     }
 
     let out = s.output();
