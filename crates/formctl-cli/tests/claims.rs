@@ -1064,3 +1064,112 @@ fn readme_variant_numbers_are_the_measured_ones() {
         "the lapped agent's spacing error",
     );
 }
+
+/// The README's Robotarium numbers, recomputed: the shipped file's
+/// convergence time and its worst robot's time at a limit; the paper's
+/// gains never converging; the threshold bracketed by two runs on either
+/// side of the wheel limit's turning rate, which is recomputed from the
+/// file's own limits and formation (a second route to the same number).
+#[test]
+fn readme_robotarium_numbers_are_the_measured_ones() {
+    use formctl_sim::engine::NoObserver;
+    use formctl_sim::variants::RobotModel;
+    let text = readme();
+    let file = shipped("robotarium");
+    let run = |sets: &[String]| {
+        let s = load_scenario_with_overrides(&file, sets).unwrap();
+        let r = formctl_io::runner::simulation(&s)
+            .unwrap()
+            .run(&mut NoObserver)
+            .unwrap();
+        assert!(r.divergence.is_none(), "{sets:?}");
+        (s, r)
+    };
+    let (s, shipped_run) = run(&[]);
+    let RobotModel::Unicycle { robot, .. } = &s.variants().robot else {
+        panic!("robotarium.toml is a unicycle scenario")
+    };
+    let wheels = robot.wheels().expect("the GRITSbot's wheels");
+    same(
+        number_after(&text, "(`max_linear` "),
+        robot.max_linear(),
+        "max_linear",
+    );
+    same(
+        number_after(&text, "wheel radius "),
+        wheels.wheel_radius,
+        "wheel radius",
+    );
+    same(number_after(&text, "m, axle "), wheels.axle_length, "axle");
+    same(
+        number_after(&text, "m, `projection` "),
+        robot.projection(),
+        "projection",
+    );
+    let g = s.gains();
+    let rate = |lambda: f64| lambda * g.mu().abs() * g.c();
+    same(
+        number_after(&text, "The shipped file turns at "),
+        rate(g.lambda()),
+        "the shipped turning rate",
+    );
+    same(
+        number_after(&text, "rad/s and converges at t = "),
+        shipped_run.metrics.convergence_time.unwrap(),
+        "the shipped convergence time",
+    );
+    let worst = shipped_run
+        .robot
+        .as_ref()
+        .unwrap()
+        .at_any
+        .iter()
+        .fold(0.0f64, |a, &b| a.max(b));
+    same(
+        number_after(&text, "its worst robot "),
+        worst,
+        "the worst robot's time at a limit",
+    );
+    // The paper's gains: lambda = 0.5.
+    same(
+        number_after(&text, "turns at `lambda |mu| c = "),
+        rate(0.5),
+        "the paper's turning rate",
+    );
+    let (_, paper) = run(&["controller.lambda=0.5".into()]);
+    assert!(paper.metrics.convergence_time.is_none());
+    // The threshold, from the limits and the outermost radius.
+    let r_max = s
+        .problem()
+        .formation()
+        .radii()
+        .iter()
+        .fold(0.0f64, |a, &b| a.max(b));
+    let limit_rate = robot.max_linear() / (r_max + wheels.axle_length / 2.0);
+    same(
+        number_after(&text, "(R_max + axle / 2) = "),
+        limit_rate,
+        "the wheel limit's turning rate",
+    );
+    let below = number_after(&text, "rad/s: at `lambda |mu| c = ").value;
+    let above = number_after(&text, "114.7 s), at ").value;
+    assert!(
+        below < limit_rate && limit_rate < above,
+        "{below} < {limit_rate} < {above}"
+    );
+    // The gain that turns at `rate`, to the digits the README gives.
+    let lambda = |rate: f64| (rate / (g.mu().abs() * g.c()) * 1e9).round() / 1e9;
+    let (_, slow) = run(&[format!("controller.lambda={}", lambda(below))]);
+    same(
+        number_after(&text, "the robots converge (t = "),
+        slow.metrics
+            .convergence_time
+            .expect("converges below the threshold"),
+        "convergence just below the threshold",
+    );
+    let (_, fast) = run(&[format!("controller.lambda={}", lambda(above))]);
+    assert!(
+        fast.metrics.convergence_time.is_none(),
+        "above the threshold"
+    );
+}

@@ -62,6 +62,16 @@ pub struct RunResult {
     min_pair_distance: Py<PyArray1<f64>>,
     edges: Py<PyArray2<i64>>,
     metrics: Py<PyDict>,
+    /// Unicycles only: axle positions (R, N, 2), headings, v, omega (R, N).
+    robot: Option<RobotArrays>,
+}
+
+/// The robot arrays of a unicycle run.
+struct RobotArrays {
+    axle: Py<PyArray3<f64>>,
+    theta: Py<PyArray2<f64>>,
+    v: Py<PyArray2<f64>>,
+    omega: Py<PyArray2<f64>>,
 }
 
 fn shape_err(e: numpy::ndarray::ShapeError) -> PyErr {
@@ -110,6 +120,30 @@ impl RunResult {
         let min_pair_distance = Array1::from(f.errors.min_pair_distance).into_pyarray(py);
         let edges = edge_array(py, scenario.inner());
         let metrics = json::to_python(py, &f.metrics)?.cast_into::<PyDict>()?;
+        let robot = match rec.robot.as_ref() {
+            None => None,
+            Some(rb) => {
+                let per = |v: &[f64]| -> PyResult<Py<PyArray2<f64>>> {
+                    Ok(Array2::from_shape_vec((r, n), v.to_vec())
+                        .map_err(shape_err)?
+                        .into_pyarray(py)
+                        .unbind())
+                };
+                let axle = Array3::from_shape_vec(
+                    (r, n, 2),
+                    rb.axle.iter().flat_map(|p| [p.x, p.y]).collect(),
+                )
+                .map_err(shape_err)?
+                .into_pyarray(py)
+                .unbind();
+                Some(RobotArrays {
+                    axle,
+                    theta: per(&rb.theta)?,
+                    v: per(&rb.v)?,
+                    omega: per(&rb.omega)?,
+                })
+            }
+        };
         Ok(RunResult {
             scenario: Py::new(py, scenario)?,
             report: f.report,
@@ -125,6 +159,7 @@ impl RunResult {
             min_pair_distance: min_pair_distance.unbind(),
             edges: edges.unbind(),
             metrics: metrics.unbind(),
+            robot,
         })
     }
 }
@@ -135,6 +170,34 @@ impl RunResult {
     #[getter]
     fn t(&self, py: Python<'_>) -> Py<PyArray1<f64>> {
         self.t.clone_ref(py)
+    }
+
+    /// Unicycles only (`[robot] model = "unicycle"`, else None): each
+    /// robot's wheel-axle position, shape (R, N, 2), as trajectory.csv's
+    /// axle_x, axle_y (positions are the controlled points).
+    #[getter]
+    fn axle(&self, py: Python<'_>) -> Option<Py<PyArray3<f64>>> {
+        self.robot.as_ref().map(|r| r.axle.clone_ref(py))
+    }
+
+    /// Unicycles only, else None: headings theta (rad), shape (R, N).
+    #[getter]
+    fn theta(&self, py: Python<'_>) -> Option<Py<PyArray2<f64>>> {
+        self.robot.as_ref().map(|r| r.theta.clone_ref(py))
+    }
+
+    /// Unicycles only, else None: the forward speed v after the limits
+    /// (length/s), shape (R, N), as robot.csv has it.
+    #[getter]
+    fn v(&self, py: Python<'_>) -> Option<Py<PyArray2<f64>>> {
+        self.robot.as_ref().map(|r| r.v.clone_ref(py))
+    }
+
+    /// Unicycles only, else None: the turn rate omega after the limits
+    /// (rad/s), shape (R, N).
+    #[getter]
+    fn omega(&self, py: Python<'_>) -> Option<Py<PyArray2<f64>>> {
+        self.robot.as_ref().map(|r| r.omega.clone_ref(py))
     }
 
     /// Agent positions in the global frame, shape (R, N, 2); agent k + 1

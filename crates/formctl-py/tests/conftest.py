@@ -60,19 +60,31 @@ def read_trajectory(path: Path, agents: int) -> Dict[str, np.ndarray]:
     NaN where an agent that left the run has no row."""
     with open(path, newline="") as f:
         rows = list(csv.reader(f))
-    assert rows[0] == ["t", "agent", "x", "y"]
+    robot = rows[0] == ["t", "agent", "x", "y", "axle_x", "axle_y", "theta"]
+    assert robot or rows[0] == ["t", "agent", "x", "y"]
     t: List[float] = []
     target: List[tuple] = []
     positions: List[np.ndarray] = []
-    for tt, agent, x, y in rows[1:]:
+    axle: List[np.ndarray] = []
+    theta: List[np.ndarray] = []
+    for row in rows[1:]:
+        tt, agent, x, y = row[:4]
         a = int(agent)
         if a == 0:  # a record starts with the target
             t.append(float(tt))
             target.append((float(x), float(y)))
             positions.append(np.full((agents, 2), np.nan))
+            axle.append(np.full((agents, 2), np.nan))
+            theta.append(np.full(agents, np.nan))
         else:
             assert float(tt) == t[-1]
             positions[-1][a - 1] = (float(x), float(y))
+            if robot:
+                axle[-1][a - 1] = (float(row[4]), float(row[5]))
+                theta[-1][a - 1] = float(row[6])
+    if robot:
+        return {"t": np.array(t), "target": np.array(target), "positions": np.array(positions),
+                "axle": np.array(axle), "theta": np.array(theta)}
     return {"t": np.array(t), "target": np.array(target), "positions": np.array(positions)}
 
 

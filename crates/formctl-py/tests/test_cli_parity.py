@@ -32,6 +32,16 @@ def assert_same(res: formctl.RunResult, out_dir) -> None:
     np.testing.assert_array_equal(res.t, traj["t"])
     np.testing.assert_array_equal(res.target, traj["target"])
     np.testing.assert_array_equal(res.positions, traj["positions"])
+    if "axle" in traj:  # unicycles: the axles and headings too
+        np.testing.assert_array_equal(res.axle, traj["axle"])
+        np.testing.assert_array_equal(res.theta, traj["theta"])
+        rob = np.genfromtxt(out_dir / "robot.csv", delimiter=",", names=True)
+        n = res.positions.shape[1]
+        np.testing.assert_array_equal(res.v.reshape(-1), rob["v"])
+        np.testing.assert_array_equal(res.omega.reshape(-1), rob["omega"])
+        assert rob["agent"].reshape(-1, n)[0].tolist() == list(range(1, n + 1))
+    else:
+        assert res.axle is None and res.theta is None and res.v is None
     err = read_errors(out_dir / "errors.csv")
     np.testing.assert_array_equal(res.t, err["t"])
     np.testing.assert_array_equal(res.radial_error, err["radial_error"])
