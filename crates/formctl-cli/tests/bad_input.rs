@@ -996,3 +996,33 @@ fn set_with_empty_key_names_set() {
     let field = j["errors"][0]["field"].as_str().unwrap();
     assert!(!field.is_empty(), "the error names no field: {j:#}");
 }
+
+/// The `[robot]` table and the headings: each bad value refused with its
+/// key named, by `run` (nothing written) and `check --json`.
+#[test]
+fn bad_robot_keys_are_refused_with_the_key_named() {
+    let text = std::fs::read_to_string(shipped("robotarium")).unwrap();
+    for (k, (set, field, fragment)) in [
+        ("robot.projection=0", "robot.projection", "must be > 0"),
+        ("robot.projection=-0.05", "robot.projection", "must be > 0"),
+        ("robot.max_linear=-1", "robot.max_linear", "must be > 0"),
+        ("robot.max_angular=0", "robot.max_angular", "must be > 0"),
+        ("robot.axle_length=0.0", "robot.axle_length", "must be > 0"),
+        (
+            "initial.headings=[0.0, 1.0]",
+            "initial.headings",
+            "has 2 entries but there are 7 agents",
+        ),
+        (
+            "robot.model=\"single-integrator\"",
+            "robot.projection",
+            "only for robot.model = \"unicycle\"",
+        ),
+        ("robot.bogus=1", "robot.bogus", "unknown key"),
+    ]
+    .into_iter()
+    .enumerate()
+    {
+        refused_with(&format!("robot-{k}"), &text, &[set], field, &[fragment]);
+    }
+}
