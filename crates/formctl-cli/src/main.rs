@@ -268,6 +268,10 @@ fn main() -> ExitCode {
                 }
                 return ExitCode::from(1);
             }
+            if let Some((field, message)) = formctl_io::runner::recording_too_large(&scenario) {
+                eprintln!("formctl: {field}: {message}");
+                return ExitCode::from(1);
+            }
             if !quiet {
                 for w in &report.warnings {
                     eprintln!("warning: {w}");

@@ -131,3 +131,47 @@ fn extreme_gains_and_the_step_budget_stop_the_run_as_diverged() {
         assert!(dir.join("errors.csv").is_file(), "{set}");
     }
 }
+
+/// A hundred thousand agents recorded every 0.05 s for 60 s (what the
+/// fuzzer found: 1.2e8 trajectory rows, minutes of writing and gigabytes of
+/// memory) are refused by `run` before anything is written, naming the key
+/// and the interval that would do; `check` warns of it; the same scenario
+/// recorded at the start and the end only is accepted.
+#[test]
+fn a_recording_too_large_for_memory_is_refused_with_the_interval_to_use() {
+    let s = Scratch::new("too-large");
+    let text = std::fs::read_to_string(shipped("polygon-chain"))
+        .unwrap()
+        .replace("count = 6", "count = 100000");
+    let file = s.write("big.toml", &text);
+    let dir = s.path("out");
+    let out = formctl(&[
+        "run".as_ref(),
+        file.as_os_str(),
+        "--out".as_ref(),
+        dir.as_os_str(),
+        "--quiet".as_ref(),
+    ]);
+    out.no_panic()
+        .expect_code(1)
+        .stderr_has(&["simulation.output_interval", "output_interval >= "]);
+    assert!(!dir.exists(), "nothing written");
+    let j = formctl(&["check".as_ref(), "--json".as_ref(), file.as_os_str()]).json();
+    assert!(
+        j["warnings"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .any(|w| w.as_str().unwrap().contains("`formctl run` will refuse")),
+        "{}",
+        j["warnings"]
+    );
+    // The interval the message asks for is enough.
+    let at = out.stderr.find("output_interval >= ").unwrap() + "output_interval >= ".len();
+    let needed: f64 = out.stderr[at..].split_whitespace().next().unwrap().parse().unwrap();
+    let sets = [format!("simulation.output_interval={}", needed * 1.01)];
+    let s2 = formctl_io::scenario::load_scenario_with_overrides(&file, &sets).unwrap();
+    assert!(formctl_io::runner::recording_too_large(&s2).is_none());
+    let s3 = formctl_io::scenario::load_scenario(&file).unwrap();
+    assert!(formctl_io::runner::records(&s3) >= 1201);
+}
