@@ -168,7 +168,12 @@ fn a_recording_too_large_for_memory_is_refused_with_the_interval_to_use() {
     );
     // The interval the message asks for is enough.
     let at = out.stderr.find("output_interval >= ").unwrap() + "output_interval >= ".len();
-    let needed: f64 = out.stderr[at..].split_whitespace().next().unwrap().parse().unwrap();
+    let needed: f64 = out.stderr[at..]
+        .split_whitespace()
+        .next()
+        .unwrap()
+        .parse()
+        .unwrap();
     let sets = [format!("simulation.output_interval={}", needed * 1.01)];
     let s2 = formctl_io::scenario::load_scenario_with_overrides(&file, &sets).unwrap();
     assert!(formctl_io::runner::recording_too_large(&s2).is_none());

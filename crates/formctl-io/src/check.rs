@@ -144,7 +144,9 @@ pub fn check_scenario(s: &Scenario, strict: bool) -> CheckReport {
     let period = s.simulation().mode.period();
     let mut warnings = s.warnings();
     if let Some((field, message)) = crate::runner::recording_too_large(s) {
-        warnings.push(format!("{field}: `formctl run` will refuse this scenario: {message}"));
+        warnings.push(format!(
+            "{field}: `formctl run` will refuse this scenario: {message}"
+        ));
     }
     let winding = analysis::winding(problem, s.initial_positions(), s.target().position(0.0), 8);
     if !winding.consistent {

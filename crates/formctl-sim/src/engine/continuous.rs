@@ -165,23 +165,12 @@ impl Reporter<'_> {
         for i in 0..n {
             let (x, yy, th) = (y[i], y[n + i], y[2 * n + i]);
             if !(x.is_finite() && yy.is_finite() && th.is_finite()) {
-                self.divergence = Some(Divergence {
-                    t,
-                    agent: Some(i + 1),
-                    reason: "the state became non-finite".into(),
-                });
+                self.divergence = Some(Divergence::non_finite(t, i));
                 return ControlFlow::Break(());
             }
             let d = (Vec2::new(x, yy) - p0).norm();
             if d > self.runaway {
-                self.divergence = Some(Divergence {
-                    t,
-                    agent: Some(i + 1),
-                    reason: format!(
-                        "ran away: distance {d:.6e} to the target exceeds {:.6e}",
-                        self.runaway
-                    ),
-                });
+                self.divergence = Some(Divergence::ran_away(t, i, d, self.runaway));
                 return ControlFlow::Break(());
             }
         }

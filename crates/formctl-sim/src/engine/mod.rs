@@ -275,6 +275,40 @@ pub struct Divergence {
     pub reason: String,
 }
 
+impl Divergence {
+    /// Agent `i` (0-based) with a non-finite state at `t`.
+    pub fn non_finite(t: f64, i: usize) -> Self {
+        Divergence {
+            t,
+            agent: Some(i + 1),
+            reason: "the state became non-finite".into(),
+        }
+    }
+
+    /// Agent `i` (0-based) at distance `d` from the target at `t`, farther
+    /// than `runaway` allows.
+    pub fn ran_away(t: f64, i: usize, d: f64, runaway: f64) -> Self {
+        Divergence {
+            t,
+            agent: Some(i + 1),
+            reason: format!("ran away: distance {d:.6e} to the target exceeds {runaway:.6e}"),
+        }
+    }
+
+    /// What every engine checks of an agent at distance `d` from the
+    /// target at `t`: not a number or infinite ([`Divergence::non_finite`]),
+    /// or beyond `runaway` ([`Divergence::ran_away`]); `None` when neither.
+    pub fn of_distance(t: f64, i: usize, d: f64, runaway: f64) -> Option<Self> {
+        if !d.is_finite() {
+            Some(Divergence::non_finite(t, i))
+        } else if d > runaway {
+            Some(Divergence::ran_away(t, i, d, runaway))
+        } else {
+            None
+        }
+    }
+}
+
 /// What a run produced besides the observed states.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RunReport {

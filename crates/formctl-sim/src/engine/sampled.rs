@@ -116,27 +116,10 @@ pub fn run(sim: &Simulation, h: f64, observer: &mut dyn Observer) -> Result<RunR
             ys[i] += dt * uy[i];
         }
         stats.steps += 1;
-        for i in 0..n {
+        divergence = (0..n).find_map(|i| {
             let d = (Vec2::new(xs[i], ys[i]) - p_next).norm();
-            if !d.is_finite() {
-                divergence = Some(Divergence {
-                    t: t + dt,
-                    agent: Some(i + 1),
-                    reason: "the state became non-finite".into(),
-                });
-                break;
-            }
-            if d > runaway {
-                divergence = Some(Divergence {
-                    t: t + dt,
-                    agent: Some(i + 1),
-                    reason: format!(
-                        "ran away: distance {d:.6e} to the target exceeds {runaway:.6e}"
-                    ),
-                });
-                break;
-            }
-        }
+            Divergence::of_distance(t + dt, i, d, runaway)
+        });
         if let Some(d) = &divergence {
             t_end = d.t;
             break;

@@ -358,23 +358,12 @@ impl Reporter<'_> {
         let p0 = self.sim.target().position(t);
         for i in 0..n {
             if (0..4).any(|q| !y[q * n + i].is_finite()) {
-                self.divergence = Some(Divergence {
-                    t,
-                    agent: Some(i + 1),
-                    reason: "the state became non-finite".into(),
-                });
+                self.divergence = Some(Divergence::non_finite(t, i));
                 return ControlFlow::Break(());
             }
             let d = (Vec2::new(y[i], y[n + i]) - p0).norm();
             if d > self.runaway {
-                self.divergence = Some(Divergence {
-                    t,
-                    agent: Some(i + 1),
-                    reason: format!(
-                        "ran away: distance {d:.6e} to the target exceeds {:.6e}",
-                        self.runaway
-                    ),
-                });
+                self.divergence = Some(Divergence::ran_away(t, i, d, self.runaway));
                 return ControlFlow::Break(());
             }
         }
@@ -671,21 +660,11 @@ pub fn run_sampled(
         for i in 0..n {
             let d = (Vec2::new(xs[i], ys[i]) - p_next).norm();
             if !(d.is_finite() && theta[i].is_finite()) {
-                divergence = Some(Divergence {
-                    t: t + dt,
-                    agent: Some(i + 1),
-                    reason: "the state became non-finite".into(),
-                });
+                divergence = Some(Divergence::non_finite(t + dt, i));
                 break;
             }
             if d > runaway {
-                divergence = Some(Divergence {
-                    t: t + dt,
-                    agent: Some(i + 1),
-                    reason: format!(
-                        "ran away: distance {d:.6e} to the target exceeds {runaway:.6e}"
-                    ),
-                });
+                divergence = Some(Divergence::ran_away(t + dt, i, d, runaway));
                 break;
             }
         }
