@@ -45,6 +45,7 @@ proptest! {
         prop_assert!(((p.y - y) - l * theta.sin()).abs() <= 1e-14);
         let a = axle_of(p, theta, l);
         prop_assert!((a.x - x).abs() <= 1e-14 && (a.y - y).abs() <= 1e-14);
+        prop_assert_eq!(Pose::new(x, y, theta).axle(), Vec2::new(x, y));
     }
 
     #[test]
@@ -215,4 +216,17 @@ fn the_body_frame_controller_agrees_with_the_global_evaluation() {
             (out.command.v, out.command.omega)
         );
     }
+}
+
+/// A command exactly at a limit is not clipped and the limit is not
+/// reported as acting; just beyond it, it is.
+#[test]
+fn a_command_at_a_limit_does_not_count_as_limited() {
+    let robot = Unicycle::new(0.05, 0.2, 3.0).unwrap();
+    let at = robot.limit(0.2, -3.0);
+    assert_eq!((at.v, at.omega), (0.2, -3.0));
+    assert!(!at.limits.any(), "{:?}", at.limits);
+    let beyond = robot.limit(0.2 + 1e-12, -3.0 - 1e-12);
+    assert_eq!((beyond.v, beyond.omega), (0.2, -3.0));
+    assert!(beyond.limits.has(LimitFlags::LINEAR) && beyond.limits.has(LimitFlags::ANGULAR));
 }

@@ -237,3 +237,64 @@ fn controller_modes_match_the_law_from_global_angles() {
         }
     }
 }
+
+/// An angle already in `[-pi, pi)` comes back bit for bit (the slow path,
+/// `wrap_to_two_pi(x + pi) - pi`, would round it: 0.1 becomes
+/// 0.10000000000000009).
+#[test]
+fn shortest_wrap_keeps_an_angle_in_range_exactly() {
+    for x in [0.1, -0.1, 1e-300, -PI, PI - 1e-15, 3.0, -3.0] {
+        assert_eq!(wrap_shortest(x).to_bits(), x.to_bits(), "{x}");
+    }
+    assert_eq!(wrap_shortest(PI), -PI, "the half turn counts as -pi");
+}
+
+/// The controller's limits and radius as configured: the speed limit must
+/// be finite and positive; the radius the radial term uses is `R_i^2`, or
+/// the compensated one.
+#[test]
+fn controller_configuration_is_checked_and_kept() {
+    let gains = Gains::paper();
+    let specs = [NeighbourSpec {
+        weight: 1.0,
+        spacing: 1.0,
+    }];
+    let mut storage = [ContinuousAngle::start(0.0)];
+    let ctl = AgentController::new(gains, 2.0, &specs, &mut storage).unwrap();
+    assert_eq!(ctl.radius_squared(), 4.0);
+    for bad in [0.0, -1.0, -0.5, f64::INFINITY, f64::NAN] {
+        let mut storage = [ContinuousAngle::start(0.0)];
+        let ctl = AgentController::new(gains, 2.0, &specs, &mut storage).unwrap();
+        assert!(ctl.with_max_speed(bad).is_err(), "max_speed {bad}");
+    }
+    let mut storage = [ContinuousAngle::start(0.0)];
+    let ctl = AgentController::new(gains, 2.0, &specs, &mut storage)
+        .unwrap()
+        .with_hold_compensation(0.1)
+        .unwrap();
+    let expected = compensated_radius_squared(&gains, 2.0, 0.1).unwrap();
+    assert_eq!(ctl.radius_squared(), expected);
+    assert!(expected < 4.0 && expected > 3.9);
+}
+
+/// A radius whose square is exactly the hold's lift leaves no compensated
+/// radius (`Rtilde^2 = 0` is refused, not returned).
+#[test]
+fn compensation_refuses_a_zero_compensated_radius() {
+    let gains = Gains::paper();
+    // A period and a radius whose square is its lift exactly (squares of
+    // floats hit about every other float: a few periods suffice).
+    let (h, r) = (1..200)
+        .map(|k| 0.001 * k as f64)
+        .find_map(|h| {
+            let lift = hold_lift(&gains, h)?;
+            let r0 = lift.sqrt();
+            [r0.next_down(), r0, r0.next_up()]
+                .into_iter()
+                .find(|&r| r * r - lift == 0.0)
+                .map(|r| (h, r))
+        })
+        .expect("some period has a radius with r^2 == lift");
+    assert!(compensated_radius_squared(&gains, r, h).is_err());
+    assert!(compensated_radius_squared(&gains, r * (1.0 + 1e-9), h).is_ok());
+}
