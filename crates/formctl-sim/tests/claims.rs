@@ -204,3 +204,35 @@ fn the_shipped_start_can_reach_the_big_dipper() {
     assert!((s - d).abs() < 1e-9, "start {s} turns, Big Dipper {d}");
     assert!(analysis::winding(&p, &paper::initial(paper::SEED), Vec2::ZERO, 1).consistent);
 }
+
+/// The hold map has its relative equilibrium exactly where `|b| = |h lambda
+/// mu c| < 1` (and `h > 0`): just inside, the closed form; at and beyond
+/// the edge, and for a period that is not positive, none (not a NaN
+/// radius).
+#[test]
+fn the_sampled_equilibrium_exists_only_for_b_below_one() {
+    use formctl_sim::analysis::sampled_equilibrium;
+    let p = formctl_sim::paper::problem();
+    let g = p.gains();
+    let h_edge = 1.0 / (g.lambda() * g.mu().abs() * g.c());
+    let inside = sampled_equilibrium(&p, h_edge * 0.999).expect("|b| = 0.999");
+    let radii = dipper_radii();
+    for (r, &big_r) in inside.radii.iter().zip(&radii) {
+        assert!(
+            (r - rho_star(g, h_edge * 0.999, big_r)).abs() < 1e-12,
+            "{r} vs the closed form"
+        );
+    }
+    // Each hold turns by atan2(b, sqrt(1 - b^2)) (the relative equilibrium's
+    // rotation), i.e. that over h per second.
+    for h in [0.1, h_edge * 0.5, h_edge * 0.999] {
+        let e = sampled_equilibrium(&p, h).unwrap();
+        let b = h * g.lambda() * g.mu() * g.c();
+        let turn = b.atan2((1.0 - b * b).sqrt());
+        assert!((e.angle_per_sample - turn).abs() < 1e-12, "h = {h}");
+        assert!((e.rotation_rate - turn / h).abs() < 1e-12, "h = {h}");
+    }
+    for h in [h_edge, h_edge * 1.5, 0.0, -0.1] {
+        assert!(sampled_equilibrium(&p, h).is_none(), "h = {h}");
+    }
+}
