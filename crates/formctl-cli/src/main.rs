@@ -6,7 +6,7 @@
 //! Ctrl-C, what finished written and marked incomplete (see `sweep.rs`).
 
 use clap::{Parser, Subcommand, ValueEnum};
-use formctl_io::check::{check_scenario, check_text};
+use formctl_io::check::{check_scenario_with, check_text};
 use formctl_io::output::{DataFormat, OutputError, prepare_directory};
 use formctl_io::reproduce::reproduce;
 use formctl_io::reproduce::studies::Studies;
@@ -261,7 +261,7 @@ fn main() -> ExitCode {
                     return ExitCode::from(1);
                 }
             };
-            let report = check_scenario(&scenario, strict);
+            let report = check_scenario_with(&scenario, strict, false);
             if !report.ok() {
                 for e in &report.errors {
                     eprintln!("formctl: {}: {}", e.field, e.message);

@@ -15,6 +15,12 @@ pub const STABILITY_ANALYSIS_LIMIT: usize = 256;
 /// (it runs the scenario three times).
 pub const MODE_TRIAL_LIMIT: usize = 256;
 
+/// Above this much work (agents x recorded states, see
+/// [`crate::runner::records`]) `check` does not simulate each angle-error
+/// mode either: three runs of a very long scenario (a duration of 10^5 s
+/// took 13 s) are not a check. The paper's scenario is about 8.4e3.
+pub const MODE_TRIAL_WORK: u64 = 1_000_000;
+
 /// How close to the formation a mode's trial run must end to count as
 /// reaching it: every spacing error and every radial error below this (rad,
 /// length). Loose on purpose: the sampled loop settles up to 2e-2 off `R_i`
@@ -139,6 +145,14 @@ fn mode_trials(s: &Scenario) -> Option<Vec<ModeTrial>> {
 
 /// Checks a validated scenario.
 pub fn check_scenario(s: &Scenario, strict: bool) -> CheckReport {
+    check_scenario_with(s, strict, true)
+}
+
+/// [`check_scenario`], with the angle-error mode trials (three runs of the
+/// scenario) only when `mode_trials` is true: `formctl run` and the sweep's
+/// validation of each grid point need the errors and warnings, not three
+/// extra simulations (the report's `modes` is then `None`).
+pub fn check_scenario_with(s: &Scenario, strict: bool, mode_trials: bool) -> CheckReport {
     let problem = s.problem();
     let bounds = problem.bounds();
     let period = s.simulation().mode.period();
@@ -198,8 +212,9 @@ pub fn check_scenario(s: &Scenario, strict: bool) -> CheckReport {
             )
         })
     });
-    let modes = if problem.agents() <= MODE_TRIAL_LIMIT {
-        mode_trials(s)
+    let work = (problem.agents() as u64).saturating_mul(crate::runner::records(s));
+    let modes = if mode_trials && problem.agents() <= MODE_TRIAL_LIMIT && work <= MODE_TRIAL_WORK {
+        self::mode_trials(s)
     } else {
         None
     };

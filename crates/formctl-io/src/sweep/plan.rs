@@ -2,7 +2,7 @@
 
 use super::definition::SweepDefinition;
 use super::spec::MAX_RUNS;
-use crate::check::check_scenario;
+use crate::check::check_scenario_with;
 use crate::scenario::{
     Scenario, ScenarioError, ScenarioErrors, apply_override, scenario_from_table,
 };
@@ -195,7 +195,7 @@ impl Plan {
                 }
                 continue;
             };
-            let report = check_scenario(&scenario, false);
+            let report = check_scenario_with(&scenario, false, false);
             // Every warning but the winding applies to all runs of the
             // point; the winding depends on the seed and is counted below.
             for w in &report.warnings {
