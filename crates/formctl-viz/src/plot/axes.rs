@@ -170,6 +170,61 @@ pub(crate) fn draw_frame<DB: DrawingBackend>(
     p.frame(plot, BLACK)
 }
 
+/// Where panel `k` of a figure of panels stacked against time goes, with
+/// its axes drawn and its caption written above it: the panel's slot of
+/// height `ph` in `area` (the last one with the time axis' labels and
+/// name), the plot rectangle inside it, its mapper and a painter. The
+/// errors figure and the wheel-speed figure share this frame.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn time_panel<'r, DB: DrawingBackend>(
+    root: &'r DrawingArea<DB, plotters::coord::Shift>,
+    figure: &'static str,
+    s: f64,
+    area: PixelRect,
+    (k, ph, last): (usize, i32, bool),
+    caption: (&str, &TextStyle, u32),
+    t: ((f64, f64), f64),
+    y: (f64, f64),
+) -> Result<(PixelRect, Mapper, Painter<'r, DB>), PlotError> {
+    let ((t0, t1), t_step) = t;
+    let (y0, y1) = y;
+    let (text, style, caption_h) = caption;
+    let top = area.y0 + k as i32 * ph;
+    let plot = PixelRect {
+        x0: area.x0 + (100.0 * s) as i32,
+        y0: top + caption_h as i32 + (16.0 * s) as i32,
+        x1: area.x1 - (28.0 * s) as i32,
+        y1: top + ph - (if last { 4.0 } else { 12.0 } * s) as i32,
+    };
+    let map = Mapper::new(plot, (t0, t1), (y0, y1));
+    let paint = Painter::new(root, figure, s);
+    draw_axes(
+        &paint,
+        plot,
+        &map,
+        &Axes {
+            x: (t0, t1),
+            y: (y0, y1),
+            x_step: t_step,
+            y_step: nice_step(y1 - y0, 6),
+            x_labels: last,
+            x_name: last.then_some("t (s)"),
+            y_name: None,
+            label_size: super::common::scaled(17.0, s),
+            name_size: super::common::scaled(20.0, s),
+            scale: s,
+        },
+    )?;
+    // The caption above the plot, aligned with its left edge.
+    paint.text(
+        text,
+        (plot.x0, plot.y0 - (7.0 * s) as i32),
+        style,
+        (HPos::Left, VPos::Bottom),
+    )?;
+    Ok((plot, map, paint))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -3,14 +3,12 @@
 
 use plotters::coord::Shift;
 use plotters::prelude::*;
-use plotters::style::text_anchor::{HPos, VPos};
 
-use super::axes::{Axes, draw_axes, draw_frame, nice_step};
+use super::axes::{draw_frame, nice_step, time_panel};
 use super::common::{
-    LegendEntry, MAX_DRAWN_POINTS, Mapper, PixelRect, Swatch, colour, dash_pattern,
-    decimate_series, draw_legend, drawing, font, padded, sample_pixels, scaled, titled,
+    LegendEntry, MAX_DRAWN_POINTS, PixelRect, Swatch, colour, dash_pattern, decimate_series,
+    draw_legend, drawing, font, padded, sample_pixels, scaled, titled,
 };
-use super::shapes::Painter;
 use super::{PlotError, WheelSpeedFigure};
 
 pub(super) const FIGURE: &str = "wheel_speeds";
@@ -78,37 +76,15 @@ pub(super) fn draw<DB: DrawingBackend>(
             (lo, hi) = (-1.0, 1.0);
         }
         let (y0, y1) = padded(lo.min(0.0), hi.max(0.0), 0.07);
-        let top = area.y0 + k as i32 * ph;
-        let plot = PixelRect {
-            x0: area.x0 + (100.0 * s) as i32,
-            y0: top + caption_h as i32 + (16.0 * s) as i32,
-            x1: area.x1 - (28.0 * s) as i32,
-            y1: top + ph - (if last { 4.0 } else { 12.0 } * s) as i32,
-        };
-        let map = Mapper::new(plot, (t0, t1), (y0, y1));
-        let paint = Painter::new(root, FIGURE, s);
-        draw_axes(
-            &paint,
-            plot,
-            &map,
-            &Axes {
-                x: (t0, t1),
-                y: (y0, y1),
-                x_step: t_step,
-                y_step: nice_step(y1 - y0, 6),
-                x_labels: last,
-                x_name: last.then_some("t (s)"),
-                y_name: None,
-                label_size: scaled(17.0, s),
-                name_size: scaled(20.0, s),
-                scale: s,
-            },
-        )?;
-        paint.text(
-            &panel.caption,
-            (plot.x0, plot.y0 - (7.0 * s) as i32),
-            &caption_style,
-            (HPos::Left, VPos::Bottom),
+        let (plot, map, paint) = time_panel(
+            root,
+            FIGURE,
+            s,
+            area,
+            (k, ph, last),
+            (&panel.caption, &caption_style, caption_h),
+            ((t0, t1), t_step),
+            (y0, y1),
         )?;
         let mut occupied = Vec::new();
         let mut legend = Vec::new();
