@@ -362,6 +362,69 @@ fn thread_counts_give_the_same_bits() {
     }
 }
 
+/// Above the parallel threshold, on graphs whose agents measure several
+/// agents or none (a ring with random extra weighted edges, a chain), the
+/// chunks' edge ranges end inside a block of lanes: the fast sampled engine
+/// still holds what the reference engine holds (1e-12, every record) and
+/// gives the same bits with 1 and 2 threads.
+#[test]
+fn parallel_chunks_of_general_graphs_match_the_reference() {
+    let n = formctl_sim::engine::fast::PARALLEL_MIN + 1003;
+    for graph in [4, 1] {
+        let c = Case {
+            seed: 11 + graph as u64,
+            n,
+            graph,
+            target: 1,
+            mode: AngleError::Continuous,
+            max_speed: None,
+        };
+        let sim = simulation(&c, Mode::Sampled { period: 0.01 }, 0.1, 0.02);
+        let run = |engine, threads| {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap();
+            let mut rec = Recording::default();
+            let r = pool.install(|| sim.run_on(engine, &mut rec)).unwrap();
+            (r, rec)
+        };
+        let (rf, fast) = run(EngineKind::Fast, 1);
+        let (rf2, fast2) = run(EngineKind::Fast, 2);
+        let (rr, reference) = run(EngineKind::Reference, 1);
+        assert_eq!(rf.engine, "fast");
+        assert_eq!(
+            (&rf, &fast),
+            (&rf2, &fast2),
+            "graph {graph}: 1 vs 2 threads"
+        );
+        assert_eq!(
+            (&rf.divergence, &rr.divergence),
+            (&None, &None),
+            "graph {graph}"
+        );
+        assert_eq!(fast.len(), reference.len());
+        let flat = |r: &Recording| {
+            r.positions
+                .iter()
+                .flat_map(|p| [p.x, p.y])
+                .collect::<Vec<_>>()
+        };
+        let scale = flat(&reference).iter().fold(1.0f64, |m, v| m.max(v.abs()));
+        close(&flat(&fast), &flat(&reference), 1e-12, scale).unwrap();
+        close(&fast.alphahat, &reference.alphahat, 1e-12, TWO_PI).unwrap();
+        // The metrics from states equal to rounding: the same closest pair
+        // at the same record.
+        let pair = |r: &formctl_sim::RunReport| {
+            r.metrics
+                .min_pair_distance
+                .map(|m| (m.agents, m.t, (m.value * 1e9).round()))
+        };
+        assert_eq!(pair(&rf), pair(&rr), "graph {graph}: closest pair");
+        assert_eq!(rf.metrics.records, rr.metrics.records);
+    }
+}
+
 /// `alphahat` from the auxiliary angles (what the fast continuous engine
 /// records) equals the reading from local measurements (what the
 /// reference engine records), all along a run.

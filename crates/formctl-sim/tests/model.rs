@@ -397,8 +397,8 @@ proptest! {
 
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(64))]
-    /// The sweep-line closest pair (used above the pairwise limit) is the
-    /// pairwise search's answer, distance and pair, on random clouds with
+    /// The sweep-line closest pair (used above the pairwise limit) and its
+    /// parallel strips (used for swarms) are the pairwise search's answer, distance and pair, on random clouds with
     /// duplicated points (ties), points on one vertical line (every x
     /// equal) and absent agents.
     #[test]
@@ -408,7 +408,10 @@ proptest! {
         line in any::<bool>(),
         absent in proptest::collection::vec(any::<bool>(), 200),
     ) {
-        use formctl_sim::engine::metrics::{closest_active_pair_pairwise, closest_active_pair_sweep};
+        use formctl_sim::engine::metrics::{
+            closest_active_pair_pairwise, closest_active_pair_strips, closest_active_pair_sweep,
+            closest_active_pair_window,
+        };
         // Coarse integer coordinates make exact ties common; the jitter
         // (scaled) makes near-ties.
         let pos = |i: usize| {
@@ -418,9 +421,19 @@ proptest! {
         };
         let active = |i: usize| !absent[i] || i < 2;
         let n = pts.len();
-        prop_assert_eq!(
-            closest_active_pair_sweep(n, pos, active),
-            closest_active_pair_pairwise(n, pos, active)
-        );
+        let pairwise = closest_active_pair_pairwise(n, pos, active);
+        prop_assert_eq!(closest_active_pair_sweep(n, pos, active), pairwise);
+        prop_assert_eq!(closest_active_pair_window(n, pos, active), pairwise);
+        // The parallel strips, with strips small enough that the closest
+        // pair often crosses a cut (and, on the vertical line, with bands
+        // larger than the swarm).
+        for strip in [2, 3, 8, 17] {
+            prop_assert_eq!(
+                closest_active_pair_strips(n, pos, active, strip),
+                pairwise,
+                "strip {}",
+                strip
+            );
+        }
     }
 }

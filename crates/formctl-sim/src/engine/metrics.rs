@@ -5,8 +5,10 @@ use formctl_core::Vec2;
 
 /// Up to this many agents the closest pair is found by comparing every
 /// pair (`O(N^2)`, the clear reference); above it by a sweep line
-/// ([`closest_active_pair_sweep`], `O(N log N)`), which the tests check
-/// against the pairwise search.
+/// ([`closest_active_pair_sweep`], `O(N log N)`), and from [`STRIPS_FROM`]
+/// agents by the sweep in parallel strips
+/// ([`closest_active_pair_strips`]); the tests check both against the
+/// pairwise search.
 pub const PAIRWISE_LIMIT: usize = 2048;
 
 /// The closest pair among `n` agents at positions `pos(i)`: `(distance, i,
@@ -22,7 +24,9 @@ pub fn closest_active_pair(
     pos: impl Fn(usize) -> Vec2,
     active: impl Fn(usize) -> bool,
 ) -> Option<(f64, usize, usize)> {
-    if n > PAIRWISE_LIMIT {
+    if n >= STRIPS_FROM {
+        closest_active_pair_strips(n, pos, active, STRIP)
+    } else if n > PAIRWISE_LIMIT {
         closest_active_pair_sweep(n, pos, active)
     } else {
         closest_active_pair_pairwise(n, pos, active)
@@ -73,6 +77,169 @@ pub fn closest_active_pair_sweep(
     pos: impl Fn(usize) -> Vec2,
     active: impl Fn(usize) -> bool,
 ) -> Option<(f64, usize, usize)> {
+    sweep_sorted(&sorted_points(n, pos, active)).map(|(d2, i, j)| (d2.sqrt(), i, j))
+}
+
+/// [`closest_active_pair_sweep`] always with the window ordered by `y`
+/// (what the sweep falls back to when many agents share an `x` range): the
+/// layout-independent `O(N log N)` search, public for the tests that check
+/// both against the pairwise search.
+pub fn closest_active_pair_window(
+    n: usize,
+    pos: impl Fn(usize) -> Vec2,
+    active: impl Fn(usize) -> bool,
+) -> Option<(f64, usize, usize)> {
+    sweep_sorted_window(&sorted_points(n, pos, active)).map(|(d2, i, j)| (d2.sqrt(), i, j))
+}
+
+/// The agents of [`closest_active_pair_strips`] from which it is used (the
+/// sort and the strips run on rayon's pool).
+pub const STRIPS_FROM: usize = 32_768;
+/// The strip of [`closest_active_pair_strips`] in production (agents).
+pub const STRIP: usize = 8_192;
+
+/// [`closest_active_pair_sweep`] divided and conquered, for large swarms:
+/// the agents sorted by `x` (in parallel) and cut into strips of `strip`
+/// agents, the sweep run on every strip (in parallel), then on the band of
+/// agents within the best distance `d` so far of each cut. A pair that
+/// crosses a cut has both ends in the band of the first cut it crosses
+/// (their `x` differ by at most `d`), so the answer is the sweep's, ties
+/// included (the same rule, smallest distance then smallest pair, decides
+/// among the strips' and bands' answers, and it does not depend on the
+/// order they are combined in). The strips are fixed by `strip`, not by the
+/// thread count. When the bands hold more agents than the swarm (every
+/// agent near every cut: a swarm on a vertical line), one sweep over all.
+pub fn closest_active_pair_strips(
+    n: usize,
+    pos: impl Fn(usize) -> Vec2,
+    active: impl Fn(usize) -> bool,
+    strip: usize,
+) -> Option<(f64, usize, usize)> {
+    use rayon::prelude::*;
+    let strip = strip.max(2);
+    let mut order = present_points(n, pos, active);
+    order.par_sort_unstable_by(by_x_y_index);
+    let best = order
+        .par_chunks(strip)
+        .map(sweep_sorted)
+        .reduce(|| None, nearer);
+    let (d2, _, _) = best?;
+    let reach = d2.sqrt() * (1.0 + 1e-9);
+    let bands: Vec<(usize, usize)> = (strip..order.len())
+        .step_by(strip)
+        .map(|cut| {
+            let xb = order[cut].0;
+            let lo = order.partition_point(|p| p.0 < xb - reach);
+            let hi = order.partition_point(|p| p.0 <= xb + reach);
+            (lo, hi)
+        })
+        .collect();
+    let banded: usize = bands.iter().map(|(lo, hi)| hi - lo).sum();
+    let across = if banded > order.len() {
+        sweep_sorted(&order)
+    } else {
+        bands
+            .par_iter()
+            .map(|&(lo, hi)| sweep_sorted(&order[lo..hi]))
+            .reduce(|| None, nearer)
+    };
+    nearer(best, across).map(|(d2, i, j)| (d2.sqrt(), i, j))
+}
+
+/// [`present_points`] sorted by [`by_x_y_index`].
+fn sorted_points(
+    n: usize,
+    pos: impl Fn(usize) -> Vec2,
+    active: impl Fn(usize) -> bool,
+) -> Vec<(f64, f64, usize)> {
+    let mut order = present_points(n, pos, active);
+    order.sort_unstable_by(by_x_y_index);
+    order
+}
+
+/// The present agents with a finite position, `(x, y, index)`.
+fn present_points(
+    n: usize,
+    pos: impl Fn(usize) -> Vec2,
+    active: impl Fn(usize) -> bool,
+) -> Vec<(f64, f64, usize)> {
+    (0..n)
+        .filter(|&i| active(i))
+        .filter_map(|i| {
+            let p = pos(i);
+            (p.x.is_finite() && p.y.is_finite()).then_some((p.x, p.y, i))
+        })
+        .collect()
+}
+
+/// A total order on points: `x`, then `y`, then the index.
+fn by_x_y_index(a: &(f64, f64, usize), b: &(f64, f64, usize)) -> std::cmp::Ordering {
+    a.0.total_cmp(&b.0)
+        .then(a.1.total_cmp(&b.1))
+        .then(a.2.cmp(&b.2))
+}
+
+/// The nearer of two candidate pairs `(d2, i, j)`: the smaller squared
+/// distance, then the smaller pair (the pairwise search's tie rule).
+fn nearer(
+    a: Option<(f64, usize, usize)>,
+    b: Option<(f64, usize, usize)>,
+) -> Option<(f64, usize, usize)> {
+    match (a, b) {
+        (Some(x), Some(y)) => {
+            if y.0 < x.0 || (y.0 == x.0 && (y.1, y.2) < (x.1, x.2)) {
+                Some(y)
+            } else {
+                Some(x)
+            }
+        }
+        (x, None) => x,
+        (None, y) => y,
+    }
+}
+
+/// The sweep of [`closest_active_pair_sweep`] over points already sorted by
+/// [`by_x_y_index`]; `(squared distance, i, j)` with `i < j`. First the
+/// plain scan: each point against the points behind it within the best
+/// distance so far in `x` (and in `y`), cheap when few points share an `x`
+/// range (a formation, a cloud); when that scan has compared more than
+/// [`SCAN_BUDGET`] points per point (many points in a narrow vertical band),
+/// the window ordered by `y` ([`sweep_sorted_window`]), whose work does not
+/// depend on the layout. Both give the same answer.
+fn sweep_sorted(order: &[(f64, f64, usize)]) -> Option<(f64, usize, usize)> {
+    let budget = SCAN_BUDGET * order.len() as u64;
+    let mut work = 0u64;
+    let mut best: Option<(f64, usize, usize)> = None;
+    for k in 0..order.len() {
+        let (x, y, i) = order[k];
+        let reach = best.map_or(f64::INFINITY, |b| b.0.sqrt() * (1.0 + 1e-9));
+        for m in (0..k).rev() {
+            let (xj, yj, j) = order[m];
+            if x - xj > reach {
+                break;
+            }
+            work += 1;
+            if (y - yj).abs() <= reach {
+                let d2 = (Vec2::new(x, y) - Vec2::new(xj, yj)).norm_squared();
+                best = nearer(best, Some((d2, i.min(j), i.max(j))));
+            }
+        }
+        if work > budget {
+            return sweep_sorted_window(order);
+        }
+    }
+    best
+}
+
+/// The points [`sweep_sorted`]'s plain scan may compare per point before it
+/// hands over to the window ordered by `y`.
+const SCAN_BUDGET: u64 = 64;
+
+/// The sweep with its window ordered by `y` in a `BTreeSet`: each point
+/// compared only with the window's points within the best distance of its
+/// `y` (at most a few, by the packing argument), `O(N log N)` whatever the
+/// layout.
+fn sweep_sorted_window(order: &[(f64, f64, usize)]) -> Option<(f64, usize, usize)> {
     use std::collections::BTreeSet;
     /// `y` ordered totally (finite values only ever enter).
     #[derive(Clone, Copy)]
@@ -93,18 +260,7 @@ pub fn closest_active_pair_sweep(
             self.0.total_cmp(&o.0)
         }
     }
-    let mut order: Vec<(f64, f64, usize)> = (0..n)
-        .filter(|&i| active(i))
-        .filter_map(|i| {
-            let p = pos(i);
-            (p.x.is_finite() && p.y.is_finite()).then_some((p.x, p.y, i))
-        })
-        .collect();
-    order.sort_by(|a, b| {
-        a.0.total_cmp(&b.0)
-            .then(a.1.total_cmp(&b.1))
-            .then(a.2.cmp(&b.2))
-    });
+    // The window holds `(y, index into order)`.
     let mut window: BTreeSet<(Y, usize)> = BTreeSet::new();
     let mut best: Option<(f64, usize, usize)> = None;
     let mut left = 0;
@@ -112,25 +268,19 @@ pub fn closest_active_pair_sweep(
         let (x, y, i) = order[k];
         let reach = best.map_or(f64::INFINITY, |b| b.0.sqrt() * (1.0 + 1e-9));
         while left < k && x - order[left].0 > reach {
-            window.remove(&(Y(order[left].1), order[left].2));
+            window.remove(&(Y(order[left].1), left));
             left += 1;
         }
         let lo = (Y(y - reach), 0);
         let hi = (Y(y + reach), usize::MAX);
-        for &(_, j) in window.range(lo..=hi) {
-            let d2 = (Vec2::new(x, y) - pos(j)).norm_squared();
-            let pair = (i.min(j), i.max(j));
-            let better = match best {
-                None => true,
-                Some((b, bi, bj)) => d2 < b || (d2 == b && pair < (bi, bj)),
-            };
-            if better {
-                best = Some((d2, pair.0, pair.1));
-            }
+        for &(_, m) in window.range(lo..=hi) {
+            let (xj, yj, j) = order[m];
+            let d2 = (Vec2::new(x, y) - Vec2::new(xj, yj)).norm_squared();
+            best = nearer(best, Some((d2, i.min(j), i.max(j))));
         }
-        window.insert((Y(y), i));
+        window.insert((Y(y), k));
     }
-    best.map(|(d2, i, j)| (d2.sqrt(), i, j))
+    best
 }
 
 /// The smallest distance between two agents over the recorded states (the

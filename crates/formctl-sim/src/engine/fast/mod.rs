@@ -77,7 +77,9 @@ pub(crate) struct SoaLaw<'a> {
     pub gamma: f64,
     pub mu: f64,
     pub c: f64,
-    /// `R_i^2`, or the compensated `Rtilde_i^2`.
+    /// `R_i^2`, or the compensated `Rtilde_i^2`; padded to whole blocks of
+    /// [`LANES`] with copies of the first (the sampled engine loads whole
+    /// blocks).
     pub r2: Vec<f64>,
     /// Borrowed from the topology.
     pub offsets: &'a [usize],
@@ -121,7 +123,11 @@ impl<'a> SoaLaw<'a> {
             gamma: g.gamma(),
             mu: g.mu(),
             c: g.c(),
-            r2: v.radii_squared(p, &sim.config().mode)?,
+            r2: {
+                let mut r2 = v.radii_squared(p, &sim.config().mode)?;
+                r2.resize(n.div_ceil(LANES) * LANES, r2[0]);
+                r2
+            },
             offsets,
             src: t.edges().iter().map(|e| e.i as u32).collect(),
             dst: t.edges().iter().map(|e| e.j as u32).collect(),
@@ -286,6 +292,44 @@ pub(crate) fn wrap_shortest(x: f64) -> f64 {
     if (-PI..PI).contains(&x) { x } else { w }
 }
 
+/// [`wrap_to_pi`] of a block. When every lane is already in `(-pi, pi]`
+/// (the usual case: a reading moves little between samples) it returns the
+/// block as it is, which is what `wrap_to_pi` gives, without the reduction
+/// (a division and a `floor` on the sample's critical path).
+#[inline(always)]
+pub(crate) fn wrap_to_pi_block(x: &Lanes) -> Lanes {
+    let mut inside = true;
+    for v in x {
+        inside &= *v > -PI && *v <= PI;
+    }
+    if inside {
+        return *x;
+    }
+    let mut w = [0.0; LANES];
+    for l in 0..LANES {
+        w[l] = wrap_to_pi(x[l]);
+    }
+    w
+}
+
+/// [`wrap_shortest`] of a block, passing it through when every lane is in
+/// `[-pi, pi)` (as [`wrap_to_pi_block`]).
+#[inline(always)]
+pub(crate) fn wrap_shortest_block(x: &Lanes) -> Lanes {
+    let mut inside = true;
+    for v in x {
+        inside &= (-PI..PI).contains(v);
+    }
+    if inside {
+        return *x;
+    }
+    let mut w = [0.0; LANES];
+    for l in 0..LANES {
+        w[l] = wrap_shortest(x[l]);
+    }
+    w
+}
+
 /// The spacing errors of a block from the readings in `[0, 2pi)` and the
 /// tracked continuous values, per mode (as `AngleError::from_reading`); the
 /// mode is chosen once per block, so each loop is branch-free.
@@ -305,8 +349,9 @@ pub(crate) fn mode_errors(mode: AngleError, raw: &Lanes, cont: &Lanes, d: &Lanes
         }
         AngleError::Shortest => {
             for l in 0..LANES {
-                e[l] = wrap_shortest(raw[l] - d[l]);
+                e[l] = raw[l] - d[l];
             }
+            e = wrap_shortest_block(&e);
         }
     }
     e

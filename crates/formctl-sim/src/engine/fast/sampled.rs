@@ -11,8 +11,8 @@
 //! saturated if asked.
 
 use super::{
-    PARALLEL_MIN, SoaLaw, chunks, edge_terms, gather, load, mode_errors, neighbours, split_agents,
-    split_edges, store, wrap_atan2_to_two_pi, wrap_to_pi,
+    PARALLEL_MIN, SoaLaw, chunks, gather, load, mode_errors, store, wrap_atan2_to_two_pi,
+    wrap_to_pi_block,
 };
 use crate::engine::math;
 use crate::engine::metrics::MetricsTracker;
@@ -22,10 +22,123 @@ use crate::error::SimError;
 use formctl_core::Vec2;
 use rayon::prelude::*;
 
-/// One sample of the agents `a0..a1`: the edge pass over their edges, then
-/// their commands. Returns whether one of them sits on the target.
-struct Sample<'a> {
+/// The per-edge and per-agent arrays of the sampled engine, padded to
+/// whole blocks of [`LANES`] so that every load and store of a block is one
+/// full vector (a seven-agent step is a single block, and assembling a
+/// partial block lane by lane, then storing it back, cost more than the
+/// law). Padding lanes hold agent 0's (or edge 0's) values: they compute
+/// something finite that is never stored into a real slot, and their flags
+/// are masked.
+struct Padded {
+    /// Agents rounded up to a block.
+    n_pad: usize,
+    /// `d_k`, `e_pad` long.
+    spacing: Vec<f64>,
+    /// `a_k`, `e_pad` long (empty with unit weights).
+    weight: Vec<f64>,
+    /// Measuring and measured agent of each edge, `e_pad` long (padding
+    /// edges are agent 0's); `dst` is empty on the ring, whose neighbours
+    /// are contiguous but in the block that wraps around ([`Padded::ring_tail`]).
+    src: Vec<u32>,
+    dst: Vec<u32>,
+    /// The measured agents of the ring's last block.
+    ring_tail: [u32; LANES],
+}
+
+/// `v` padded to `len` with copies of its first element (zeros for an
+/// empty `v`: an agent without edges).
+fn pad<T: Copy + Default>(v: &[T], len: usize) -> Vec<T> {
+    let mut out = Vec::with_capacity(len);
+    out.extend_from_slice(v);
+    out.resize(len, v.first().copied().unwrap_or_default());
+    out
+}
+
+impl Padded {
+    fn new(law: &SoaLaw<'_>) -> Self {
+        let n_pad = law.n.div_ceil(LANES) * LANES;
+        let e_pad = law.edges().div_ceil(LANES) * LANES;
+        let last = n_pad - LANES;
+        let mut ring_tail = [0u32; LANES];
+        for (l, slot) in ring_tail.iter_mut().enumerate() {
+            if last + l < law.n {
+                *slot = ((last + l + 1) % law.n) as u32;
+            }
+        }
+        Padded {
+            n_pad,
+            spacing: pad(law.spacing, e_pad),
+            weight: if law.unit_weights {
+                Vec::new()
+            } else {
+                pad(&law.weight, e_pad)
+            },
+            src: if law.one_edge_each {
+                Vec::new()
+            } else {
+                pad(&law.src, e_pad)
+            },
+            dst: if law.ring {
+                Vec::new()
+            } else {
+                pad(&law.dst, e_pad)
+            },
+            ring_tail,
+        }
+    }
+}
+
+/// A full block of `v` from `start` (`v` is padded).
+#[inline(always)]
+fn block(v: &[f64], start: usize) -> Lanes {
+    let b: &[f64; LANES] = v[start..start + LANES].try_into().expect("a padded block");
+    *b
+}
+
+/// `v[index[l]]` for the lanes of a block.
+#[inline(always)]
+fn gather_block(v: &[f64], index: &[u32]) -> Lanes {
+    let mut b = [0.0; LANES];
+    for l in 0..LANES {
+        b[l] = v[index[l] as usize];
+    }
+    b
+}
+
+/// Stores a full block at `v[start..]`.
+#[inline(always)]
+fn store_block(v: &mut [f64], start: usize, b: &Lanes) {
+    let out: &mut [f64; LANES] = (&mut v[start..start + LANES])
+        .try_into()
+        .expect("a padded block");
+    *out = *b;
+}
+
+/// The hold that follows a sample: `p_{k+1} = p_k + dt u_k`, written to
+/// the other position buffer, and the runaway test on the squared distance
+/// to `p_next` against `limit2`, a bound a little below the squared runaway
+/// distance, so that it never misses an agent the exact test
+/// `|p - p_next| > runaway` (or a non-finite one) would catch; the caller
+/// then applies the exact test to every agent. No `sqrt` on the step's
+/// critical path.
+struct HoldTo<'a> {
+    dt: f64,
+    p_next: Vec2,
+    limit2: f64,
+    /// The chunk's agents' next positions, from `a0`.
+    xs: &'a mut [f64],
+    ys: &'a mut [f64],
+}
+
+/// One step of the agents `a0..a1`: the edge pass over their edges, their
+/// held commands and, but for the last sample, the hold. Every value it
+/// reads is of the sample instant (the new positions go to the other
+/// buffer), so chunks run in any order, and the record of the sample can be
+/// taken after it.
+struct Step<'a> {
     law: &'a SoaLaw<'a>,
+    pad: &'a Padded,
+    /// Positions at the sample (padded).
     xs: &'a [f64],
     ys: &'a [f64],
     p0: Vec2,
@@ -36,18 +149,34 @@ struct Sample<'a> {
     /// The chunk's edges, from `offsets[a0]`.
     ahat: &'a mut [f64],
     terms: &'a mut [f64],
-    /// The chunk's agents, from `a0`.
-    ux: &'a mut [f64],
-    uy: &'a mut [f64],
+    hold: Option<HoldTo<'a>>,
 }
 
-impl Sample<'_> {
-    /// The continuous `alphahat`, the error and `a tanh(e)` of a block of
-    /// edges from their local readings `(cross, dot)`; stores `alphahat`.
+/// What a step of a chunk found: an agent on the target at the sample, one
+/// that may have run away (or become non-finite) after the hold.
+#[derive(Debug, Clone, Copy, Default)]
+struct Flags {
+    on_target: bool,
+    bad: bool,
+}
+
+impl Flags {
+    fn or(self, o: Flags) -> Flags {
+        Flags {
+            on_target: self.on_target | o.on_target,
+            bad: self.bad | o.bad,
+        }
+    }
+}
+
+impl Step<'_> {
+    /// The continuous `alphahat`, the error and `a tanh(e)` of the block of
+    /// edges from `k` from their local readings `(cross, dot)`; stores
+    /// `alphahat`. `width` is `LANES` but for the last block of a chunk
+    /// that is followed by another (whose edges it must not touch).
     #[inline(always)]
     fn edges(&mut self, k: usize, width: usize, cross: &Lanes, dot: &Lanes) -> Lanes {
-        let law = self.law;
-        let k0 = law.offsets[self.a0];
+        let k0 = self.law.offsets[self.a0];
         let mut raw: Lanes = [0.0; LANES];
         for l in 0..LANES {
             raw[l] = wrap_atan2_to_two_pi(math::atan2(cross[l], dot[l]));
@@ -55,63 +184,143 @@ impl Sample<'_> {
         let mut cont: Lanes = raw;
         if !self.first {
             let prev = load(self.ahat, k - k0, width);
+            let mut step = [0.0; LANES];
             for l in 0..LANES {
-                cont[l] = prev[l] + wrap_to_pi(raw[l] - prev[l]);
+                step[l] = raw[l] - prev[l];
+            }
+            let step = wrap_to_pi_block(&step);
+            for l in 0..LANES {
+                cont[l] = prev[l] + step[l];
             }
         }
         store(self.ahat, k - k0, width, &cont);
-        let d = load(law.spacing, k, width);
-        let err = mode_errors(law.mode, &raw, &cont, &d);
-        edge_terms(law, k, width, &err)
+        let d = load(&self.pad.spacing, k, width);
+        let err = mode_errors(self.law.mode, &raw, &cont, &d);
+        let mut t = [0.0; LANES];
+        for l in 0..LANES {
+            t[l] = math::tanh(err[l]);
+        }
+        if !self.law.unit_weights {
+            let w = load(&self.pad.weight, k, width);
+            for l in 0..LANES {
+                t[l] *= w[l];
+            }
+        }
+        t
     }
 
-    /// The held commands of a block of agents from their `f_i`; returns
-    /// whether one of them sits on the target.
+    /// The held commands of the block of agents from `a` (`width` of them
+    /// real) from their `f_i`, and the hold.
     #[inline(always)]
-    fn agents(&mut self, a: usize, width: usize, rx: &Lanes, ry: &Lanes, f: &Lanes) -> bool {
+    fn agents(&mut self, a: usize, width: usize, rx: &Lanes, ry: &Lanes, f: &Lanes) -> Flags {
+        // Two copies: a full block without a lane mask (per-lane `l < width`
+        // tests keep LLVM from vectorising the whole block), the last block
+        // with it.
+        if width == LANES {
+            self.agents_masked::<false>(a, width, rx, ry, f)
+        } else {
+            self.agents_masked::<true>(a, width, rx, ry, f)
+        }
+    }
+
+    #[inline(always)]
+    fn agents_masked<const MASK: bool>(
+        &mut self,
+        a: usize,
+        width: usize,
+        rx: &Lanes,
+        ry: &Lanes,
+        f: &Lanes,
+    ) -> Flags {
+        let mut live = [true; LANES];
+        if MASK {
+            for (l, v) in live.iter_mut().enumerate() {
+                *v = l < width;
+            }
+        }
         let law = self.law;
-        let r2 = load(&law.r2, a, width);
-        let vmax2 = law.max_speed * law.max_speed;
+        let r2 = block(&law.r2, a);
         let (mut ux, mut uy) = ([0.0; LANES], [0.0; LANES]);
-        let mut zero = false;
+        let mut flags = Flags::default();
+        let mut zero = [false; LANES];
         for l in 0..LANES {
             let rho2 = rx[l] * rx[l] + ry[l] * ry[l];
             let s = law.lambda * f[l];
             let radial = law.gamma * (r2[l] - rho2);
-            let vx = s * (radial * rx[l] - law.mu * ry[l]) + self.v0.x;
-            let vy = s * (radial * ry[l] + law.mu * rx[l]) + self.v0.y;
-            let n2 = vx * vx + vy * vy;
-            let clip = n2 > vmax2;
-            let scale = if clip { law.max_speed / n2.sqrt() } else { 1.0 };
-            ux[l] = if clip { scale * vx } else { vx };
-            uy[l] = if clip { scale * vy } else { vy };
-            zero |= rho2 == 0.0 && l < width;
+            ux[l] = s * (radial * rx[l] - law.mu * ry[l]) + self.v0.x;
+            uy[l] = s * (radial * ry[l] + law.mu * rx[l]) + self.v0.y;
+            zero[l] = rho2 == 0.0;
         }
-        let at = a - self.a0;
-        store(self.ux, at, width, &ux);
-        store(self.uy, at, width, &uy);
-        zero
+        for l in 0..LANES {
+            flags.on_target |= zero[l] & live[l];
+        }
+        // The clip only when there is a limit: its `sqrt` and division sit
+        // on the step's critical path.
+        if law.max_speed.is_finite() {
+            let vmax2 = law.max_speed * law.max_speed;
+            for l in 0..LANES {
+                let (vx, vy) = (ux[l], uy[l]);
+                let n2 = vx * vx + vy * vy;
+                let clip = n2 > vmax2;
+                let scale = if clip { law.max_speed / n2.sqrt() } else { 1.0 };
+                ux[l] = if clip { scale * vx } else { vx };
+                uy[l] = if clip { scale * vy } else { vy };
+            }
+        }
+        if let Some(h) = &mut self.hold {
+            let (x, y) = (block(self.xs, a), block(self.ys, a));
+            let (mut nx, mut ny) = ([0.0; LANES], [0.0; LANES]);
+            let mut far = [false; LANES];
+            for l in 0..LANES {
+                nx[l] = x[l] + h.dt * ux[l];
+                ny[l] = y[l] + h.dt * uy[l];
+                let (dx, dy) = (nx[l] - h.p_next.x, ny[l] - h.p_next.y);
+                // Not below the bound: also true for NaN (and infinity).
+                let d2 = dx * dx + dy * dy;
+                far[l] = d2 >= h.limit2 || d2.is_nan();
+            }
+            if MASK {
+                // Padding lanes keep their (finite) position.
+                for l in 0..LANES {
+                    nx[l] = if live[l] { nx[l] } else { x[l] };
+                    ny[l] = if live[l] { ny[l] } else { y[l] };
+                }
+            }
+            for l in 0..LANES {
+                flags.bad |= far[l] & live[l];
+            }
+            let at = a - self.a0;
+            store_block(h.xs, at, &nx);
+            store_block(h.ys, at, &ny);
+        }
+        flags
     }
 }
 
-impl Kernel for Sample<'_> {
-    type Output = bool;
+impl Kernel for Step<'_> {
+    type Output = Flags;
 
     #[inline(always)]
-    fn run(mut self) -> bool {
+    fn run(mut self) -> Flags {
         let law = self.law;
         let (p0x, p0y) = (self.p0.x, self.p0.y);
-        let mut on_target = false;
+        let mut flags = Flags::default();
         if law.one_edge_each {
             // One pass: agent i's only edge is edge i.
             let mut a = self.a0;
             while a < self.a1 {
                 let width = LANES.min(self.a1 - a);
-                let (xi, yi) = (load(self.xs, a, width), load(self.ys, a, width));
-                let (xj, yj) = (
-                    neighbours(law, self.xs, a, width),
-                    neighbours(law, self.ys, a, width),
-                );
+                let (xi, yi) = (block(self.xs, a), block(self.ys, a));
+                let (xj, yj) = if law.ring && a + LANES < law.n {
+                    (block(self.xs, a + 1), block(self.ys, a + 1))
+                } else {
+                    let index = if law.ring {
+                        &self.pad.ring_tail[..]
+                    } else {
+                        &self.pad.dst[a..a + LANES]
+                    };
+                    (gather_block(self.xs, index), gather_block(self.ys, index))
+                };
                 let (mut rx, mut ry, mut cross, mut dot) =
                     ([0.0; LANES], [0.0; LANES], [0.0; LANES], [0.0; LANES]);
                 for l in 0..LANES {
@@ -121,30 +330,34 @@ impl Kernel for Sample<'_> {
                     cross[l] = rx[l] * ryj - ry[l] * rxj;
                     dot[l] = rx[l] * rxj + ry[l] * ryj;
                 }
-                let t = self.edges(a, width, &cross, &dot);
+                let t = self.edges(a, LANES, &cross, &dot);
                 let mut sum = [0.0; LANES];
                 for l in 0..LANES {
                     sum[l] = 0.0 + t[l];
                 }
                 let f = law.factors(&sum);
-                on_target |= self.agents(a, width, &rx, &ry, &f);
-                a += width;
+                flags = flags.or(self.agents(a, width, &rx, &ry, &f));
+                a += LANES;
             }
-            return on_target;
+            return flags;
         }
         // Edges, a block at a time, then agents.
         let k0 = law.offsets[self.a0];
         let k1 = law.offsets[self.a1];
         let mut k = k0;
+        // The chunk's edge slices reach past `k1` only for the last chunk
+        // (into the padding): a chunk followed by another ends with a
+        // partial block.
+        let room = k0 + self.ahat.len();
         while k < k1 {
-            let width = LANES.min(k1 - k);
+            let width = if k + LANES <= room { LANES } else { k1 - k };
             let (xi, yi) = (
-                gather(self.xs, &law.src, k, width),
-                gather(self.ys, &law.src, k, width),
+                gather(self.xs, &self.pad.src, k, width),
+                gather(self.ys, &self.pad.src, k, width),
             );
             let (xj, yj) = (
-                gather(self.xs, &law.dst, k, width),
-                gather(self.ys, &law.dst, k, width),
+                gather(self.xs, &self.pad.dst, k, width),
+                gather(self.ys, &self.pad.dst, k, width),
             );
             let (mut cross, mut dot) = ([0.0; LANES], [0.0; LANES]);
             for l in 0..LANES {
@@ -161,52 +374,45 @@ impl Kernel for Sample<'_> {
         while a < self.a1 {
             let width = LANES.min(self.a1 - a);
             let f = law.spacing_factors(a, self.terms, k0);
-            let (xi, yi) = (load(self.xs, a, width), load(self.ys, a, width));
+            let (xi, yi) = (block(self.xs, a), block(self.ys, a));
             let (mut rx, mut ry) = ([0.0; LANES], [0.0; LANES]);
             for l in 0..LANES {
                 rx[l] = xi[l] - p0x;
                 ry[l] = yi[l] - p0y;
             }
-            on_target |= self.agents(a, width, &rx, &ry, &f);
-            a += width;
+            flags = flags.or(self.agents(a, width, &rx, &ry, &f));
+            a += LANES;
         }
-        on_target
+        flags
     }
 }
 
-/// One hold of the agents of a chunk: `p += dt u`; returns whether one of
-/// them is non-finite or farther than `runaway` from `p_next`.
-struct Hold<'a> {
-    xs: &'a mut [f64],
-    ys: &'a mut [f64],
-    ux: &'a [f64],
-    uy: &'a [f64],
-    dt: f64,
-    p_next: Vec2,
-    runaway: f64,
+/// The squared-distance bound of [`HoldTo`]: below `runaway^2` by more than
+/// the rounding of `dx^2 + dy^2` and of `sqrt`, so `sqrt(d2) > runaway`
+/// implies `d2 >= limit2` (an overflow to infinity included).
+fn hold_limit2(runaway: f64) -> f64 {
+    runaway * runaway * (1.0 - 1e-12)
 }
 
-impl Kernel for Hold<'_> {
-    type Output = bool;
-
-    #[inline(always)]
-    fn run(self) -> bool {
-        let mut bad = false;
-        for (((x, y), ux), uy) in self
-            .xs
-            .iter_mut()
-            .zip(self.ys.iter_mut())
-            .zip(self.ux)
-            .zip(self.uy)
-        {
-            *x += self.dt * ux;
-            *y += self.dt * uy;
-            let (dx, dy) = (*x - self.p_next.x, *y - self.p_next.y);
-            let d = (dx * dx + dy * dy).sqrt();
-            bad |= d.is_nan() || d > self.runaway;
-        }
-        bad
+/// `v` cut at the chunks' starts (`start(c)` of each chunk after the
+/// first), the last part taking the rest (the padding).
+fn split_at_starts<'a>(
+    v: &'a mut [f64],
+    parts: &[(usize, usize)],
+    start: impl Fn(usize) -> usize,
+) -> Vec<&'a mut [f64]> {
+    let mut out = Vec::with_capacity(parts.len());
+    let mut rest = v;
+    let mut at = 0;
+    for &(_, a1) in &parts[..parts.len() - 1] {
+        let end = start(a1);
+        let (head, tail) = rest.split_at_mut(end - at);
+        out.push(head);
+        rest = tail;
+        at = end;
     }
+    out.push(rest);
+    out
 }
 
 /// Runs the sampled closed loop with period `h` on the fast engine.
@@ -222,33 +428,59 @@ pub fn run(sim: &Simulation, h: f64, observer: &mut dyn Observer) -> Result<RunR
     let last_k = if partial { full + 1 } else { full };
     let time_of = |k: u64| if k >= last_k { duration } else { k as f64 * h };
 
-    let mut xs: Vec<f64> = sim.initial().iter().map(|p| p.x).collect();
-    let mut ys: Vec<f64> = sim.initial().iter().map(|p| p.y).collect();
-    let mut ux = vec![0.0; n];
-    let mut uy = vec![0.0; n];
-    let mut ahat = vec![0.0; law.edges()];
-    let mut terms = vec![0.0; law.edges()];
+    let padded = Padded::new(&law);
+    let n_pad = padded.n_pad;
+    let e_pad = law.edges().div_ceil(LANES) * LANES;
+    let xs0: Vec<f64> = sim.initial().iter().map(|p| p.x).collect();
+    let ys0: Vec<f64> = sim.initial().iter().map(|p| p.y).collect();
+    // Two position buffers: a step reads the sample's and writes the next.
+    let mut xs = pad(&xs0, n_pad);
+    let mut ys = pad(&ys0, n_pad);
+    drop((xs0, ys0));
+    let mut xs_next = xs.clone();
+    let mut ys_next = ys.clone();
+    let mut ahat = vec![0.0; e_pad];
+    let mut terms = if law.one_edge_each {
+        Vec::new()
+    } else {
+        vec![0.0; e_pad]
+    };
     let parts = if n >= PARALLEL_MIN {
         chunks(&law)
     } else {
         vec![(0, n)]
     };
     let runaway = sim.runaway_distance();
+    let limit2 = hold_limit2(runaway);
     let mut metrics = MetricsTracker::new(cfg.tolerance);
     let mut stats = SolverStats::default();
     let mut divergence = None;
     let mut observer_stopped = false;
     let mut t_end = 0.0;
+    // The target's position at the end of the last hold, the next sample's
+    // when the two instants are the same number (a moving target costs a
+    // `sin` or two per evaluation).
+    let mut p_cached: Option<(u64, Vec2)> = None;
 
     for k in 0..=last_k {
         let t = time_of(k);
         t_end = t;
-        let p0 = sim.target().position(t);
+        let p0 = match p_cached {
+            Some((bits, p)) if bits == t.to_bits() => p,
+            _ => sim.target().position(t),
+        };
         let v0 = sim.target().velocity(t);
-        // Sample: every agent measures and computes its command.
-        let on_target = if parts.len() == 1 {
-            level.run(Sample {
+        // Sample: every agent measures and computes its command; then, but
+        // for the last sample, the hold over [t_k, t_{k+1}] at that
+        // constant global velocity into the other buffer.
+        let hold = (k < last_k).then(|| {
+            let dt = time_of(k + 1) - t;
+            (dt, sim.target().position(t + dt))
+        });
+        let flags = if parts.len() == 1 {
+            level.run(Step {
                 law: &law,
+                pad: &padded,
                 xs: &xs,
                 ys: &ys,
                 p0,
@@ -258,22 +490,33 @@ pub fn run(sim: &Simulation, h: f64, observer: &mut dyn Observer) -> Result<RunR
                 first: k == 0,
                 ahat: &mut ahat,
                 terms: &mut terms,
-                ux: &mut ux,
-                uy: &mut uy,
+                hold: hold.map(|(dt, p_next)| HoldTo {
+                    dt,
+                    p_next,
+                    limit2,
+                    xs: &mut xs_next,
+                    ys: &mut ys_next,
+                }),
             })
         } else {
-            let ahat_parts = split_edges(&law, &parts, &mut ahat);
-            let term_parts = split_edges(&law, &parts, &mut terms);
-            let ux_parts = split_agents(&parts, &mut ux);
-            let uy_parts = split_agents(&parts, &mut uy);
-            let (xs, ys, law) = (&xs, &ys, &law);
+            let edge_start = |a: usize| law.offsets[a];
+            let ahat_parts = split_at_starts(&mut ahat, &parts, edge_start);
+            let term_parts: Vec<&mut [f64]> = if terms.is_empty() {
+                parts.iter().map(|_| <&mut [f64]>::default()).collect()
+            } else {
+                split_at_starts(&mut terms, &parts, edge_start)
+            };
+            let xn_parts = split_at_starts(&mut xs_next, &parts, |a| a);
+            let yn_parts = split_at_starts(&mut ys_next, &parts, |a| a);
+            let (xs, ys, law, padded) = (&xs, &ys, &law, &padded);
             parts
                 .iter()
                 .zip(ahat_parts)
                 .zip(term_parts)
-                .zip(ux_parts.into_iter().zip(uy_parts))
-                .map(move |(((&(a0, a1), ahat), terms), (ux, uy))| Sample {
+                .zip(xn_parts.into_iter().zip(yn_parts))
+                .map(move |(((&(a0, a1), ahat), terms), (xn, yn))| Step {
                     law,
+                    pad: padded,
                     xs,
                     ys,
                     p0,
@@ -283,15 +526,20 @@ pub fn run(sim: &Simulation, h: f64, observer: &mut dyn Observer) -> Result<RunR
                     first: k == 0,
                     ahat,
                     terms,
-                    ux,
-                    uy,
+                    hold: hold.map(|(dt, p_next)| HoldTo {
+                        dt,
+                        p_next,
+                        limit2,
+                        xs: xn,
+                        ys: yn,
+                    }),
                 })
                 .collect::<Vec<_>>()
                 .into_par_iter()
                 .map(|s| level.run(s))
-                .reduce(|| false, |a, b| a | b)
+                .reduce(Flags::default, Flags::or)
         };
-        if on_target {
+        if flags.on_target {
             let agent = (0..n)
                 .find(|&i| {
                     let (dx, dy) = (xs[i] - p0.x, ys[i] - p0.y);
@@ -310,9 +558,9 @@ pub fn run(sim: &Simulation, h: f64, observer: &mut dyn Observer) -> Result<RunR
             let view = StateView {
                 t,
                 target: p0,
-                xs: &xs,
-                ys: &ys,
-                alphahat: &ahat,
+                xs: &xs[..n],
+                ys: &ys[..n],
+                alphahat: &ahat[..law.edges()],
                 problem: sim.problem(),
                 angle_error: law.mode,
                 active: None,
@@ -324,44 +572,14 @@ pub fn run(sim: &Simulation, h: f64, observer: &mut dyn Observer) -> Result<RunR
                 break;
             }
         }
-        if k == last_k {
+        let Some((dt, p_next)) = hold else {
             break;
-        }
-        // Hold: constant global velocity over [t_k, t_{k+1}].
-        let dt = time_of(k + 1) - t;
-        let p_next = sim.target().position(t + dt);
-        let bad = if parts.len() == 1 {
-            level.run(Hold {
-                xs: &mut xs,
-                ys: &mut ys,
-                ux: &ux,
-                uy: &uy,
-                dt,
-                p_next,
-                runaway,
-            })
-        } else {
-            let xp = split_agents(&parts, &mut xs);
-            let yp = split_agents(&parts, &mut ys);
-            xp.into_iter()
-                .zip(yp)
-                .zip(parts.iter())
-                .map(|((xs, ys), &(a0, a1))| Hold {
-                    xs,
-                    ys,
-                    ux: &ux[a0..a1],
-                    uy: &uy[a0..a1],
-                    dt,
-                    p_next,
-                    runaway,
-                })
-                .collect::<Vec<_>>()
-                .into_par_iter()
-                .map(|s| level.run(s))
-                .reduce(|| false, |a, b| a | b)
         };
         stats.steps += 1;
-        if bad {
+        std::mem::swap(&mut xs, &mut xs_next);
+        std::mem::swap(&mut ys, &mut ys_next);
+        p_cached = Some(((t + dt).to_bits(), p_next));
+        if flags.bad {
             // The first agent in order, with the reference engine's reason.
             divergence = (0..n).find_map(|i| {
                 let d = (Vec2::new(xs[i], ys[i]) - p_next).norm();
