@@ -461,6 +461,21 @@ fn check_reports_modes_engine_and_stiffness() {
         "{}",
         j["warnings"]
     );
+    // ... and its angle-error mode trials are not run: each would spend the
+    // whole step budget (the fuzzer's c = 1e6 took 11 s in them).
+    assert!(
+        j["analysis"]["modes"].is_null(),
+        "{}",
+        j["analysis"]["modes"]
+    );
+    let out = formctl(&[
+        "check".as_ref(),
+        "--json".as_ref(),
+        paper.as_os_str(),
+        "--set".as_ref(),
+        "controller.c=1000001".as_ref(),
+    ]);
+    assert!(out.json()["analysis"]["modes"].is_null());
     // Noise puts the run on the reference engine, and check says why.
     let out = formctl(&[
         "check".as_ref(),

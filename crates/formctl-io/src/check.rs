@@ -212,12 +212,6 @@ pub fn check_scenario_with(s: &Scenario, strict: bool, mode_trials: bool) -> Che
             )
         })
     });
-    let work = (problem.agents() as u64).saturating_mul(crate::runner::records(s));
-    let modes = if mode_trials && problem.agents() <= MODE_TRIAL_LIMIT && work <= MODE_TRIAL_WORK {
-        self::mode_trials(s)
-    } else {
-        None
-    };
     let stiffness = analysis::stiffness(
         problem,
         s.initial_positions(),
@@ -225,8 +219,21 @@ pub fn check_scenario_with(s: &Scenario, strict: bool, mode_trials: bool) -> Che
         s.simulation().duration,
     );
     let budget = s.simulation().max_steps as f64 / 2.0;
-    if period.is_none() && (stiffness.steps_estimate.is_nan() || stiffness.steps_estimate > budget)
+    let too_stiff = period.is_none()
+        && (stiffness.steps_estimate.is_nan() || stiffness.steps_estimate > budget);
+    // A continuous run that exhausts its step budget says nothing about the
+    // angle-error modes, and three of them took 11 s (fuzzer: c = 1e6).
+    let work = (problem.agents() as u64).saturating_mul(crate::runner::records(s));
+    let modes = if mode_trials
+        && problem.agents() <= MODE_TRIAL_LIMIT
+        && work <= MODE_TRIAL_WORK
+        && !too_stiff
     {
+        self::mode_trials(s)
+    } else {
+        None
+    };
+    if too_stiff {
         warnings.push(format!(
             "simulation.duration: the problem is extremely stiff for an explicit integrator: its fastest rate is about {:.3e} 1/s, so the continuous run needs at least about {:.3e} steps over its {} s (simulation.max_steps = {}); the run will stop, reported as diverged, when the step budget or the smallest step is reached. Smaller gains or distances, a shorter duration, or sampled mode avoid it",
             stiffness.rate,
