@@ -298,34 +298,30 @@ pub(crate) fn wrap_shortest(x: f64) -> f64 {
 /// (a division and a `floor` on the sample's critical path).
 #[inline(always)]
 pub(crate) fn wrap_to_pi_block(x: &Lanes) -> Lanes {
-    let mut inside = true;
-    for v in x {
-        inside &= *v > -PI && *v <= PI;
-    }
-    if inside {
-        return *x;
-    }
-    let mut w = [0.0; LANES];
-    for l in 0..LANES {
-        w[l] = wrap_to_pi(x[l]);
-    }
-    w
+    wrap_block(x, |v| v > -PI && v <= PI, wrap_to_pi)
 }
 
 /// [`wrap_shortest`] of a block, passing it through when every lane is in
 /// `[-pi, pi)` (as [`wrap_to_pi_block`]).
 #[inline(always)]
 pub(crate) fn wrap_shortest_block(x: &Lanes) -> Lanes {
-    let mut inside = true;
-    for v in x {
-        inside &= (-PI..PI).contains(v);
+    wrap_block(x, |v| (-PI..PI).contains(&v), wrap_shortest)
+}
+
+/// `wrap` of every lane, or the block as it is when every lane is `inside`
+/// the range where `wrap` is the identity.
+#[inline(always)]
+fn wrap_block(x: &Lanes, inside: impl Fn(f64) -> bool, wrap: impl Fn(f64) -> f64) -> Lanes {
+    let mut all = true;
+    for &v in x {
+        all &= inside(v);
     }
-    if inside {
+    if all {
         return *x;
     }
     let mut w = [0.0; LANES];
     for l in 0..LANES {
-        w[l] = wrap_shortest(x[l]);
+        w[l] = wrap(x[l]);
     }
     w
 }

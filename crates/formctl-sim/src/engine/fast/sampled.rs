@@ -88,32 +88,6 @@ impl Padded {
     }
 }
 
-/// A full block of `v` from `start` (`v` is padded).
-#[inline(always)]
-fn block(v: &[f64], start: usize) -> Lanes {
-    let b: &[f64; LANES] = v[start..start + LANES].try_into().expect("a padded block");
-    *b
-}
-
-/// `v[index[l]]` for the lanes of a block.
-#[inline(always)]
-fn gather_block(v: &[f64], index: &[u32]) -> Lanes {
-    let mut b = [0.0; LANES];
-    for l in 0..LANES {
-        b[l] = v[index[l] as usize];
-    }
-    b
-}
-
-/// Stores a full block at `v[start..]`.
-#[inline(always)]
-fn store_block(v: &mut [f64], start: usize, b: &Lanes) {
-    let out: &mut [f64; LANES] = (&mut v[start..start + LANES])
-        .try_into()
-        .expect("a padded block");
-    *out = *b;
-}
-
 /// The hold that follows a sample: `p_{k+1} = p_k + dt u_k`, written to
 /// the other position buffer, and the runaway test on the squared distance
 /// to `p_next` against `limit2`, a bound a little below the squared runaway
@@ -239,7 +213,7 @@ impl Step<'_> {
             }
         }
         let law = self.law;
-        let r2 = block(&law.r2, a);
+        let r2 = load(&law.r2, a, LANES);
         let (mut ux, mut uy) = ([0.0; LANES], [0.0; LANES]);
         let mut flags = Flags::default();
         let mut zero = [false; LANES];
@@ -268,7 +242,7 @@ impl Step<'_> {
             }
         }
         if let Some(h) = &mut self.hold {
-            let (x, y) = (block(self.xs, a), block(self.ys, a));
+            let (x, y) = (load(self.xs, a, LANES), load(self.ys, a, LANES));
             let (mut nx, mut ny) = ([0.0; LANES], [0.0; LANES]);
             let mut far = [false; LANES];
             for l in 0..LANES {
@@ -290,8 +264,8 @@ impl Step<'_> {
                 flags.bad |= far[l] & live[l];
             }
             let at = a - self.a0;
-            store_block(h.xs, at, &nx);
-            store_block(h.ys, at, &ny);
+            store(h.xs, at, LANES, &nx);
+            store(h.ys, at, LANES, &ny);
         }
         flags
     }
@@ -310,16 +284,19 @@ impl Kernel for Step<'_> {
             let mut a = self.a0;
             while a < self.a1 {
                 let width = LANES.min(self.a1 - a);
-                let (xi, yi) = (block(self.xs, a), block(self.ys, a));
+                let (xi, yi) = (load(self.xs, a, LANES), load(self.ys, a, LANES));
                 let (xj, yj) = if law.ring && a + LANES < law.n {
-                    (block(self.xs, a + 1), block(self.ys, a + 1))
+                    (load(self.xs, a + 1, LANES), load(self.ys, a + 1, LANES))
                 } else {
                     let index = if law.ring {
                         &self.pad.ring_tail[..]
                     } else {
                         &self.pad.dst[a..a + LANES]
                     };
-                    (gather_block(self.xs, index), gather_block(self.ys, index))
+                    (
+                        gather(self.xs, index, 0, LANES),
+                        gather(self.ys, index, 0, LANES),
+                    )
                 };
                 let (mut rx, mut ry, mut cross, mut dot) =
                     ([0.0; LANES], [0.0; LANES], [0.0; LANES], [0.0; LANES]);
@@ -374,7 +351,7 @@ impl Kernel for Step<'_> {
         while a < self.a1 {
             let width = LANES.min(self.a1 - a);
             let f = law.spacing_factors(a, self.terms, k0);
-            let (xi, yi) = (block(self.xs, a), block(self.ys, a));
+            let (xi, yi) = (load(self.xs, a, LANES), load(self.ys, a, LANES));
             let (mut rx, mut ry) = ([0.0; LANES], [0.0; LANES]);
             for l in 0..LANES {
                 rx[l] = xi[l] - p0x;
