@@ -280,15 +280,16 @@ pub fn write_errors_csv(
     let radii = problem.formation().radii();
     let spacing = problem.formation().spacing();
     let edges = problem.topology().edges();
-    let mut header = String::from("t");
+    // The header is streamed too: for a million agents it is ~50 MB, which
+    // a `String` built first would hold (and double while growing).
+    w.write_all(b"t").map_err(&e)?;
     for i in 0..rec.agents {
-        header.push_str(&format!(",radial_error_{}", i + 1));
+        write!(w, ",radial_error_{}", i + 1).map_err(&e)?;
     }
     for ed in edges {
-        header.push_str(&format!(",spacing_error_{}_{}", ed.i + 1, ed.j + 1));
+        write!(w, ",spacing_error_{}_{}", ed.i + 1, ed.j + 1).map_err(&e)?;
     }
-    header.push_str(",min_pair_distance");
-    writeln!(w, "{header}").map_err(&e)?;
+    w.write_all(b",min_pair_distance\n").map_err(&e)?;
     // Streamed cell by cell (a swarm's row is millions of cells). The
     // spacing error is the one the law forms (the angle-error mode's); an
     // agent that left, and its edges, have empty cells from then on.
