@@ -272,6 +272,24 @@ fn every_simd_level_gives_the_same_bits() {
         }),
         formctl_sim::paper::simulation(Mode::Sampled { period: 0.1 }),
     ];
+    // Large enough for the integrator's loops to run at the chosen level too.
+    let big = Case {
+        seed: 9,
+        n: formctl_sim::engine::dopri5::SIMD_MIN.div_ceil(3) + 11,
+        graph: 4,
+        target: 1,
+        mode: AngleError::Continuous,
+        max_speed: None,
+    };
+    sims.push(simulation(
+        &big,
+        Mode::Continuous {
+            rtol: 1e-8,
+            atol: 1e-11,
+        },
+        5.0,
+        0.5,
+    ));
     for mode in [AngleError::Wrapped, AngleError::Shortest] {
         let c = Case {
             seed: 7,
@@ -312,11 +330,14 @@ fn every_simd_level_gives_the_same_bits() {
     }
 }
 
-/// Above the parallel threshold the fast engines split their work across
+/// Above the parallel thresholds the fast engines and the integrator's loops
+/// (stages, the fused error norm and dense output) split their work across
 /// threads: pools of 1, 2 and 4 threads give the same bits.
 #[test]
 fn thread_counts_give_the_same_bits() {
-    let n = formctl_sim::engine::fast::PARALLEL_MIN + 1000;
+    let n = formctl_sim::engine::fast::PARALLEL_MIN
+        .max(formctl_sim::engine::dopri5::PARALLEL_MIN.div_ceil(3))
+        + 1000;
     let c = Case {
         seed: 3,
         n,

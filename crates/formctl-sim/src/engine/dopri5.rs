@@ -17,6 +17,7 @@ use super::integrator::{
     Dense, IntegrationEnd, IntegrationStats, Integrator, OdeSystem, StepLimits, StepSink,
     StepVerdict, min_step_error, step_budget_error,
 };
+use super::simd::{Kernel, SimdLevel};
 use crate::error::SimError;
 use rayon::prelude::*;
 
@@ -63,6 +64,11 @@ const D7: f64 = 69997945.0 / 29380423.0;
 
 /// State sizes from which the stage loops run in parallel.
 pub const PARALLEL_MIN: usize = 1 << 15;
+/// State sizes from which the loops are called compiled for the CPU's
+/// [`SimdLevel`]; below, the call costs more than the wider vectors save
+/// (the paper's 21 components ran 15% slower through it), and the loops are
+/// inlined into the step.
+pub const SIMD_MIN: usize = 512;
 /// The fixed chunk of the parallel loops and of the error norm's partial
 /// sums (components).
 pub const CHUNK: usize = 1 << 12;
@@ -89,17 +95,23 @@ impl DormandPrinceInPlace {
     }
 
     /// `sqrt(mean((v_i / (atol + rtol max(|a_i|, |b_i|)))^2))`, summed in
-    /// chunks of [`CHUNK`] combined in order.
+    /// chunks of [`CHUNK`] combined in order, each chunk in
+    /// [`NORM_LANES`] interleaved partial sums (as [`finish_chunk`]).
     fn norm(&self, v: &[f64], a: &[f64], b: &[f64]) -> f64 {
         let partial = |c: usize| {
             let r = c * CHUNK..((c + 1) * CHUNK).min(v.len());
-            let mut sum = 0.0;
-            for ((&vi, &ai), &bi) in v[r.clone()].iter().zip(&a[r.clone()]).zip(&b[r]) {
+            let mut lanes = [0.0; NORM_LANES];
+            for (i, ((&vi, &ai), &bi)) in v[r.clone()]
+                .iter()
+                .zip(&a[r.clone()])
+                .zip(&b[r])
+                .enumerate()
+            {
                 let sk = self.atol + self.rtol * ai.abs().max(bi.abs());
                 let q = vi / sk;
-                sum += q * q;
+                lanes[i % NORM_LANES] += q * q;
             }
-            sum
+            lane_sum(&lanes)
         };
         let chunks = v.len().div_ceil(CHUNK);
         let sum = if v.len() >= PARALLEL_MIN {
@@ -118,54 +130,113 @@ impl DormandPrinceInPlace {
 /// has no bounds checks and vectorises.
 #[inline]
 fn combine<const K: usize>(
+    level: SimdLevel,
     out: &mut [f64],
     base: Option<&[f64]>,
     scale: f64,
     coef: [f64; K],
     v: [&[f64]; K],
 ) {
-    #[inline(always)]
-    fn serial<const K: usize>(
-        out: &mut [f64],
-        base: Option<&[f64]>,
-        scale: f64,
-        coef: &[f64; K],
-        v: &[&[f64]; K],
-    ) {
-        let n = out.len();
-        let v: [&[f64]; K] = std::array::from_fn(|j| &v[j][..n]);
-        match base {
-            Some(base) => {
-                let base = &base[..n];
-                for i in 0..n {
-                    let mut acc = coef[0] * v[0][i];
-                    for j in 1..K {
-                        acc += coef[j] * v[j][i];
-                    }
-                    out[i] = base[i] + scale * acc;
-                }
-            }
-            None => {
-                for i in 0..n {
-                    let mut acc = coef[0] * v[0][i];
-                    for j in 1..K {
-                        acc += coef[j] * v[j][i];
-                    }
-                    out[i] = scale * acc;
-                }
-            }
-        }
-    }
     if out.len() >= PARALLEL_MIN {
         out.par_chunks_mut(CHUNK)
             .enumerate()
             .for_each(|(c, chunk)| {
                 let r = c * CHUNK..c * CHUNK + chunk.len();
                 let v: [&[f64]; K] = std::array::from_fn(|j| &v[j][r.clone()]);
-                serial(chunk, base.map(|b| &b[r.clone()]), scale, &coef, &v);
+                level.run(CombineKernel {
+                    out: chunk,
+                    base: base.map(|b| &b[r.clone()]),
+                    scale,
+                    coef,
+                    v,
+                });
             });
+    } else if out.len() >= SIMD_MIN {
+        level.run(CombineKernel {
+            out,
+            base,
+            scale,
+            coef,
+            v,
+        });
     } else {
-        serial(out, base, scale, &coef, &v);
+        combine_serial(out, base, scale, &coef, &v);
+    }
+}
+
+/// The loop of [`combine`] on one piece of the state.
+#[inline(always)]
+fn combine_serial<const K: usize>(
+    out: &mut [f64],
+    base: Option<&[f64]>,
+    scale: f64,
+    coef: &[f64; K],
+    v: &[&[f64]; K],
+) {
+    let n = out.len();
+    let v: [&[f64]; K] = std::array::from_fn(|j| &v[j][..n]);
+    match base {
+        Some(base) => {
+            let base = &base[..n];
+            for i in 0..n {
+                let mut acc = coef[0] * v[0][i];
+                for j in 1..K {
+                    acc += coef[j] * v[j][i];
+                }
+                out[i] = base[i] + scale * acc;
+            }
+        }
+        None => {
+            for i in 0..n {
+                let mut acc = coef[0] * v[0][i];
+                for j in 1..K {
+                    acc += coef[j] * v[j][i];
+                }
+                out[i] = scale * acc;
+            }
+        }
+    }
+}
+
+/// [`combine`]'s loop on one chunk, as a [`Kernel`] so that it is compiled
+/// for the chosen [`SimdLevel`]. The level changes no result: the loop
+/// uses only exactly rounded operations, never contracted into fused
+/// multiply-adds (see [`crate::engine::simd`]).
+struct CombineKernel<'a, const K: usize> {
+    out: &'a mut [f64],
+    base: Option<&'a [f64]>,
+    scale: f64,
+    coef: [f64; K],
+    v: [&'a [f64]; K],
+}
+
+impl<const K: usize> Kernel for CombineKernel<'_, K> {
+    type Output = ();
+    #[inline(always)]
+    fn run(self) {
+        combine_serial(self.out, self.base, self.scale, &self.coef, &self.v)
+    }
+}
+
+/// [`finish_chunk`] as a [`Kernel`] (see [`CombineKernel`]).
+struct FinishKernel<'a> {
+    rtol: f64,
+    atol: f64,
+    h: f64,
+    y: &'a [f64],
+    y_new: &'a [f64],
+    k: [&'a [f64]; 6],
+    cont: [&'a mut [f64]; 5],
+    q2: &'a mut [f64],
+}
+
+impl Kernel for FinishKernel<'_> {
+    type Output = f64;
+    #[inline(always)]
+    fn run(self) -> f64 {
+        finish_chunk(
+            self.rtol, self.atol, self.h, self.y, self.y_new, self.k, self.cont, self.q2,
+        )
     }
 }
 
@@ -178,6 +249,10 @@ struct Work {
     /// `rcont1..rcont5` of the last accepted step.
     cont: [Vec<f64>; 5],
     dense: Vec<f64>,
+    /// The error norm's partial sums, one per [`CHUNK`].
+    partial: Vec<f64>,
+    /// The instruction set the loops are compiled for.
+    level: SimdLevel,
 }
 
 impl Work {
@@ -190,6 +265,8 @@ impl Work {
             err: v(),
             cont: [v(), v(), v(), v(), v()],
             dense: v(),
+            partial: vec![0.0; n.div_ceil(CHUNK)],
+            level: SimdLevel::current(),
         }
     }
 }
@@ -261,17 +338,10 @@ impl Integrator for DormandPrinceInPlace {
             }
             self.stages(system, t, h, &y, &mut w);
             stats.evaluations += 6;
-            {
-                let Work { k, err, .. } = &mut w;
-                combine(
-                    err,
-                    None,
-                    h,
-                    [E1, E3, E4, E5, E6, E7],
-                    [&k[0], &k[2], &k[3], &k[4], &k[5], &k[6]],
-                );
-            }
-            let err = self.norm(&w.err, &y, &w.y_new);
+            // One pass: the error norm, and the dense output this step has
+            // if it is accepted (a rejected step's is overwritten by the
+            // next: no one reads it).
+            let err = self.finish(h, &y, &mut w);
             if !err.is_finite() {
                 stats.rejected += 1;
                 last_rejected = true;
@@ -290,29 +360,6 @@ impl Integrator for DormandPrinceInPlace {
             }
             fac_old = err.max(1e-4);
             stats.accepted += 1;
-            // Dense output of this step.
-            {
-                let Work { k, y_new, cont, .. } = &mut w;
-                let [c0, c1, c2, c3, c4] = cont;
-                let n = y.len();
-                let (yv, yn, k0, k6) = (&y[..n], &y_new[..n], &k[0][..n], &k[6][..n]);
-                let (c0, c1, c2, c3) = (&mut c0[..n], &mut c1[..n], &mut c2[..n], &mut c3[..n]);
-                for i in 0..n {
-                    let ydiff = yn[i] - yv[i];
-                    let bspl = h * k0[i] - ydiff;
-                    c0[i] = yv[i];
-                    c1[i] = ydiff;
-                    c2[i] = bspl;
-                    c3[i] = ydiff - h * k6[i] - bspl;
-                }
-                combine(
-                    c4,
-                    None,
-                    h,
-                    [D1, D3, D4, D5, D6, D7],
-                    [&k[0], &k[2], &k[3], &k[4], &k[5], &k[6]],
-                );
-            }
             let t_new = if last { t1 } else { t + h };
             let mut dense = StepDense {
                 cont: &w.cont,
@@ -383,21 +430,202 @@ impl Integrator for DormandPrinceInPlace {
     }
 }
 
+/// The end of a step on the components of one chunk: writes the dense
+/// output's `rcont1..rcont5` (Hairer's CONTD5 coefficients) and returns the
+/// chunk's `sum (err_i / sk_i)^2`, with
+///
+/// ```text
+/// err_i = h sum_j e_j k_j,i          (the 5th- minus the 4th-order solution)
+/// sk_i  = atol + rtol max(|y_i|, |y_new,i|)
+/// ```
+///
+/// the same arithmetic, in the same order, as [`combine`] followed by
+/// [`DormandPrinceInPlace::norm`]. CHUNK is a multiple of the lanes, so a
+/// component falls in the same lane whatever the chunking.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn finish_chunk(
+    rtol: f64,
+    atol: f64,
+    h: f64,
+    y: &[f64],
+    y_new: &[f64],
+    k: [&[f64]; 6],
+    cont: [&mut [f64]; 5],
+    q2: &mut [f64],
+) -> f64 {
+    let n = y.len();
+    let y_new = &y_new[..n];
+    let [k0, k2, k3, k4, k5, k6] = k.map(|v| &v[..n]);
+    let [c0, c1, c2, c3, c4] = cont;
+    let (c0, c1, c2, c3, c4) = (
+        &mut c0[..n],
+        &mut c1[..n],
+        &mut c2[..n],
+        &mut c3[..n],
+        &mut c4[..n],
+    );
+    // The squared scaled errors go to `q2` first and are summed after, in
+    // `NORM_LANES` interleaved partial sums (component `i` into lane
+    // `i % NORM_LANES`) added in lane order: both loops vectorise, which
+    // one running sum in order would forbid.
+    let q2 = &mut q2[..n];
+    for i in 0..n {
+        let mut e = E1 * k0[i];
+        e += E3 * k2[i];
+        e += E4 * k3[i];
+        e += E5 * k4[i];
+        e += E6 * k5[i];
+        e += E7 * k6[i];
+        let sk = atol + rtol * y[i].abs().max(y_new[i].abs());
+        let q = h * e / sk;
+        q2[i] = q * q;
+        let ydiff = y_new[i] - y[i];
+        let bspl = h * k0[i] - ydiff;
+        c0[i] = y[i];
+        c1[i] = ydiff;
+        c2[i] = bspl;
+        c3[i] = ydiff - h * k6[i] - bspl;
+        let mut d = D1 * k0[i];
+        d += D3 * k2[i];
+        d += D4 * k3[i];
+        d += D5 * k4[i];
+        d += D6 * k5[i];
+        d += D7 * k6[i];
+        c4[i] = h * d;
+    }
+    lanes_of(q2)
+}
+
+/// `q` summed in [`NORM_LANES`] interleaved partial sums, combined by
+/// [`lane_sum`].
+#[inline(always)]
+fn lanes_of(q: &[f64]) -> f64 {
+    let mut lanes = [0.0; NORM_LANES];
+    let mut blocks = q.chunks_exact(NORM_LANES);
+    for b in &mut blocks {
+        for l in 0..NORM_LANES {
+            lanes[l] += b[l];
+        }
+    }
+    for (l, v) in blocks.remainder().iter().enumerate() {
+        lanes[l] += v;
+    }
+    lane_sum(&lanes)
+}
+
+/// The lanes of the error norm's interleaved partial sums.
+const NORM_LANES: usize = 8;
+
+/// `((l_0 + l_1) + (l_2 + l_3)) + ((l_4 + l_5) + (l_6 + l_7))`.
+#[inline(always)]
+fn lane_sum(l: &[f64; NORM_LANES]) -> f64 {
+    ((l[0] + l[1]) + (l[2] + l[3])) + ((l[4] + l[5]) + (l[6] + l[7]))
+}
+
 impl DormandPrinceInPlace {
+    /// The error norm of the step just staged (`w.y_new`, `w.k`), as
+    /// [`Self::norm`] of the combined error estimate, and its dense output
+    /// in `w.cont`: one pass over the state instead of four, in parallel
+    /// chunks of [`CHUNK`] for large states (partial sums combined in
+    /// order, so the bits do not depend on the thread count).
+    fn finish(&self, h: f64, y: &[f64], w: &mut Work) -> f64 {
+        let Work {
+            k,
+            y_new,
+            cont,
+            partial,
+            err,
+            level,
+            ..
+        } = w;
+        let level = *level;
+        let (rtol, atol) = (self.rtol, self.atol);
+        let ks = [&k[0][..], &k[2], &k[3], &k[4], &k[5], &k[6]];
+        let n = y.len();
+        let [c0, c1, c2, c3, c4] = cont;
+        if n >= PARALLEL_MIN {
+            (
+                partial.par_iter_mut(),
+                c0.par_chunks_mut(CHUNK),
+                c1.par_chunks_mut(CHUNK),
+                c2.par_chunks_mut(CHUNK),
+                c3.par_chunks_mut(CHUNK),
+                c4.par_chunks_mut(CHUNK),
+                err.par_chunks_mut(CHUNK),
+            )
+                .into_par_iter()
+                .enumerate()
+                .for_each(|(c, (p, o0, o1, o2, o3, o4, q2))| {
+                    let r = c * CHUNK..c * CHUNK + o0.len();
+                    *p = level.run(FinishKernel {
+                        rtol,
+                        atol,
+                        h,
+                        y: &y[r.clone()],
+                        y_new: &y_new[r.clone()],
+                        k: ks.map(|v| &v[r.clone()]),
+                        cont: [o0, o1, o2, o3, o4],
+                        q2,
+                    });
+                });
+        } else {
+            for (c, p) in partial.iter_mut().enumerate() {
+                let r = c * CHUNK..((c + 1) * CHUNK).min(n);
+                let kernel = FinishKernel {
+                    rtol,
+                    atol,
+                    h,
+                    y: &y[r.clone()],
+                    y_new: &y_new[r.clone()],
+                    k: ks.map(|v| &v[r.clone()]),
+                    cont: [
+                        &mut c0[r.clone()],
+                        &mut c1[r.clone()],
+                        &mut c2[r.clone()],
+                        &mut c3[r.clone()],
+                        &mut c4[r.clone()],
+                    ],
+                    q2: &mut err[r.clone()],
+                };
+                *p = if n >= SIMD_MIN {
+                    level.run(kernel)
+                } else {
+                    kernel.run()
+                };
+            }
+        }
+        let sum = partial.iter().fold(0.0, |acc, p| acc + p);
+        (sum / n.max(1) as f64).sqrt()
+    }
+
     /// The six new stages of a step from `(t, y)` with size `h` (`k[0]` is
     /// `f(t, y)` already); leaves the 5th-order solution in `w.y_new` and
     /// `f(t + h, y_new)` in `k[6]`.
     fn stages(&self, system: &dyn OdeSystem, t: f64, h: f64, y: &[f64], w: &mut Work) {
         let Work {
-            k, y_stage, y_new, ..
+            k,
+            y_stage,
+            y_new,
+            level,
+            ..
         } = w;
-        combine(y_stage, Some(y), h, [A21], [&k[0]]);
+        let level = *level;
+        combine(level, y_stage, Some(y), h, [A21], [&k[0]]);
         system.rhs(t + C2 * h, y_stage, &mut k[1]);
-        combine(y_stage, Some(y), h, [A31, A32], [&k[0], &k[1]]);
+        combine(level, y_stage, Some(y), h, [A31, A32], [&k[0], &k[1]]);
         system.rhs(t + C3 * h, y_stage, &mut k[2]);
-        combine(y_stage, Some(y), h, [A41, A42, A43], [&k[0], &k[1], &k[2]]);
+        combine(
+            level,
+            y_stage,
+            Some(y),
+            h,
+            [A41, A42, A43],
+            [&k[0], &k[1], &k[2]],
+        );
         system.rhs(t + C4 * h, y_stage, &mut k[3]);
         combine(
+            level,
             y_stage,
             Some(y),
             h,
@@ -406,6 +634,7 @@ impl DormandPrinceInPlace {
         );
         system.rhs(t + C5 * h, y_stage, &mut k[4]);
         combine(
+            level,
             y_stage,
             Some(y),
             h,
@@ -414,6 +643,7 @@ impl DormandPrinceInPlace {
         );
         system.rhs(t + h, y_stage, &mut k[5]);
         combine(
+            level,
             y_new,
             Some(y),
             h,
@@ -461,5 +691,79 @@ impl DormandPrinceInPlace {
             (0.01 / der).powf(0.2)
         };
         (100.0 * h).min(h1).min(span)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{RngExt, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
+    /// The fused end of a step ([`DormandPrinceInPlace::finish`]) against
+    /// the clear path it replaced: the error estimate by [`combine`], its
+    /// norm by [`DormandPrinceInPlace::norm`], the dense coefficients by
+    /// their formulas. Same bits, serial and parallel, at every SIMD level.
+    #[test]
+    fn the_fused_step_end_equals_the_clear_path() {
+        let mut rng = ChaCha8Rng::seed_from_u64(5);
+        let method = DormandPrinceInPlace::new(1e-7, 1e-10);
+        for n in [1, 7, 21, SIMD_MIN + 13, 3 * CHUNK + 5, PARALLEL_MIN + 77] {
+            let mut w = Work::new(n);
+            let mut v = || -> Vec<f64> { (0..n).map(|_| rng.random_range(-3.0..3.0)).collect() };
+            let y = v();
+            w.y_new = v();
+            for j in 0..7 {
+                w.k[j] = v();
+            }
+            let h = 0.037;
+            let mut err = vec![0.0; n];
+            combine(
+                SimdLevel::Portable,
+                &mut err,
+                None,
+                h,
+                [E1, E3, E4, E5, E6, E7],
+                [&w.k[0], &w.k[2], &w.k[3], &w.k[4], &w.k[5], &w.k[6]],
+            );
+            let want_norm = method.norm(&err, &y, &w.y_new);
+            let mut c4 = vec![0.0; n];
+            combine(
+                SimdLevel::Portable,
+                &mut c4,
+                None,
+                h,
+                [D1, D3, D4, D5, D6, D7],
+                [&w.k[0], &w.k[2], &w.k[3], &w.k[4], &w.k[5], &w.k[6]],
+            );
+            for level in SimdLevel::supported() {
+                w.level = level;
+                let norm = method.finish(h, &y, &mut w);
+                assert_eq!(norm.to_bits(), want_norm.to_bits(), "n = {n}, {level:?}");
+                for i in 0..n {
+                    let ydiff = w.y_new[i] - y[i];
+                    let bspl = h * w.k[0][i] - ydiff;
+                    let want = [y[i], ydiff, bspl, ydiff - h * w.k[6][i] - bspl, c4[i]];
+                    for (c, want) in want.iter().enumerate() {
+                        assert_eq!(w.cont[c][i].to_bits(), want.to_bits(), "n = {n}, c{c}");
+                    }
+                }
+            }
+        }
+    }
+
+    /// The interleaved lanes of the norm: a sum of squares of small
+    /// integers is exact in any order, so it must equal the closed form
+    /// `n (n + 1) (2n + 1) / 6`, whatever the chunking and the tail.
+    #[test]
+    fn the_norm_sums_every_component_once() {
+        let method = DormandPrinceInPlace::new(0.0, 1.0);
+        for n in [1usize, 8, 9, CHUNK - 1, CHUNK + 3, PARALLEL_MIN + 5] {
+            let v: Vec<f64> = (1..=n).map(|i| i as f64).collect();
+            let zeros = vec![0.0; n];
+            let norm = method.norm(&v, &zeros, &zeros);
+            let sum = (n * (n + 1) * (2 * n + 1) / 6) as f64;
+            assert_eq!(norm, (sum / n as f64).sqrt(), "n = {n}");
+        }
     }
 }

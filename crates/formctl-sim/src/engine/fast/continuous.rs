@@ -17,8 +17,8 @@
 //! |r_i|^2`. Positions are `p_0(t) + r_i` at the recorded instants.
 
 use super::{
-    PARALLEL_MIN, SoaLaw, chunks, edge_terms, first_readings, gather, load, neighbours,
-    split_agents, split_edges, store,
+    AGENT_CHUNK, PARALLEL_MIN, SoaLaw, chunks, edge_terms, first_readings, gather, load,
+    neighbours, split_agents, split_edges, store,
 };
 use crate::engine::continuous::{Diverges, integrate_piecewise};
 use crate::engine::integrator::{Dense, Integrator, OdeSystem, StepSink, StepVerdict};
@@ -260,13 +260,27 @@ struct Reporter<'a> {
 impl Reporter<'_> {
     fn check(&mut self, t: f64, y: &[f64]) -> ControlFlow<()> {
         let n = self.law.n;
-        let mut bad = false;
-        for i in 0..n {
-            let (x, yy, th) = (y[i], y[n + i], y[2 * n + i]);
-            let d2 = x * x + yy * yy;
-            let d = d2.sqrt();
-            bad |= d.is_nan() || d > self.runaway || !th.is_finite() || d2 == 0.0;
-        }
+        let runaway = self.runaway;
+        // A branch-free scan of agents `a0..a1` (it vectorises), in parallel
+        // chunks for a swarm; which agent and why only once one is bad.
+        let any_bad = |(a0, a1): (usize, usize)| {
+            let mut bad = false;
+            for i in a0..a1 {
+                let (x, yy, th) = (y[i], y[n + i], y[2 * n + i]);
+                let d2 = x * x + yy * yy;
+                let d = d2.sqrt();
+                bad |= d.is_nan() || d > runaway || !th.is_finite() || d2 == 0.0;
+            }
+            bad
+        };
+        let bad = if n >= PARALLEL_MIN {
+            (0..n.div_ceil(AGENT_CHUNK))
+                .into_par_iter()
+                .map(|c| (c * AGENT_CHUNK, ((c + 1) * AGENT_CHUNK).min(n)))
+                .any(any_bad)
+        } else {
+            any_bad((0, n))
+        };
         if !bad {
             return ControlFlow::Continue(());
         }
