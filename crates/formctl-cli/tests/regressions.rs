@@ -132,6 +132,52 @@ fn extreme_gains_and_the_step_budget_stop_the_run_as_diverged() {
     }
 }
 
+/// A run stopped at the step budget reports the work done up to there (its
+/// solver counts read 0 steps and 0 evaluations, the failing call's work
+/// lost): with formctl's Dormand-Prince every attempt counts against the
+/// budget, so steps + rejected = the budget and evaluations = 6 per attempt
+/// plus 2 (the first evaluation and the first-step estimate's); the
+/// `differential-equations` pairs count the accepted steps our sink saw.
+#[test]
+fn a_run_stopped_at_the_step_budget_reports_the_work_done() {
+    let s = Scratch::new("budget-work");
+    let paper = shipped("paper-continuous");
+    for method in ["dopri5", "dopri5-de", "dop853"] {
+        for engine in ["fast", "reference"] {
+            let dir = s.path(&format!("{method}-{engine}"));
+            let sets = [
+                "simulation.max_steps=50".to_string(),
+                format!("simulation.method=\"{method}\""),
+                format!("simulation.engine=\"{engine}\""),
+            ];
+            let os = std::ffi::OsStr::new;
+            let mut args = vec![os("run"), paper.as_os_str()];
+            for set in &sets {
+                args.extend([os("--set"), os(set)]);
+            }
+            args.extend([
+                os("--out"),
+                dir.as_os_str(),
+                os("--no-plots"),
+                os("--quiet"),
+            ]);
+            formctl(&args).no_panic().expect_code(3);
+            let m = read_json(&dir.join("metrics.json"));
+            let solver = &m["solver"];
+            let count = |k: &str| solver[k].as_u64().unwrap();
+            let (steps, rejected, evals) =
+                (count("steps"), count("rejected"), count("rhs_evaluations"));
+            if method == "dopri5" {
+                assert_eq!(steps + rejected, 50, "{method} {engine}: {solver}");
+                assert_eq!(evals, 6 * 50 + 2, "{method} {engine}: {solver}");
+            } else {
+                assert!((50..=51).contains(&steps), "{method} {engine}: {solver}");
+                assert!(evals >= 6 * steps, "{method} {engine}: {solver}");
+            }
+        }
+    }
+}
+
 /// A hundred thousand agents recorded every 0.05 s for 60 s (what the
 /// fuzzer found: 1.2e8 trajectory rows, minutes of writing and gigabytes of
 /// memory) are refused by `run` before anything is written, naming the key

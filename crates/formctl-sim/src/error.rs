@@ -123,6 +123,11 @@ pub enum SimError {
         t: f64,
         /// What the integrator reported.
         reason: String,
+        /// The work of the call that failed, up to the failure (`None` when
+        /// the solver did not say: the `differential-equations` pairs when
+        /// they fail on their own), so that a run's solver counts include
+        /// it.
+        work: Option<crate::engine::integrator::IntegrationStats>,
     },
 }
 

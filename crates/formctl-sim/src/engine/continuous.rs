@@ -526,7 +526,16 @@ pub(crate) fn integrate_piecewise<S: StepSink + Diverges>(
         }
         let end = match integrator.integrate(system, w[0], y, w[1], outputs, sink) {
             Ok(end) => end,
-            Err(SimError::Integrator { t: at, reason }) => {
+            Err(SimError::Integrator {
+                t: at,
+                reason,
+                work,
+            }) => {
+                if let Some(w) = work {
+                    stats.steps += w.accepted;
+                    stats.rejected += w.rejected;
+                    stats.rhs_evaluations += w.evaluations;
+                }
                 sink.diverge(Divergence {
                     t: at.max(sink.last_t()),
                     agent: None,

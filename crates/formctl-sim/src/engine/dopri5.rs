@@ -128,7 +128,7 @@ impl DormandPrinceInPlace {
 /// to right, as the method's formulas are written), in parallel chunks for
 /// large states. Every slice is cut to `out`'s length first, so the loop
 /// has no bounds checks and vectorises.
-#[inline]
+#[inline(always)]
 fn combine<const K: usize>(
     level: SimdLevel,
     out: &mut [f64],
@@ -328,13 +328,13 @@ impl Integrator for DormandPrinceInPlace {
         while t < t1 {
             steps += 1;
             if steps > self.limits.max_steps {
-                return Err(step_budget_error(t, &self.limits));
+                return Err(step_budget_error(t, &self.limits, Some(stats)));
             }
             let last = t + 1.01 * h >= t1;
             if last {
                 h = t1 - t;
             } else if h < self.limits.min_step || !h.is_finite() {
-                return Err(min_step_error(t, h, &self.limits));
+                return Err(min_step_error(t, h, &self.limits, Some(stats)));
             }
             self.stages(system, t, h, &y, &mut w);
             stats.evaluations += 6;

@@ -110,9 +110,10 @@ impl Default for StepLimits {
 
 /// Why an integration gave up (the engines report it as the run's
 /// divergence, with its time).
-pub fn step_budget_error(t: f64, limits: &StepLimits) -> SimError {
+pub fn step_budget_error(t: f64, limits: &StepLimits, work: Option<IntegrationStats>) -> SimError {
     SimError::Integrator {
         t,
+        work,
         reason: format!(
             "the step budget of {} steps (simulation.max_steps) ran out at t = {t}: the problem is stiff or ill-scaled for an explicit method (very large gains or distances), or the budget is too small for this duration",
             limits.max_steps
@@ -121,9 +122,15 @@ pub fn step_budget_error(t: f64, limits: &StepLimits) -> SimError {
 }
 
 /// The smallest step was reached.
-pub fn min_step_error(t: f64, h: f64, limits: &StepLimits) -> SimError {
+pub fn min_step_error(
+    t: f64,
+    h: f64,
+    limits: &StepLimits,
+    work: Option<IntegrationStats>,
+) -> SimError {
     SimError::Integrator {
         t,
+        work,
         reason: format!(
             "the step size fell to {h:e} s, below the smallest allowed {:e} s (1e-12 of the duration), at t = {t}: the problem is stiff or ill-scaled (very large gains or distances), or its state blew up",
             limits.min_step
@@ -271,11 +278,11 @@ impl Solout<f64, Vec<f64>> for Sink<'_, '_> {
         }
         *self.steps += 1;
         if *self.steps > self.limits.max_steps {
-            self.failure = Some(step_budget_error(t_curr, &self.limits));
+            self.failure = Some(step_budget_error(t_curr, &self.limits, None));
             return ControlFlag::Terminate;
         }
         if t_curr - t_prev < self.limits.min_step && t_curr < self.t1 {
-            self.failure = Some(min_step_error(t_prev, t_curr - t_prev, &self.limits));
+            self.failure = Some(min_step_error(t_prev, t_curr - t_prev, &self.limits, None));
             return ControlFlag::Terminate;
         }
         let mut dense = CrateDense {
@@ -360,7 +367,16 @@ impl Integrator for DeIntegrator {
                 out: Vec::new(),
                 t1,
             };
-            let remaining = (self.limits.max_steps.saturating_sub(*s.steps) + 2) as usize;
+            // The crate's own limit only as a backstop, well past ours (it
+            // counts rejected steps too): our sink enforces the budget, and
+            // then the crate's solution has the work done.
+            let remaining = self
+                .limits
+                .max_steps
+                .saturating_sub(*s.steps)
+                .saturating_mul(2)
+                .saturating_add(16)
+                .min(usize::MAX as u64) as usize;
             let result = match self.method {
                 DeMethod::Dopri5 => {
                     let mut m = ExplicitRungeKutta::dopri5()
@@ -377,16 +393,25 @@ impl Integrator for DeIntegrator {
                     solve_ode(&mut m, &ode, t_start, t1, &y_start, &mut s)
                 }
             };
-            if let Some(f) = s.failure.take() {
+            if let Some(mut f) = s.failure.take() {
+                // Our sink stopped the solver: its solution has the work
+                // up to there.
+                if let (SimError::Integrator { work, .. }, Ok(solution)) = (&mut f, &result) {
+                    stats.accepted += solution.steps.accepted as u64;
+                    stats.rejected += solution.steps.rejected as u64;
+                    stats.evaluations += solution.evals.function as u64;
+                    *work = Some(stats);
+                }
                 return Err(f);
             }
             let solution = result.map_err(|e| match &e {
                 differential_equations::error::Error::MaxSteps { t, .. } => {
-                    step_budget_error(*t, &self.limits)
+                    step_budget_error(*t, &self.limits, None)
                 }
                 _ => SimError::Integrator {
                     t: t_start,
                     reason: describe(&e),
+                    work: None,
                 },
             })?;
             stats.accepted += solution.steps.accepted as u64;
