@@ -276,6 +276,25 @@ fn wrap_to_two_pi(y: f64) -> f64 {
     if (0.0..TWO_PI).contains(&y) { y } else { r }
 }
 
+/// The reference's tracking of a reading, `prev + wrap_to_pi(raw - prev)`
+/// (`prev` the tracked `alphahat`, `raw` the new reading in `[0, 2pi)`),
+/// with the wrap found from the previous reading `last` instead of by a
+/// division: `prev` is `last` plus whole turns, so `raw - prev` wraps to
+/// `d + 2 pi turn`, `d = raw - last` in `(-2pi, 2pi)` and `turn` the one of
+/// -1, 0, 1 that puts it in `(-pi, pi]`. Branch-free.
+#[inline(always)]
+pub(crate) fn track(prev: f64, last: f64, raw: f64) -> f64 {
+    let d = raw - last;
+    let turn = if d > PI {
+        -TWO_PI
+    } else if d <= -PI {
+        TWO_PI
+    } else {
+        0.0
+    };
+    prev + (d + turn)
+}
+
 /// `formctl_core::wrap_to_pi`, branch-free: `x` reduced to `(-pi, pi]`.
 #[inline(always)]
 pub(crate) fn wrap_to_pi(x: f64) -> f64 {
@@ -423,6 +442,34 @@ mod tests {
     use formctl_core::{
         wrap_shortest as core_shortest, wrap_to_pi as core_pi, wrap_to_two_pi as core_two_pi,
     };
+
+    /// The tracking from the last reading against the reference's
+    /// `prev + wrap_to_pi(raw - prev)`: the same branch and the same value
+    /// to rounding, for tracked angles many turns away from `[0, 2pi)` and
+    /// readings on both sides of the cut at 0.
+    #[test]
+    fn tracking_from_the_last_reading_is_the_reference_tracking() {
+        let mut v = 0.377_f64;
+        let mut next = || {
+            v = (v * 7919.0 + 0.61).fract();
+            v
+        };
+        for _ in 0..200_000 {
+            let last = next() * TWO_PI;
+            let turns = ((next() - 0.5) * 2000.0).round();
+            let prev = last + TWO_PI * turns;
+            // A new reading within a little less than half a turn of the
+            // last one (what tracking assumes), wrapped into [0, 2pi).
+            let raw = core_two_pi(last + (next() - 0.5) * 0.999 * TWO_PI);
+            let want = prev + core_pi(raw - prev);
+            let got = track(prev, last, raw);
+            let scale = prev.abs().max(1.0);
+            assert!(
+                (got - want).abs() <= 1e-12 * scale,
+                "prev {prev}, last {last}, raw {raw}: {got} vs {want}"
+            );
+        }
+    }
 
     #[test]
     fn branch_free_wraps_match_the_core_ones() {

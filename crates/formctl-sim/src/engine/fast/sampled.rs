@@ -11,7 +11,7 @@
 //! saturated if asked.
 
 use super::{
-    PARALLEL_MIN, SoaLaw, chunks, gather, load, mode_errors, store, wrap_atan2_to_two_pi,
+    PARALLEL_MIN, SoaLaw, chunks, gather, load, mode_errors, store, track, wrap_atan2_to_two_pi,
     wrap_to_pi_block,
 };
 use crate::engine::math;
@@ -120,8 +120,11 @@ struct Step<'a> {
     a0: usize,
     a1: usize,
     first: bool,
-    /// The chunk's edges, from `offsets[a0]`.
+    /// The chunk's edges, from `offsets[a0]`: the tracked `alphahat`, and
+    /// the last reading in `[0, 2pi)` when the tracking uses it (empty
+    /// otherwise, see [`TRACK_BY_LAST_MAX`]).
     ahat: &'a mut [f64],
+    raw_prev: &'a mut [f64],
     terms: &'a mut [f64],
     hold: Option<HoldTo<'a>>,
 }
@@ -158,16 +161,28 @@ impl Step<'_> {
         let mut cont: Lanes = raw;
         if !self.first {
             let prev = load(self.ahat, k - k0, width);
-            let mut step = [0.0; LANES];
-            for l in 0..LANES {
-                step[l] = raw[l] - prev[l];
-            }
-            let step = wrap_to_pi_block(&step);
-            for l in 0..LANES {
-                cont[l] = prev[l] + step[l];
+            if self.raw_prev.is_empty() {
+                // The reference's `prev + wrap_to_pi(raw - prev)`, the wrap
+                // skipped when the whole block is in range.
+                let mut step = [0.0; LANES];
+                for l in 0..LANES {
+                    step[l] = raw[l] - prev[l];
+                }
+                let step = wrap_to_pi_block(&step);
+                for l in 0..LANES {
+                    cont[l] = prev[l] + step[l];
+                }
+            } else {
+                let last = load(self.raw_prev, k - k0, width);
+                for l in 0..LANES {
+                    cont[l] = track(prev[l], last[l], raw[l]);
+                }
             }
         }
         store(self.ahat, k - k0, width, &cont);
+        if !self.raw_prev.is_empty() {
+            store(self.raw_prev, k - k0, width, &raw);
+        }
         let d = load(&self.pad.spacing, k, width);
         let err = mode_errors(self.law.mode, &raw, &cont, &d);
         let mut t = [0.0; LANES];
@@ -364,6 +379,15 @@ impl Kernel for Step<'_> {
     }
 }
 
+/// Edges (padded) up to which a run on one thread tracks its readings from
+/// the last ones ([`super::track`]) instead of by the reference's wrap: a
+/// small formation's step is a chain of latencies and the wrap's division
+/// sat on it whenever an `alphahat` had left `[0, 2pi)` (every step of a
+/// random start; 11% of the seven-agent run), while for a swarm the block
+/// is nearly always in range, the wrap is skipped, and the extra array
+/// would only add memory traffic (3.5% at 10^5 agents).
+const TRACK_BY_LAST_MAX: usize = 4096;
+
 /// The squared-distance bound of [`HoldTo`]: below `runaway^2` by more than
 /// the rounding of `dx^2 + dy^2` and of `sqrt`, so `sqrt(d2) > runaway`
 /// implies `d2 >= limit2` (an overflow to infinity included).
@@ -417,15 +441,20 @@ pub fn run(sim: &Simulation, h: f64, observer: &mut dyn Observer) -> Result<RunR
     let mut xs_next = xs.clone();
     let mut ys_next = ys.clone();
     let mut ahat = vec![0.0; e_pad];
-    let mut terms = if law.one_edge_each {
-        Vec::new()
-    } else {
-        vec![0.0; e_pad]
-    };
     let parts = if n >= PARALLEL_MIN {
         chunks(&law)
     } else {
         vec![(0, n)]
+    };
+    let mut raw_prev = if parts.len() == 1 && e_pad <= TRACK_BY_LAST_MAX {
+        vec![0.0; e_pad]
+    } else {
+        Vec::new()
+    };
+    let mut terms = if law.one_edge_each {
+        Vec::new()
+    } else {
+        vec![0.0; e_pad]
     };
     let runaway = sim.runaway_distance();
     let limit2 = hold_limit2(runaway);
@@ -466,6 +495,7 @@ pub fn run(sim: &Simulation, h: f64, observer: &mut dyn Observer) -> Result<RunR
                 a1: n,
                 first: k == 0,
                 ahat: &mut ahat,
+                raw_prev: &mut raw_prev,
                 terms: &mut terms,
                 hold: hold.map(|(dt, p_next)| HoldTo {
                     dt,
@@ -478,6 +508,9 @@ pub fn run(sim: &Simulation, h: f64, observer: &mut dyn Observer) -> Result<RunR
         } else {
             let edge_start = |a: usize| law.offsets[a];
             let ahat_parts = split_at_starts(&mut ahat, &parts, edge_start);
+            // Parallel runs track without the last readings.
+            debug_assert!(raw_prev.is_empty());
+            let raw_parts = parts.iter().map(|_| <&mut [f64]>::default());
             let term_parts: Vec<&mut [f64]> = if terms.is_empty() {
                 parts.iter().map(|_| <&mut [f64]>::default()).collect()
             } else {
@@ -488,29 +521,32 @@ pub fn run(sim: &Simulation, h: f64, observer: &mut dyn Observer) -> Result<RunR
             let (xs, ys, law, padded) = (&xs, &ys, &law, &padded);
             parts
                 .iter()
-                .zip(ahat_parts)
+                .zip(ahat_parts.into_iter().zip(raw_parts))
                 .zip(term_parts)
                 .zip(xn_parts.into_iter().zip(yn_parts))
-                .map(move |(((&(a0, a1), ahat), terms), (xn, yn))| Step {
-                    law,
-                    pad: padded,
-                    xs,
-                    ys,
-                    p0,
-                    v0,
-                    a0,
-                    a1,
-                    first: k == 0,
-                    ahat,
-                    terms,
-                    hold: hold.map(|(dt, p_next)| HoldTo {
-                        dt,
-                        p_next,
-                        limit2,
-                        xs: xn,
-                        ys: yn,
-                    }),
-                })
+                .map(
+                    move |(((&(a0, a1), (ahat, raw_prev)), terms), (xn, yn))| Step {
+                        law,
+                        pad: padded,
+                        xs,
+                        ys,
+                        p0,
+                        v0,
+                        a0,
+                        a1,
+                        first: k == 0,
+                        ahat,
+                        raw_prev,
+                        terms,
+                        hold: hold.map(|(dt, p_next)| HoldTo {
+                            dt,
+                            p_next,
+                            limit2,
+                            xs: xn,
+                            ys: yn,
+                        }),
+                    },
+                )
                 .collect::<Vec<_>>()
                 .into_par_iter()
                 .map(|s| level.run(s))
