@@ -382,18 +382,43 @@ pub(crate) fn first_readings(
     p0: Vec2,
 ) -> Result<(Vec<f64>, Vec<f64>), usize> {
     let mut raw = vec![0.0; law.edges()];
-    for i in 0..law.n {
-        let me = Vec2::new(xs[i], ys[i]);
-        let frame = LocalFrame::of_agent(me, p0).map_err(|_| i)?;
-        let target = frame.measure_point(me, p0);
-        let edges = law.offsets[i]..law.offsets[i + 1];
-        for (slot, &j) in raw[edges.clone()].iter_mut().zip(&law.dst[edges]) {
-            let j = j as usize;
-            *slot = alphahat(target, frame.measure_point(me, Vec2::new(xs[j], ys[j])));
+    // Agents a0..a1 into their edges' slots (from edge offsets[a0]); the
+    // first agent on the target is the error.
+    let read = |(a0, a1): (usize, usize), raw: &mut [f64]| -> Result<(), usize> {
+        let k0 = law.offsets[a0];
+        for i in a0..a1 {
+            let me = Vec2::new(xs[i], ys[i]);
+            let frame = LocalFrame::of_agent(me, p0).map_err(|_| i)?;
+            let target = frame.measure_point(me, p0);
+            let edges = law.offsets[i]..law.offsets[i + 1];
+            let slots = &mut raw[edges.start - k0..edges.end - k0];
+            for (slot, &j) in slots.iter_mut().zip(&law.dst[edges]) {
+                let j = j as usize;
+                *slot = alphahat(target, frame.measure_point(me, Vec2::new(xs[j], ys[j])));
+            }
         }
+        Ok(())
+    };
+    let angle = |i: usize| (ys[i] - p0.y).atan2(xs[i] - p0.x);
+    if law.n < PARALLEL_MIN {
+        read((0, law.n), &mut raw)?;
+        return Ok((raw, (0..law.n).map(angle).collect()));
     }
+    // A swarm's readings in parallel chunks (each value is computed as
+    // above, so the bits do not depend on the split); the first agent in
+    // order that fails is reported.
+    use rayon::prelude::*;
+    let parts = chunks(law);
+    let outcomes: Vec<Result<(), usize>> = parts
+        .par_iter()
+        .zip(split_edges(law, &parts, &mut raw))
+        .map(|(&part, slots)| read(part, slots))
+        .collect();
+    outcomes.into_iter().collect::<Result<(), usize>>()?;
     let theta = (0..law.n)
-        .map(|i| (ys[i] - p0.y).atan2(xs[i] - p0.x))
+        .into_par_iter()
+        .with_min_len(AGENT_CHUNK)
+        .map(angle)
         .collect();
     Ok((raw, theta))
 }
