@@ -96,6 +96,62 @@ fn run_k_is_point_k_div_s_with_seed_a_plus_k_mod_s() {
     assert_eq!(s.seed(), Some(11));
 }
 
+/// Unicycles with random headings: each seed of `--seeds` redraws the
+/// headings with the positions (they are drawn from `initial.random.seed`),
+/// so the runs of a Monte Carlo differ in both, and run k's headings are
+/// those `formctl run` draws with that seed.
+#[test]
+fn seeds_redraw_random_headings_too() {
+    use formctl_sim::variants::{Headings, RobotModel};
+    let base = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../scenarios/robotarium.toml"
+    ))
+    .unwrap();
+    let args = SweepArgs {
+        sets: vec!["initial.random.headings=\"random\"".into()],
+        seeds: Some("3..6".into()),
+        ..SweepArgs::default()
+    };
+    let def = SweepDefinition::parse(&base, &args).unwrap();
+    let plan = Plan::new(def.clone(), false).unwrap();
+    let mut drawn = Vec::new();
+    for k in 0..3u64 {
+        let sim = plan.simulation(k).unwrap();
+        let RobotModel::Unicycle { headings, .. } = &sim.variants().robot else {
+            panic!("run {k} is not of unicycles");
+        };
+        assert!(
+            matches!(headings, Headings::Random { seed, .. } if *seed == 3 + k),
+            "run {k}: {headings:?}"
+        );
+        let theta = formctl_sim::initial::initial_headings(
+            headings,
+            sim.initial(),
+            sim.target().position(0.0),
+        );
+        // What `formctl run` draws with the sweep's `--set` and run k's
+        // overrides (`initial.random.seed=...`).
+        let mut sets = args.sets.clone();
+        sets.extend(def.run_overrides(k));
+        let direct = formctl_io::scenario::parse_scenario_with_overrides(&base, &sets).unwrap();
+        let direct = formctl_io::runner::simulation(&direct).unwrap();
+        let RobotModel::Unicycle { headings: h2, .. } = &direct.variants().robot else {
+            panic!("not unicycles");
+        };
+        assert_eq!(h2, headings, "run {k}");
+        let theta2 = formctl_sim::initial::initial_headings(
+            h2,
+            direct.initial(),
+            direct.target().position(0.0),
+        );
+        assert_eq!(theta, theta2, "run {k}");
+        drawn.push(theta);
+    }
+    assert_ne!(drawn[0], drawn[1]);
+    assert_ne!(drawn[1], drawn[2]);
+}
+
 #[test]
 fn the_definition_file_reads_back_to_the_same_definition_and_bytes() {
     let args = SweepArgs {
