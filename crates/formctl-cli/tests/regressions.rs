@@ -132,6 +132,41 @@ fn extreme_gains_and_the_step_budget_stop_the_run_as_diverged() {
     }
 }
 
+/// A random square start of half width 1e308 (the fuzzer's) panicked in
+/// the draw (its side overflows to infinity); it is refused naming the key,
+/// the largest value that works, and the value in exponent form, not as 309
+/// digits. The largest half width is accepted.
+#[test]
+fn a_square_start_too_wide_to_draw_is_refused_not_a_panic() {
+    let s = Scratch::new("huge-square");
+    let file = shipped("saturated");
+    let dir = s.path("out");
+    let out = formctl(&[
+        "run".as_ref(),
+        file.as_os_str(),
+        "--set".as_ref(),
+        "initial.random.half_width=1e308".as_ref(),
+        "--out".as_ref(),
+        dir.as_os_str(),
+        "--quiet".as_ref(),
+    ]);
+    out.no_panic().expect_code(1).stderr_has(&[
+        "initial.random.half_width",
+        "= 1e308 is invalid",
+        "too large",
+    ]);
+    assert!(!dir.exists(), "nothing written");
+    let largest = format!("initial.random.half_width={:e}", f64::MAX / 2.0);
+    let out = formctl(&[
+        "check".as_ref(),
+        file.as_os_str(),
+        "--set".as_ref(),
+        largest.as_ref(),
+    ]);
+    out.no_panic();
+    assert!(!out.stdout.contains("half_width"), "{}", out.stdout);
+}
+
 /// A run stopped at the step budget reports the work done up to there (its
 /// solver counts read 0 steps and 0 evaluations, the failing call's work
 /// lost): with formctl's Dormand-Prince every attempt counts against the

@@ -11,7 +11,7 @@ use formctl_core::CoreError;
 #[non_exhaustive]
 pub enum SimError {
     /// A gain, period, tolerance or other number is out of its range.
-    #[error("`{field}` = {value} is invalid: {reason}")]
+    #[error("`{field}` = {} is invalid: {reason}", shown(.value))]
     InvalidValue {
         /// The parameter's name (as in scenario files, e.g. `simulation.period`).
         field: String,
@@ -190,6 +190,17 @@ pub(crate) fn require_positive(field: &str, value: f64) -> Result<f64, SimError>
             value,
             reason: "must be a finite number > 0".to_string(),
         })
+    }
+}
+
+/// A value as a message shows it: as written for ordinary magnitudes,
+/// in exponent form for huge and tiny ones (`1e308`, not 309 digits).
+fn shown(v: &f64) -> String {
+    let a = v.abs();
+    if a != 0.0 && a.is_finite() && !(1e-6..1e16).contains(&a) {
+        format!("{v:e}")
+    } else {
+        format!("{v}")
     }
 }
 

@@ -81,6 +81,18 @@ pub fn initial_positions(
             match *region {
                 Region::Square { half_width } => {
                     require_positive("initial.random.half_width", half_width)?;
+                    // The draw is uniform over the side `2 half_width`,
+                    // which must be a number (the fuzzer's 1e308 panicked).
+                    if !(2.0 * half_width).is_finite() {
+                        return Err(SimError::InvalidValue {
+                            field: "initial.random.half_width".into(),
+                            value: half_width,
+                            reason: format!(
+                                "too large: the square's side 2 half_width overflows; at most {:e}",
+                                f64::MAX / 2.0
+                            ),
+                        });
+                    }
                     (0..agents)
                         .map(|_| {
                             let x = rng.random_range(-half_width..half_width);
