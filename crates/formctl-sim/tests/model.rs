@@ -437,3 +437,38 @@ proptest! {
         }
     }
 }
+
+/// A random square start is drawn over its side `2 half_width`: the largest
+/// half width whose side is a number works (positions finite, inside the
+/// square), one whose side overflows is refused naming the key, and the
+/// message shows the value in exponent form (the fuzzer's 1e308 panicked).
+#[test]
+fn a_square_start_too_wide_to_draw_is_refused() {
+    use formctl_sim::initial::{InitialSpec, Region, initial_positions};
+    let spec = |half_width| InitialSpec::Random {
+        region: Region::Square { half_width },
+        seed: 3,
+        stream: 0,
+    };
+    let widest = f64::MAX / 2.0;
+    let p = initial_positions(&spec(widest), 50, Vec2::ZERO).unwrap();
+    assert!(
+        p.iter()
+            .all(|q| q.is_finite() && q.x.abs() <= widest && q.y.abs() <= widest)
+    );
+    let err = initial_positions(&spec(1e308), 50, Vec2::ZERO).unwrap_err();
+    assert!(
+        matches!(&err, SimError::InvalidValue { field, .. } if field == "initial.random.half_width"),
+        "{err:?}"
+    );
+    let msg = err.to_string();
+    assert!(msg.contains("= 1e308 is invalid"), "{msg}");
+    assert!(msg.contains(&format!("{widest:e}")), "{msg}");
+    // Ordinary values keep their plain form, tiny ones the exponent form.
+    let plain = initial_positions(&spec(-2.5), 5, Vec2::ZERO).unwrap_err();
+    assert!(plain.to_string().contains("= -2.5 is invalid"), "{plain}");
+    let tiny = initial_positions(&spec(-1e-9), 5, Vec2::ZERO).unwrap_err();
+    assert!(tiny.to_string().contains("= -1e-9 is invalid"), "{tiny}");
+    let zero = initial_positions(&spec(0.0), 5, Vec2::ZERO).unwrap_err();
+    assert!(zero.to_string().contains("= 0 is invalid"), "{zero}");
+}
