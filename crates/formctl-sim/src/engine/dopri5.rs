@@ -766,4 +766,104 @@ mod tests {
             assert_eq!(norm, (sum / n as f64).sqrt(), "n = {n}");
         }
     }
+
+    /// `y' = f(t)` for the tests of the limits: `decay` is `-y`, `blow_up`
+    /// is `y^2` from `y(0) = 1` (`y = 1 / (1 - t)`, infinite at `t = 1`).
+    struct Scalar {
+        blow_up: bool,
+    }
+
+    impl OdeSystem for Scalar {
+        fn dimension(&self) -> usize {
+            1
+        }
+        fn rhs(&self, _t: f64, y: &[f64], dy: &mut [f64]) {
+            dy[0] = if self.blow_up { y[0] * y[0] } else { -y[0] };
+        }
+    }
+
+    struct Quiet;
+
+    impl StepSink for Quiet {
+        fn output(&mut self, _t: f64, _y: &[f64]) -> std::ops::ControlFlow<()> {
+            std::ops::ControlFlow::Continue(())
+        }
+        fn step(&mut self, _: f64, _: f64, _: &[f64], _: &mut dyn Dense) -> StepVerdict {
+            StepVerdict::Continue
+        }
+    }
+
+    /// The budget counts every attempt: with 50 steps the integration stops
+    /// after exactly 50 (accepted plus rejected), having evaluated 6 per
+    /// attempt plus 2, and says so in its error.
+    #[test]
+    fn the_step_budget_stops_after_exactly_that_many_steps() {
+        let mut method = DormandPrinceInPlace::new(1e-10, 1e-12);
+        method.limits = StepLimits {
+            max_steps: 50,
+            min_step: 1e-12,
+        };
+        let err = method
+            .integrate(
+                &Scalar { blow_up: false },
+                0.0,
+                &[1.0],
+                1e6,
+                &[],
+                &mut Quiet,
+            )
+            .unwrap_err();
+        let SimError::Integrator { t, reason, work } = err else {
+            panic!("{err:?}");
+        };
+        let work = work.expect("the work done");
+        assert_eq!(work.accepted + work.rejected, 50, "{work:?}");
+        assert_eq!(work.evaluations, 6 * 50 + 2, "{work:?}");
+        assert!(t > 0.0 && t < 1e6, "{t}");
+        assert!(reason.contains("step budget of 50"), "{reason}");
+        // One more step of budget than needed: it finishes.
+        let needed = DormandPrinceInPlace::new(1e-10, 1e-12)
+            .integrate(
+                &Scalar { blow_up: false },
+                0.0,
+                &[1.0],
+                1.0,
+                &[],
+                &mut Quiet,
+            )
+            .unwrap();
+        let steps = needed.stats.accepted + needed.stats.rejected;
+        method.limits.max_steps = steps;
+        let end = method
+            .integrate(
+                &Scalar { blow_up: false },
+                0.0,
+                &[1.0],
+                1.0,
+                &[],
+                &mut Quiet,
+            )
+            .unwrap();
+        assert_eq!(end.t, 1.0);
+        assert!((end.y[0] - (-1.0f64).exp()).abs() < 1e-9, "{}", end.y[0]);
+    }
+
+    /// Towards a blow-up the step shrinks to the smallest allowed, and the
+    /// integration stops there, at the singularity, with its work.
+    #[test]
+    fn the_smallest_step_stops_a_blow_up_at_it() {
+        let mut method = DormandPrinceInPlace::new(1e-8, 1e-10);
+        method.limits = StepLimits::for_run(1_000_000, 2.0);
+        let err = method
+            .integrate(&Scalar { blow_up: true }, 0.0, &[1.0], 2.0, &[], &mut Quiet)
+            .unwrap_err();
+        let SimError::Integrator { t, reason, work } = err else {
+            panic!("{err:?}");
+        };
+        assert!(reason.contains("the step size fell to"), "{reason}");
+        // At the singularity, to the tolerance of the integrated solution.
+        assert!((t - 1.0).abs() < 1e-6, "{t}");
+        let work = work.expect("the work done");
+        assert!(work.accepted > 10 && work.accepted < 100_000, "{work:?}");
+    }
 }
