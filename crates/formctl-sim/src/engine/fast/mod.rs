@@ -494,6 +494,16 @@ mod tests {
                 "prev {prev}, last {last}, raw {raw}: {got} vs {want}"
             );
         }
+        // A step of exactly half a turn either way is the reference's: pi
+        // (its wrap maps to (-pi, pi]), never -pi.
+        for (prev, last, raw) in [(0.0, 0.0, PI), (PI, PI, 0.0), (PI + TWO_PI, PI, 0.0)] {
+            let want = prev + core_pi(raw - prev);
+            assert_eq!(
+                track(prev, last, raw),
+                want,
+                "prev {prev}, last {last}, raw {raw}"
+            );
+        }
     }
 
     #[test]
