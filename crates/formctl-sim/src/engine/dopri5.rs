@@ -803,16 +803,11 @@ mod tests {
             max_steps: 50,
             min_step: 1e-12,
         };
-        let err = method
-            .integrate(
-                &Scalar { blow_up: false },
-                0.0,
-                &[1.0],
-                1e6,
-                &[],
-                &mut Quiet,
-            )
-            .unwrap_err();
+        // `y' = -y` from `y(0) = 1` up to `t1`.
+        let decay = |method: &mut DormandPrinceInPlace, t1: f64| {
+            method.integrate(&Scalar { blow_up: false }, 0.0, &[1.0], t1, &[], &mut Quiet)
+        };
+        let err = decay(&mut method, 1e6).unwrap_err();
         let SimError::Integrator { t, reason, work } = err else {
             panic!("{err:?}");
         };
@@ -822,28 +817,10 @@ mod tests {
         assert!(t > 0.0 && t < 1e6, "{t}");
         assert!(reason.contains("step budget of 50"), "{reason}");
         // One more step of budget than needed: it finishes.
-        let needed = DormandPrinceInPlace::new(1e-10, 1e-12)
-            .integrate(
-                &Scalar { blow_up: false },
-                0.0,
-                &[1.0],
-                1.0,
-                &[],
-                &mut Quiet,
-            )
-            .unwrap();
+        let needed = decay(&mut DormandPrinceInPlace::new(1e-10, 1e-12), 1.0).unwrap();
         let steps = needed.stats.accepted + needed.stats.rejected;
         method.limits.max_steps = steps;
-        let end = method
-            .integrate(
-                &Scalar { blow_up: false },
-                0.0,
-                &[1.0],
-                1.0,
-                &[],
-                &mut Quiet,
-            )
-            .unwrap();
+        let end = decay(&mut method, 1.0).unwrap();
         assert_eq!(end.t, 1.0);
         assert!((end.y[0] - (-1.0f64).exp()).abs() < 1e-9, "{}", end.y[0]);
     }
