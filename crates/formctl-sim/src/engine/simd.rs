@@ -1,7 +1,9 @@
 //! The one SIMD abstraction of the fast engines.
 //!
 //! Kernels are written as plain loops over blocks of [`LANES`] `f64`s
-//! (`[f64; LANES]`), with branch-free bodies, which LLVM vectorises. A
+//! (`[f64; LANES]`, or a multiple of it up to [`MAX_BLOCK`], [`Block`]:
+//! the sampled engine's swarms use several vectors per block), with
+//! branch-free bodies, which LLVM vectorises. A
 //! kernel is a value implementing [`Kernel`]; [`SimdLevel::run`] calls it
 //! from a function compiled for the chosen instruction set, so the same
 //! source becomes AVX-512, AVX2 or portable (SSE2 on x86-64) code, chosen at
@@ -24,6 +26,14 @@ pub const LANES: usize = 8;
 
 /// One block of lanes.
 pub type Lanes = [f64; LANES];
+
+/// The widest block a kernel uses (the sampled engine's swarms at
+/// AVX-512, see `fast::sampled::run`): arrays loaded in blocks are padded
+/// to a multiple of it.
+pub const MAX_BLOCK: usize = 4 * LANES;
+
+/// A block of `B` lanes (a multiple of [`LANES`], at most [`MAX_BLOCK`]).
+pub type Block<const B: usize> = [f64; B];
 
 /// The instruction sets a kernel can be compiled for.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]

@@ -58,9 +58,9 @@ impl Rates<'_> {
     #[inline(always)]
     fn agents(&mut self, a: usize, width: usize, f: &Lanes) {
         let law = self.law;
-        let rx = load(self.rx, a, width);
-        let ry = load(self.ry, a, width);
-        let r2 = load(&law.r2, a, width);
+        let rx: Lanes = load(self.rx, a, width);
+        let ry: Lanes = load(self.ry, a, width);
+        let r2: Lanes = load(&law.r2, a, width);
         let lm = law.lambda * law.mu;
         let (mut vx, mut vy, mut vt) = ([0.0; LANES], [0.0; LANES], [0.0; LANES]);
         for l in 0..LANES {
@@ -104,9 +104,9 @@ impl Kernel for Rates<'_> {
             let mut a = self.a0;
             while a < self.a1 {
                 let width = LANES.min(self.a1 - a);
-                let ti = load(self.theta, a, width);
+                let ti: Lanes = load(self.theta, a, width);
                 let tj = neighbours(law, self.theta, a, width);
-                let sh = load(self.shift, a, width);
+                let sh: Lanes = load(self.shift, a, width);
                 let mut e = [0.0; LANES];
                 for l in 0..LANES {
                     e[l] = (tj[l] - ti[l]) + sh[l];
@@ -127,9 +127,9 @@ impl Kernel for Rates<'_> {
         let mut k = k0;
         while k < k1 {
             let width = LANES.min(k1 - k);
-            let ti = gather(self.theta, &law.src, k, width);
-            let tj = gather(self.theta, &law.dst, k, width);
-            let sh = load(self.shift, k, width);
+            let ti: Lanes = gather(self.theta, &law.src, k, width);
+            let tj: Lanes = gather(self.theta, &law.dst, k, width);
+            let sh: Lanes = load(self.shift, k, width);
             let mut e = [0.0; LANES];
             for l in 0..LANES {
                 e[l] = (tj[l] - ti[l]) + sh[l];

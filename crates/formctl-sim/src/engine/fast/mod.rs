@@ -37,7 +37,7 @@ pub mod sampled;
 
 use super::Simulation;
 use super::math;
-use super::simd::{LANES, Lanes};
+use super::simd::{Block, LANES, Lanes, MAX_BLOCK};
 use crate::variants::AngleError;
 use formctl_core::{LocalFrame, TWO_PI, Vec2, alphahat};
 use std::f64::consts::PI;
@@ -78,8 +78,8 @@ pub(crate) struct SoaLaw<'a> {
     pub mu: f64,
     pub c: f64,
     /// `R_i^2`, or the compensated `Rtilde_i^2`; padded to whole blocks of
-    /// [`LANES`] with copies of the first (the sampled engine loads whole
-    /// blocks).
+    /// [`MAX_BLOCK`] (so to whole blocks of every narrower width too) with
+    /// copies of the first (the sampled engine loads whole blocks).
     pub r2: Vec<f64>,
     /// Borrowed from the topology.
     pub offsets: &'a [usize],
@@ -125,7 +125,7 @@ impl<'a> SoaLaw<'a> {
             c: g.c(),
             r2: {
                 let mut r2 = v.radii_squared(p, &sim.config().mode)?;
-                r2.resize(n.div_ceil(LANES) * LANES, r2[0]);
+                r2.resize(n.div_ceil(MAX_BLOCK) * MAX_BLOCK, r2[0]);
                 r2
             },
             offsets,
@@ -149,16 +149,16 @@ impl<'a> SoaLaw<'a> {
         self.src.len()
     }
 
-    /// `f_i` for the agents `a0..a0 + LANES` (lanes past `n` are padding),
+    /// `f_i` for the agents `a0..a0 + B` (lanes past `n` are padding),
     /// from the edge terms `terms[k] = a_k tanh(e_k)` (indexed from edge
     /// `k0`, the first edge of agent `a0`).
     #[inline(always)]
-    pub fn spacing_factors(&self, a0: usize, terms: &[f64], k0: usize) -> Lanes {
-        let mut sum = [0.0; LANES];
+    pub fn spacing_factors<const B: usize>(&self, a0: usize, terms: &[f64], k0: usize) -> Block<B> {
+        let mut sum = [0.0; B];
         if self.one_edge_each {
-            let width = LANES.min(self.n - a0);
-            let t = load(terms, a0 - k0, width);
-            for l in 0..LANES {
+            let width = B.min(self.n - a0);
+            let t: Block<B> = load(terms, a0 - k0, width);
+            for l in 0..B {
                 sum[l] = 0.0 + t[l];
             }
         } else {
@@ -178,9 +178,9 @@ impl<'a> SoaLaw<'a> {
 
     /// `f = c + mu sum` over a block.
     #[inline(always)]
-    pub fn factors(&self, sum: &Lanes) -> Lanes {
-        let mut f = [0.0; LANES];
-        for l in 0..LANES {
+    pub fn factors<const B: usize>(&self, sum: &Block<B>) -> Block<B> {
+        let mut f = [0.0; B];
+        for l in 0..B {
             f[l] = self.c + self.mu * sum[l];
         }
         f
@@ -190,12 +190,12 @@ impl<'a> SoaLaw<'a> {
 /// `v[start..start + width]` as a block (lanes past `width` repeat the first
 /// element, so that every lane computes something finite).
 #[inline(always)]
-pub(crate) fn load(v: &[f64], start: usize, width: usize) -> Lanes {
-    if width == LANES {
-        let block: &[f64; LANES] = v[start..start + LANES].try_into().expect("a full block");
+pub(crate) fn load<const B: usize>(v: &[f64], start: usize, width: usize) -> Block<B> {
+    if width == B {
+        let block: &[f64; B] = v[start..start + B].try_into().expect("a full block");
         return *block;
     }
-    let mut b = [v[start]; LANES];
+    let mut b = [v[start]; B];
     // An element loop, not `copy_from_slice`: a partial block is a few
     // elements, and a `memcpy` call costs more than it.
     #[allow(clippy::manual_memcpy)]
@@ -207,8 +207,13 @@ pub(crate) fn load(v: &[f64], start: usize, width: usize) -> Lanes {
 
 /// `v[index[start + l]]` for the lanes of a block (padded as [`load`]).
 #[inline(always)]
-pub(crate) fn gather(v: &[f64], index: &[u32], start: usize, width: usize) -> Lanes {
-    let mut b = [v[index[start] as usize]; LANES];
+pub(crate) fn gather<const B: usize>(
+    v: &[f64],
+    index: &[u32],
+    start: usize,
+    width: usize,
+) -> Block<B> {
+    let mut b = [v[index[start] as usize]; B];
     for l in 0..width {
         b[l] = v[index[start + l] as usize];
     }
@@ -229,11 +234,9 @@ pub(crate) fn neighbours(law: &SoaLaw<'_>, v: &[f64], a: usize, width: usize) ->
 
 /// Writes the first `width` lanes of `b` to `v[start..]`.
 #[inline(always)]
-pub(crate) fn store(v: &mut [f64], start: usize, width: usize, b: &Lanes) {
-    if width == LANES {
-        let block: &mut [f64; LANES] = (&mut v[start..start + LANES])
-            .try_into()
-            .expect("a full block");
+pub(crate) fn store<const B: usize>(v: &mut [f64], start: usize, width: usize, b: &Block<B>) {
+    if width == B {
+        let block: &mut [f64; B] = (&mut v[start..start + B]).try_into().expect("a full block");
         *block = *b;
         return;
     }
@@ -252,7 +255,7 @@ pub(crate) fn edge_terms(law: &SoaLaw<'_>, k: usize, width: usize, e: &Lanes) ->
         t[l] = math::tanh(e[l]);
     }
     if !law.unit_weights {
-        let w = load(&law.weight, k, width);
+        let w: Lanes = load(&law.weight, k, width);
         for l in 0..LANES {
             t[l] *= w[l];
         }
@@ -316,21 +319,25 @@ pub(crate) fn wrap_shortest(x: f64) -> f64 {
 /// block as it is, which is what `wrap_to_pi` gives, without the reduction
 /// (a division and a `floor` on the sample's critical path).
 #[inline(always)]
-pub(crate) fn wrap_to_pi_block(x: &Lanes) -> Lanes {
+pub(crate) fn wrap_to_pi_block<const B: usize>(x: &Block<B>) -> Block<B> {
     wrap_block(x, |v| v > -PI && v <= PI, wrap_to_pi)
 }
 
 /// [`wrap_shortest`] of a block, passing it through when every lane is in
 /// `[-pi, pi)` (as [`wrap_to_pi_block`]).
 #[inline(always)]
-pub(crate) fn wrap_shortest_block(x: &Lanes) -> Lanes {
+pub(crate) fn wrap_shortest_block<const B: usize>(x: &Block<B>) -> Block<B> {
     wrap_block(x, |v| (-PI..PI).contains(&v), wrap_shortest)
 }
 
 /// `wrap` of every lane, or the block as it is when every lane is `inside`
 /// the range where `wrap` is the identity.
 #[inline(always)]
-fn wrap_block(x: &Lanes, inside: impl Fn(f64) -> bool, wrap: impl Fn(f64) -> f64) -> Lanes {
+fn wrap_block<const B: usize>(
+    x: &Block<B>,
+    inside: impl Fn(f64) -> bool,
+    wrap: impl Fn(f64) -> f64,
+) -> Block<B> {
     let mut all = true;
     for &v in x {
         all &= inside(v);
@@ -338,8 +345,8 @@ fn wrap_block(x: &Lanes, inside: impl Fn(f64) -> bool, wrap: impl Fn(f64) -> f64
     if all {
         return *x;
     }
-    let mut w = [0.0; LANES];
-    for l in 0..LANES {
+    let mut w = [0.0; B];
+    for l in 0..B {
         w[l] = wrap(x[l]);
     }
     w
@@ -349,21 +356,26 @@ fn wrap_block(x: &Lanes, inside: impl Fn(f64) -> bool, wrap: impl Fn(f64) -> f64
 /// tracked continuous values, per mode (as `AngleError::from_reading`); the
 /// mode is chosen once per block, so each loop is branch-free.
 #[inline(always)]
-pub(crate) fn mode_errors(mode: AngleError, raw: &Lanes, cont: &Lanes, d: &Lanes) -> Lanes {
-    let mut e = [0.0; LANES];
+pub(crate) fn mode_errors<const B: usize>(
+    mode: AngleError,
+    raw: &Block<B>,
+    cont: &Block<B>,
+    d: &Block<B>,
+) -> Block<B> {
+    let mut e = [0.0; B];
     match mode {
         AngleError::Continuous => {
-            for l in 0..LANES {
+            for l in 0..B {
                 e[l] = cont[l] - d[l];
             }
         }
         AngleError::Wrapped => {
-            for l in 0..LANES {
+            for l in 0..B {
                 e[l] = raw[l] - d[l];
             }
         }
         AngleError::Shortest => {
-            for l in 0..LANES {
+            for l in 0..B {
                 e[l] = raw[l] - d[l];
             }
             e = wrap_shortest_block(&e);

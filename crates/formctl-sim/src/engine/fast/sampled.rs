@@ -16,20 +16,20 @@ use super::{
 };
 use crate::engine::math;
 use crate::engine::metrics::MetricsTracker;
-use crate::engine::simd::{Kernel, LANES, Lanes, SimdLevel};
+use crate::engine::simd::{Block, Kernel, LANES, MAX_BLOCK, SimdLevel};
 use crate::engine::{Divergence, Observer, RunReport, Simulation, SolverStats, StateView};
 use crate::error::SimError;
 use formctl_core::Vec2;
 use rayon::prelude::*;
 
 /// The per-edge and per-agent arrays of the sampled engine, padded to
-/// whole blocks of [`LANES`] so that every load and store of a block is one
+/// whole blocks of [`B`] so that every load and store of a block is one
 /// full vector (a seven-agent step is a single block, and assembling a
 /// partial block lane by lane, then storing it back, cost more than the
 /// law). Padding lanes hold agent 0's (or edge 0's) values: they compute
 /// something finite that is never stored into a real slot, and their flags
 /// are masked.
-struct Padded {
+struct Padded<const B: usize> {
     /// Agents rounded up to a block.
     n_pad: usize,
     /// `d_k`, `e_pad` long.
@@ -42,7 +42,7 @@ struct Padded {
     src: Vec<u32>,
     dst: Vec<u32>,
     /// The measured agents of the ring's last block.
-    ring_tail: [u32; LANES],
+    ring_tail: [u32; B],
 }
 
 /// `v` padded to `len` with copies of its first element (zeros for an
@@ -54,12 +54,12 @@ fn pad<T: Copy + Default>(v: &[T], len: usize) -> Vec<T> {
     out
 }
 
-impl Padded {
+impl<const B: usize> Padded<B> {
     fn new(law: &SoaLaw<'_>) -> Self {
-        let n_pad = law.n.div_ceil(LANES) * LANES;
-        let e_pad = law.edges().div_ceil(LANES) * LANES;
-        let last = n_pad - LANES;
-        let mut ring_tail = [0u32; LANES];
+        let n_pad = law.n.div_ceil(B) * B;
+        let e_pad = law.edges().div_ceil(B) * B;
+        let last = n_pad - B;
+        let mut ring_tail = [0u32; B];
         for (l, slot) in ring_tail.iter_mut().enumerate() {
             if last + l < law.n {
                 *slot = ((last + l + 1) % law.n) as u32;
@@ -109,9 +109,9 @@ struct HoldTo<'a> {
 /// reads is of the sample instant (the new positions go to the other
 /// buffer), so chunks run in any order, and the record of the sample can be
 /// taken after it.
-struct Step<'a> {
+struct Step<'a, const B: usize> {
     law: &'a SoaLaw<'a>,
-    pad: &'a Padded,
+    pad: &'a Padded<B>,
     /// Positions at the sample (padded).
     xs: &'a [f64],
     ys: &'a [f64],
@@ -146,35 +146,35 @@ impl Flags {
     }
 }
 
-impl Step<'_> {
+impl<const B: usize> Step<'_, B> {
     /// The continuous `alphahat`, the error and `a tanh(e)` of the block of
     /// edges from `k` from their local readings `(cross, dot)`; stores
-    /// `alphahat`. `width` is `LANES` but for the last block of a chunk
+    /// `alphahat`. `width` is `B` but for the last block of a chunk
     /// that is followed by another (whose edges it must not touch).
     #[inline(always)]
-    fn edges(&mut self, k: usize, width: usize, cross: &Lanes, dot: &Lanes) -> Lanes {
+    fn edges(&mut self, k: usize, width: usize, cross: &Block<B>, dot: &Block<B>) -> Block<B> {
         let k0 = self.law.offsets[self.a0];
-        let mut raw: Lanes = [0.0; LANES];
-        for l in 0..LANES {
+        let mut raw: Block<B> = [0.0; B];
+        for l in 0..B {
             raw[l] = wrap_atan2_to_two_pi(math::atan2(cross[l], dot[l]));
         }
-        let mut cont: Lanes = raw;
+        let mut cont: Block<B> = raw;
         if !self.first {
-            let prev = load(self.ahat, k - k0, width);
+            let prev: Block<B> = load(self.ahat, k - k0, width);
             if self.raw_prev.is_empty() {
                 // The reference's `prev + wrap_to_pi(raw - prev)`, the wrap
                 // skipped when the whole block is in range.
-                let mut step = [0.0; LANES];
-                for l in 0..LANES {
+                let mut step = [0.0; B];
+                for l in 0..B {
                     step[l] = raw[l] - prev[l];
                 }
                 let step = wrap_to_pi_block(&step);
-                for l in 0..LANES {
+                for l in 0..B {
                     cont[l] = prev[l] + step[l];
                 }
             } else {
-                let last = load(self.raw_prev, k - k0, width);
-                for l in 0..LANES {
+                let last: Block<B> = load(self.raw_prev, k - k0, width);
+                for l in 0..B {
                     cont[l] = track(prev[l], last[l], raw[l]);
                 }
             }
@@ -183,15 +183,15 @@ impl Step<'_> {
         if !self.raw_prev.is_empty() {
             store(self.raw_prev, k - k0, width, &raw);
         }
-        let d = load(&self.pad.spacing, k, width);
+        let d: Block<B> = load(&self.pad.spacing, k, width);
         let err = mode_errors(self.law.mode, &raw, &cont, &d);
-        let mut t = [0.0; LANES];
-        for l in 0..LANES {
+        let mut t = [0.0; B];
+        for l in 0..B {
             t[l] = math::tanh(err[l]);
         }
         if !self.law.unit_weights {
-            let w = load(&self.pad.weight, k, width);
-            for l in 0..LANES {
+            let w: Block<B> = load(&self.pad.weight, k, width);
+            for l in 0..B {
                 t[l] *= w[l];
             }
         }
@@ -201,11 +201,18 @@ impl Step<'_> {
     /// The held commands of the block of agents from `a` (`width` of them
     /// real) from their `f_i`, and the hold.
     #[inline(always)]
-    fn agents(&mut self, a: usize, width: usize, rx: &Lanes, ry: &Lanes, f: &Lanes) -> Flags {
+    fn agents(
+        &mut self,
+        a: usize,
+        width: usize,
+        rx: &Block<B>,
+        ry: &Block<B>,
+        f: &Block<B>,
+    ) -> Flags {
         // Two copies: a full block without a lane mask (per-lane `l < width`
         // tests keep LLVM from vectorising the whole block), the last block
         // with it.
-        if width == LANES {
+        if width == B {
             self.agents_masked::<false>(a, width, rx, ry, f)
         } else {
             self.agents_masked::<true>(a, width, rx, ry, f)
@@ -217,22 +224,22 @@ impl Step<'_> {
         &mut self,
         a: usize,
         width: usize,
-        rx: &Lanes,
-        ry: &Lanes,
-        f: &Lanes,
+        rx: &Block<B>,
+        ry: &Block<B>,
+        f: &Block<B>,
     ) -> Flags {
-        let mut live = [true; LANES];
+        let mut live = [true; B];
         if MASK {
             for (l, v) in live.iter_mut().enumerate() {
                 *v = l < width;
             }
         }
         let law = self.law;
-        let r2 = load(&law.r2, a, LANES);
-        let (mut ux, mut uy) = ([0.0; LANES], [0.0; LANES]);
+        let r2: Block<B> = load(&law.r2, a, B);
+        let (mut ux, mut uy) = ([0.0; B], [0.0; B]);
         let mut flags = Flags::default();
-        let mut zero = [false; LANES];
-        for l in 0..LANES {
+        let mut zero = [false; B];
+        for l in 0..B {
             let rho2 = rx[l] * rx[l] + ry[l] * ry[l];
             let s = law.lambda * f[l];
             let radial = law.gamma * (r2[l] - rho2);
@@ -240,14 +247,14 @@ impl Step<'_> {
             uy[l] = s * (radial * ry[l] + law.mu * rx[l]) + self.v0.y;
             zero[l] = rho2 == 0.0;
         }
-        for l in 0..LANES {
+        for l in 0..B {
             flags.on_target |= zero[l] & live[l];
         }
         // The clip only when there is a limit: its `sqrt` and division sit
         // on the step's critical path.
         if law.max_speed.is_finite() {
             let vmax2 = law.max_speed * law.max_speed;
-            for l in 0..LANES {
+            for l in 0..B {
                 let (vx, vy) = (ux[l], uy[l]);
                 let n2 = vx * vx + vy * vy;
                 let clip = n2 > vmax2;
@@ -257,10 +264,10 @@ impl Step<'_> {
             }
         }
         if let Some(h) = &mut self.hold {
-            let (x, y) = (load(self.xs, a, LANES), load(self.ys, a, LANES));
-            let (mut nx, mut ny) = ([0.0; LANES], [0.0; LANES]);
-            let mut far = [false; LANES];
-            for l in 0..LANES {
+            let (x, y): (Block<B>, Block<B>) = (load(self.xs, a, B), load(self.ys, a, B));
+            let (mut nx, mut ny) = ([0.0; B], [0.0; B]);
+            let mut far = [false; B];
+            for l in 0..B {
                 nx[l] = x[l] + h.dt * ux[l];
                 ny[l] = y[l] + h.dt * uy[l];
                 let (dx, dy) = (nx[l] - h.p_next.x, ny[l] - h.p_next.y);
@@ -270,23 +277,23 @@ impl Step<'_> {
             }
             if MASK {
                 // Padding lanes keep their (finite) position.
-                for l in 0..LANES {
+                for l in 0..B {
                     nx[l] = if live[l] { nx[l] } else { x[l] };
                     ny[l] = if live[l] { ny[l] } else { y[l] };
                 }
             }
-            for l in 0..LANES {
+            for l in 0..B {
                 flags.bad |= far[l] & live[l];
             }
             let at = a - self.a0;
-            store(h.xs, at, LANES, &nx);
-            store(h.ys, at, LANES, &ny);
+            store(h.xs, at, B, &nx);
+            store(h.ys, at, B, &ny);
         }
         flags
     }
 }
 
-impl Kernel for Step<'_> {
+impl<const B: usize> Kernel for Step<'_, B> {
     type Output = Flags;
 
     #[inline(always)]
@@ -298,38 +305,34 @@ impl Kernel for Step<'_> {
             // One pass: agent i's only edge is edge i.
             let mut a = self.a0;
             while a < self.a1 {
-                let width = LANES.min(self.a1 - a);
-                let (xi, yi) = (load(self.xs, a, LANES), load(self.ys, a, LANES));
-                let (xj, yj) = if law.ring && a + LANES < law.n {
-                    (load(self.xs, a + 1, LANES), load(self.ys, a + 1, LANES))
+                let width = B.min(self.a1 - a);
+                let (xi, yi): (Block<B>, Block<B>) = (load(self.xs, a, B), load(self.ys, a, B));
+                let (xj, yj): (Block<B>, Block<B>) = if law.ring && a + B < law.n {
+                    (load(self.xs, a + 1, B), load(self.ys, a + 1, B))
                 } else {
                     let index = if law.ring {
                         &self.pad.ring_tail[..]
                     } else {
-                        &self.pad.dst[a..a + LANES]
+                        &self.pad.dst[a..a + B]
                     };
-                    (
-                        gather(self.xs, index, 0, LANES),
-                        gather(self.ys, index, 0, LANES),
-                    )
+                    (gather(self.xs, index, 0, B), gather(self.ys, index, 0, B))
                 };
-                let (mut rx, mut ry, mut cross, mut dot) =
-                    ([0.0; LANES], [0.0; LANES], [0.0; LANES], [0.0; LANES]);
-                for l in 0..LANES {
+                let (mut rx, mut ry, mut cross, mut dot) = ([0.0; B], [0.0; B], [0.0; B], [0.0; B]);
+                for l in 0..B {
                     rx[l] = xi[l] - p0x;
                     ry[l] = yi[l] - p0y;
                     let (rxj, ryj) = (xj[l] - p0x, yj[l] - p0y);
                     cross[l] = rx[l] * ryj - ry[l] * rxj;
                     dot[l] = rx[l] * rxj + ry[l] * ryj;
                 }
-                let t = self.edges(a, LANES, &cross, &dot);
-                let mut sum = [0.0; LANES];
-                for l in 0..LANES {
+                let t = self.edges(a, B, &cross, &dot);
+                let mut sum = [0.0; B];
+                for l in 0..B {
                     sum[l] = 0.0 + t[l];
                 }
                 let f = law.factors(&sum);
                 flags = flags.or(self.agents(a, width, &rx, &ry, &f));
-                a += LANES;
+                a += B;
             }
             return flags;
         }
@@ -342,17 +345,17 @@ impl Kernel for Step<'_> {
         // partial block.
         let room = k0 + self.ahat.len();
         while k < k1 {
-            let width = if k + LANES <= room { LANES } else { k1 - k };
-            let (xi, yi) = (
+            let width = if k + B <= room { B } else { k1 - k };
+            let (xi, yi): (Block<B>, Block<B>) = (
                 gather(self.xs, &self.pad.src, k, width),
                 gather(self.ys, &self.pad.src, k, width),
             );
-            let (xj, yj) = (
+            let (xj, yj): (Block<B>, Block<B>) = (
                 gather(self.xs, &self.pad.dst, k, width),
                 gather(self.ys, &self.pad.dst, k, width),
             );
-            let (mut cross, mut dot) = ([0.0; LANES], [0.0; LANES]);
-            for l in 0..LANES {
+            let (mut cross, mut dot) = ([0.0; B], [0.0; B]);
+            for l in 0..B {
                 let (rxi, ryi) = (xi[l] - p0x, yi[l] - p0y);
                 let (rxj, ryj) = (xj[l] - p0x, yj[l] - p0y);
                 cross[l] = rxi * ryj - ryi * rxj;
@@ -364,16 +367,16 @@ impl Kernel for Step<'_> {
         }
         let mut a = self.a0;
         while a < self.a1 {
-            let width = LANES.min(self.a1 - a);
+            let width = B.min(self.a1 - a);
             let f = law.spacing_factors(a, self.terms, k0);
-            let (xi, yi) = (load(self.xs, a, LANES), load(self.ys, a, LANES));
-            let (mut rx, mut ry) = ([0.0; LANES], [0.0; LANES]);
-            for l in 0..LANES {
+            let (xi, yi): (Block<B>, Block<B>) = (load(self.xs, a, B), load(self.ys, a, B));
+            let (mut rx, mut ry) = ([0.0; B], [0.0; B]);
+            for l in 0..B {
                 rx[l] = xi[l] - p0x;
                 ry[l] = yi[l] - p0y;
             }
             flags = flags.or(self.agents(a, width, &rx, &ry, &f));
-            a += LANES;
+            a += B;
         }
         flags
     }
@@ -418,6 +421,53 @@ fn split_at_starts<'a>(
 
 /// Runs the sampled closed loop with period `h` on the fast engine.
 pub fn run(sim: &Simulation, h: f64, observer: &mut dyn Observer) -> Result<RunReport, SimError> {
+    match block_width(sim.problem().agents(), SimdLevel::current()) {
+        MAX_BLOCK => run_blocks::<MAX_BLOCK>(sim, h, observer),
+        SWARM_BLOCK => run_blocks::<SWARM_BLOCK>(sim, h, observer),
+        _ => run_blocks::<LANES>(sim, h, observer),
+    }
+}
+
+/// The block of a run below AVX-512 from 16 agents on: 16 lanes.
+const SWARM_BLOCK: usize = 2 * LANES;
+
+/// The block width of a run of `n` agents at `level`: the widest of the
+/// level's widths that the agents fill at least once (AVX-512: 32 lanes,
+/// four vectors, [`MAX_BLOCK`]; AVX2 and the portable level's SSE2: 16,
+/// four and eight vectors), else 16, else [`LANES`].
+///
+/// A step is, per block, a long chain of latencies (`atan2`, the
+/// tracking, `tanh` and its division, the command, the hold) that one
+/// vector at a time left unhidden; with several independent vectors in
+/// every loop the CPU overlaps them. Padding a formation to a width it
+/// does not fill adds work to the same chain. Measured on one thread
+/// (pinned, best of ten batches; blocks of 8 -> the width chosen): N = 16
+/// 118 -> 85 µs, N = 24 158 -> 151 µs, N = 32 200 -> 131 µs, N = 128
+/// 693 -> 461 µs, N = 10^5 107 -> 76 ms (AVX-512; 16 lanes 89 ms, 64
+/// lanes 84 ms); at N = 10^5, AVX2 143 -> 116 ms (32 lanes 115), portable
+/// 194 -> 188 ms (32 lanes 233: spilled registers); N = 16 in 32 lanes
+/// was 155 µs and N = 7 in 16 lanes 10% slower than in 8. The width
+/// changes no result: a lane is one agent's or one edge's arithmetic
+/// whatever block it is in (the tests compare every width, bit for bit).
+pub(crate) fn block_width(n: usize, level: SimdLevel) -> usize {
+    let widest = match level {
+        SimdLevel::Avx512 => MAX_BLOCK,
+        _ => SWARM_BLOCK,
+    };
+    if n >= widest {
+        widest
+    } else if n >= SWARM_BLOCK {
+        SWARM_BLOCK
+    } else {
+        LANES
+    }
+}
+
+pub(crate) fn run_blocks<const B: usize>(
+    sim: &Simulation,
+    h: f64,
+    observer: &mut dyn Observer,
+) -> Result<RunReport, SimError> {
     let law = SoaLaw::new(sim)?;
     let level = SimdLevel::current();
     let n = law.n;
@@ -429,9 +479,9 @@ pub fn run(sim: &Simulation, h: f64, observer: &mut dyn Observer) -> Result<RunR
     let last_k = if partial { full + 1 } else { full };
     let time_of = |k: u64| if k >= last_k { duration } else { k as f64 * h };
 
-    let padded = Padded::new(&law);
+    let padded = Padded::<B>::new(&law);
     let n_pad = padded.n_pad;
-    let e_pad = law.edges().div_ceil(LANES) * LANES;
+    let e_pad = law.edges().div_ceil(B) * B;
     let xs0: Vec<f64> = sim.initial().iter().map(|p| p.x).collect();
     let ys0: Vec<f64> = sim.initial().iter().map(|p| p.y).collect();
     // Two position buffers: a step reads the sample's and writes the next.
@@ -616,4 +666,135 @@ pub fn run(sim: &Simulation, h: f64, observer: &mut dyn Observer) -> Result<RunR
         chattering: None,
         events: Vec::new(),
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::target::{Target, TargetMotion};
+    use crate::topology::{Edge, Topology, TopologyPreset};
+    use crate::{FormationSpec, Mode, Problem, SimulationConfig};
+    use formctl_core::Gains;
+    use rand::{RngExt, SeedableRng};
+    use std::ops::ControlFlow;
+
+    /// Every recorded state's bits.
+    #[derive(Default, PartialEq, Debug)]
+    struct Bits(Vec<u64>);
+
+    impl Observer for Bits {
+        fn observe(&mut self, s: &StateView<'_>) -> ControlFlow<()> {
+            self.0.push(s.t.to_bits());
+            let all = s.xs.iter().chain(s.ys).chain(s.alphahat);
+            self.0.extend(all.map(|v| v.to_bits()));
+            ControlFlow::Continue(())
+        }
+    }
+
+    /// A random sampled problem of `n` agents on a ring (`general`: with
+    /// extra weighted edges, so that agents measure several), a moving
+    /// target, a start around it; records every `every` s of 6 s.
+    fn problem(n: usize, general: bool, every: f64, seed: u64) -> Simulation {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+        let topology = if general {
+            let mut edges: Vec<Edge> = (0..n)
+                .map(|i| Edge {
+                    i,
+                    j: (i + 1) % n,
+                    weight: 1.0,
+                })
+                .collect();
+            for i in (0..n).step_by(3) {
+                let j = (i + 2 + rng.random_range(0..n - 3)) % n;
+                edges.push(Edge {
+                    i,
+                    j,
+                    weight: rng.random_range(0.2..2.0),
+                });
+            }
+            Topology::new(n, edges).unwrap()
+        } else {
+            Topology::preset(TopologyPreset::Ring, n).unwrap()
+        };
+        let radii = (0..n).map(|_| rng.random_range(1.0..3.0)).collect();
+        let mut angles: Vec<f64> = (0..n)
+            .map(|_| rng.random_range(0.0..formctl_core::TWO_PI))
+            .collect();
+        angles.sort_by(f64::total_cmp);
+        // c above |mu| times the largest sum of an agent's weights (at
+        // most 3): every f_i stays positive; lambda small enough for the
+        // hold of 0.1 s (lambda f at most 0.65, the paper 1.05).
+        let gains = Gains::new(0.1, 1.0, -1.0, 3.5).unwrap();
+        let problem =
+            Problem::new(gains, topology, &FormationSpec::Polar { radii, angles }).unwrap();
+        let target = Target::new(TargetMotion::Circle {
+            center: Vec2::new(0.5, -0.2),
+            radius: 0.4,
+            omega: 0.3,
+            phase: 0.1,
+        })
+        .unwrap();
+        let start = (0..n)
+            .map(|_| Vec2::new(rng.random_range(-3.0..3.0), rng.random_range(-3.0..3.0)))
+            .collect::<Vec<_>>();
+        let cfg = SimulationConfig::new(Mode::Sampled { period: 0.1 }, 6.0, every).unwrap();
+        Simulation::new(problem, target, start, cfg).unwrap()
+    }
+
+    /// Blocks of 8, 16 and 32 lanes give the same bits, on the ring (in
+    /// one pass) and on a general graph (edges, then agents), small runs
+    /// (tracking from the last reading) and swarms split across threads,
+    /// recording every state or only the first and last.
+    #[test]
+    fn every_block_width_gives_the_same_bits() {
+        for (n, general) in [
+            (9, false),
+            (70, false),
+            (300, true),
+            (PARALLEL_MIN + 77, false),
+            (PARALLEL_MIN + 77, true),
+        ] {
+            for every in [0.1, 6.0] {
+                let sim = problem(n, general, every, n as u64);
+                let run = |width: usize| {
+                    let mut bits = Bits::default();
+                    let report = match width {
+                        LANES => run_blocks::<LANES>(&sim, 0.1, &mut bits),
+                        SWARM_BLOCK => run_blocks::<SWARM_BLOCK>(&sim, 0.1, &mut bits),
+                        _ => run_blocks::<MAX_BLOCK>(&sim, 0.1, &mut bits),
+                    }
+                    .unwrap();
+                    (report, bits)
+                };
+                let (report, bits) = run(LANES);
+                assert!(report.divergence.is_none(), "n {n}: {report:?}");
+                assert_eq!(report.solver.steps, 60);
+                for width in [SWARM_BLOCK, MAX_BLOCK] {
+                    let (r, b) = run(width);
+                    assert_eq!(r, report, "n {n}, general {general}, width {width}");
+                    assert!(b == bits, "n {n}, general {general}, width {width}");
+                }
+            }
+        }
+    }
+
+    /// The width: the widest of the level's that the agents fill.
+    #[test]
+    fn the_block_is_the_widest_the_agents_fill() {
+        use SimdLevel::*;
+        for (n, level, want) in [
+            (1, Avx512, LANES),
+            (15, Avx512, LANES),
+            (16, Avx512, SWARM_BLOCK),
+            (31, Avx512, SWARM_BLOCK),
+            (32, Avx512, MAX_BLOCK),
+            (10_000, Avx512, MAX_BLOCK),
+            (15, Avx2, LANES),
+            (16, Avx2, SWARM_BLOCK),
+            (10_000, Avx2, SWARM_BLOCK),
+            (10_000, Portable, SWARM_BLOCK),
+        ] {
+            assert_eq!(block_width(n, level), want, "n {n}, {level:?}");
+        }
+    }
 }
