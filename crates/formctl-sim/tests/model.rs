@@ -438,6 +438,72 @@ proptest! {
     }
 }
 
+/// From 512 points the sweeps sort by `x` in buckets: on clouds of 600 to
+/// 3000 points (many exact ties on a coarse grid), crowded in one bucket
+/// but for a few far points, spread so wide that `x_max - x_min`
+/// overflows, and on one vertical line, every search is still the pairwise
+/// one.
+#[test]
+fn bucketed_sweeps_find_the_pairwise_closest_pair() {
+    use formctl_sim::engine::metrics::{
+        closest_active_pair_pairwise, closest_active_pair_strips, closest_active_pair_sweep,
+        closest_active_pair_window,
+    };
+    use rand::{RngExt, SeedableRng};
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(41);
+    for case in 0..12 {
+        let n = rng.random_range(600..3000);
+        let grid = rng.random_range(8..60) as f64;
+        let mut pts: Vec<Vec2> = (0..n)
+            .map(|_| {
+                let x = (rng.random::<f64>() * grid).floor() * 0.25;
+                let y = (rng.random::<f64>() * grid).floor() * 0.25;
+                Vec2::new(x, y)
+            })
+            .collect();
+        match case % 4 {
+            // A few points far away: the rest crowd the first bucket.
+            1 => {
+                pts[0].x = 1e6;
+                pts[1].x = -3e5;
+            }
+            // x_max - x_min overflows.
+            2 => {
+                pts[0].x = f64::MAX;
+                pts[1].x = -f64::MAX;
+            }
+            // One vertical line.
+            3 => pts.iter_mut().for_each(|p| p.x = 0.5),
+            _ => {}
+        }
+        // Jitter half of them, so that near-ties sit beside exact ones.
+        for p in pts.iter_mut().step_by(2) {
+            p.y += rng.random::<f64>() * 1e-3;
+        }
+        let pos = |i: usize| pts[i];
+        let active = |i: usize| i % 7 != 3;
+        let pairwise = closest_active_pair_pairwise(n, pos, active);
+        assert!(pairwise.is_some());
+        assert_eq!(
+            closest_active_pair_sweep(n, pos, active),
+            pairwise,
+            "case {case}"
+        );
+        assert_eq!(
+            closest_active_pair_window(n, pos, active),
+            pairwise,
+            "case {case}"
+        );
+        for strip in [5, 64, 700] {
+            assert_eq!(
+                closest_active_pair_strips(n, pos, active, strip),
+                pairwise,
+                "case {case}, strip {strip}"
+            );
+        }
+    }
+}
+
 /// A random square start is drawn over its side `2 half_width`: the largest
 /// half width whose side is a number works (positions finite, inside the
 /// square), one whose side overflows is refused naming the key, and the

@@ -117,8 +117,7 @@ pub fn closest_active_pair_strips(
 ) -> Option<(f64, usize, usize)> {
     use rayon::prelude::*;
     let strip = strip.max(2);
-    let mut order = present_points(n, pos, active);
-    order.par_sort_unstable_by(by_x_y_index);
+    let order = sort_by_x(present_points(n, pos, active), true);
     let best = order
         .par_chunks(strip)
         .map(sweep_sorted)
@@ -146,15 +145,83 @@ pub fn closest_active_pair_strips(
     nearer(best, across).map(|(d2, i, j)| (d2.sqrt(), i, j))
 }
 
-/// [`present_points`] sorted by [`by_x_y_index`].
+/// [`present_points`] sorted by [`by_x`].
 fn sorted_points(
     n: usize,
     pos: impl Fn(usize) -> Vec2,
     active: impl Fn(usize) -> bool,
 ) -> Vec<(f64, f64, usize)> {
-    let mut order = present_points(n, pos, active);
-    order.sort_unstable_by(by_x_y_index);
-    order
+    sort_by_x(present_points(n, pos, active), false)
+}
+
+/// Points of the sweeps, `(x, y, index)`.
+type Point = (f64, f64, usize);
+
+/// Points per bucket that [`sort_by_x`] aims at.
+const BUCKET: usize = 256;
+
+/// `points` (finite) sorted by [`by_x`], by buckets: each point goes to
+/// the bucket of `floor((x - x_min) B / (x_max - x_min))` (clamped to the
+/// last), a non-decreasing function of `x`, so the buckets sorted one by
+/// one (in parallel when asked; each by one thread, so the order does not
+/// depend on the thread count) and put end to end are sorted. A swarm's
+/// points spread over many buckets of about [`BUCKET`] points, sorted in
+/// cache; a sort of the whole swarm was most of its records' cost (10^5
+/// points: 4.6 ms by one sort, see BENCHMARKS.md). Points crowded in one
+/// bucket are one sort, as before. A spread that overflows (`x_max -
+/// x_min` infinite) puts every point in the first bucket.
+fn sort_by_x(points: Vec<Point>, parallel: bool) -> Vec<Point> {
+    use rayon::prelude::*;
+    let n = points.len();
+    let buckets = (n / BUCKET).clamp(1, 1 << 16);
+    if buckets == 1 {
+        let mut points = points;
+        points.sort_unstable_by(by_x);
+        return points;
+    }
+    let (lo, hi) = points
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), p| {
+            (lo.min(p.0), hi.max(p.0))
+        });
+    let scale = buckets as f64 / (hi - lo);
+    // `as usize` saturates (and maps NaN, from 0 * inf, to 0).
+    let bucket = |x: f64| {
+        let b = ((x - lo) * scale) as usize;
+        b.min(buckets - 1)
+    };
+    let mut start = vec![0usize; buckets + 1];
+    for p in &points {
+        start[bucket(p.0) + 1] += 1;
+    }
+    for b in 0..buckets {
+        start[b + 1] += start[b];
+    }
+    let mut next = start.clone();
+    let mut sorted = vec![(0.0, 0.0, 0); n];
+    for p in points {
+        let b = bucket(p.0);
+        sorted[next[b]] = p;
+        next[b] += 1;
+    }
+    let mut parts = Vec::with_capacity(buckets);
+    let mut rest = sorted.as_mut_slice();
+    for b in 0..buckets {
+        let (head, tail) = rest.split_at_mut(start[b + 1] - start[b]);
+        parts.push(head);
+        rest = tail;
+    }
+    if parallel {
+        parts
+            .into_par_iter()
+            .with_min_len(16)
+            .for_each(|part| part.sort_unstable_by(by_x));
+    } else {
+        for part in parts {
+            part.sort_unstable_by(by_x);
+        }
+    }
+    sorted
 }
 
 /// The present agents with a finite position, `(x, y, index)`.
@@ -172,11 +239,15 @@ fn present_points(
         .collect()
 }
 
-/// A total order on points: `x`, then `y`, then the index.
-fn by_x_y_index(a: &(f64, f64, usize), b: &(f64, f64, usize)) -> std::cmp::Ordering {
+/// The sweeps' order: by `x` alone. Points of equal `x` may come in any
+/// order (an unstable sort's, which may depend on the thread count): the
+/// sweeps examine every pair within the best distance of each other
+/// whichever comes first, so the answer, ties included, does not depend
+/// on it. Comparing `y` and the index too made every comparison three
+/// (`Ordering::then` takes its argument evaluated), and the sort was most
+/// of a swarm's record.
+fn by_x(a: &(f64, f64, usize), b: &(f64, f64, usize)) -> std::cmp::Ordering {
     a.0.total_cmp(&b.0)
-        .then(a.1.total_cmp(&b.1))
-        .then(a.2.cmp(&b.2))
 }
 
 /// The nearer of two candidate pairs `(d2, i, j)`: the smaller squared
@@ -199,7 +270,7 @@ fn nearer(
 }
 
 /// The sweep of [`closest_active_pair_sweep`] over points already sorted by
-/// [`by_x_y_index`]; `(squared distance, i, j)` with `i < j`. First the
+/// [`by_x`]; `(squared distance, i, j)` with `i < j`. First the
 /// plain scan: each point against the points behind it within the best
 /// distance so far in `x` (and in `y`), cheap when few points share an `x`
 /// range (a formation, a cloud); when that scan has compared more than
@@ -210,9 +281,11 @@ fn sweep_sorted(order: &[(f64, f64, usize)]) -> Option<(f64, usize, usize)> {
     let budget = SCAN_BUDGET * order.len() as u64;
     let mut work = 0u64;
     let mut best: Option<(f64, usize, usize)> = None;
+    // The best distance, widened; recomputed only when the best changes
+    // (a `sqrt` per point was a fifth of the sweep).
+    let mut reach = f64::INFINITY;
     for k in 0..order.len() {
         let (x, y, i) = order[k];
-        let reach = best.map_or(f64::INFINITY, |b| b.0.sqrt() * (1.0 + 1e-9));
         for m in (0..k).rev() {
             let (xj, yj, j) = order[m];
             if x - xj > reach {
@@ -221,7 +294,11 @@ fn sweep_sorted(order: &[(f64, f64, usize)]) -> Option<(f64, usize, usize)> {
             work += 1;
             if (y - yj).abs() <= reach {
                 let d2 = (Vec2::new(x, y) - Vec2::new(xj, yj)).norm_squared();
+                let was = best;
                 best = nearer(best, Some((d2, i.min(j), i.max(j))));
+                if best != was {
+                    reach = best.map_or(f64::INFINITY, |b| b.0.sqrt() * (1.0 + 1e-9));
+                }
             }
         }
         if work > budget {
