@@ -441,14 +441,10 @@ proptest! {
 /// From 512 points the sweeps sort by `x` in buckets: on clouds of 600 to
 /// 3000 points (many exact ties on a coarse grid), crowded in one bucket
 /// but for a few far points, spread so wide that `x_max - x_min`
-/// overflows, and on one vertical line, every search is still the pairwise
-/// one.
+/// overflows, on one vertical line, and with the closest pair astride a
+/// cut between buckets, every search is still the pairwise one.
 #[test]
 fn bucketed_sweeps_find_the_pairwise_closest_pair() {
-    use formctl_sim::engine::metrics::{
-        closest_active_pair_pairwise, closest_active_pair_strips, closest_active_pair_sweep,
-        closest_active_pair_window,
-    };
     use rand::{RngExt, SeedableRng};
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(41);
     for case in 0..12 {
@@ -480,28 +476,47 @@ fn bucketed_sweeps_find_the_pairwise_closest_pair() {
         for p in pts.iter_mut().step_by(2) {
             p.y += rng.random::<f64>() * 1e-3;
         }
-        let pos = |i: usize| pts[i];
-        let active = |i: usize| i % 7 != 3;
-        let pairwise = closest_active_pair_pairwise(n, pos, active);
-        assert!(pairwise.is_some());
-        assert_eq!(
-            closest_active_pair_sweep(n, pos, active),
-            pairwise,
-            "case {case}"
-        );
-        assert_eq!(
-            closest_active_pair_window(n, pos, active),
-            pairwise,
-            "case {case}"
-        );
-        for strip in [5, 64, 700] {
-            assert_eq!(
-                closest_active_pair_strips(n, pos, active, strip),
-                pairwise,
-                "case {case}, strip {strip}"
-            );
-        }
+        check(&pts, |i| i % 7 != 3, case);
     }
+    // No ties: a cloud, one pair closer than any other planted astride a
+    // cut between buckets (the sort puts `m` points in `m / 256` buckets
+    // of equal width in x, cut at x_min + k (x_max - x_min) / (m / 256)):
+    // the sweep must compare across the cut.
+    for case in 0..6 {
+        let n = rng.random_range(1500..3000);
+        let mut pts: Vec<Vec2> = (0..n)
+            .map(|_| Vec2::new(rng.random::<f64>() * 10.0, rng.random::<f64>() * 10.0))
+            .collect();
+        pts[0].x = 0.0;
+        pts[1].x = 10.0;
+        let buckets = n / 256;
+        let cut = 10.0 * rng.random_range(1..buckets) as f64 / buckets as f64;
+        let y = rng.random::<f64>() * 10.0;
+        pts[2] = Vec2::new(cut - 1e-7, y);
+        pts[3] = Vec2::new(cut + 1e-7, y);
+        let best = check(&pts, |_| true, 100 + case);
+        assert_eq!((best.1, best.2), (2, 3), "case {case}");
+    }
+}
+
+/// Every sweep against the pairwise search on `pts`; the pairwise answer.
+fn check(pts: &[Vec2], active: impl Fn(usize) -> bool + Copy, case: usize) -> (f64, usize, usize) {
+    use formctl_sim::engine::metrics::{
+        closest_active_pair_pairwise, closest_active_pair_strips, closest_active_pair_sweep,
+        closest_active_pair_window,
+    };
+    let n = pts.len();
+    let pos = |i: usize| pts[i];
+    let pairwise = closest_active_pair_pairwise(n, pos, active);
+    let sweep = closest_active_pair_sweep(n, pos, active);
+    assert_eq!(sweep, pairwise, "case {case}");
+    let window = closest_active_pair_window(n, pos, active);
+    assert_eq!(window, pairwise, "case {case}");
+    for strip in [5, 64, 700] {
+        let strips = closest_active_pair_strips(n, pos, active, strip);
+        assert_eq!(strips, pairwise, "case {case}, strip {strip}");
+    }
+    pairwise.expect("two agents at least")
 }
 
 /// A random square start is drawn over its side `2 half_width`: the largest

@@ -117,7 +117,7 @@ pub fn closest_active_pair_strips(
 ) -> Option<(f64, usize, usize)> {
     use rayon::prelude::*;
     let strip = strip.max(2);
-    let order = sort_by_x(present_points(n, pos, active), true);
+    let order = sort_by_x(n, pos, active, true);
     let best = order
         .par_chunks(strip)
         .map(sweep_sorted)
@@ -145,13 +145,14 @@ pub fn closest_active_pair_strips(
     nearer(best, across).map(|(d2, i, j)| (d2.sqrt(), i, j))
 }
 
-/// [`present_points`] sorted by [`by_x`].
+/// The present agents with a finite position sorted by [`by_x`]
+/// ([`sort_by_x`], serially).
 fn sorted_points(
     n: usize,
     pos: impl Fn(usize) -> Vec2,
     active: impl Fn(usize) -> bool,
-) -> Vec<(f64, f64, usize)> {
-    sort_by_x(present_points(n, pos, active), false)
+) -> Vec<Point> {
+    sort_by_x(n, pos, active, false)
 }
 
 /// Points of the sweeps, `(x, y, index)`.
@@ -160,30 +161,44 @@ type Point = (f64, f64, usize);
 /// Points per bucket that [`sort_by_x`] aims at.
 const BUCKET: usize = 256;
 
-/// `points` (finite) sorted by [`by_x`], by buckets: each point goes to
-/// the bucket of `floor((x - x_min) B / (x_max - x_min))` (clamped to the
-/// last), a non-decreasing function of `x`, so the buckets sorted one by
-/// one (in parallel when asked; each by one thread, so the order does not
-/// depend on the thread count) and put end to end are sorted. A swarm's
-/// points spread over many buckets of about [`BUCKET`] points, sorted in
-/// cache; a sort of the whole swarm was most of its records' cost (10^5
-/// points: 4.6 ms by one sort, see BENCHMARKS.md). Points crowded in one
-/// bucket are one sort, as before. A spread that overflows (`x_max -
-/// x_min` infinite) puts every point in the first bucket.
-fn sort_by_x(points: Vec<Point>, parallel: bool) -> Vec<Point> {
+/// The present agents with a finite position, `(x, y, index)`, sorted by
+/// [`by_x`], by buckets: each point goes to the bucket of
+/// `floor((x - x_min) B / (x_max - x_min))` (clamped to the last), a
+/// non-decreasing function of `x`, so the buckets sorted one by one (in
+/// parallel when asked; each by one thread, so the order does not depend
+/// on the thread count) and put end to end are sorted. A swarm's points
+/// spread over many buckets of about [`BUCKET`] points, sorted in cache;
+/// one sort of the whole swarm was most of its records' cost. Points
+/// crowded in one bucket are one sort, as before. A spread that overflows
+/// (`x_max - x_min` infinite) puts every point in the first bucket. The
+/// points are read from `pos` straight into their buckets: one array of
+/// exactly their number (the array collected first, grown by doubling,
+/// then copied into buckets, was a third of a record's time in page
+/// faults and copies at 10^5 agents).
+fn sort_by_x(
+    n: usize,
+    pos: impl Fn(usize) -> Vec2,
+    active: impl Fn(usize) -> bool,
+    parallel: bool,
+) -> Vec<Point> {
     use rayon::prelude::*;
-    let n = points.len();
-    let buckets = (n / BUCKET).clamp(1, 1 << 16);
+    let present = |i: usize| {
+        let p = pos(i);
+        (active(i) && p.x.is_finite() && p.y.is_finite()).then_some((p.x, p.y, i))
+    };
+    let (mut m, mut lo, mut hi) = (0usize, f64::INFINITY, f64::NEG_INFINITY);
+    for p in (0..n).filter_map(present) {
+        m += 1;
+        lo = lo.min(p.0);
+        hi = hi.max(p.0);
+    }
+    let buckets = (m / BUCKET).clamp(1, 1 << 16);
     if buckets == 1 {
-        let mut points = points;
+        let mut points = Vec::with_capacity(m);
+        points.extend((0..n).filter_map(present));
         points.sort_unstable_by(by_x);
         return points;
     }
-    let (lo, hi) = points
-        .iter()
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), p| {
-            (lo.min(p.0), hi.max(p.0))
-        });
     let scale = buckets as f64 / (hi - lo);
     // `as usize` saturates (and maps NaN, from 0 * inf, to 0).
     let bucket = |x: f64| {
@@ -191,15 +206,15 @@ fn sort_by_x(points: Vec<Point>, parallel: bool) -> Vec<Point> {
         b.min(buckets - 1)
     };
     let mut start = vec![0usize; buckets + 1];
-    for p in &points {
+    for p in (0..n).filter_map(present) {
         start[bucket(p.0) + 1] += 1;
     }
     for b in 0..buckets {
         start[b + 1] += start[b];
     }
     let mut next = start.clone();
-    let mut sorted = vec![(0.0, 0.0, 0); n];
-    for p in points {
+    let mut sorted = vec![(0.0, 0.0, 0); m];
+    for p in (0..n).filter_map(present) {
         let b = bucket(p.0);
         sorted[next[b]] = p;
         next[b] += 1;
@@ -222,21 +237,6 @@ fn sort_by_x(points: Vec<Point>, parallel: bool) -> Vec<Point> {
         }
     }
     sorted
-}
-
-/// The present agents with a finite position, `(x, y, index)`.
-fn present_points(
-    n: usize,
-    pos: impl Fn(usize) -> Vec2,
-    active: impl Fn(usize) -> bool,
-) -> Vec<(f64, f64, usize)> {
-    (0..n)
-        .filter(|&i| active(i))
-        .filter_map(|i| {
-            let p = pos(i);
-            (p.x.is_finite() && p.y.is_finite()).then_some((p.x, p.y, i))
-        })
-        .collect()
 }
 
 /// The sweeps' order: by `x` alone. Points of equal `x` may come in any
