@@ -17,7 +17,8 @@
 //! * `roofline/*`: the sampled law's arithmetic (one atan2, one tanh, one
 //!   sqrt per agent with the update) on arrays in L1 (4096 agents) and out of
 //!   cache (2^21 agents), repeated in place: the compute limit the engines
-//!   are compared with.
+//!   are compared with; in blocks of 8 lanes and in the sampled engine's
+//!   swarm blocks (`-wide`).
 //!
 //! Before each benchmark one run is made and its work counts printed
 //! (`probe ...` lines on stderr). Cases can be picked with criterion's
@@ -27,6 +28,7 @@ use criterion::{
 };
 use formctl_core::{Gains, Vec2};
 use formctl_sim::batch::{BatchOptions, run_batch};
+use formctl_sim::engine::fast::sampled::block_width;
 use formctl_sim::engine::simd::{Kernel, LANES, SimdLevel};
 use formctl_sim::engine::{EngineKind, NoObserver, math};
 use formctl_sim::{
@@ -248,29 +250,26 @@ fn montecarlo(c: &mut Criterion) {
     g.finish();
 }
 
-/// The sampled law's arithmetic per agent, in place, as a compute limit.
-struct Arith<'a> {
+/// The sampled law's arithmetic per agent, in place, as a compute limit,
+/// in blocks of `B` lanes.
+struct Arith<'a, const B: usize> {
     x: &'a mut [f64],
     y: &'a mut [f64],
 }
 
-impl Kernel for Arith<'_> {
+impl<const B: usize> Kernel for Arith<'_, B> {
     type Output = ();
     #[inline(always)]
     fn run(self) {
-        for (xs, ys) in self
-            .x
-            .chunks_exact_mut(LANES)
-            .zip(self.y.chunks_exact_mut(LANES))
-        {
+        for (xs, ys) in self.x.chunks_exact_mut(B).zip(self.y.chunks_exact_mut(B)) {
             // Through local blocks, as the engines' kernels do: LLVM
             // vectorises the lane loops on arrays, not on slice elements.
-            let mut bx = [0.0; LANES];
-            let mut by = [0.0; LANES];
+            let mut bx = [0.0; B];
+            let mut by = [0.0; B];
             bx.copy_from_slice(xs);
             by.copy_from_slice(ys);
-            let (mut ox, mut oy) = ([0.0; LANES], [0.0; LANES]);
-            for l in 0..LANES {
+            let (mut ox, mut oy) = ([0.0; B], [0.0; B]);
+            for l in 0..B {
                 let (x, y) = (bx[l], by[l]);
                 let r2 = x * x + y * y;
                 let a = math::atan2(y, x);
@@ -285,6 +284,9 @@ impl Kernel for Arith<'_> {
     }
 }
 
+/// `roofline/LEVEL/N` in blocks of `LANES` (one vector at AVX-512), and
+/// `roofline/LEVEL-wide/N` in the sampled engine's swarm blocks at that
+/// level (`fast::sampled::block_width`: 32 lanes at AVX-512, 16 below).
 fn roofline(c: &mut Criterion) {
     let mut g = c.benchmark_group("roofline");
     g.sample_size(20)
@@ -297,10 +299,25 @@ fn roofline(c: &mut Criterion) {
         for level in SimdLevel::supported() {
             g.bench_function(BenchmarkId::new(level.name(), n), |b| {
                 b.iter(|| {
-                    level.run(Arith {
+                    level.run(Arith::<LANES> {
                         x: &mut x,
                         y: &mut y,
                     })
+                })
+            });
+            let wide = block_width(n, level);
+            let id = BenchmarkId::new(format!("{}-wide", level.name()), n);
+            g.bench_function(id, |b| {
+                b.iter(|| match wide {
+                    16 => level.run(Arith::<16> {
+                        x: &mut x,
+                        y: &mut y,
+                    }),
+                    32 => level.run(Arith::<32> {
+                        x: &mut x,
+                        y: &mut y,
+                    }),
+                    w => panic!("no roofline kernel in blocks of {w}"),
                 })
             });
         }

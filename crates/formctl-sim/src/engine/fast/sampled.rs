@@ -449,7 +449,7 @@ const SWARM_BLOCK: usize = 2 * LANES;
 /// was 155 µs and N = 7 in 16 lanes 10% slower than in 8. The width
 /// changes no result: a lane is one agent's or one edge's arithmetic
 /// whatever block it is in (the tests compare every width, bit for bit).
-pub(crate) fn block_width(n: usize, level: SimdLevel) -> usize {
+pub fn block_width(n: usize, level: SimdLevel) -> usize {
     let widest = match level {
         SimdLevel::Avx512 => MAX_BLOCK,
         _ => SWARM_BLOCK,
