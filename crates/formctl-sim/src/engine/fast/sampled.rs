@@ -11,8 +11,8 @@
 //! saturated if asked.
 
 use super::{
-    PARALLEL_MIN, SoaLaw, chunks, gather, load, mode_errors, store, track, wrap_atan2_to_two_pi,
-    wrap_to_pi_block,
+    AGENT_CHUNK, PARALLEL_MIN, SoaLaw, chunks, gather, load, mode_errors, store, track,
+    wrap_atan2_to_two_pi, wrap_to_pi_block,
 };
 use crate::engine::math;
 use crate::engine::metrics::MetricsTracker;
@@ -23,7 +23,7 @@ use formctl_core::Vec2;
 use rayon::prelude::*;
 
 /// The per-edge and per-agent arrays of the sampled engine, padded to
-/// whole blocks of [`B`] so that every load and store of a block is one
+/// whole blocks of `B` lanes so that every load and store of a block is one
 /// full vector (a seven-agent step is a single block, and assembling a
 /// partial block lane by lane, then storing it back, cost more than the
 /// law). Padding lanes hold agent 0's (or edge 0's) values: they compute
@@ -427,6 +427,10 @@ pub fn run(sim: &Simulation, h: f64, observer: &mut dyn Observer) -> Result<RunR
         _ => run_blocks::<LANES>(sim, h, observer),
     }
 }
+
+// A chunk of the parallel passes is whole blocks of every width (the hold
+// stores whole blocks into the chunk's own slice).
+const _: () = assert!(AGENT_CHUNK % MAX_BLOCK == 0);
 
 /// The block of a run below AVX-512 from 16 agents on: 16 lanes.
 const SWARM_BLOCK: usize = 2 * LANES;
