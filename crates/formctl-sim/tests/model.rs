@@ -519,6 +519,32 @@ fn check(pts: &[Vec2], active: impl Fn(usize) -> bool + Copy, case: usize) -> (f
     pairwise.expect("two agents at least")
 }
 
+/// Two pairs at exactly the same distance side by side in x: the one
+/// with the smaller agents comes second in the sweep, and is found only
+/// if the sweep's reach is not below the best distance (it is widened by
+/// a relative 1e-9 for this; a reach narrowed by as much skipped it).
+#[test]
+fn a_tie_at_exactly_the_best_distance_is_not_pruned() {
+    use formctl_sim::engine::metrics::{
+        closest_active_pair_pairwise, closest_active_pair_strips, closest_active_pair_sweep,
+        closest_active_pair_window,
+    };
+    let pts = [
+        Vec2::new(5.0, 0.0),
+        Vec2::new(6.0, 0.0),
+        Vec2::new(0.0, 0.0),
+        Vec2::new(1.0, 0.0),
+        Vec2::new(3.0, 7.0),
+    ];
+    let pos = |i: usize| pts[i];
+    let all = |_| true;
+    let want = Some((1.0, 0, 1));
+    assert_eq!(closest_active_pair_pairwise(5, pos, all), want);
+    assert_eq!(closest_active_pair_sweep(5, pos, all), want);
+    assert_eq!(closest_active_pair_window(5, pos, all), want);
+    assert_eq!(closest_active_pair_strips(5, pos, all, 2), want);
+}
+
 /// A random square start is drawn over its side `2 half_width`: the largest
 /// half width whose side is a number works (positions finite, inside the
 /// square), one whose side overflows is refused naming the key, and the
