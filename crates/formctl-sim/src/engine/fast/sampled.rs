@@ -430,7 +430,7 @@ pub fn run(sim: &Simulation, h: f64, observer: &mut dyn Observer) -> Result<RunR
 
 // A chunk of the parallel passes is whole blocks of every width (the hold
 // stores whole blocks into the chunk's own slice).
-const _: () = assert!(AGENT_CHUNK % MAX_BLOCK == 0);
+const _: () = assert!(AGENT_CHUNK.is_multiple_of(MAX_BLOCK));
 
 /// The block of a run below AVX-512 from 16 agents on: 16 lanes.
 const SWARM_BLOCK: usize = 2 * LANES;
