@@ -6,7 +6,7 @@
 //! the law's agent: every measurement, every metric and every `x, y` handed
 //! to the observer is that point's. At each evaluation the law gives the
 //! point's single-integrator velocity `u_i` from its local measurements
-//! (through the same [`ClosedLoop`] as the single-integrator engines), and
+//! (through the same `ClosedLoop` as the single-integrator engines), and
 //! [`formctl_core::Unicycle::command`] maps it to `(v_i, omega_i)` with the
 //! limits. Without limits the point moves with `u_i` exactly.
 //!

@@ -2,7 +2,7 @@
 //! structure-of-arrays state, vectorised across agents and edges.
 //!
 //! The law is evaluated in two passes of branch-free kernels over blocks of
-//! [`LANES`](super::simd::LANES) (see [`super::simd`]):
+//! [`LANES`] (see [`super::simd`]; the sampled engine uses wider blocks):
 //!
 //! 1. **edges**: the spacing error `e_k` of every edge `k` ("agent i
 //!    measures agent j") and its term `a_k tanh(e_k)`;
