@@ -24,9 +24,6 @@
 /// AVX2 registers.
 pub const LANES: usize = 8;
 
-/// One block of lanes.
-pub type Lanes = [f64; LANES];
-
 /// The widest block a kernel uses (the sampled engine's swarms at
 /// AVX-512, see `fast::sampled::run`): arrays loaded in blocks are padded
 /// to a multiple of it.
@@ -34,6 +31,9 @@ pub const MAX_BLOCK: usize = 4 * LANES;
 
 /// A block of `B` lanes (a multiple of [`LANES`], at most [`MAX_BLOCK`]).
 pub type Block<const B: usize> = [f64; B];
+
+/// One block of [`LANES`].
+pub type Lanes = Block<LANES>;
 
 /// The instruction sets a kernel can be compiled for.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]

@@ -421,7 +421,20 @@ fn split_at_starts<'a>(
 
 /// Runs the sampled closed loop with period `h` on the fast engine.
 pub fn run(sim: &Simulation, h: f64, observer: &mut dyn Observer) -> Result<RunReport, SimError> {
-    match block_width(sim.problem().agents(), SimdLevel::current()) {
+    let width = block_width(sim.problem().agents(), SimdLevel::current());
+    run_in_blocks(width, sim, h, observer)
+}
+
+/// [`run_blocks`] at the width `width`, one of [`LANES`], [`SWARM_BLOCK`]
+/// and [`MAX_BLOCK`] (what [`block_width`] returns; any other is taken as
+/// [`LANES`]).
+fn run_in_blocks(
+    width: usize,
+    sim: &Simulation,
+    h: f64,
+    observer: &mut dyn Observer,
+) -> Result<RunReport, SimError> {
+    match width {
         MAX_BLOCK => run_blocks::<MAX_BLOCK>(sim, h, observer),
         SWARM_BLOCK => run_blocks::<SWARM_BLOCK>(sim, h, observer),
         _ => run_blocks::<LANES>(sim, h, observer),
@@ -432,7 +445,8 @@ pub fn run(sim: &Simulation, h: f64, observer: &mut dyn Observer) -> Result<RunR
 // stores whole blocks into the chunk's own slice).
 const _: () = assert!(AGENT_CHUNK.is_multiple_of(MAX_BLOCK));
 
-/// The block of a run below AVX-512 from 16 agents on: 16 lanes.
+/// 16 lanes: the block of a run of 16 agents or more below AVX-512, and of
+/// 16 to 31 agents at AVX-512.
 const SWARM_BLOCK: usize = 2 * LANES;
 
 /// The block width of a run of `n` agents at `level`: the widest of the
@@ -467,7 +481,8 @@ pub fn block_width(n: usize, level: SimdLevel) -> usize {
     }
 }
 
-pub(crate) fn run_blocks<const B: usize>(
+/// [`run`] in blocks of `B` lanes (see [`block_width`]).
+fn run_blocks<const B: usize>(
     sim: &Simulation,
     h: f64,
     observer: &mut dyn Observer,
@@ -762,12 +777,7 @@ mod tests {
                 let sim = problem(n, general, every, n as u64);
                 let run = |width: usize| {
                     let mut bits = Bits::default();
-                    let report = match width {
-                        LANES => run_blocks::<LANES>(&sim, 0.1, &mut bits),
-                        SWARM_BLOCK => run_blocks::<SWARM_BLOCK>(&sim, 0.1, &mut bits),
-                        _ => run_blocks::<MAX_BLOCK>(&sim, 0.1, &mut bits),
-                    }
-                    .unwrap();
+                    let report = run_in_blocks(width, &sim, 0.1, &mut bits).unwrap();
                     (report, bits)
                 };
                 let (report, bits) = run(LANES);
