@@ -3,7 +3,8 @@
 //! then `perf record` the binary (see BENCHMARKS.md, "Where the time goes").
 //! Cases: `paper-sampled`, `paper-continuous`, and the baseline's own
 //! instances `baseline-sampled-N`, `baseline-continuous-N` (written by
-//! `python3 bench/baseline_instance.py N`).
+//! `python3 bench/baseline_instance.py N`). A fourth argument names the
+//! continuous method (`simulation.method`), e.g. `dop853`.
 use formctl_core::{Gains, Vec2};
 use formctl_sim::engine::{EngineKind, NoObserver};
 use formctl_sim::{FormationSpec, Mode, Problem, Simulation, SimulationConfig, Target, Topology};
@@ -42,7 +43,8 @@ fn main() {
         Some("reference") => EngineKind::Reference,
         _ => EngineKind::Fast,
     };
-    let sim = match case.as_str() {
+    let method = args.next();
+    let mut sim = match case.as_str() {
         "paper-sampled" => formctl_sim::paper::simulation(Mode::Sampled { period: 0.1 }),
         "paper-continuous" => formctl_sim::paper::simulation(Mode::Continuous {
             rtol: 1e-9,
@@ -64,6 +66,11 @@ fn main() {
             }
         }
     };
+    if let Some(name) = method {
+        let mut config = sim.config().clone();
+        config.method = formctl_sim::Method::from_name(&name).expect("a method name");
+        sim = sim.with_config(config).expect("a valid configuration");
+    }
     // The best of ten batches: the machine is shared, so the minimum is the
     // steadiest figure of what the code costs.
     let batch = reps.div_ceil(10).max(1);
@@ -75,8 +82,10 @@ fn main() {
         }
         best = best.min(t0.elapsed() / batch as u32);
     }
+    let report = sim.run_on(engine, &mut NoObserver).unwrap();
     println!(
-        "{case} on {}: {best:?} per run (best of 10 batches of {batch})",
-        engine.name()
+        "{case} on {}: {best:?} per run (best of 10 batches of {batch}); {:?}",
+        engine.name(),
+        report.solver
     );
 }

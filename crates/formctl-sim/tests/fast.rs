@@ -383,6 +383,66 @@ fn thread_counts_give_the_same_bits() {
     }
 }
 
+/// A swarm's run from outside rayon's pool leads a team of threads
+/// (`engine::team`): teams of 2 and 3 threads, and the team of rayon's own
+/// thread count, give the bits of one thread, for both laws, with the
+/// records' metrics (above `metrics::STRIPS_FROM` agents, so the closest
+/// pair's sort and strips run on the team too).
+#[test]
+fn teams_give_the_same_bits_as_one_thread() {
+    use formctl_sim::engine::team;
+    let n = formctl_sim::engine::metrics::STRIPS_FROM + 1000;
+    let c = Case {
+        seed: 5,
+        n,
+        graph: 0,
+        target: 2,
+        mode: AngleError::Continuous,
+        max_speed: None,
+    };
+    for (mode, duration) in [
+        (Mode::Sampled { period: 0.1 }, 0.3),
+        (
+            Mode::Continuous {
+                rtol: 1e-6,
+                atol: 1e-9,
+            },
+            0.05,
+        ),
+    ] {
+        let sim = simulation(&c, mode, duration, duration);
+        let run = |threads: Option<usize>| {
+            let mut rec = Recording::default();
+            let r = match threads {
+                Some(1) => rayon::ThreadPoolBuilder::new()
+                    .num_threads(1)
+                    .build()
+                    .unwrap()
+                    .install(|| sim.run_on(EngineKind::Fast, &mut rec)),
+                Some(t) => team::scope_with(t, || {
+                    assert!(team::leading());
+                    sim.run_on(EngineKind::Fast, &mut rec)
+                }),
+                None => sim.run_on(EngineKind::Fast, &mut rec),
+            }
+            .unwrap();
+            assert_eq!(r.engine, "fast");
+            assert!(!team::leading());
+            (r, rec)
+        };
+        let one = run(Some(1));
+        assert!(one.1.len() >= 2, "{}: records", mode.name());
+        for threads in [Some(2), Some(3), None] {
+            assert_eq!(
+                run(threads),
+                one,
+                "{} on a team of {threads:?}",
+                mode.name()
+            );
+        }
+    }
+}
+
 /// Above the parallel threshold, on graphs whose agents measure several
 /// agents or none (a ring with random extra weighted edges, a chain), the
 /// chunks' edge ranges end inside a block of lanes: the fast sampled engine

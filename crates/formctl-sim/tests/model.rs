@@ -499,8 +499,58 @@ fn bucketed_sweeps_find_the_pairwise_closest_pair() {
     }
 }
 
+/// From 16 384 points the parallel sort counts and scatters its buckets in
+/// chunks of agents (jobs of a team, or rayon's): on swarms of 40 000 on a
+/// coarse grid (exact ties everywhere), with absent agents, points that are
+/// not finite and a planted closest pair astride a chunk boundary, the
+/// strips on a team of three threads and on rayon's pool find what the
+/// serial sweep (its own serial scatter) finds.
+#[test]
+fn chunked_scatter_finds_the_serial_sweeps_pair() {
+    use formctl_sim::engine::metrics::{closest_active_pair_strips, closest_active_pair_sweep};
+    use rand::{RngExt, SeedableRng};
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(43);
+    for case in 0..3 {
+        let n = 40_000 + case * 777;
+        let grid = [400.0, 3000.0, 1e6][case];
+        let mut pts: Vec<Vec2> = (0..n)
+            .map(|_| {
+                let x = (rng.random::<f64>() * grid).floor() * 0.01;
+                let y = (rng.random::<f64>() * grid).floor() * 0.01;
+                Vec2::new(x, y)
+            })
+            .collect();
+        pts[5] = Vec2::new(f64::NAN, 0.0);
+        pts[9] = Vec2::new(f64::INFINITY, 1.0);
+        if case == 2 {
+            // No ties on the finest grid: one pair closer than the rest,
+            // its agents in different chunks of 8192.
+            pts[8191] = Vec2::new(1.234_567, 2.0);
+            pts[8192] = Vec2::new(1.234_567 + 1e-9, 2.0);
+        }
+        let pos = |i: usize| pts[i];
+        let active = |i: usize| i % 11 != 4;
+        let serial = closest_active_pair_sweep(n, pos, active);
+        for strip in [1000, 8192] {
+            let on_team = formctl_sim::engine::team::scope_with(3, || {
+                closest_active_pair_strips(n, pos, active, strip)
+            });
+            assert_eq!(on_team, serial, "case {case}, strip {strip}, team");
+            let on_pool = closest_active_pair_strips(n, pos, active, strip);
+            assert_eq!(on_pool, serial, "case {case}, strip {strip}, rayon");
+        }
+        if case == 2 {
+            assert_eq!(serial.map(|p| (p.1, p.2)), Some((8191, 8192)));
+        }
+    }
+}
+
 /// Every sweep against the pairwise search on `pts`; the pairwise answer.
-fn check(pts: &[Vec2], active: impl Fn(usize) -> bool + Copy, case: usize) -> (f64, usize, usize) {
+fn check(
+    pts: &[Vec2],
+    active: impl Fn(usize) -> bool + Copy + Sync,
+    case: usize,
+) -> (f64, usize, usize) {
     use formctl_sim::engine::metrics::{
         closest_active_pair_pairwise, closest_active_pair_strips, closest_active_pair_sweep,
         closest_active_pair_window,
@@ -515,6 +565,12 @@ fn check(pts: &[Vec2], active: impl Fn(usize) -> bool + Copy, case: usize) -> (f
     for strip in [5, 64, 700] {
         let strips = closest_active_pair_strips(n, pos, active, strip);
         assert_eq!(strips, pairwise, "case {case}, strip {strip}");
+        // On a team of three threads (the sort's buckets and the strips as
+        // its jobs).
+        let on_team = formctl_sim::engine::team::scope_with(3, || {
+            closest_active_pair_strips(n, pos, active, strip)
+        });
+        assert_eq!(on_team, pairwise, "case {case}, strip {strip}, team");
     }
     pairwise.expect("two agents at least")
 }

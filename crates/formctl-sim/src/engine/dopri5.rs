@@ -18,8 +18,8 @@ use super::integrator::{
     StepVerdict, min_step_error, step_budget_error,
 };
 use super::simd::{Kernel, SimdLevel};
+use crate::engine::team;
 use crate::error::SimError;
-use rayon::prelude::*;
 
 // Butcher tableau of Dormand and Prince (1980).
 const C2: f64 = 1.0 / 5.0;
@@ -115,7 +115,7 @@ impl DormandPrinceInPlace {
         };
         let chunks = v.len().div_ceil(CHUNK);
         let sum = if v.len() >= PARALLEL_MIN {
-            let parts: Vec<f64> = (0..chunks).into_par_iter().map(partial).collect();
+            let parts: Vec<f64> = team::map((0..chunks).collect(), partial);
             parts.iter().fold(0.0, |acc, p| acc + p)
         } else {
             (0..chunks).map(partial).fold(0.0, |acc, p| acc + p)
@@ -138,9 +138,9 @@ fn combine<const K: usize>(
     v: [&[f64]; K],
 ) {
     if out.len() >= PARALLEL_MIN {
-        out.par_chunks_mut(CHUNK)
-            .enumerate()
-            .for_each(|(c, chunk)| {
+        team::map(
+            out.chunks_mut(CHUNK).enumerate().collect(),
+            |(c, chunk): (usize, &mut [f64])| {
                 let r = c * CHUNK..c * CHUNK + chunk.len();
                 let v: [&[f64]; K] = std::array::from_fn(|j| &v[j][r.clone()]);
                 level.run(CombineKernel {
@@ -150,7 +150,8 @@ fn combine<const K: usize>(
                     coef,
                     v,
                 });
-            });
+            },
+        );
     } else if out.len() >= SIMD_MIN {
         level.run(CombineKernel {
             out,
@@ -545,30 +546,30 @@ impl DormandPrinceInPlace {
         let n = y.len();
         let [c0, c1, c2, c3, c4] = cont;
         if n >= PARALLEL_MIN {
-            (
-                partial.par_iter_mut(),
-                c0.par_chunks_mut(CHUNK),
-                c1.par_chunks_mut(CHUNK),
-                c2.par_chunks_mut(CHUNK),
-                c3.par_chunks_mut(CHUNK),
-                c4.par_chunks_mut(CHUNK),
-                err.par_chunks_mut(CHUNK),
-            )
-                .into_par_iter()
+            let pieces: Vec<_> = partial
+                .iter_mut()
+                .zip(c0.chunks_mut(CHUNK))
+                .zip(c1.chunks_mut(CHUNK))
+                .zip(c2.chunks_mut(CHUNK))
+                .zip(c3.chunks_mut(CHUNK))
+                .zip(c4.chunks_mut(CHUNK))
+                .zip(err.chunks_mut(CHUNK))
+                .map(|((((((p, o0), o1), o2), o3), o4), q2)| (p, o0, o1, o2, o3, o4, q2))
                 .enumerate()
-                .for_each(|(c, (p, o0, o1, o2, o3, o4, q2))| {
-                    let r = c * CHUNK..c * CHUNK + o0.len();
-                    *p = level.run(FinishKernel {
-                        rtol,
-                        atol,
-                        h,
-                        y: &y[r.clone()],
-                        y_new: &y_new[r.clone()],
-                        k: ks.map(|v| &v[r.clone()]),
-                        cont: [o0, o1, o2, o3, o4],
-                        q2,
-                    });
+                .collect();
+            team::map(pieces, |(c, (p, o0, o1, o2, o3, o4, q2))| {
+                let r = c * CHUNK..c * CHUNK + o0.len();
+                *p = level.run(FinishKernel {
+                    rtol,
+                    atol,
+                    h,
+                    y: &y[r.clone()],
+                    y_new: &y_new[r.clone()],
+                    k: ks.map(|v| &v[r.clone()]),
+                    cont: [o0, o1, o2, o3, o4],
+                    q2,
                 });
+            });
         } else {
             for (c, p) in partial.iter_mut().enumerate() {
                 let r = c * CHUNK..((c + 1) * CHUNK).min(n);

@@ -1,6 +1,7 @@
 //! What the paper plots, measured over the recorded states.
 
 use super::StateView;
+use super::team;
 use formctl_core::Vec2;
 
 /// Up to this many agents the closest pair is found by comparing every
@@ -14,15 +15,15 @@ pub const PAIRWISE_LIMIT: usize = 2048;
 /// The closest pair among `n` agents at positions `pos(i)`: `(distance, i,
 /// j)` with `i < j` (0-based; on ties the smallest `(i, j)`); `None` for
 /// fewer than two agents.
-pub fn closest_pair(n: usize, pos: impl Fn(usize) -> Vec2) -> Option<(f64, usize, usize)> {
+pub fn closest_pair(n: usize, pos: impl Fn(usize) -> Vec2 + Sync) -> Option<(f64, usize, usize)> {
     closest_active_pair(n, pos, |_| true)
 }
 
 /// [`closest_pair`] among the agents `active(i)` says are present.
 pub fn closest_active_pair(
     n: usize,
-    pos: impl Fn(usize) -> Vec2,
-    active: impl Fn(usize) -> bool,
+    pos: impl Fn(usize) -> Vec2 + Sync,
+    active: impl Fn(usize) -> bool + Sync,
 ) -> Option<(f64, usize, usize)> {
     if n >= STRIPS_FROM {
         closest_active_pair_strips(n, pos, active, STRIP)
@@ -74,8 +75,8 @@ pub fn closest_active_pair_pairwise(
 /// infinite coordinate with a finite one can give it an infinite distance).
 pub fn closest_active_pair_sweep(
     n: usize,
-    pos: impl Fn(usize) -> Vec2,
-    active: impl Fn(usize) -> bool,
+    pos: impl Fn(usize) -> Vec2 + Sync,
+    active: impl Fn(usize) -> bool + Sync,
 ) -> Option<(f64, usize, usize)> {
     sweep_sorted(&sorted_points(n, pos, active)).map(|(d2, i, j)| (d2.sqrt(), i, j))
 }
@@ -86,8 +87,8 @@ pub fn closest_active_pair_sweep(
 /// both against the pairwise search.
 pub fn closest_active_pair_window(
     n: usize,
-    pos: impl Fn(usize) -> Vec2,
-    active: impl Fn(usize) -> bool,
+    pos: impl Fn(usize) -> Vec2 + Sync,
+    active: impl Fn(usize) -> bool + Sync,
 ) -> Option<(f64, usize, usize)> {
     sweep_sorted_window(&sorted_points(n, pos, active)).map(|(d2, i, j)| (d2.sqrt(), i, j))
 }
@@ -111,17 +112,15 @@ pub const STRIP: usize = 8_192;
 /// agent near every cut: a swarm on a vertical line), one sweep over all.
 pub fn closest_active_pair_strips(
     n: usize,
-    pos: impl Fn(usize) -> Vec2,
-    active: impl Fn(usize) -> bool,
+    pos: impl Fn(usize) -> Vec2 + Sync,
+    active: impl Fn(usize) -> bool + Sync,
     strip: usize,
 ) -> Option<(f64, usize, usize)> {
-    use rayon::prelude::*;
     let strip = strip.max(2);
     let order = sort_by_x(n, pos, active, true);
-    let best = order
-        .par_chunks(strip)
-        .map(sweep_sorted)
-        .reduce(|| None, nearer);
+    let best = team::map(order.chunks(strip).collect(), sweep_sorted)
+        .into_iter()
+        .fold(None, nearer);
     let (d2, _, _) = best?;
     let reach = d2.sqrt() * (1.0 + 1e-9);
     let bands: Vec<(usize, usize)> = (strip..order.len())
@@ -137,10 +136,9 @@ pub fn closest_active_pair_strips(
     let across = if banded > order.len() {
         sweep_sorted(&order)
     } else {
-        bands
-            .par_iter()
-            .map(|&(lo, hi)| sweep_sorted(&order[lo..hi]))
-            .reduce(|| None, nearer)
+        team::map(bands, |(lo, hi)| sweep_sorted(&order[lo..hi]))
+            .into_iter()
+            .fold(None, nearer)
     };
     nearer(best, across).map(|(d2, i, j)| (d2.sqrt(), i, j))
 }
@@ -149,8 +147,8 @@ pub fn closest_active_pair_strips(
 /// ([`sort_by_x`], serially).
 fn sorted_points(
     n: usize,
-    pos: impl Fn(usize) -> Vec2,
-    active: impl Fn(usize) -> bool,
+    pos: impl Fn(usize) -> Vec2 + Sync,
+    active: impl Fn(usize) -> bool + Sync,
 ) -> Vec<Point> {
     sort_by_x(n, pos, active, false)
 }
@@ -177,21 +175,39 @@ const BUCKET: usize = 256;
 /// faults and copies at 10^5 agents).
 fn sort_by_x(
     n: usize,
-    pos: impl Fn(usize) -> Vec2,
-    active: impl Fn(usize) -> bool,
+    pos: impl Fn(usize) -> Vec2 + Sync,
+    active: impl Fn(usize) -> bool + Sync,
     parallel: bool,
 ) -> Vec<Point> {
-    use rayon::prelude::*;
     let present = |i: usize| {
         let p = pos(i);
         (active(i) && p.x.is_finite() && p.y.is_finite()).then_some((p.x, p.y, i))
     };
-    let (mut m, mut lo, mut hi) = (0usize, f64::INFINITY, f64::NEG_INFINITY);
-    for p in (0..n).filter_map(present) {
-        m += 1;
-        lo = lo.min(p.0);
-        hi = hi.max(p.0);
-    }
+    // Agents `a..b`: how many are present, their least and largest `x`.
+    let extent = |(a, b): (usize, usize)| {
+        let (mut m, mut lo, mut hi) = (0usize, f64::INFINITY, f64::NEG_INFINITY);
+        for p in (a..b).filter_map(present) {
+            m += 1;
+            lo = lo.min(p.0);
+            hi = hi.max(p.0);
+        }
+        (m, lo, hi)
+    };
+    let spread = parallel && n >= 2 * SCATTER_CHUNK;
+    let ranges: Vec<(usize, usize)> = (0..n)
+        .step_by(SCATTER_CHUNK)
+        .map(|a| (a, (a + SCATTER_CHUNK).min(n)))
+        .collect();
+    let (m, lo, hi) = if spread {
+        // The sum, least and largest of the chunks' are the whole's.
+        team::map(ranges.clone(), extent)
+            .into_iter()
+            .fold((0, f64::INFINITY, f64::NEG_INFINITY), |(m, lo, hi), c| {
+                (m + c.0, lo.min(c.1), hi.max(c.2))
+            })
+    } else {
+        extent((0, n))
+    };
     let buckets = (m / BUCKET).clamp(1, 1 << 16);
     if buckets == 1 {
         let mut points = Vec::with_capacity(m);
@@ -205,20 +221,25 @@ fn sort_by_x(
         let b = ((x - lo) * scale) as usize;
         b.min(buckets - 1)
     };
-    let mut start = vec![0usize; buckets + 1];
-    for p in (0..n).filter_map(present) {
-        start[bucket(p.0) + 1] += 1;
-    }
-    for b in 0..buckets {
-        start[b + 1] += start[b];
-    }
-    let mut next = start.clone();
     let mut sorted = vec![(0.0, 0.0, 0); m];
-    for p in (0..n).filter_map(present) {
-        let b = bucket(p.0);
-        sorted[next[b]] = p;
-        next[b] += 1;
-    }
+    let start = if spread {
+        scatter_in_chunks(&ranges, buckets, &present, &bucket, &mut sorted)
+    } else {
+        let mut start = vec![0usize; buckets + 1];
+        for p in (0..n).filter_map(present) {
+            start[bucket(p.0) + 1] += 1;
+        }
+        for b in 0..buckets {
+            start[b + 1] += start[b];
+        }
+        let mut next = start.clone();
+        for p in (0..n).filter_map(present) {
+            let b = bucket(p.0);
+            sorted[next[b]] = p;
+            next[b] += 1;
+        }
+        start
+    };
     let mut parts = Vec::with_capacity(buckets);
     let mut rest = sorted.as_mut_slice();
     for b in 0..buckets {
@@ -227,16 +248,72 @@ fn sort_by_x(
         rest = tail;
     }
     if parallel {
-        parts
-            .into_par_iter()
-            .with_min_len(16)
-            .for_each(|part| part.sort_unstable_by(by_x));
+        team::map(parts.chunks_mut(16).collect(), |group| {
+            for part in group {
+                part.sort_unstable_by(by_x);
+            }
+        });
     } else {
         for part in parts {
             part.sort_unstable_by(by_x);
         }
     }
     sorted
+}
+
+/// Agents per job of [`scatter_in_chunks`].
+const SCATTER_CHUNK: usize = 8192;
+
+/// [`sort_by_x`]'s counting pass and scatter, over the chunks of agents
+/// `ranges` as jobs of the team (or rayon's pool): each chunk counts its
+/// points per bucket; bucket `b`'s slots are cut into the chunks' shares in
+/// chunk order; each chunk writes its points into its shares in index
+/// order. So every bucket holds its points in index order, the array the
+/// serial scatter writes, whatever the thread count. Returns the buckets'
+/// starts.
+fn scatter_in_chunks(
+    ranges: &[(usize, usize)],
+    buckets: usize,
+    present: &(impl Fn(usize) -> Option<Point> + Sync),
+    bucket: &(impl Fn(f64) -> usize + Sync),
+    sorted: &mut [Point],
+) -> Vec<usize> {
+    let counts: Vec<Vec<usize>> = team::map(ranges.to_vec(), |(a, b)| {
+        let mut count = vec![0usize; buckets];
+        for p in (a..b).filter_map(present) {
+            count[bucket(p.0)] += 1;
+        }
+        count
+    });
+    let mut start = vec![0usize; buckets + 1];
+    // Each chunk's share of every bucket, cut from `sorted` bucket by
+    // bucket, chunk by chunk.
+    let mut shares: Vec<Vec<&mut [Point]>> =
+        counts.iter().map(|_| Vec::with_capacity(buckets)).collect();
+    let mut rest = sorted;
+    for b in 0..buckets {
+        let mut size = 0;
+        for (c, count) in counts.iter().enumerate() {
+            let (share, tail) = rest.split_at_mut(count[b]);
+            shares[c].push(share);
+            rest = tail;
+            size += count[b];
+        }
+        start[b + 1] = start[b] + size;
+    }
+    let jobs = ranges.iter().copied().zip(shares).collect();
+    team::map(
+        jobs,
+        |((a, b), mut shares): ((usize, usize), Vec<&mut [Point]>)| {
+            let mut next = vec![0usize; buckets];
+            for p in (a..b).filter_map(present) {
+                let k = bucket(p.0);
+                shares[k][next[k]] = p;
+                next[k] += 1;
+            }
+        },
+    );
+    start
 }
 
 /// The sweeps' order: by `x` alone. Points of equal `x` may come in any
@@ -401,6 +478,40 @@ pub struct Metrics {
     pub records: u64,
 }
 
+/// The radii and radial errors of agents `i0..` into `rho` and `err`; the
+/// largest |error| among them.
+fn radial_errors(s: &StateView<'_>, i0: usize, rho: &mut [f64], err: &mut [f64]) -> f64 {
+    let radii = s.problem.formation().radii();
+    let mut max = 0.0f64;
+    for (i, (rho, err)) in (i0..).zip(rho.iter_mut().zip(err.iter_mut())) {
+        if !s.is_active(i) {
+            // An agent that left: no radius, no error (null in files).
+            *rho = f64::NAN;
+            *err = f64::NAN;
+            continue;
+        }
+        *rho = s.radius(i);
+        *err = *rho - radii[i];
+        max = max.max(err.abs());
+    }
+    max
+}
+
+/// The spacing errors of edges `k0..` into `out`; the largest |error|.
+fn spacing_errors(s: &StateView<'_>, k0: usize, out: &mut [f64]) -> f64 {
+    let edges = s.problem.topology().edges();
+    let mut max = 0.0f64;
+    for (k, slot) in (k0..).zip(out.iter_mut()) {
+        if s.active.is_some() && !(s.is_active(edges[k].i) && s.is_active(edges[k].j)) {
+            *slot = f64::NAN;
+            continue;
+        }
+        *slot = s.spacing_error(k);
+        max = max.max(slot.abs());
+    }
+    max
+}
+
 /// Accumulates [`Metrics`] state by state; allocation-free after the first
 /// state (the per-agent and per-edge buffers are reused).
 #[derive(Debug, Clone)]
@@ -439,37 +550,17 @@ impl MetricsTracker {
         self.records += 1;
         self.final_t = s.t;
         let n = s.xs.len();
-        let radii = s.problem.formation().radii();
         self.radius.resize(n, 0.0);
         self.radial_error.resize(n, 0.0);
         self.spacing_error.resize(s.alphahat.len(), 0.0);
-        let mut radial_max = 0.0f64;
-        for (i, (rho, err)) in self
-            .radius
-            .iter_mut()
-            .zip(self.radial_error.iter_mut())
-            .enumerate()
-        {
-            if !s.is_active(i) {
-                // An agent that left: no radius, no error (null in files).
-                *rho = f64::NAN;
-                *err = f64::NAN;
-                continue;
-            }
-            *rho = s.radius(i);
-            *err = *rho - radii[i];
-            radial_max = radial_max.max(err.abs());
-        }
-        let mut spacing_max = 0.0f64;
-        let edges = s.problem.topology().edges();
-        for (k, slot) in self.spacing_error.iter_mut().enumerate() {
-            if s.active.is_some() && !(s.is_active(edges[k].i) && s.is_active(edges[k].j)) {
-                *slot = f64::NAN;
-                continue;
-            }
-            *slot = s.spacing_error(k);
-            spacing_max = spacing_max.max(slot.abs());
-        }
+        let (radial_max, spacing_max) = if n >= STRIPS_FROM {
+            self.errors_in_chunks(s)
+        } else {
+            (
+                radial_errors(s, 0, &mut self.radius, &mut self.radial_error),
+                spacing_errors(s, 0, &mut self.spacing_error),
+            )
+        };
         self.radial_max = radial_max;
         self.spacing_max = spacing_max;
         if radial_max < self.tolerance && spacing_max < self.tolerance {
@@ -488,6 +579,30 @@ impl MetricsTracker {
                 agents: (i + 1, j + 1),
             });
         }
+    }
+
+    /// A swarm's radial and spacing errors in chunks on the team or
+    /// rayon's pool (a maximum is the same whatever the order it is taken
+    /// in); kept out of [`MetricsTracker::update`], whose small runs it
+    /// slowed by 4% inline.
+    #[inline(never)]
+    fn errors_in_chunks(&mut self, s: &StateView<'_>) -> (f64, f64) {
+        let agents = self
+            .radius
+            .chunks_mut(STRIP)
+            .zip(self.radial_error.chunks_mut(STRIP))
+            .enumerate()
+            .collect();
+        let radial_max = team::map(agents, |(c, (rho, err))| {
+            radial_errors(s, c * STRIP, rho, err)
+        })
+        .into_iter()
+        .fold(0.0f64, f64::max);
+        let pieces = self.spacing_error.chunks_mut(STRIP).enumerate().collect();
+        let spacing_max = team::map(pieces, |(c, out)| spacing_errors(s, c * STRIP, out))
+            .into_iter()
+            .fold(0.0f64, f64::max);
+        (radial_max, spacing_max)
     }
 
     /// The metrics over everything taken so far.

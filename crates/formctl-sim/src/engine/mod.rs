@@ -34,6 +34,7 @@ pub mod sampled;
 pub mod sampled_events;
 pub mod simd;
 pub mod switching;
+pub mod team;
 pub mod unicycle;
 
 use crate::config::{EngineChoice, Method, Mode, SimulationConfig};

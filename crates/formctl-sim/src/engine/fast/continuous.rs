@@ -25,13 +25,13 @@ use crate::engine::integrator::{Dense, Integrator, OdeSystem, StepSink, StepVerd
 use crate::engine::metrics::MetricsTracker;
 use crate::engine::simd::{Kernel, LANES, Lanes, SimdLevel};
 use crate::engine::switching::{EdgeAngles, Switching};
+use crate::engine::team;
 use crate::engine::{
     Divergence, Observer, RunReport, Simulation, SolverStats, StateView, output_times,
 };
 use crate::error::SimError;
 use crate::target::Target;
 use formctl_core::TWO_PI;
-use rayon::prelude::*;
 use std::cell::RefCell;
 use std::ops::ControlFlow;
 
@@ -237,7 +237,7 @@ impl OdeSystem for FastSystem<'_> {
             })
             .collect();
         let level = self.level;
-        tasks.into_par_iter().for_each(|r| level.run(r));
+        team::map(tasks, |r| level.run(r));
     }
 }
 
@@ -274,10 +274,10 @@ impl Reporter<'_> {
             bad
         };
         let bad = if n >= PARALLEL_MIN {
-            (0..n.div_ceil(AGENT_CHUNK))
-                .into_par_iter()
+            let parts = (0..n.div_ceil(AGENT_CHUNK))
                 .map(|c| (c * AGENT_CHUNK, ((c + 1) * AGENT_CHUNK).min(n)))
-                .any(any_bad)
+                .collect();
+            team::map(parts, any_bad).into_iter().any(|b| b)
         } else {
             any_bad((0, n))
         };
@@ -432,8 +432,22 @@ pub fn rates_at(sim: &Simulation, t: f64) -> Result<Vec<f64>, SimError> {
     Ok(dy)
 }
 
-/// Runs the continuous closed loop on the fast engine with `integrator`.
+/// Runs the continuous closed loop on the fast engine with `integrator`
+/// (a swarm's passes on a [`team`]).
 pub fn run(
+    sim: &Simulation,
+    integrator: &mut dyn Integrator,
+    observer: &mut dyn Observer,
+) -> Result<RunReport, SimError> {
+    if sim.problem().agents() >= PARALLEL_MIN {
+        team::scope(|| run_on_this_thread(sim, integrator, observer))
+    } else {
+        run_on_this_thread(sim, integrator, observer)
+    }
+}
+
+/// [`run`], its passes on the current team or rayon's pool.
+fn run_on_this_thread(
     sim: &Simulation,
     integrator: &mut dyn Integrator,
     observer: &mut dyn Observer,

@@ -24,9 +24,11 @@
 //! reading agent i makes in its local frame, in global components), tracked
 //! from sample to sample, then the held command.
 //!
-//! Above [`PARALLEL_MIN`] agents both passes run on rayon's pool in fixed
-//! chunks of agents; every value depends only on the previous state, so
-//! the result is the same bits whatever the number of threads.
+//! Above [`PARALLEL_MIN`] agents both passes run in fixed chunks of
+//! agents, on the run's [`team`](super::team) when it is called from
+//! outside rayon's pool, else on the pool; every value depends only on the
+//! previous state, so the result is the same bits whatever the number of
+//! threads.
 //!
 //! What the fast engines do not cover (noise, delays, asynchronous
 //! sampling, agent events, unicycles) runs on the reference engine:

@@ -17,10 +17,10 @@ use super::{
 use crate::engine::math;
 use crate::engine::metrics::MetricsTracker;
 use crate::engine::simd::{Block, Kernel, LANES, MAX_BLOCK, SimdLevel};
+use crate::engine::team;
 use crate::engine::{Divergence, Observer, RunReport, Simulation, SolverStats, StateView};
 use crate::error::SimError;
 use formctl_core::Vec2;
-use rayon::prelude::*;
 
 /// The per-edge and per-agent arrays of the sampled engine, padded to
 /// whole blocks of `B` lanes so that every load and store of a block is one
@@ -421,8 +421,13 @@ fn split_at_starts<'a>(
 
 /// Runs the sampled closed loop with period `h` on the fast engine.
 pub fn run(sim: &Simulation, h: f64, observer: &mut dyn Observer) -> Result<RunReport, SimError> {
-    let width = block_width(sim.problem().agents(), SimdLevel::current());
-    run_in_blocks(width, sim, h, observer)
+    let n = sim.problem().agents();
+    let width = block_width(n, SimdLevel::current());
+    if n >= PARALLEL_MIN {
+        team::scope(|| run_in_blocks(width, sim, h, observer))
+    } else {
+        run_in_blocks(width, sim, h, observer)
+    }
 }
 
 /// [`run_blocks`] at the width `width`, one of [`LANES`], [`SWARM_BLOCK`]
@@ -588,7 +593,7 @@ fn run_blocks<const B: usize>(
             let xn_parts = split_at_starts(&mut xs_next, &parts, |a| a);
             let yn_parts = split_at_starts(&mut ys_next, &parts, |a| a);
             let (xs, ys, law, padded) = (&xs, &ys, &law, &padded);
-            parts
+            let steps = parts
                 .iter()
                 .zip(ahat_parts.into_iter().zip(raw_parts))
                 .zip(term_parts)
@@ -616,10 +621,10 @@ fn run_blocks<const B: usize>(
                         }),
                     },
                 )
-                .collect::<Vec<_>>()
-                .into_par_iter()
-                .map(|s| level.run(s))
-                .reduce(Flags::default, Flags::or)
+                .collect::<Vec<_>>();
+            team::map(steps, |s| level.run(s))
+                .into_iter()
+                .fold(Flags::default(), Flags::or)
         };
         if flags.on_target {
             let agent = (0..n)
