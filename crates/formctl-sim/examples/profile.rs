@@ -67,7 +67,7 @@ fn main() {
         }
     };
     if let Some(name) = method {
-        let mut config = sim.config().clone();
+        let mut config = *sim.config();
         config.method = formctl_sim::Method::from_name(&name).expect("a method name");
         sim = sim.with_config(config).expect("a valid configuration");
     }
