@@ -193,11 +193,16 @@ fn sort_by_x(
         }
         (m, lo, hi)
     };
+    // A swarm's passes in chunks of agents (none for a serial sort).
     let spread = parallel && n >= 2 * SCATTER_CHUNK;
-    let ranges: Vec<(usize, usize)> = (0..n)
-        .step_by(SCATTER_CHUNK)
-        .map(|a| (a, (a + SCATTER_CHUNK).min(n)))
-        .collect();
+    let ranges: Vec<(usize, usize)> = if spread {
+        (0..n)
+            .step_by(SCATTER_CHUNK)
+            .map(|a| (a, (a + SCATTER_CHUNK).min(n)))
+            .collect()
+    } else {
+        Vec::new()
+    };
     let (m, lo, hi) = if spread {
         // The sum, least and largest of the chunks' are the whole's.
         team::map(ranges.clone(), extent)

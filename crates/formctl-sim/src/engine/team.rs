@@ -226,7 +226,7 @@ pub fn scope<R>(body: impl FnOnce() -> R) -> R {
 /// larger than the machine); one thread, or a team already led: `body` as
 /// it is.
 pub fn scope_with<R>(threads: usize, body: impl FnOnce() -> R) -> R {
-    if threads <= 1 || CURRENT.with(|c| c.borrow().is_some()) {
+    if threads <= 1 || leading() {
         return body();
     }
     /// Takes the team down however `body` ends.
@@ -253,7 +253,7 @@ pub fn for_each<'a>(jobs: usize, job: &'a (dyn Fn(usize) + Sync + 'a)) {
 /// `items` mapped by `f`, in their order: on the team the current thread
 /// leads, else on rayon's pool.
 pub fn map<T: Send, R: Send>(items: Vec<T>, f: impl Fn(T) -> R + Sync) -> Vec<R> {
-    if CURRENT.with(|c| c.borrow().is_none()) {
+    if !leading() {
         return items.into_par_iter().map(&f).collect();
     }
     let slots: Vec<Mutex<(Option<T>, Option<R>)>> = items

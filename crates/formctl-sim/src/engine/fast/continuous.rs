@@ -18,7 +18,7 @@
 
 use super::{
     AGENT_CHUNK, PARALLEL_MIN, SoaLaw, chunks, edge_terms, first_readings, gather, load,
-    neighbours, split_agents, split_edges, store,
+    neighbours, on_team_from_parallel_min, split_agents, split_edges, store,
 };
 use crate::engine::continuous::{Diverges, integrate_piecewise};
 use crate::engine::integrator::{Dense, Integrator, OdeSystem, StepSink, StepVerdict};
@@ -439,11 +439,9 @@ pub fn run(
     integrator: &mut dyn Integrator,
     observer: &mut dyn Observer,
 ) -> Result<RunReport, SimError> {
-    if sim.problem().agents() >= PARALLEL_MIN {
-        team::scope(|| run_on_this_thread(sim, integrator, observer))
-    } else {
+    on_team_from_parallel_min(sim.problem().agents(), || {
         run_on_this_thread(sim, integrator, observer)
-    }
+    })
 }
 
 /// [`run`], its passes on the current team or rayon's pool.

@@ -51,6 +51,17 @@ pub const PARALLEL_MIN: usize = 8192;
 /// The fixed chunk of agents of the parallel passes.
 pub const AGENT_CHUNK: usize = 2048;
 
+/// `body`, a run of `n` agents, leading a [`team`](super::team) from
+/// [`PARALLEL_MIN`] agents (where its passes split across threads), else
+/// as it is.
+pub(crate) fn on_team_from_parallel_min<R>(n: usize, body: impl FnOnce() -> R) -> R {
+    if n >= PARALLEL_MIN {
+        super::team::scope(body)
+    } else {
+        body()
+    }
+}
+
 /// What keeps a simulation off the fast engines (`None` when they cover
 /// it).
 pub fn uncovered(sim: &Simulation) -> Option<String> {

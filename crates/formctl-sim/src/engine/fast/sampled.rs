@@ -11,8 +11,8 @@
 //! saturated if asked.
 
 use super::{
-    AGENT_CHUNK, PARALLEL_MIN, SoaLaw, chunks, gather, load, mode_errors, store, track,
-    wrap_atan2_to_two_pi, wrap_to_pi_block,
+    AGENT_CHUNK, PARALLEL_MIN, SoaLaw, chunks, gather, load, mode_errors,
+    on_team_from_parallel_min, store, track, wrap_atan2_to_two_pi, wrap_to_pi_block,
 };
 use crate::engine::math;
 use crate::engine::metrics::MetricsTracker;
@@ -423,11 +423,7 @@ fn split_at_starts<'a>(
 pub fn run(sim: &Simulation, h: f64, observer: &mut dyn Observer) -> Result<RunReport, SimError> {
     let n = sim.problem().agents();
     let width = block_width(n, SimdLevel::current());
-    if n >= PARALLEL_MIN {
-        team::scope(|| run_in_blocks(width, sim, h, observer))
-    } else {
-        run_in_blocks(width, sim, h, observer)
-    }
+    on_team_from_parallel_min(n, || run_in_blocks(width, sim, h, observer))
 }
 
 /// [`run_blocks`] at the width `width`, one of [`LANES`], [`SWARM_BLOCK`]
