@@ -517,6 +517,17 @@ fn spacing_errors(s: &StateView<'_>, k0: usize, out: &mut [f64]) -> f64 {
     max
 }
 
+/// `v` made `len` long for [`MetricsTracker::update`] to overwrite: a
+/// fresh zeroed allocation when the length changes (the first record), so
+/// that a swarm's buffers are first touched, and their pages faulted in, by
+/// the parallel passes that write them (`resize` wrote the zeros serially:
+/// 0.8 ms of the first record at 10^5 agents); kept otherwise.
+fn fit(v: &mut Vec<f64>, len: usize) {
+    if v.len() != len {
+        *v = vec![0.0; len];
+    }
+}
+
 /// Accumulates [`Metrics`] state by state; allocation-free after the first
 /// state (the per-agent and per-edge buffers are reused).
 #[derive(Debug, Clone)]
@@ -555,9 +566,9 @@ impl MetricsTracker {
         self.records += 1;
         self.final_t = s.t;
         let n = s.xs.len();
-        self.radius.resize(n, 0.0);
-        self.radial_error.resize(n, 0.0);
-        self.spacing_error.resize(s.alphahat.len(), 0.0);
+        fit(&mut self.radius, n);
+        fit(&mut self.radial_error, n);
+        fit(&mut self.spacing_error, s.alphahat.len());
         let (radial_max, spacing_max) = if n >= STRIPS_FROM {
             self.errors_in_chunks(s)
         } else {
@@ -610,13 +621,15 @@ impl MetricsTracker {
         (radial_max, spacing_max)
     }
 
-    /// The metrics over everything taken so far.
-    pub fn finish(&self) -> Metrics {
+    /// The metrics over everything taken (the final state's arrays are
+    /// moved out, not copied: at 10^5 agents the copies were 0.3 ms of a
+    /// 40 ms run, serial).
+    pub fn finish(self) -> Metrics {
         Metrics {
             final_t: self.final_t,
-            final_radius: self.radius.clone(),
-            final_radial_error: self.radial_error.clone(),
-            final_spacing_error: self.spacing_error.clone(),
+            final_radius: self.radius,
+            final_radial_error: self.radial_error,
+            final_spacing_error: self.spacing_error,
             radial_error_max: self.radial_max,
             spacing_error_max: self.spacing_max,
             min_pair_distance: self.min_pair,

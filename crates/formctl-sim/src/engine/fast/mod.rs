@@ -123,13 +123,23 @@ impl<'a> SoaLaw<'a> {
         let g = p.gains();
         let v = sim.variants().law;
         let offsets = t.offsets();
-        let one_edge_each = t.edges().len() == n && (0..n).all(|i| offsets[i] == i);
-        let ring = one_edge_each
-            && t.edges()
-                .iter()
-                .enumerate()
-                .all(|(k, e)| e.j == (k + 1) % n);
-        let unit_weights = t.edges().iter().all(|e| e.weight == 1.0);
+        // One pass over the edges (sorted by measuring agent) for the
+        // indices and the three shapes: five passes, and a `%` per edge
+        // for the ring, were 1 ms of a run's set-up at 10^5 agents, serial.
+        let edges = t.edges();
+        let (mut src, mut dst) = (
+            Vec::with_capacity(edges.len()),
+            Vec::with_capacity(edges.len()),
+        );
+        let (mut one_edge_each, mut ring, mut unit_weights) = (edges.len() == n, true, true);
+        for (k, e) in edges.iter().enumerate() {
+            src.push(e.i as u32);
+            dst.push(e.j as u32);
+            one_edge_each &= e.i == k;
+            ring &= e.j == if k + 1 == n { 0 } else { k + 1 };
+            unit_weights &= e.weight == 1.0;
+        }
+        let ring = one_edge_each && ring;
         Ok(SoaLaw {
             n,
             lambda: g.lambda(),
@@ -142,12 +152,12 @@ impl<'a> SoaLaw<'a> {
                 r2
             },
             offsets,
-            src: t.edges().iter().map(|e| e.i as u32).collect(),
-            dst: t.edges().iter().map(|e| e.j as u32).collect(),
+            src,
+            dst,
             weight: if unit_weights {
                 Vec::new()
             } else {
-                t.edges().iter().map(|e| e.weight).collect()
+                edges.iter().map(|e| e.weight).collect()
             },
             spacing: p.formation().spacing(),
             mode: v.angle_error,

@@ -502,14 +502,20 @@ fn run_blocks<const B: usize>(
     let padded = Padded::<B>::new(&law);
     let n_pad = padded.n_pad;
     let e_pad = law.edges().div_ceil(B) * B;
-    let xs0: Vec<f64> = sim.initial().iter().map(|p| p.x).collect();
-    let ys0: Vec<f64> = sim.initial().iter().map(|p| p.y).collect();
     // Two position buffers: a step reads the sample's and writes the next.
-    let mut xs = pad(&xs0, n_pad);
-    let mut ys = pad(&ys0, n_pad);
-    drop((xs0, ys0));
-    let mut xs_next = xs.clone();
-    let mut ys_next = ys.clone();
+    let start = |coordinate: fn(&Vec2) -> f64| {
+        let mut v = Vec::with_capacity(n_pad);
+        v.extend(sim.initial().iter().map(coordinate));
+        v.resize(n_pad, v.first().copied().unwrap_or_default());
+        v
+    };
+    let mut xs = start(|p| p.x);
+    let mut ys = start(|p| p.y);
+    // Every slot of the other buffer (whole blocks, padding included) is
+    // written by the hold before a step reads it; zeroed, so its pages are
+    // first touched by the first step's chunks, in parallel for a swarm.
+    let mut xs_next = vec![0.0; n_pad];
+    let mut ys_next = vec![0.0; n_pad];
     let mut ahat = vec![0.0; e_pad];
     let parts = if n >= PARALLEL_MIN {
         chunks(&law)
