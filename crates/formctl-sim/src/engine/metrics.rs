@@ -2,6 +2,7 @@
 
 use super::StateView;
 use super::team;
+use formctl_core::AngleError;
 use formctl_core::Vec2;
 
 /// Up to this many agents the closest pair is found by comparing every
@@ -486,35 +487,59 @@ pub struct Metrics {
 /// The radii and radial errors of agents `i0..` into `rho` and `err`; the
 /// largest |error| among them.
 fn radial_errors(s: &StateView<'_>, i0: usize, rho: &mut [f64], err: &mut [f64]) -> f64 {
-    let radii = s.problem.formation().radii();
-    let mut max = 0.0f64;
-    for (i, (rho, err)) in (i0..).zip(rho.iter_mut().zip(err.iter_mut())) {
-        if !s.is_active(i) {
-            // An agent that left: no radius, no error (null in files).
-            *rho = f64::NAN;
-            *err = f64::NAN;
-            continue;
-        }
-        *rho = s.radius(i);
-        *err = *rho - radii[i];
-        max = max.max(err.abs());
+    let m = rho.len();
+    let radii = &s.problem.formation().radii()[i0..i0 + m];
+    let (xs, ys) = (&s.xs[i0..i0 + m], &s.ys[i0..i0 + m]);
+    let p0 = s.target;
+    // `|p_i - p_0|` as `Vec2::norm` computes it (`sqrt(dx^2 + dy^2)`,
+    // the same bits), in a loop without branches that vectorises; the
+    // absent agents, then the maximum, after it (a record of a small run
+    // was a third radii).
+    for l in 0..m {
+        let (dx, dy) = (xs[l] - p0.x, ys[l] - p0.y);
+        rho[l] = (dx * dx + dy * dy).sqrt();
+        err[l] = rho[l] - radii[l];
     }
-    max
+    if s.active.is_some() {
+        for l in 0..m {
+            if !s.is_active(i0 + l) {
+                // An agent that left: no radius, no error (null in files).
+                rho[l] = f64::NAN;
+                err[l] = f64::NAN;
+            }
+        }
+    }
+    // NaN (an absent agent) passes over as `f64::max` does.
+    err.iter().fold(0.0f64, |max, e| max.max(e.abs()))
 }
 
 /// The spacing errors of edges `k0..` into `out`; the largest |error|.
 fn spacing_errors(s: &StateView<'_>, k0: usize, out: &mut [f64]) -> f64 {
-    let edges = s.problem.topology().edges();
-    let mut max = 0.0f64;
-    for (k, slot) in (k0..).zip(out.iter_mut()) {
-        if s.active.is_some() && !(s.is_active(edges[k].i) && s.is_active(edges[k].j)) {
-            *slot = f64::NAN;
-            continue;
+    let m = out.len();
+    let ahat = &s.alphahat[k0..k0 + m];
+    let d = &s.problem.formation().spacing()[k0..k0 + m];
+    // The mode's error (`StateView::spacing_error`), the mode chosen once.
+    match s.angle_error {
+        AngleError::Continuous => {
+            for l in 0..m {
+                out[l] = ahat[l] - d[l];
+            }
         }
-        *slot = s.spacing_error(k);
-        max = max.max(slot.abs());
+        mode => {
+            for l in 0..m {
+                out[l] = mode.error(ahat[l], d[l]);
+            }
+        }
     }
-    max
+    if s.active.is_some() {
+        let edges = &s.problem.topology().edges()[k0..k0 + m];
+        for (slot, e) in out.iter_mut().zip(edges) {
+            if !(s.is_active(e.i) && s.is_active(e.j)) {
+                *slot = f64::NAN;
+            }
+        }
+    }
+    out.iter().fold(0.0f64, |max, e| max.max(e.abs()))
 }
 
 /// `v` made `len` long for [`MetricsTracker::update`] to overwrite: a

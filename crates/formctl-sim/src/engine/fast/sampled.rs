@@ -16,7 +16,7 @@ use super::{
 };
 use crate::engine::math;
 use crate::engine::metrics::MetricsTracker;
-use crate::engine::simd::{Block, Kernel, LANES, MAX_BLOCK, SimdLevel};
+use crate::engine::simd::{Block, Kernel, LANES, Lanes, MAX_BLOCK, SimdLevel};
 use crate::engine::team;
 use crate::engine::{Divergence, Observer, RunReport, Simulation, SolverStats, StateView};
 use crate::error::SimError;
@@ -146,6 +146,137 @@ impl Flags {
     }
 }
 
+/// The edge lanes of a sample, the arithmetic every sampled kernel shares
+/// (so that they give the same bits): from the local readings `(cross,
+/// dot)` the reading `raw = atan2(cross, dot)` in `[0, 2pi)`, the tracked
+/// continuous `alphahat` `cont` (`raw` itself at the first sample, `prev`
+/// `None`; from the last reading `last` when the run keeps it, else by the
+/// reference's wrap of `raw - prev`), and the term `a tanh(e)` of the
+/// mode's error against `d` (`w` the weights, `None` for unit ones).
+/// Returns `(raw, cont, term)`.
+#[inline(always)]
+fn edge_lanes<const B: usize>(
+    law: &SoaLaw<'_>,
+    cross: &Block<B>,
+    dot: &Block<B>,
+    prev: Option<&Block<B>>,
+    last: Option<&Block<B>>,
+    d: &Block<B>,
+    w: Option<&Block<B>>,
+) -> (Block<B>, Block<B>, Block<B>) {
+    let mut raw: Block<B> = [0.0; B];
+    for l in 0..B {
+        raw[l] = wrap_atan2_to_two_pi(math::atan2(cross[l], dot[l]));
+    }
+    let mut cont: Block<B> = raw;
+    match (prev, last) {
+        (None, _) => {}
+        (Some(prev), None) => {
+            // The reference's `prev + wrap_to_pi(raw - prev)`, the wrap
+            // skipped when the whole block is in range.
+            let mut step = [0.0; B];
+            for l in 0..B {
+                step[l] = raw[l] - prev[l];
+            }
+            let step = wrap_to_pi_block(&step);
+            for l in 0..B {
+                cont[l] = prev[l] + step[l];
+            }
+        }
+        (Some(prev), Some(last)) => {
+            for l in 0..B {
+                cont[l] = track(prev[l], last[l], raw[l]);
+            }
+        }
+    }
+    let err = mode_errors(law.mode, &raw, &cont, d);
+    let mut t = [0.0; B];
+    for l in 0..B {
+        t[l] = math::tanh(err[l]);
+    }
+    if let Some(w) = w {
+        for l in 0..B {
+            t[l] *= w[l];
+        }
+    }
+    (raw, cont, t)
+}
+
+/// The held commands of a block of agents at `r = (rx, ry)` from the
+/// target, with `r2` their `R_i^2` and `f` their `f_i`:
+/// `u = lambda f (gamma (R^2 - |r|^2) r + mu r^perp) + v_0`, clipped to
+/// the speed limit if there is one; and which agents are on the target
+/// (`|r| = 0`).
+#[inline(always)]
+fn command_lanes<const B: usize>(
+    law: &SoaLaw<'_>,
+    r2: &Block<B>,
+    rx: &Block<B>,
+    ry: &Block<B>,
+    f: &Block<B>,
+    v0: Vec2,
+) -> (Block<B>, Block<B>, [bool; B]) {
+    let (mut ux, mut uy) = ([0.0; B], [0.0; B]);
+    let mut zero = [false; B];
+    for l in 0..B {
+        let rho2 = rx[l] * rx[l] + ry[l] * ry[l];
+        let s = law.lambda * f[l];
+        let radial = law.gamma * (r2[l] - rho2);
+        ux[l] = s * (radial * rx[l] - law.mu * ry[l]) + v0.x;
+        uy[l] = s * (radial * ry[l] + law.mu * rx[l]) + v0.y;
+        zero[l] = rho2 == 0.0;
+    }
+    // The clip only when there is a limit: its `sqrt` and division sit
+    // on the step's critical path.
+    if law.max_speed.is_finite() {
+        let vmax2 = law.max_speed * law.max_speed;
+        for l in 0..B {
+            let (vx, vy) = (ux[l], uy[l]);
+            let n2 = vx * vx + vy * vy;
+            let clip = n2 > vmax2;
+            let scale = if clip { law.max_speed / n2.sqrt() } else { 1.0 };
+            ux[l] = if clip { scale * vx } else { vx };
+            uy[l] = if clip { scale * vy } else { vy };
+        }
+    }
+    (ux, uy, zero)
+}
+
+/// The hold of a block: `p + dt u`, and which agents may have run away
+/// (see [`HoldTo`]); with `MASK`, the lanes not `live` (padding) keep their
+/// position.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn hold_lanes<const B: usize, const MASK: bool>(
+    dt: f64,
+    p_next: Vec2,
+    limit2: f64,
+    x: &Block<B>,
+    y: &Block<B>,
+    ux: &Block<B>,
+    uy: &Block<B>,
+    live: &[bool; B],
+) -> (Block<B>, Block<B>, [bool; B]) {
+    let (mut nx, mut ny) = ([0.0; B], [0.0; B]);
+    let mut far = [false; B];
+    for l in 0..B {
+        nx[l] = x[l] + dt * ux[l];
+        ny[l] = y[l] + dt * uy[l];
+        let (dx, dy) = (nx[l] - p_next.x, ny[l] - p_next.y);
+        // Not below the bound: also true for NaN (and infinity).
+        let d2 = dx * dx + dy * dy;
+        far[l] = d2 >= limit2 || d2.is_nan();
+    }
+    if MASK {
+        // Padding lanes keep their (finite) position.
+        for l in 0..B {
+            nx[l] = if live[l] { nx[l] } else { x[l] };
+            ny[l] = if live[l] { ny[l] } else { y[l] };
+        }
+    }
+    (nx, ny, far)
+}
+
 impl<const B: usize> Step<'_, B> {
     /// The continuous `alphahat`, the error and `a tanh(e)` of the block of
     /// edges from `k` from their local readings `(cross, dot)`; stores
@@ -154,46 +285,24 @@ impl<const B: usize> Step<'_, B> {
     #[inline(always)]
     fn edges(&mut self, k: usize, width: usize, cross: &Block<B>, dot: &Block<B>) -> Block<B> {
         let k0 = self.law.offsets[self.a0];
-        let mut raw: Block<B> = [0.0; B];
-        for l in 0..B {
-            raw[l] = wrap_atan2_to_two_pi(math::atan2(cross[l], dot[l]));
-        }
-        let mut cont: Block<B> = raw;
-        if !self.first {
-            let prev: Block<B> = load(self.ahat, k - k0, width);
-            if self.raw_prev.is_empty() {
-                // The reference's `prev + wrap_to_pi(raw - prev)`, the wrap
-                // skipped when the whole block is in range.
-                let mut step = [0.0; B];
-                for l in 0..B {
-                    step[l] = raw[l] - prev[l];
-                }
-                let step = wrap_to_pi_block(&step);
-                for l in 0..B {
-                    cont[l] = prev[l] + step[l];
-                }
-            } else {
-                let last: Block<B> = load(self.raw_prev, k - k0, width);
-                for l in 0..B {
-                    cont[l] = track(prev[l], last[l], raw[l]);
-                }
-            }
-        }
+        let prev: Option<Block<B>> = (!self.first).then(|| load(self.ahat, k - k0, width));
+        let last: Option<Block<B>> =
+            (!self.first && !self.raw_prev.is_empty()).then(|| load(self.raw_prev, k - k0, width));
+        let d: Block<B> = load(&self.pad.spacing, k, width);
+        let w: Option<Block<B>> =
+            (!self.law.unit_weights).then(|| load(&self.pad.weight, k, width));
+        let (raw, cont, t) = edge_lanes(
+            self.law,
+            cross,
+            dot,
+            prev.as_ref(),
+            last.as_ref(),
+            &d,
+            w.as_ref(),
+        );
         store(self.ahat, k - k0, width, &cont);
         if !self.raw_prev.is_empty() {
             store(self.raw_prev, k - k0, width, &raw);
-        }
-        let d: Block<B> = load(&self.pad.spacing, k, width);
-        let err = mode_errors(self.law.mode, &raw, &cont, &d);
-        let mut t = [0.0; B];
-        for l in 0..B {
-            t[l] = math::tanh(err[l]);
-        }
-        if !self.law.unit_weights {
-            let w: Block<B> = load(&self.pad.weight, k, width);
-            for l in 0..B {
-                t[l] *= w[l];
-            }
         }
         t
     }
@@ -236,52 +345,15 @@ impl<const B: usize> Step<'_, B> {
         }
         let law = self.law;
         let r2: Block<B> = load(&law.r2, a, B);
-        let (mut ux, mut uy) = ([0.0; B], [0.0; B]);
+        let (ux, uy, zero) = command_lanes(law, &r2, rx, ry, f, self.v0);
         let mut flags = Flags::default();
-        let mut zero = [false; B];
-        for l in 0..B {
-            let rho2 = rx[l] * rx[l] + ry[l] * ry[l];
-            let s = law.lambda * f[l];
-            let radial = law.gamma * (r2[l] - rho2);
-            ux[l] = s * (radial * rx[l] - law.mu * ry[l]) + self.v0.x;
-            uy[l] = s * (radial * ry[l] + law.mu * rx[l]) + self.v0.y;
-            zero[l] = rho2 == 0.0;
-        }
         for l in 0..B {
             flags.on_target |= zero[l] & live[l];
         }
-        // The clip only when there is a limit: its `sqrt` and division sit
-        // on the step's critical path.
-        if law.max_speed.is_finite() {
-            let vmax2 = law.max_speed * law.max_speed;
-            for l in 0..B {
-                let (vx, vy) = (ux[l], uy[l]);
-                let n2 = vx * vx + vy * vy;
-                let clip = n2 > vmax2;
-                let scale = if clip { law.max_speed / n2.sqrt() } else { 1.0 };
-                ux[l] = if clip { scale * vx } else { vx };
-                uy[l] = if clip { scale * vy } else { vy };
-            }
-        }
         if let Some(h) = &mut self.hold {
             let (x, y): (Block<B>, Block<B>) = (load(self.xs, a, B), load(self.ys, a, B));
-            let (mut nx, mut ny) = ([0.0; B], [0.0; B]);
-            let mut far = [false; B];
-            for l in 0..B {
-                nx[l] = x[l] + h.dt * ux[l];
-                ny[l] = y[l] + h.dt * uy[l];
-                let (dx, dy) = (nx[l] - h.p_next.x, ny[l] - h.p_next.y);
-                // Not below the bound: also true for NaN (and infinity).
-                let d2 = dx * dx + dy * dy;
-                far[l] = d2 >= h.limit2 || d2.is_nan();
-            }
-            if MASK {
-                // Padding lanes keep their (finite) position.
-                for l in 0..B {
-                    nx[l] = if live[l] { nx[l] } else { x[l] };
-                    ny[l] = if live[l] { ny[l] } else { y[l] };
-                }
-            }
+            let (nx, ny, far) =
+                hold_lanes::<B, MASK>(h.dt, h.p_next, h.limit2, &x, &y, &ux, &uy, &live);
             for l in 0..B {
                 flags.bad |= far[l] & live[l];
             }
@@ -382,6 +454,213 @@ impl<const B: usize> Kernel for Step<'_, B> {
     }
 }
 
+/// The sample instants: `t_k = k h`, the last one (`last_k`) the end of
+/// the run (so the last interval may be shorter).
+#[derive(Debug, Clone, Copy)]
+struct Clock {
+    h: f64,
+    duration: f64,
+    last_k: u64,
+}
+
+impl Clock {
+    fn time(self, k: u64) -> f64 {
+        if k >= self.last_k {
+            self.duration
+        } else {
+            k as f64 * self.h
+        }
+    }
+
+    /// The target at sample `k`: where it is (`cached`, the end of the
+    /// last hold, when that is the same instant: a moving target costs a
+    /// `sin` or two per evaluation), its velocity, and the hold that
+    /// follows (`(dt, where it is at the end)`, none after the last).
+    #[inline(always)]
+    fn sample(
+        self,
+        sim: &Simulation,
+        k: u64,
+        cached: Option<(u64, Vec2)>,
+    ) -> (f64, Vec2, Vec2, Option<(f64, Vec2)>) {
+        let t = self.time(k);
+        let p0 = match cached {
+            Some((bits, p)) if bits == t.to_bits() => p,
+            _ => sim.target().position(t),
+        };
+        let v0 = sim.target().velocity(t);
+        let hold = (k < self.last_k).then(|| {
+            let dt = self.time(k + 1) - t;
+            (dt, sim.target().position(t + dt))
+        });
+        (t, p0, v0, hold)
+    }
+}
+
+/// Where [`SmallRing`] stopped: sample `k` evaluated (its readings and
+/// commands, and the hold that follows into the other buffers) but not yet
+/// taken, exactly what the general loop has at that point of a sample.
+struct Pending {
+    k: u64,
+    t: f64,
+    p0: Vec2,
+    hold: Option<(f64, Vec2)>,
+    flags: Flags,
+}
+
+/// A ring of at most [`LANES`] agents (the paper's seven, the baseline's
+/// small runs), sample after sample with its state in registers.
+///
+/// The general kernel is called once per sample, and for a formation of
+/// one block that call, its loads and stores through memory (positions,
+/// readings, the neighbours gathered back) were a large part of a step
+/// that is a single chain of latencies. This one runs the samples `k_from`
+/// up to `k_to` in one call, the positions, the tracked readings and the
+/// last readings held in registers, the ring's neighbours a lane rotation;
+/// it stops early at a sample whose flags are set (an agent on the target,
+/// one that may have run away). The lanes compute exactly what the general
+/// kernel's do ([`edge_lanes`], [`command_lanes`], [`hold_lanes`]), so the
+/// bits are the same (tested).
+struct SmallRing<'a> {
+    law: &'a SoaLaw<'a>,
+    sim: &'a Simulation,
+    clock: Clock,
+    limit2: f64,
+    /// The desired spacings, `R_i^2`, and the weights (`None` for unit
+    /// ones) of the block.
+    d: Lanes,
+    r2: Lanes,
+    w: Option<Lanes>,
+    /// The block's state at `k_from`, [`LANES`] long; on return the
+    /// pending sample's (positions at the sample, its readings), with
+    /// the held positions in `xs_next`, `ys_next`.
+    xs: &'a mut [f64],
+    ys: &'a mut [f64],
+    ahat: &'a mut [f64],
+    raw_prev: &'a mut [f64],
+    xs_next: &'a mut [f64],
+    ys_next: &'a mut [f64],
+    k_from: u64,
+    k_to: u64,
+    /// The target at the end of the last hold (see [`Clock::sample`]).
+    cached: Option<(u64, Vec2)>,
+}
+
+impl Kernel for SmallRing<'_> {
+    type Output = Pending;
+
+    #[inline(always)]
+    fn run(self) -> Pending {
+        let law = self.law;
+        let n = law.n;
+        let block = |v: &[f64]| -> Lanes { load(v, 0, LANES) };
+        let (mut xs, mut ys) = (block(self.xs), block(self.ys));
+        let (mut ahat, mut last) = (block(self.ahat), block(self.raw_prev));
+        let mut live = [true; LANES];
+        for (l, v) in live.iter_mut().enumerate() {
+            *v = l < n;
+        }
+        let masked = n < LANES;
+        let mut cached = self.cached;
+        let mut k = self.k_from;
+        loop {
+            let (t, p0, v0, hold) = self.clock.sample(self.sim, k, cached);
+            // Agent l measures agent l + 1, the last agent 0 (as the
+            // general kernel's `ring_tail`, padding lanes too).
+            let rotate = |v: &Lanes| -> Lanes {
+                let mut r = [v[0]; LANES];
+                for l in 0..LANES - 1 {
+                    r[l] = if l + 1 < n { v[l + 1] } else { v[0] };
+                }
+                r
+            };
+            let (xj, yj) = (rotate(&xs), rotate(&ys));
+            let (mut rx, mut ry, mut cross, mut dot) =
+                ([0.0; LANES], [0.0; LANES], [0.0; LANES], [0.0; LANES]);
+            for l in 0..LANES {
+                rx[l] = xs[l] - p0.x;
+                ry[l] = ys[l] - p0.y;
+                let (rxj, ryj) = (xj[l] - p0.x, yj[l] - p0.y);
+                cross[l] = rx[l] * ryj - ry[l] * rxj;
+                dot[l] = rx[l] * rxj + ry[l] * ryj;
+            }
+            let first = k == 0;
+            let (raw, cont, term) = edge_lanes(
+                law,
+                &cross,
+                &dot,
+                (!first).then_some(&ahat),
+                (!first).then_some(&last),
+                &self.d,
+                self.w.as_ref(),
+            );
+            let mut sum = [0.0; LANES];
+            for l in 0..LANES {
+                sum[l] = 0.0 + term[l];
+            }
+            let f = law.factors(&sum);
+            let (ux, uy, zero) = command_lanes(law, &self.r2, &rx, &ry, &f, v0);
+            let mut flags = Flags::default();
+            for l in 0..LANES {
+                flags.on_target |= zero[l] & live[l];
+            }
+            let (nx, ny) = match hold {
+                Some((dt, p_next)) => {
+                    let (nx, ny, far) = if masked {
+                        hold_lanes::<LANES, true>(
+                            dt,
+                            p_next,
+                            self.limit2,
+                            &xs,
+                            &ys,
+                            &ux,
+                            &uy,
+                            &live,
+                        )
+                    } else {
+                        hold_lanes::<LANES, false>(
+                            dt,
+                            p_next,
+                            self.limit2,
+                            &xs,
+                            &ys,
+                            &ux,
+                            &uy,
+                            &live,
+                        )
+                    };
+                    for l in 0..LANES {
+                        flags.bad |= far[l] & live[l];
+                    }
+                    (nx, ny)
+                }
+                None => (xs, ys),
+            };
+            ahat = cont;
+            last = raw;
+            if k >= self.k_to || hold.is_none() || flags.on_target || flags.bad {
+                store(self.xs, 0, LANES, &xs);
+                store(self.ys, 0, LANES, &ys);
+                store(self.ahat, 0, LANES, &ahat);
+                store(self.raw_prev, 0, LANES, &last);
+                store(self.xs_next, 0, LANES, &nx);
+                store(self.ys_next, 0, LANES, &ny);
+                return Pending {
+                    k,
+                    t,
+                    p0,
+                    hold,
+                    flags,
+                };
+            }
+            // Taken: the held positions become the next sample's.
+            (xs, ys) = (nx, ny);
+            cached = hold.map(|(dt, p_next)| ((t + dt).to_bits(), p_next));
+            k += 1;
+        }
+    }
+}
+
 /// Edges (padded) up to which a run on one thread tracks its readings from
 /// the last ones ([`super::track`]) instead of by the reference's wrap: a
 /// small formation's step is a chain of latencies and the wrap's division
@@ -436,9 +715,9 @@ fn run_in_blocks(
     observer: &mut dyn Observer,
 ) -> Result<RunReport, SimError> {
     match width {
-        MAX_BLOCK => run_blocks::<MAX_BLOCK>(sim, h, observer),
-        SWARM_BLOCK => run_blocks::<SWARM_BLOCK>(sim, h, observer),
-        _ => run_blocks::<LANES>(sim, h, observer),
+        MAX_BLOCK => run_blocks::<MAX_BLOCK>(sim, h, observer, true),
+        SWARM_BLOCK => run_blocks::<SWARM_BLOCK>(sim, h, observer, true),
+        _ => run_blocks::<LANES>(sim, h, observer, true),
     }
 }
 
@@ -482,11 +761,14 @@ pub fn block_width(n: usize, level: SimdLevel) -> usize {
     }
 }
 
-/// [`run`] in blocks of `B` lanes (see [`block_width`]).
+/// [`run`] in blocks of `B` lanes (see [`block_width`]); `registers`:
+/// a ring of one block of [`LANES`] runs in [`SmallRing`] between records
+/// (the tests compare it with the general kernel).
 fn run_blocks<const B: usize>(
     sim: &Simulation,
     h: f64,
     observer: &mut dyn Observer,
+    registers: bool,
 ) -> Result<RunReport, SimError> {
     let law = SoaLaw::new(sim)?;
     let level = SimdLevel::current();
@@ -497,7 +779,11 @@ fn run_blocks<const B: usize>(
     let full = (duration / h * (1.0 + 1e-12)).floor() as u64;
     let partial = duration - full as f64 * h > 1e-9 * h;
     let last_k = if partial { full + 1 } else { full };
-    let time_of = |k: u64| if k >= last_k { duration } else { k as f64 * h };
+    let clock = Clock {
+        h,
+        duration,
+        last_k,
+    };
 
     let padded = Padded::<B>::new(&law);
     let n_pad = padded.n_pad;
@@ -544,22 +830,56 @@ fn run_blocks<const B: usize>(
     // `sin` or two per evaluation).
     let mut p_cached: Option<(u64, Vec2)> = None;
 
-    for k in 0..=last_k {
-        let t = time_of(k);
-        t_end = t;
-        let p0 = match p_cached {
-            Some((bits, p)) if bits == t.to_bits() => p,
-            _ => sim.target().position(t),
-        };
-        let v0 = sim.target().velocity(t);
-        // Sample: every agent measures and computes its command; then, but
-        // for the last sample, the hold over [t_k, t_{k+1}] at that
-        // constant global velocity into the other buffer.
-        let hold = (k < last_k).then(|| {
-            let dt = time_of(k + 1) - t;
-            (dt, sim.target().position(t + dt))
+    // A ring of one block runs in registers from record to record
+    // ([`SmallRing`]); not when every sample is recorded, where it has no
+    // run of samples to keep in registers and its call per sample cost
+    // more than the general kernel's (the paper's run: 147 -> 156 µs).
+    let small_ring = registers
+        && B == LANES
+        && law.ring
+        && n <= LANES
+        && !raw_prev.is_empty()
+        && record_every > 1;
+    let mut k = 0;
+    while k <= last_k {
+        let pending = small_ring.then(|| {
+            // The next sample to record.
+            let k_to = k.next_multiple_of(record_every).min(last_k);
+            let ring = SmallRing {
+                law: &law,
+                sim,
+                clock,
+                limit2,
+                d: load(&padded.spacing, 0, LANES),
+                r2: load(&law.r2, 0, LANES),
+                w: (!law.unit_weights).then(|| load(&padded.weight, 0, LANES)),
+                xs: &mut xs,
+                ys: &mut ys,
+                ahat: &mut ahat,
+                raw_prev: &mut raw_prev,
+                xs_next: &mut xs_next,
+                ys_next: &mut ys_next,
+                k_from: k,
+                k_to,
+                cached: p_cached,
+            };
+            level.run(ring)
         });
-        let flags = if parts.len() == 1 {
+        if let Some(p) = &pending {
+            // The samples it took before the pending one.
+            stats.rhs_evaluations += p.k - k;
+            stats.steps += p.k - k;
+            k = p.k;
+        }
+        let (t, p0, v0, hold) = match &pending {
+            // (The velocity is the general kernel's input only.)
+            Some(p) => (p.t, p.p0, Vec2::ZERO, p.hold),
+            None => clock.sample(sim, k, p_cached),
+        };
+        t_end = t;
+        let flags = if let Some(p) = &pending {
+            p.flags
+        } else if parts.len() == 1 {
             level.run(Step {
                 law: &law,
                 pad: &padded,
@@ -679,6 +999,7 @@ fn run_blocks<const B: usize>(
             t_end = d.t;
             break;
         }
+        k += 1;
     }
     Ok(RunReport {
         robot: None,
@@ -797,6 +1118,83 @@ mod tests {
                 }
             }
         }
+    }
+
+    /// A ring of one block in registers ([`SmallRing`]) gives the general
+    /// kernel's bits: 2 to 8 agents, a moving and a fixed target, the
+    /// three angle-error modes, a speed limit, records every few samples
+    /// or only the first and last, a last interval cut short, and runs that
+    /// run away (stopped at the same sample, with the same report).
+    #[test]
+    fn the_ring_in_registers_gives_the_general_kernels_bits() {
+        use crate::variants::{LawVariant, Variants};
+        use formctl_core::AngleError;
+        let mut diverged = 0;
+        for n in 2..=LANES {
+            for case in 0..6 {
+                let mut sim = problem(n, false, 0.3, 100 + n as u64);
+                let mut law = LawVariant::default();
+                match case {
+                    1 => law.angle_error = AngleError::Wrapped,
+                    2 => law.angle_error = AngleError::Shortest,
+                    3 => law.max_speed = Some(0.5),
+                    _ => {}
+                }
+                let variants = Variants {
+                    law,
+                    ..Variants::default()
+                };
+                sim = sim.with_variants(variants).unwrap();
+                if case == 4 {
+                    // A fixed target, records at 0 and T = 5.95 s (the
+                    // last interval 0.05 s).
+                    let cfg =
+                        SimulationConfig::new(Mode::Sampled { period: 0.1 }, 5.95, 5.95).unwrap();
+                    sim = Simulation::new(
+                        sim.problem().clone(),
+                        Target::fixed(Vec2::new(0.3, 0.1)),
+                        sim.initial().to_vec(),
+                        cfg,
+                    )
+                    .unwrap();
+                }
+                if case == 5 {
+                    // Gains that make the hold unstable: the run runs away.
+                    let p = sim.problem();
+                    let gains = Gains::new(6.0, 1.0, -1.0, 3.5).unwrap();
+                    let problem = Problem::new(
+                        gains,
+                        p.topology().clone(),
+                        &FormationSpec::Polar {
+                            radii: p.formation().radii().to_vec(),
+                            angles: p.formation().angles().to_vec(),
+                        },
+                    )
+                    .unwrap();
+                    sim = Simulation::new(
+                        problem,
+                        sim.target().clone(),
+                        sim.initial().to_vec(),
+                        *sim.config(),
+                    )
+                    .unwrap();
+                }
+                let run = |registers: bool| {
+                    let mut bits = Bits::default();
+                    let report = run_blocks::<LANES>(&sim, 0.1, &mut bits, registers).unwrap();
+                    (report, bits)
+                };
+                let (general, general_bits) = run(false);
+                let (ring, ring_bits) = run(true);
+                assert_eq!(ring, general, "n {n}, case {case}");
+                assert!(ring_bits == general_bits, "n {n}, case {case}");
+                assert!(ring_bits.0.len() > 2 * n, "n {n}, case {case}: records");
+                diverged += usize::from(general.divergence.is_some());
+            }
+        }
+        // The runaway case ran away for every size (so the early stop is
+        // compared too).
+        assert_eq!(diverged, LANES - 1);
     }
 
     /// The width: the widest of the level's that the agents fill.
