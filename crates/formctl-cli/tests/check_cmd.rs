@@ -476,6 +476,33 @@ fn check_reports_modes_engine_and_stiffness() {
         "controller.c=1000001".as_ref(),
     ]);
     assert!(out.json()["analysis"]["modes"].is_null());
+    // A target on a sine of 10^6 rad/s with agent events (the reference
+    // engine integrates absolute positions, so it must follow the target):
+    // the stiffness estimate does not see it, the trials run out of their
+    // own step budget and give no verdict, and check says so (the fuzzer
+    // found the three trials spending the whole run's budget, 11.6 s).
+    let failures = shipped("agent-failures");
+    let out = formctl(&[
+        "check".as_ref(),
+        "--json".as_ref(),
+        failures.as_os_str(),
+        "--set".as_ref(),
+        "target.omega=1000001".as_ref(),
+    ]);
+    let j = out.json();
+    assert!(j["analysis"]["modes"].is_null(), "{}", j["analysis"]);
+    let why = j["analysis"]["modes_skipped"].as_str().unwrap();
+    assert!(
+        why.starts_with("the continuous trial's integrator gave up")
+            && why.contains("at most 100000"),
+        "{why}"
+    );
+    // The plain scenario's trials do run (so the budget is not what
+    // leaves them out).
+    let out = formctl(&["check".as_ref(), "--json".as_ref(), failures.as_os_str()]);
+    let j = out.json();
+    assert_eq!(j["analysis"]["modes"].as_array().unwrap().len(), 3);
+    assert!(j["analysis"]["modes_skipped"].is_null());
     // Noise puts the run on the reference engine, and check says why.
     let out = formctl(&[
         "check".as_ref(),

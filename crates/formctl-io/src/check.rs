@@ -21,6 +21,15 @@ pub const MODE_TRIAL_LIMIT: usize = 256;
 /// took 13 s) are not a check. The paper's scenario is about 8.4e3.
 pub const MODE_TRIAL_WORK: u64 = 1_000_000;
 
+/// The step budget of each mode trial (`simulation.max_steps` when that is
+/// smaller): ample for any run that is quick to simulate (the paper's
+/// continuous run takes 3 496 steps), so that `check` stays quick on one
+/// whose integrator crawls for a reason the stiffness estimate does not see
+/// (the fuzzer: a target on a sine of 10^6 rad/s made the three trials
+/// take 11.6 s). A trial that runs out of it, or whose integrator gives up
+/// otherwise, gives no verdict: the modes are left out of the report.
+pub const MODE_TRIAL_STEPS: u64 = 100_000;
+
 /// How close to the formation a mode's trial run must end to count as
 /// reaching it: every spacing error and every radial error below this (rad,
 /// length). Loose on purpose: the sampled loop settles up to 2e-2 off `R_i`
@@ -76,8 +85,13 @@ pub struct CheckReport {
     /// integrators).
     pub robot: Option<String>,
     /// The scenario run once in each angle-error mode (`None` above
-    /// [`MODE_TRIAL_LIMIT`] agents).
+    /// [`MODE_TRIAL_LIMIT`] agents or [`MODE_TRIAL_WORK`], for an extremely
+    /// stiff problem, and when a trial's integrator gives up, e.g. at
+    /// [`MODE_TRIAL_STEPS`]).
     pub modes: Option<Vec<ModeTrial>>,
+    /// Why the angle-error modes were not simulated, when `check` would
+    /// have (`None` when they were, or for `formctl run`'s own check).
+    pub modes_skipped: Option<String>,
     /// The continuous law's stiffness.
     pub stiffness: Option<Stiffness>,
     /// Whether the sampled law compensates the hold (it then settles at
@@ -114,6 +128,7 @@ pub fn check_text(text: &str, sets: &[String], strict: bool) -> CheckReport {
                 engine: None,
                 robot: None,
                 modes: None,
+                modes_skipped: None,
                 stiffness: None,
                 compensated: false,
             }
@@ -121,17 +136,39 @@ pub fn check_text(text: &str, sets: &[String], strict: bool) -> CheckReport {
     }
 }
 
-/// The scenario run once in each angle-error mode, for its whole duration.
-fn mode_trials(s: &Scenario) -> Option<Vec<ModeTrial>> {
-    let sim = s.simulation_spec().ok()?;
+/// The scenario run once in each angle-error mode, for its whole duration;
+/// the reason there is no verdict otherwise.
+fn mode_trials(s: &Scenario) -> Result<Vec<ModeTrial>, String> {
+    let sim = s.simulation_spec().map_err(|e| e.to_string())?;
     AngleError::ALL
         .iter()
         .map(|&(mode, _)| {
             let mut v = sim.variants().clone();
             v.law.angle_error = mode;
-            let trial = sim.clone().with_variants(v).ok()?;
-            let r = trial.run(&mut formctl_sim::engine::NoObserver).ok()?;
-            Some(ModeTrial {
+            let mut config = *sim.config();
+            config.max_steps = config.max_steps.min(MODE_TRIAL_STEPS);
+            let failed = |e: formctl_sim::SimError| format!("the {} trial: {e}", mode.name());
+            let trial = sim
+                .clone()
+                .with_variants(v)
+                .and_then(|t| t.with_config(config))
+                .map_err(failed)?;
+            let r = trial
+                .run(&mut formctl_sim::engine::NoObserver)
+                .map_err(failed)?;
+            // The integrator gave up (no agent to blame): says nothing
+            // about the mode.
+            if let Some(d) = r.divergence.as_ref().filter(|d| d.agent.is_none()) {
+                return Err(format!(
+                    "the {} trial's integrator gave up at t = {:.6} s after {} steps (a trial gets at most {}; the run itself simulation.max_steps = {})",
+                    mode.name(),
+                    d.t,
+                    r.solver.steps,
+                    config.max_steps,
+                    sim.config().max_steps
+                ));
+            }
+            Ok(ModeTrial {
                 angle_error: mode,
                 reaches_formation: r.divergence.is_none()
                     && r.metrics.spacing_error_max < MODE_TRIAL_TOLERANCE
@@ -224,14 +261,25 @@ pub fn check_scenario_with(s: &Scenario, strict: bool, mode_trials: bool) -> Che
     // A continuous run that exhausts its step budget says nothing about the
     // angle-error modes, and three of them took 11 s (fuzzer: c = 1e6).
     let work = (problem.agents() as u64).saturating_mul(crate::runner::records(s));
-    let modes = if mode_trials
-        && problem.agents() <= MODE_TRIAL_LIMIT
-        && work <= MODE_TRIAL_WORK
-        && !too_stiff
-    {
-        self::mode_trials(s)
-    } else {
+    let trials = if !mode_trials {
         None
+    } else if problem.agents() > MODE_TRIAL_LIMIT {
+        Some(Err(format!("more than {MODE_TRIAL_LIMIT} agents")))
+    } else if work > MODE_TRIAL_WORK {
+        Some(Err(format!(
+            "{work} agent-records (agents x recorded states), more than {MODE_TRIAL_WORK}"
+        )))
+    } else if too_stiff {
+        Some(Err(
+            "the problem is extremely stiff (see the warning)".into()
+        ))
+    } else {
+        Some(self::mode_trials(s))
+    };
+    let (modes, modes_skipped) = match trials {
+        None => (None, None),
+        Some(Ok(m)) => (Some(m), None),
+        Some(Err(why)) => (None, Some(why)),
     };
     if too_stiff {
         warnings.push(format!(
@@ -264,6 +312,7 @@ pub fn check_scenario_with(s: &Scenario, strict: bool, mode_trials: bool) -> Che
         engine,
         robot: v.robot.unicycle().map(describe_robot),
         modes,
+        modes_skipped,
         stiffness: Some(stiffness),
         compensated: v.law.compensate_hold && period.is_some(),
     }
@@ -338,6 +387,7 @@ impl CheckReport {
                     "spacing_error_max": num(t.spacing_error_max),
                     "diverged": t.diverged,
                 })).collect::<Vec<_>>()),
+                "modes_skipped": self.modes_skipped,
                 "stiffness": self.stiffness.map(|st| json!({"rate": num(st.rate), "steps_estimate": num(st.steps_estimate)})),
             })
         });
@@ -480,6 +530,9 @@ impl CheckReport {
                 "  angle errors   from this start, run for the duration (formation reached: errors below 0.05): {}",
                 parts.join("; ")
             ));
+        }
+        if let Some(why) = &self.modes_skipped {
+            line(format!("  angle errors   not simulated: {why}"));
         }
         if let Some(r) = &self.robot {
             line(format!("  robot          {r}"));

@@ -323,7 +323,11 @@ impl Integrator for DormandPrinceInPlace {
         system.rhs(t, &y, &mut w.k[0]);
         stats.evaluations += 1;
         let mut h = self.initial_step(system, t0, &y, t1, &mut w, &mut stats);
-        let mut fac_old: f64 = 1e-4;
+        // Lund's `fac_old^0.04`, computed when `fac_old` is set rather
+        // than after the step's error: the same number, but its `pow` no
+        // longer waits on the step's chain (the next step's stages
+        // overlap it; a small formation's step is one chain of latencies).
+        let mut fac_old_pow: f64 = 1e-4f64.powf(0.04);
         let mut last_rejected = false;
         let mut steps = 0u64;
         while t < t1 {
@@ -351,7 +355,7 @@ impl Integrator for DormandPrinceInPlace {
             }
             // Hairer's step control with Lund's stabilisation (beta = 0.04).
             let fac11 = err.powf(0.17);
-            let fac = (fac11 / fac_old.powf(0.04) / 0.9).clamp(0.1, 5.0);
+            let fac = (fac11 / fac_old_pow / 0.9).clamp(0.1, 5.0);
             let h_new = h / fac;
             if err > 1.0 {
                 stats.rejected += 1;
@@ -359,7 +363,7 @@ impl Integrator for DormandPrinceInPlace {
                 h /= (fac11 / 0.9).min(5.0);
                 continue;
             }
-            fac_old = err.max(1e-4);
+            fac_old_pow = err.max(1e-4).powf(0.04);
             stats.accepted += 1;
             let t_new = if last { t1 } else { t + h };
             let mut dense = StepDense {
