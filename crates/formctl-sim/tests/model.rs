@@ -635,3 +635,97 @@ fn a_square_start_too_wide_to_draw_is_refused() {
     let zero = initial_positions(&spec(0.0), 5, Vec2::ZERO).unwrap_err();
     assert!(zero.to_string().contains("= 0 is invalid"), "{zero}");
 }
+
+/// The metrics of one recorded state against their definitions, computed
+/// here a second way: radii `|p_i - p_0|` by `hypot` for a target off the
+/// origin, radial errors `rho_i - R_i`, the spacing error of each mode
+/// (`alphahat - d`; `alphahat` reduced to `[0, 2pi)` by `rem_euclid`,
+/// minus `d`; `alphahat - d` reduced to `[-pi, pi)`), an absent agent's
+/// radius and errors (and its edges') NaN and passed over by the maxima;
+/// on the small path and the chunked one (from `STRIPS_FROM` agents) alike.
+#[test]
+fn a_records_metrics_match_their_definitions() {
+    use formctl_core::AngleError;
+    use formctl_sim::engine::StateView;
+    use formctl_sim::engine::metrics::{MetricsTracker, STRIPS_FROM};
+    use rand::{RngExt, SeedableRng};
+    use std::f64::consts::PI;
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+    for n in [7, 40, STRIPS_FROM + 5] {
+        let radii: Vec<f64> = (0..n).map(|_| rng.random_range(1.0..3.0)).collect();
+        let mut angles: Vec<f64> = (0..n).map(|_| rng.random_range(0.0..TWO_PI)).collect();
+        angles.sort_by(f64::total_cmp);
+        let problem = Problem::new(
+            Gains::paper(),
+            Topology::preset(TopologyPreset::Ring, n).unwrap(),
+            &FormationSpec::Polar {
+                radii: radii.clone(),
+                angles,
+            },
+        )
+        .unwrap();
+        let d = problem.formation().spacing().to_vec();
+        let edges = problem.topology().edges().to_vec();
+        let xs: Vec<f64> = (0..n).map(|_| rng.random_range(-9.0..9.0)).collect();
+        let ys: Vec<f64> = (0..n).map(|_| rng.random_range(-9.0..9.0)).collect();
+        let alphahat: Vec<f64> = (0..n).map(|_| rng.random_range(-7.0..13.0)).collect();
+        let target = Vec2::new(3.5, -2.25);
+        let present: Vec<bool> = (0..n).map(|i| i % 5 != 2).collect();
+        for (mode, name) in AngleError::ALL {
+            for absent in [false, true] {
+                let view = StateView {
+                    t: 1.5,
+                    target,
+                    xs: &xs,
+                    ys: &ys,
+                    alphahat: &alphahat,
+                    problem: &problem,
+                    angle_error: mode,
+                    active: absent.then_some(&present[..]),
+                    robot: None,
+                };
+                let mut tracker = MetricsTracker::new(1e-3);
+                tracker.update(&view);
+                let m = tracker.finish();
+                let here = |i: usize| !absent || present[i];
+                let mut radial_max = 0.0f64;
+                for i in 0..n {
+                    if !here(i) {
+                        assert!(m.final_radius[i].is_nan() && m.final_radial_error[i].is_nan());
+                        continue;
+                    }
+                    let rho = (xs[i] - target.x).hypot(ys[i] - target.y);
+                    assert!((m.final_radius[i] - rho).abs() <= 1e-15 * rho, "n {n}: {i}");
+                    let err = rho - radii[i];
+                    assert!((m.final_radial_error[i] - err).abs() <= 1e-14, "n {n}: {i}");
+                    radial_max = radial_max.max(err.abs());
+                }
+                assert!((m.radial_error_max - radial_max).abs() <= 1e-14, "n {n}");
+                let mut spacing_max = 0.0f64;
+                for (k, e) in edges.iter().enumerate() {
+                    if !(here(e.i) && here(e.j)) {
+                        assert!(m.final_spacing_error[k].is_nan(), "n {n}, {name}: {k}");
+                        continue;
+                    }
+                    let want = match mode {
+                        AngleError::Continuous => alphahat[k] - d[k],
+                        AngleError::Wrapped => alphahat[k].rem_euclid(TWO_PI) - d[k],
+                        AngleError::Shortest => (alphahat[k] - d[k] + PI).rem_euclid(TWO_PI) - PI,
+                    };
+                    let got = m.final_spacing_error[k];
+                    assert!(
+                        (got - want).abs() <= 1e-12,
+                        "n {n}, {name}: {k}: {got} vs {want}"
+                    );
+                    spacing_max = spacing_max.max(want.abs());
+                }
+                assert!(
+                    (m.spacing_error_max - spacing_max).abs() <= 1e-12,
+                    "n {n}, {name}"
+                );
+                assert_eq!(m.records, 1);
+                assert_eq!(m.final_t, 1.5);
+            }
+        }
+    }
+}
