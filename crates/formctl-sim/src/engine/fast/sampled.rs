@@ -1197,6 +1197,100 @@ mod tests {
         assert_eq!(diverged, LANES - 1);
     }
 
+    /// [`SmallRing`] stops at the first flagged sample, pending, with the
+    /// general kernel's flags for the same state: an agent put exactly on
+    /// the target, an agent past the runaway bound, and none (then it runs
+    /// to `k_to`, taking the samples before it).
+    #[test]
+    fn the_ring_in_registers_stops_where_the_flags_are() {
+        let sim = problem(5, false, 6.0, 3);
+        let law = SoaLaw::new(&sim).unwrap();
+        let padded = Padded::<LANES>::new(&law);
+        let clock = Clock {
+            h: 0.1,
+            duration: 6.0,
+            last_k: 60,
+        };
+        for case in 0..3 {
+            let mut xs = pad(
+                &sim.initial().iter().map(|p| p.x).collect::<Vec<_>>(),
+                LANES,
+            );
+            let mut ys = pad(
+                &sim.initial().iter().map(|p| p.y).collect::<Vec<_>>(),
+                LANES,
+            );
+            let (t, p0, v0, hold) = clock.sample(&sim, 7, None);
+            let limit2 = if case == 1 { 1e-6 } else { hold_limit2(1e6) };
+            if case == 0 {
+                (xs[2], ys[2]) = (p0.x, p0.y);
+            }
+            let mut ahat = vec![1.0; LANES];
+            let mut raw_prev = vec![1.0; LANES];
+            let (mut xn, mut yn) = (vec![0.0; LANES], vec![0.0; LANES]);
+            let general = Step::<LANES> {
+                law: &law,
+                pad: &padded,
+                xs: &xs,
+                ys: &ys,
+                p0,
+                v0,
+                a0: 0,
+                a1: 5,
+                first: false,
+                ahat: &mut ahat.clone(),
+                raw_prev: &mut raw_prev.clone(),
+                terms: &mut [],
+                hold: hold.map(|(dt, p_next)| HoldTo {
+                    dt,
+                    p_next,
+                    limit2,
+                    xs: &mut xn,
+                    ys: &mut yn,
+                }),
+            }
+            .run();
+            let (xs0, ys0) = (xs.clone(), ys.clone());
+            let pending = SmallRing {
+                law: &law,
+                sim: &sim,
+                clock,
+                limit2,
+                d: load(&padded.spacing, 0, LANES),
+                r2: load(&law.r2, 0, LANES),
+                w: None,
+                xs: &mut xs,
+                ys: &mut ys,
+                ahat: &mut ahat,
+                raw_prev: &mut raw_prev,
+                xs_next: &mut [0.0; LANES],
+                ys_next: &mut [0.0; LANES],
+                k_from: 7,
+                k_to: 12,
+                cached: None,
+            }
+            .run();
+            assert_eq!(
+                (general.on_target, general.bad),
+                (case == 0, case == 1),
+                "case {case}"
+            );
+            assert_eq!(
+                (pending.flags.on_target, pending.flags.bad),
+                (general.on_target, general.bad),
+                "case {case}"
+            );
+            if case < 2 {
+                // Stopped at the first sample, its state as it was.
+                assert_eq!((pending.k, pending.t), (7, t), "case {case}");
+                assert!(xs == xs0 && ys == ys0, "case {case}");
+            } else {
+                assert_eq!(pending.k, 12, "case {case}");
+                assert!(xs != xs0, "case {case}");
+            }
+        }
+    }
+
     /// The width: the widest of the level's that the agents fill.
     #[test]
     fn the_block_is_the_widest_the_agents_fill() {
