@@ -17,8 +17,8 @@
 //! |r_i|^2`. Positions are `p_0(t) + r_i` at the recorded instants.
 
 use super::{
-    AGENT_CHUNK, PARALLEL_MIN, SoaLaw, chunks, edge_terms, first_readings, gather, load,
-    neighbours, on_team_from_parallel_min, split_agents, split_edges, store,
+    PARALLEL_MIN, SoaLaw, chunks, edge_terms, first_readings, gather, load, neighbours,
+    on_team_from_parallel_min, split_agents, split_edges, store,
 };
 use crate::engine::continuous::{Diverges, integrate_piecewise};
 use crate::engine::integrator::{Dense, Integrator, OdeSystem, StepSink, StepVerdict};
@@ -112,11 +112,7 @@ impl Kernel for Rates<'_> {
                     e[l] = (tj[l] - ti[l]) + sh[l];
                 }
                 let t = edge_terms(law, a, width, &e);
-                let mut sum = [0.0; LANES];
-                for l in 0..LANES {
-                    sum[l] = 0.0 + t[l];
-                }
-                let f = law.factors(&sum);
+                let f = law.one_edge_factors(&t);
                 self.agents(a, width, &f);
                 a += width;
             }
@@ -274,10 +270,7 @@ impl Reporter<'_> {
             bad
         };
         let bad = if n >= PARALLEL_MIN {
-            let parts = (0..n.div_ceil(AGENT_CHUNK))
-                .map(|c| (c * AGENT_CHUNK, ((c + 1) * AGENT_CHUNK).min(n)))
-                .collect();
-            team::map(parts, any_bad).into_iter().any(|b| b)
+            team::map(chunks(self.law), any_bad).into_iter().any(|b| b)
         } else {
             any_bad((0, n))
         };

@@ -177,14 +177,12 @@ impl<'a> SoaLaw<'a> {
     /// `k0`, the first edge of agent `a0`).
     #[inline(always)]
     pub fn spacing_factors<const B: usize>(&self, a0: usize, terms: &[f64], k0: usize) -> Block<B> {
-        let mut sum = [0.0; B];
         if self.one_edge_each {
             let width = B.min(self.n - a0);
-            let t: Block<B> = load(terms, a0 - k0, width);
-            for l in 0..B {
-                sum[l] = 0.0 + t[l];
-            }
-        } else {
+            return self.one_edge_factors(&load(terms, a0 - k0, width));
+        }
+        let mut sum = [0.0; B];
+        {
             for (l, s) in sum.iter_mut().enumerate() {
                 let a = a0 + l;
                 if a < self.n {
@@ -195,6 +193,18 @@ impl<'a> SoaLaw<'a> {
                     *s = acc;
                 }
             }
+        }
+        self.factors(&sum)
+    }
+
+    /// `f_i` of a block of agents that measure one agent each, from their
+    /// one edge term `t` (the sum `0 + t`, as the reference sums from
+    /// zero: a `-0` term gives `+0`).
+    #[inline(always)]
+    pub fn one_edge_factors<const B: usize>(&self, t: &Block<B>) -> Block<B> {
+        let mut sum = [0.0; B];
+        for l in 0..B {
+            sum[l] = 0.0 + t[l];
         }
         self.factors(&sum)
     }

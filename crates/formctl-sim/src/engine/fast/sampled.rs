@@ -46,11 +46,11 @@ struct Padded<const B: usize> {
 }
 
 /// `v` padded to `len` with copies of its first element (zeros for an
-/// empty `v`: an agent without edges).
-fn pad<T: Copy + Default>(v: &[T], len: usize) -> Vec<T> {
+/// empty `v`: an agent without edges), in one pass.
+fn pad<T: Copy + Default>(v: impl IntoIterator<Item = T>, len: usize) -> Vec<T> {
     let mut out = Vec::with_capacity(len);
-    out.extend_from_slice(v);
-    out.resize(len, v.first().copied().unwrap_or_default());
+    out.extend(v);
+    out.resize(len, out.first().copied().unwrap_or_default());
     out
 }
 
@@ -67,21 +67,21 @@ impl<const B: usize> Padded<B> {
         }
         Padded {
             n_pad,
-            spacing: pad(law.spacing, e_pad),
+            spacing: pad(law.spacing.iter().copied(), e_pad),
             weight: if law.unit_weights {
                 Vec::new()
             } else {
-                pad(&law.weight, e_pad)
+                pad(law.weight.iter().copied(), e_pad)
             },
             src: if law.one_edge_each {
                 Vec::new()
             } else {
-                pad(&law.src, e_pad)
+                pad(law.src.iter().copied(), e_pad)
             },
             dst: if law.ring {
                 Vec::new()
             } else {
-                pad(&law.dst, e_pad)
+                pad(law.dst.iter().copied(), e_pad)
             },
             ring_tail,
         }
@@ -202,11 +202,34 @@ fn edge_lanes<const B: usize>(
     (raw, cont, t)
 }
 
+/// The local readings of a block of edges from the measuring agents'
+/// positions `(xi, yi)` and the measured ones' `(xj, yj)`, the target at
+/// `p0`: `r_i = p_i - p_0`, and `(r_i x r_j, r_i . r_j)`, whose `atan2` is
+/// `alphahat`. Returns `(rx_i, ry_i, cross, dot)`.
+#[inline(always)]
+fn readings_lanes<const B: usize>(
+    p0: Vec2,
+    xi: &Block<B>,
+    yi: &Block<B>,
+    xj: &Block<B>,
+    yj: &Block<B>,
+) -> (Block<B>, Block<B>, Block<B>, Block<B>) {
+    let (mut rx, mut ry, mut cross, mut dot) = ([0.0; B], [0.0; B], [0.0; B], [0.0; B]);
+    for l in 0..B {
+        rx[l] = xi[l] - p0.x;
+        ry[l] = yi[l] - p0.y;
+        let (rxj, ryj) = (xj[l] - p0.x, yj[l] - p0.y);
+        cross[l] = rx[l] * ryj - ry[l] * rxj;
+        dot[l] = rx[l] * rxj + ry[l] * ryj;
+    }
+    (rx, ry, cross, dot)
+}
+
 /// The held commands of a block of agents at `r = (rx, ry)` from the
 /// target, with `r2` their `R_i^2` and `f` their `f_i`:
 /// `u = lambda f (gamma (R^2 - |r|^2) r + mu r^perp) + v_0`, clipped to
-/// the speed limit if there is one; and which agents are on the target
-/// (`|r| = 0`).
+/// the speed limit if there is one; and whether one of the `live` agents
+/// (not padding) is on the target (`|r| = 0`).
 #[inline(always)]
 fn command_lanes<const B: usize>(
     law: &SoaLaw<'_>,
@@ -215,7 +238,8 @@ fn command_lanes<const B: usize>(
     ry: &Block<B>,
     f: &Block<B>,
     v0: Vec2,
-) -> (Block<B>, Block<B>, [bool; B]) {
+    live: &[bool; B],
+) -> (Block<B>, Block<B>, bool) {
     let (mut ux, mut uy) = ([0.0; B], [0.0; B]);
     let mut zero = [false; B];
     for l in 0..B {
@@ -239,12 +263,16 @@ fn command_lanes<const B: usize>(
             uy[l] = if clip { scale * vy } else { vy };
         }
     }
-    (ux, uy, zero)
+    let mut on_target = false;
+    for l in 0..B {
+        on_target |= zero[l] & live[l];
+    }
+    (ux, uy, on_target)
 }
 
-/// The hold of a block: `p + dt u`, and which agents may have run away
-/// (see [`HoldTo`]); with `MASK`, the lanes not `live` (padding) keep their
-/// position.
+/// The hold of a block: `p + dt u`, and whether one of the `live` agents
+/// may have run away (see [`HoldTo`]); with `MASK`, the lanes not `live`
+/// (padding) keep their position.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
 fn hold_lanes<const B: usize, const MASK: bool>(
@@ -256,7 +284,7 @@ fn hold_lanes<const B: usize, const MASK: bool>(
     ux: &Block<B>,
     uy: &Block<B>,
     live: &[bool; B],
-) -> (Block<B>, Block<B>, [bool; B]) {
+) -> (Block<B>, Block<B>, bool) {
     let (mut nx, mut ny) = ([0.0; B], [0.0; B]);
     let mut far = [false; B];
     for l in 0..B {
@@ -274,7 +302,11 @@ fn hold_lanes<const B: usize, const MASK: bool>(
             ny[l] = if live[l] { ny[l] } else { y[l] };
         }
     }
-    (nx, ny, far)
+    let mut bad = false;
+    for l in 0..B {
+        bad |= far[l] & live[l];
+    }
+    (nx, ny, bad)
 }
 
 impl<const B: usize> Step<'_, B> {
@@ -345,18 +377,16 @@ impl<const B: usize> Step<'_, B> {
         }
         let law = self.law;
         let r2: Block<B> = load(&law.r2, a, B);
-        let (ux, uy, zero) = command_lanes(law, &r2, rx, ry, f, self.v0);
-        let mut flags = Flags::default();
-        for l in 0..B {
-            flags.on_target |= zero[l] & live[l];
-        }
+        let (ux, uy, on_target) = command_lanes(law, &r2, rx, ry, f, self.v0, &live);
+        let mut flags = Flags {
+            on_target,
+            bad: false,
+        };
         if let Some(h) = &mut self.hold {
             let (x, y): (Block<B>, Block<B>) = (load(self.xs, a, B), load(self.ys, a, B));
-            let (nx, ny, far) =
+            let (nx, ny, bad) =
                 hold_lanes::<B, MASK>(h.dt, h.p_next, h.limit2, &x, &y, &ux, &uy, &live);
-            for l in 0..B {
-                flags.bad |= far[l] & live[l];
-            }
+            flags.bad = bad;
             let at = a - self.a0;
             store(h.xs, at, B, &nx);
             store(h.ys, at, B, &ny);
@@ -371,7 +401,6 @@ impl<const B: usize> Kernel for Step<'_, B> {
     #[inline(always)]
     fn run(mut self) -> Flags {
         let law = self.law;
-        let (p0x, p0y) = (self.p0.x, self.p0.y);
         let mut flags = Flags::default();
         if law.one_edge_each {
             // One pass: agent i's only edge is edge i.
@@ -389,20 +418,9 @@ impl<const B: usize> Kernel for Step<'_, B> {
                     };
                     (gather(self.xs, index, 0, B), gather(self.ys, index, 0, B))
                 };
-                let (mut rx, mut ry, mut cross, mut dot) = ([0.0; B], [0.0; B], [0.0; B], [0.0; B]);
-                for l in 0..B {
-                    rx[l] = xi[l] - p0x;
-                    ry[l] = yi[l] - p0y;
-                    let (rxj, ryj) = (xj[l] - p0x, yj[l] - p0y);
-                    cross[l] = rx[l] * ryj - ry[l] * rxj;
-                    dot[l] = rx[l] * rxj + ry[l] * ryj;
-                }
+                let (rx, ry, cross, dot) = readings_lanes(self.p0, &xi, &yi, &xj, &yj);
                 let t = self.edges(a, B, &cross, &dot);
-                let mut sum = [0.0; B];
-                for l in 0..B {
-                    sum[l] = 0.0 + t[l];
-                }
-                let f = law.factors(&sum);
+                let f = law.one_edge_factors(&t);
                 flags = flags.or(self.agents(a, width, &rx, &ry, &f));
                 a += B;
             }
@@ -426,13 +444,7 @@ impl<const B: usize> Kernel for Step<'_, B> {
                 gather(self.xs, &self.pad.dst, k, width),
                 gather(self.ys, &self.pad.dst, k, width),
             );
-            let (mut cross, mut dot) = ([0.0; B], [0.0; B]);
-            for l in 0..B {
-                let (rxi, ryi) = (xi[l] - p0x, yi[l] - p0y);
-                let (rxj, ryj) = (xj[l] - p0x, yj[l] - p0y);
-                cross[l] = rxi * ryj - ryi * rxj;
-                dot[l] = rxi * rxj + ryi * ryj;
-            }
+            let (_, _, cross, dot) = readings_lanes(self.p0, &xi, &yi, &xj, &yj);
             let t = self.edges(k, width, &cross, &dot);
             store(self.terms, k - k0, width, &t);
             k += width;
@@ -444,8 +456,8 @@ impl<const B: usize> Kernel for Step<'_, B> {
             let (xi, yi): (Block<B>, Block<B>) = (load(self.xs, a, B), load(self.ys, a, B));
             let (mut rx, mut ry) = ([0.0; B], [0.0; B]);
             for l in 0..B {
-                rx[l] = xi[l] - p0x;
-                ry[l] = yi[l] - p0y;
+                rx[l] = xi[l] - self.p0.x;
+                ry[l] = yi[l] - self.p0.y;
             }
             flags = flags.or(self.agents(a, width, &rx, &ry, &f));
             a += B;
@@ -560,7 +572,6 @@ impl Kernel for SmallRing<'_> {
         for (l, v) in live.iter_mut().enumerate() {
             *v = l < n;
         }
-        let masked = n < LANES;
         let mut cached = self.cached;
         let mut k = self.k_from;
         loop {
@@ -575,15 +586,7 @@ impl Kernel for SmallRing<'_> {
                 r
             };
             let (xj, yj) = (rotate(&xs), rotate(&ys));
-            let (mut rx, mut ry, mut cross, mut dot) =
-                ([0.0; LANES], [0.0; LANES], [0.0; LANES], [0.0; LANES]);
-            for l in 0..LANES {
-                rx[l] = xs[l] - p0.x;
-                ry[l] = ys[l] - p0.y;
-                let (rxj, ryj) = (xj[l] - p0.x, yj[l] - p0.y);
-                cross[l] = rx[l] * ryj - ry[l] * rxj;
-                dot[l] = rx[l] * rxj + ry[l] * ryj;
-            }
+            let (rx, ry, cross, dot) = readings_lanes(p0, &xs, &ys, &xj, &yj);
             let first = k == 0;
             let (raw, cont, term) = edge_lanes(
                 law,
@@ -594,48 +597,17 @@ impl Kernel for SmallRing<'_> {
                 &self.d,
                 self.w.as_ref(),
             );
-            let mut sum = [0.0; LANES];
-            for l in 0..LANES {
-                sum[l] = 0.0 + term[l];
-            }
-            let f = law.factors(&sum);
-            let (ux, uy, zero) = command_lanes(law, &self.r2, &rx, &ry, &f, v0);
-            let mut flags = Flags::default();
-            for l in 0..LANES {
-                flags.on_target |= zero[l] & live[l];
-            }
-            let (nx, ny) = match hold {
+            let f = law.one_edge_factors(&term);
+            let (ux, uy, on_target) = command_lanes(law, &self.r2, &rx, &ry, &f, v0, &live);
+            // The masked hold: with every lane live (eight agents) it is
+            // the unmasked one's arithmetic.
+            let (nx, ny, bad) = match hold {
                 Some((dt, p_next)) => {
-                    let (nx, ny, far) = if masked {
-                        hold_lanes::<LANES, true>(
-                            dt,
-                            p_next,
-                            self.limit2,
-                            &xs,
-                            &ys,
-                            &ux,
-                            &uy,
-                            &live,
-                        )
-                    } else {
-                        hold_lanes::<LANES, false>(
-                            dt,
-                            p_next,
-                            self.limit2,
-                            &xs,
-                            &ys,
-                            &ux,
-                            &uy,
-                            &live,
-                        )
-                    };
-                    for l in 0..LANES {
-                        flags.bad |= far[l] & live[l];
-                    }
-                    (nx, ny)
+                    hold_lanes::<LANES, true>(dt, p_next, self.limit2, &xs, &ys, &ux, &uy, &live)
                 }
-                None => (xs, ys),
+                None => (xs, ys, false),
             };
+            let flags = Flags { on_target, bad };
             ahat = cont;
             last = raw;
             if k >= self.k_to || hold.is_none() || flags.on_target || flags.bad {
@@ -789,14 +761,8 @@ fn run_blocks<const B: usize>(
     let n_pad = padded.n_pad;
     let e_pad = law.edges().div_ceil(B) * B;
     // Two position buffers: a step reads the sample's and writes the next.
-    let start = |coordinate: fn(&Vec2) -> f64| {
-        let mut v = Vec::with_capacity(n_pad);
-        v.extend(sim.initial().iter().map(coordinate));
-        v.resize(n_pad, v.first().copied().unwrap_or_default());
-        v
-    };
-    let mut xs = start(|p| p.x);
-    let mut ys = start(|p| p.y);
+    let mut xs = pad(sim.initial().iter().map(|p| p.x), n_pad);
+    let mut ys = pad(sim.initial().iter().map(|p| p.y), n_pad);
     // Every slot of the other buffer (whole blocks, padding included) is
     // written by the hold before a step reads it; zeroed, so its pages are
     // first touched by the first step's chunks, in parallel for a swarm.
@@ -1212,14 +1178,8 @@ mod tests {
             last_k: 60,
         };
         for case in 0..3 {
-            let mut xs = pad(
-                &sim.initial().iter().map(|p| p.x).collect::<Vec<_>>(),
-                LANES,
-            );
-            let mut ys = pad(
-                &sim.initial().iter().map(|p| p.y).collect::<Vec<_>>(),
-                LANES,
-            );
+            let mut xs = pad(sim.initial().iter().map(|p| p.x), LANES);
+            let mut ys = pad(sim.initial().iter().map(|p| p.y), LANES);
             let (t, p0, v0, hold) = clock.sample(&sim, 7, None);
             let limit2 = if case == 1 { 1e-6 } else { hold_limit2(1e6) };
             if case == 0 {
