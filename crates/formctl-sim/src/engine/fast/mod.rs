@@ -182,16 +182,14 @@ impl<'a> SoaLaw<'a> {
             return self.one_edge_factors(&load(terms, a0 - k0, width));
         }
         let mut sum = [0.0; B];
-        {
-            for (l, s) in sum.iter_mut().enumerate() {
-                let a = a0 + l;
-                if a < self.n {
-                    let mut acc = 0.0;
-                    for t in &terms[self.offsets[a] - k0..self.offsets[a + 1] - k0] {
-                        acc += t;
-                    }
-                    *s = acc;
+        for (l, s) in sum.iter_mut().enumerate() {
+            let a = a0 + l;
+            if a < self.n {
+                let mut acc = 0.0;
+                for t in &terms[self.offsets[a] - k0..self.offsets[a + 1] - k0] {
+                    acc += t;
                 }
+                *s = acc;
             }
         }
         self.factors(&sum)
