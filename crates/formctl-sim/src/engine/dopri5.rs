@@ -17,7 +17,7 @@ use super::integrator::{
     Dense, IntegrationEnd, IntegrationStats, Integrator, OdeSystem, StepLimits, StepSink,
     StepVerdict, min_step_error, step_budget_error,
 };
-use super::simd::{Kernel, SimdLevel};
+use super::simd::{Kernel, LANES, SimdLevel};
 use crate::engine::team;
 use crate::error::SimError;
 
@@ -241,6 +241,12 @@ impl Kernel for FinishKernel<'_> {
     }
 }
 
+/// State dimensions up to which the combinations run on AVX2 rather than
+/// AVX-512 ([`SimdLevel::for_len`]): the fast continuous engine's state of
+/// one block of agents (three components each), whose step is a chain of
+/// latencies (see `fast::continuous`).
+const LATENCY_BOUND_DIM: usize = 3 * LANES;
+
 /// The stage and dense-output storage of one integration.
 struct Work {
     k: [Vec<f64>; 7],
@@ -267,7 +273,7 @@ impl Work {
             cont: [v(), v(), v(), v(), v()],
             dense: v(),
             partial: vec![0.0; n.div_ceil(CHUNK)],
-            level: SimdLevel::current(),
+            level: SimdLevel::for_len(n, LATENCY_BOUND_DIM),
         }
     }
 }

@@ -101,7 +101,12 @@ impl SimdLevel {
     /// The best supported level, or the one `FORMCTL_SIMD` names (lowered
     /// to the best supported one if the CPU lacks it). Detected once.
     pub fn detect() -> SimdLevel {
-        static LEVEL: std::sync::OnceLock<SimdLevel> = std::sync::OnceLock::new();
+        Self::detected().0
+    }
+
+    /// [`SimdLevel::detect`], and whether `FORMCTL_SIMD` named the level.
+    fn detected() -> (SimdLevel, bool) {
+        static LEVEL: std::sync::OnceLock<(SimdLevel, bool)> = std::sync::OnceLock::new();
         *LEVEL.get_or_init(|| {
             let best = Self::ALL
                 .into_iter()
@@ -109,10 +114,10 @@ impl SimdLevel {
                 .find(|l| l.is_supported())
                 .unwrap_or(SimdLevel::Portable);
             match std::env::var("FORMCTL_SIMD").ok().as_deref() {
-                Some("portable") => SimdLevel::Portable,
-                Some("avx2") => best.min(SimdLevel::Avx2),
-                Some("avx512") => best,
-                _ => best,
+                Some("portable") => (SimdLevel::Portable, true),
+                Some("avx2") => (best.min(SimdLevel::Avx2), true),
+                Some("avx512") => (best, true),
+                _ => (best, false),
             }
         })
     }
@@ -125,6 +130,36 @@ impl SimdLevel {
             2 => SimdLevel::Avx2,
             3 => SimdLevel::Avx512,
             _ => SimdLevel::detect(),
+        }
+    }
+
+    /// The level for a run whose kernels work on `len` lanes (agents, or
+    /// state components) and are latency-bound up to `latency_max` of
+    /// them: [`SimdLevel::current`], but AVX2 instead of AVX-512 for such a
+    /// small run, unless a level was forced ([`set_override`],
+    /// `FORMCTL_SIMD`), which is then used whatever the size.
+    ///
+    /// A small run's step is a chain of dependent operations on one or two
+    /// vectors, and on AVX-512 its divisions and square roots take longer
+    /// in a 512-bit register (about 23 cycles against 13-15 in a 256-bit
+    /// one on recent Xeons). Measured here (interleaved runs pinned to one
+    /// core, AVX-512 -> AVX2): the continuous baseline's N = 7 125-135 ->
+    /// 107-113 µs and the paper's continuous run 2.37 -> 2.04-2.18 ms;
+    /// sampled N = 7 and the paper's sampled run within the noise;
+    /// from 12 agents on, AVX-512 as fast or faster. Since the level never
+    /// changes a result, the choice is speed only.
+    pub fn for_len(len: usize, latency_max: usize) -> SimdLevel {
+        let forced = OVERRIDE.load(std::sync::atomic::Ordering::Relaxed) != 0 || Self::detected().1;
+        Self::current().capped_for(forced, len <= latency_max)
+    }
+
+    /// [`SimdLevel::for_len`]'s rule: AVX-512 becomes AVX2 for a
+    /// latency-bound run unless the level was forced.
+    fn capped_for(self, forced: bool, latency_bound: bool) -> SimdLevel {
+        if self == SimdLevel::Avx512 && latency_bound && !forced {
+            SimdLevel::Avx2
+        } else {
+            self
         }
     }
 
@@ -201,5 +236,27 @@ pub fn map_blocks<const IN: usize, const OUT: usize>(
             s[start..start + width].copy_from_slice(&b[..width]);
         }
         start += width;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::SimdLevel;
+
+    #[test]
+    fn only_an_unforced_avx512_gives_way_to_avx2_on_a_small_run() {
+        for level in SimdLevel::ALL {
+            for forced in [false, true] {
+                // A large run keeps its level.
+                assert_eq!(level.capped_for(forced, false), level);
+                let small = level.capped_for(forced, true);
+                let want = if level == SimdLevel::Avx512 && !forced {
+                    SimdLevel::Avx2
+                } else {
+                    level
+                };
+                assert_eq!(small, want, "{level:?}, forced {forced}");
+            }
+        }
     }
 }

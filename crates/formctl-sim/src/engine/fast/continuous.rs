@@ -26,6 +26,14 @@ use crate::engine::metrics::MetricsTracker;
 use crate::engine::simd::{Kernel, LANES, Lanes, SimdLevel};
 use crate::engine::switching::{EdgeAngles, Switching};
 use crate::engine::team;
+
+/// Formations up to which the law's evaluations (and the integrator's
+/// combinations) run on AVX2 rather than AVX-512 ([`SimdLevel::for_len`]):
+/// one block of [`LANES`]. Measured, interleaved runs pinned to one core,
+/// AVX-512 -> AVX2: the baseline's N = 7 125-135 -> 107-113 µs, the
+/// paper's run 2.37-2.39 -> 2.04-2.18 ms; from N = 12 to 32 within the
+/// noise, N = 64 faster on AVX-512 (543-574 against 582-621 µs).
+const LATENCY_BOUND_MAX: usize = LANES;
 use crate::engine::{
     Divergence, Observer, RunReport, Simulation, SolverStats, StateView, output_times,
 };
@@ -400,7 +408,7 @@ pub fn rates_at(sim: &Simulation, t: f64) -> Result<Vec<f64>, SimError> {
     let system = FastSystem {
         law: &law,
         target: sim.target(),
-        level: SimdLevel::current(),
+        level: SimdLevel::for_len(n, LATENCY_BOUND_MAX),
         parts: if n >= PARALLEL_MIN {
             chunks(&law)
         } else {
@@ -474,7 +482,7 @@ fn run_on_this_thread(
     let system = FastSystem {
         law: &law,
         target: sim.target(),
-        level: SimdLevel::current(),
+        level: SimdLevel::for_len(n, LATENCY_BOUND_MAX),
         parts: if n >= PARALLEL_MIN {
             chunks(&law)
         } else {

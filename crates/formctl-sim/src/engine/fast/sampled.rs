@@ -673,8 +673,16 @@ fn split_at_starts<'a>(
 /// Runs the sampled closed loop with period `h` on the fast engine.
 pub fn run(sim: &Simulation, h: f64, observer: &mut dyn Observer) -> Result<RunReport, SimError> {
     let n = sim.problem().agents();
-    let width = block_width(n, SimdLevel::current());
+    let width = block_width(n, level_for(n));
     on_team_from_parallel_min(n, || run_in_blocks(width, sim, h, observer))
+}
+
+/// The SIMD level of a sampled run of `n` agents: AVX2 rather than
+/// AVX-512 for a formation of one block of [`LANES`], as in the continuous
+/// engine ([`SimdLevel::for_len`]; here within the noise, N = 7 68-74 µs
+/// either way; at 16 agents AVX-512's wider blocks win).
+fn level_for(n: usize) -> SimdLevel {
+    SimdLevel::for_len(n, LANES)
 }
 
 /// [`run_blocks`] at the width `width`, one of [`LANES`], [`SWARM_BLOCK`]
@@ -743,7 +751,7 @@ fn run_blocks<const B: usize>(
     registers: bool,
 ) -> Result<RunReport, SimError> {
     let law = SoaLaw::new(sim)?;
-    let level = SimdLevel::current();
+    let level = level_for(law.n);
     let n = law.n;
     let cfg = sim.config();
     let record_every = cfg.record_every();
