@@ -94,10 +94,11 @@ impl DormandPrinceInPlace {
         }
     }
 
-    /// `sqrt(mean((v_i / (atol + rtol max(|a_i|, |b_i|)))^2))`, summed in
+    /// `sqrt(sum_i (v_i / (atol + rtol max(|a_i|, |b_i|)))^2 / count)`
+    /// (`count` the state's [`OdeSystem::norm_dimension`]), summed in
     /// chunks of [`CHUNK`] combined in order, each chunk in
     /// [`NORM_LANES`] interleaved partial sums (as [`finish_chunk`]).
-    fn norm(&self, v: &[f64], a: &[f64], b: &[f64]) -> f64 {
+    fn norm(&self, v: &[f64], a: &[f64], b: &[f64], count: usize) -> f64 {
         let partial = |c: usize| {
             let r = c * CHUNK..((c + 1) * CHUNK).min(v.len());
             let mut lanes = [0.0; NORM_LANES];
@@ -120,7 +121,7 @@ impl DormandPrinceInPlace {
         } else {
             (0..chunks).map(partial).fold(0.0, |acc, p| acc + p)
         };
-        (sum / v.len().max(1) as f64).sqrt()
+        (sum / count.max(1) as f64).sqrt()
     }
 }
 
@@ -321,6 +322,7 @@ impl Integrator for DormandPrinceInPlace {
         sink: &mut dyn StepSink,
     ) -> Result<IntegrationEnd, SimError> {
         let n = y0.len();
+        let norm_count = system.norm_dimension();
         let mut w = Work::new(n);
         let mut y = y0.to_vec();
         let mut stats = IntegrationStats::default();
@@ -352,7 +354,7 @@ impl Integrator for DormandPrinceInPlace {
             // One pass: the error norm, and the dense output this step has
             // if it is accepted (a rejected step's is overwritten by the
             // next: no one reads it).
-            let err = self.finish(h, &y, &mut w);
+            let err = self.finish(h, &y, &mut w, norm_count);
             if !err.is_finite() {
                 stats.rejected += 1;
                 last_rejected = true;
@@ -438,6 +440,10 @@ impl Integrator for DormandPrinceInPlace {
             stopped: false,
             stats,
         })
+    }
+
+    fn honours_norm_dimension(&self) -> bool {
+        true
     }
 }
 
@@ -540,7 +546,7 @@ impl DormandPrinceInPlace {
     /// in `w.cont`: one pass over the state instead of four, in parallel
     /// chunks of [`CHUNK`] for large states (partial sums combined in
     /// order, so the bits do not depend on the thread count).
-    fn finish(&self, h: f64, y: &[f64], w: &mut Work) -> f64 {
+    fn finish(&self, h: f64, y: &[f64], w: &mut Work, count: usize) -> f64 {
         let Work {
             k,
             y_new,
@@ -607,7 +613,7 @@ impl DormandPrinceInPlace {
             }
         }
         let sum = partial.iter().fold(0.0, |acc, p| acc + p);
-        (sum / n.max(1) as f64).sqrt()
+        (sum / count.max(1) as f64).sqrt()
     }
 
     /// The six new stages of a step from `(t, y)` with size `h` (`k[0]` is
@@ -677,8 +683,9 @@ impl DormandPrinceInPlace {
         stats: &mut IntegrationStats,
     ) -> f64 {
         let span = t1 - t0;
-        let dnf = self.norm(&w.k[0], y, y);
-        let dny = self.norm(y, y, y);
+        let count = system.norm_dimension();
+        let dnf = self.norm(&w.k[0], y, y, count);
+        let dny = self.norm(y, y, y, count);
         let mut h = if dnf <= 1e-10 || dny <= 1e-10 {
             1e-6
         } else {
@@ -694,7 +701,7 @@ impl DormandPrinceInPlace {
         for i in 0..y.len() {
             w.err[i] = rest[0][i] - k0[0][i];
         }
-        let der2 = self.norm(&w.err, y, y) / h;
+        let der2 = self.norm(&w.err, y, y, count) / h;
         let der = der2.max(dnf);
         let h1 = if der <= 1e-15 {
             (h * 1e-3).max(1e-6)
@@ -737,7 +744,7 @@ mod tests {
                 [E1, E3, E4, E5, E6, E7],
                 [&w.k[0], &w.k[2], &w.k[3], &w.k[4], &w.k[5], &w.k[6]],
             );
-            let want_norm = method.norm(&err, &y, &w.y_new);
+            let want_norm = method.norm(&err, &y, &w.y_new, n);
             let mut c4 = vec![0.0; n];
             combine(
                 SimdLevel::Portable,
@@ -749,7 +756,7 @@ mod tests {
             );
             for level in SimdLevel::supported() {
                 w.level = level;
-                let norm = method.finish(h, &y, &mut w);
+                let norm = method.finish(h, &y, &mut w, n);
                 assert_eq!(norm.to_bits(), want_norm.to_bits(), "n = {n}, {level:?}");
                 for i in 0..n {
                     let ydiff = w.y_new[i] - y[i];
@@ -772,7 +779,7 @@ mod tests {
         for n in [1usize, 8, 9, CHUNK - 1, CHUNK + 3, PARALLEL_MIN + 5] {
             let v: Vec<f64> = (1..=n).map(|i| i as f64).collect();
             let zeros = vec![0.0; n];
-            let norm = method.norm(&v, &zeros, &zeros);
+            let norm = method.norm(&v, &zeros, &zeros, v.len());
             let sum = (n * (n + 1) * (2 * n + 1) / 6) as f64;
             assert_eq!(norm, (sum / n as f64).sqrt(), "n = {n}");
         }

@@ -18,6 +18,13 @@ use std::ops::ControlFlow;
 pub trait OdeSystem {
     /// The state's length.
     fn dimension(&self) -> usize;
+    /// How many components an error norm averages over: the state's length
+    /// but for a system padded to whole SIMD blocks (the fast continuous
+    /// engine), whose padding components stay zero and must not dilute
+    /// the norm (see [`Integrator::honours_norm_dimension`]).
+    fn norm_dimension(&self) -> usize {
+        self.dimension()
+    }
     /// Writes `f(t, y)` into `dy`.
     fn rhs(&self, t: f64, y: &[f64], dy: &mut [f64]);
 }
@@ -153,6 +160,14 @@ pub trait Integrator {
         outputs: &[f64],
         sink: &mut dyn StepSink,
     ) -> Result<IntegrationEnd, SimError>;
+
+    /// Whether the error norm is averaged over
+    /// [`OdeSystem::norm_dimension`] components, so that a padded system is
+    /// integrated with the error control of its unpadded self; a system is
+    /// padded only for an integrator that does.
+    fn honours_norm_dimension(&self) -> bool {
+        false
+    }
 }
 
 /// Which pair of `differential-equations` to use.

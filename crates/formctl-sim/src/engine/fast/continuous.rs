@@ -1,7 +1,14 @@
 //! The fast continuous-time engine.
 //!
 //! State `y = [rx_1..rx_N, ry_1..ry_N, theta_1..theta_N]`: each agent's
-//! position relative to the target and its unwrapped angle around it. The
+//! position relative to the target and its unwrapped angle around it,
+//! each component padded with zeros to whole blocks of [`LANES`] for an
+//! integrator that keeps the padding out of its error norm
+//! ([`Integrator::honours_norm_dimension`]; the padding's rates are zero,
+//! so it stays zero): every block is then loaded and stored whole, which
+//! the seven agents of the paper left to element loops (the baseline's
+//! N = 7, pinned: 105 -> 91 µs, 88 -> 76 ns per evaluation; the paper's
+//! run 2.0 -> 1.76 ms). The
 //! feed-forward term makes the relative motion the static law exactly, so
 //!
 //! ```text
@@ -39,12 +46,16 @@ use crate::engine::{
 };
 use crate::error::SimError;
 use crate::target::Target;
-use formctl_core::TWO_PI;
+use formctl_core::{TWO_PI, Vec2};
 use std::cell::RefCell;
 use std::ops::ControlFlow;
 
-/// The rates of the agents `a0..a1`.
-struct Rates<'a> {
+/// The rates of the agents `a0..a1`; `PADDED`: the state's components
+/// are padded to whole blocks (see the module notes), so blocks are loaded
+/// and stored whole, the padding lanes' rates zero. (A parameter, not a
+/// field: the unpadded kernel is then compiled as if the padded one did
+/// not exist, which a run-time flag in the loads cost 20% at N = 16.)
+struct Rates<'a, const PADDED: bool> {
     law: &'a SoaLaw<'a>,
     rx: &'a [f64],
     ry: &'a [f64],
@@ -61,14 +72,15 @@ struct Rates<'a> {
     dth: &'a mut [f64],
 }
 
-impl Rates<'_> {
+impl<const PADDED: bool> Rates<'_, PADDED> {
     /// The rates of one block of agents `a..a + width` from their `f_i`.
     #[inline(always)]
     fn agents(&mut self, a: usize, width: usize, f: &Lanes) {
         let law = self.law;
-        let rx: Lanes = load(self.rx, a, width);
-        let ry: Lanes = load(self.ry, a, width);
-        let r2: Lanes = load(&law.r2, a, width);
+        let whole = self.whole(width);
+        let rx: Lanes = load(self.rx, a, whole);
+        let ry: Lanes = load(self.ry, a, whole);
+        let r2: Lanes = load(&law.r2, a, whole);
         let lm = law.lambda * law.mu;
         let (mut vx, mut vy, mut vt) = ([0.0; LANES], [0.0; LANES], [0.0; LANES]);
         for l in 0..LANES {
@@ -94,14 +106,30 @@ impl Rates<'_> {
                 }
             }
         }
+        if whole > width {
+            // The padding stays where it is.
+            for l in 0..LANES {
+                let pad = l >= width;
+                vx[l] = if pad { 0.0 } else { vx[l] };
+                vy[l] = if pad { 0.0 } else { vy[l] };
+                vt[l] = if pad { 0.0 } else { vt[l] };
+            }
+        }
         let at = a - self.a0;
-        store(self.drx, at, width, &vx);
-        store(self.dry, at, width, &vy);
-        store(self.dth, at, width, &vt);
+        store(self.drx, at, whole, &vx);
+        store(self.dry, at, whole, &vy);
+        store(self.dth, at, whole, &vt);
+    }
+
+    /// How many lanes of a block of `width` agents to load and store:
+    /// all of them when the arrays are padded.
+    #[inline(always)]
+    fn whole(&self, width: usize) -> usize {
+        if PADDED { LANES } else { width }
     }
 }
 
-impl Kernel for Rates<'_> {
+impl<const PADDED: bool> Kernel for Rates<'_, PADDED> {
     type Output = ();
 
     #[inline(always)]
@@ -112,9 +140,10 @@ impl Kernel for Rates<'_> {
             let mut a = self.a0;
             while a < self.a1 {
                 let width = LANES.min(self.a1 - a);
-                let ti: Lanes = load(self.theta, a, width);
+                let whole = self.whole(width);
+                let ti: Lanes = load(self.theta, a, whole);
                 let tj = neighbours(law, self.theta, a, width);
-                let sh: Lanes = load(self.shift, a, width);
+                let sh: Lanes = load(self.shift, a, whole);
                 let mut e = [0.0; LANES];
                 for l in 0..LANES {
                     e[l] = (tj[l] - ti[l]) + sh[l];
@@ -154,6 +183,9 @@ impl Kernel for Rates<'_> {
 
 struct FastSystem<'a> {
     law: &'a SoaLaw<'a>,
+    /// The length of each of the state's three components: `N`, or `N`
+    /// padded to whole blocks (see the module notes).
+    stride: usize,
     target: &'a Target,
     level: SimdLevel,
     parts: Vec<(usize, usize)>,
@@ -167,15 +199,14 @@ struct FastSystem<'a> {
 
 impl OdeSystem for FastSystem<'_> {
     fn dimension(&self) -> usize {
+        3 * self.stride
+    }
+
+    fn norm_dimension(&self) -> usize {
         3 * self.law.n
     }
 
     fn rhs(&self, t: f64, y: &[f64], dy: &mut [f64]) {
-        let n = self.law.n;
-        let (rx, rest) = y.split_at(n);
-        let (ry, theta) = rest.split_at(n);
-        let (drx, rest) = dy.split_at_mut(n);
-        let (dry, dth) = rest.split_at_mut(n);
         let v0 = if self.law.max_speed.is_finite() {
             let v = self.target.velocity(t);
             (v.x, v.y)
@@ -192,9 +223,33 @@ impl OdeSystem for FastSystem<'_> {
         }
         let shift = &*shift;
         let mut terms = self.terms.borrow_mut();
+        if self.stride != self.law.n {
+            self.rates::<true>(y, dy, shift, v0, &mut terms);
+        } else {
+            self.rates::<false>(y, dy, shift, v0, &mut terms);
+        }
+    }
+}
+
+impl FastSystem<'_> {
+    /// [`OdeSystem::rhs`]'s [`Rates`] (`PADDED`: the state's components are
+    /// padded, see the module notes), on this thread or in the parts.
+    fn rates<const PADDED: bool>(
+        &self,
+        y: &[f64],
+        dy: &mut [f64],
+        shift: &[f64],
+        v0: (f64, f64),
+        terms: &mut [f64],
+    ) {
+        let stride = self.stride;
+        let (rx, rest) = y.split_at(stride);
+        let (ry, theta) = rest.split_at(stride);
+        let (drx, rest) = dy.split_at_mut(stride);
+        let (dry, dth) = rest.split_at_mut(stride);
         let law = self.law;
         if self.parts.len() == 1 {
-            self.level.run(Rates {
+            self.level.run(Rates::<PADDED> {
                 law,
                 rx,
                 ry,
@@ -202,8 +257,8 @@ impl OdeSystem for FastSystem<'_> {
                 shift,
                 v0,
                 a0: 0,
-                a1: n,
-                terms: &mut terms,
+                a1: law.n,
+                terms,
                 drx,
                 dry,
                 dth,
@@ -213,9 +268,9 @@ impl OdeSystem for FastSystem<'_> {
         let term_parts: Vec<&mut [f64]> = if law.one_edge_each {
             self.parts.iter().map(|_| <&mut [f64]>::default()).collect()
         } else {
-            split_edges(law, &self.parts, &mut terms)
+            split_edges(law, &self.parts, terms)
         };
-        let tasks: Vec<Rates<'_>> = self
+        let tasks: Vec<Rates<'_, PADDED>> = self
             .parts
             .iter()
             .zip(term_parts)
@@ -264,13 +319,14 @@ struct Reporter<'a> {
 impl Reporter<'_> {
     fn check(&mut self, t: f64, y: &[f64]) -> ControlFlow<()> {
         let n = self.law.n;
+        let s = self.system.stride;
         let runaway = self.runaway;
         // A branch-free scan of agents `a0..a1` (it vectorises), in parallel
         // chunks for a swarm; which agent and why only once one is bad.
         let any_bad = |(a0, a1): (usize, usize)| {
             let mut bad = false;
             for i in a0..a1 {
-                let (x, yy, th) = (y[i], y[n + i], y[2 * n + i]);
+                let (x, yy, th) = (y[i], y[s + i], y[2 * s + i]);
                 let d2 = x * x + yy * yy;
                 let d = d2.sqrt();
                 bad |= d.is_nan() || d > runaway || !th.is_finite() || d2 == 0.0;
@@ -286,7 +342,7 @@ impl Reporter<'_> {
             return ControlFlow::Continue(());
         }
         for i in 0..n {
-            let (x, yy, th) = (y[i], y[n + i], y[2 * n + i]);
+            let (x, yy, th) = (y[i], y[s + i], y[2 * s + i]);
             let d = (x * x + yy * yy).sqrt();
             let reason = if !(d.is_finite() && th.is_finite()) {
                 "the state became non-finite".to_string()
@@ -314,11 +370,11 @@ impl Reporter<'_> {
         if self.check(t, y).is_break() {
             return ControlFlow::Break(());
         }
-        let n = self.law.n;
+        let (n, s) = (self.law.n, self.system.stride);
         let p0 = self.sim.target().position(t);
         for i in 0..n {
             self.xs[i] = p0.x + y[i];
-            self.ys[i] = p0.y + y[n + i];
+            self.ys[i] = p0.y + y[s + i];
         }
         for (k, a) in self.alphahat.iter_mut().enumerate() {
             *a = self.angles.alphahat(y, k);
@@ -378,6 +434,24 @@ impl Diverges for Reporter<'_> {
 /// theta' (N)]` with `u = r' + v_0` the absolute velocity. For the tests
 /// that compare the engines evaluation by evaluation.
 pub fn rates_at(sim: &Simulation, t: f64) -> Result<Vec<f64>, SimError> {
+    rates_in(sim, t, true)
+}
+
+/// [`rates_at`] with the state padded to whole blocks or not.
+fn rates_in(sim: &Simulation, t: f64, pad: bool) -> Result<Vec<f64>, SimError> {
+    let (padded, stride, v0) = system_rates(sim, t, pad)?;
+    let n = sim.problem().agents();
+    let mut dy = Vec::with_capacity(3 * n);
+    dy.extend(padded[..n].iter().map(|u| u + v0.x));
+    dy.extend(padded[stride..stride + n].iter().map(|u| u + v0.y));
+    dy.extend_from_slice(&padded[2 * stride..2 * stride + n]);
+    Ok(dy)
+}
+
+/// The fast system's right-hand side at the initial positions (see
+/// [`rates_at`]) in its own layout, with the layout's stride and the
+/// target's velocity.
+fn system_rates(sim: &Simulation, t: f64, pad: bool) -> Result<(Vec<f64>, usize, Vec2), SimError> {
     let law = SoaLaw::new(sim)?;
     let n = law.n;
     let p0 = sim.target().position(t);
@@ -394,12 +468,10 @@ pub fn rates_at(sim: &Simulation, t: f64) -> Result<Vec<f64>, SimError> {
             TWO_PI * ((raw[k] - diff) / TWO_PI).round()
         })
         .collect();
-    let mut y = Vec::with_capacity(3 * n);
-    y.extend(xs.iter().map(|x| x - p0.x));
-    y.extend(ys.iter().map(|v| v - p0.y));
-    y.extend_from_slice(&theta);
+    let stride = stride(n, pad);
+    let y = state(&xs, &ys, &theta, p0, stride);
     let angles = EdgeAngles {
-        theta: 2 * n,
+        theta: 2 * stride,
         src: law.src.iter().map(|&i| i as usize).collect(),
         dst: law.dst.iter().map(|&j| j as usize).collect(),
         offset: offset.clone(),
@@ -407,6 +479,7 @@ pub fn rates_at(sim: &Simulation, t: f64) -> Result<Vec<f64>, SimError> {
     let switching = Switching::new(law.mode, law.spacing, &angles, &y, sim.config().duration);
     let system = FastSystem {
         law: &law,
+        stride,
         target: sim.target(),
         level: SimdLevel::for_len(n, LATENCY_BOUND_MAX),
         parts: if n >= PARALLEL_MIN {
@@ -416,7 +489,7 @@ pub fn rates_at(sim: &Simulation, t: f64) -> Result<Vec<f64>, SimError> {
         },
         offset: &offset,
         switching: &switching,
-        shift: RefCell::new(vec![0.0; law.edges()]),
+        shift: RefCell::new(vec![0.0; law.edges().next_multiple_of(LANES)]),
         shift_version: std::cell::Cell::new(u64::MAX),
         terms: RefCell::new(if law.one_edge_each {
             Vec::new()
@@ -424,13 +497,26 @@ pub fn rates_at(sim: &Simulation, t: f64) -> Result<Vec<f64>, SimError> {
             vec![0.0; law.edges()]
         }),
     };
-    let mut dy = vec![0.0; 3 * n];
+    let mut dy = vec![0.0; 3 * stride];
     system.rhs(t, &y, &mut dy);
-    for i in 0..n {
-        dy[i] += v0.x;
-        dy[n + i] += v0.y;
+    Ok((dy, stride, v0))
+}
+
+/// The state `[rx, ry, theta]` of agents at `(xs, ys)` with angles `theta`
+/// around the target at `p0`, each component padded with zeros to
+/// `stride`.
+fn state(xs: &[f64], ys: &[f64], theta: &[f64], p0: Vec2, stride: usize) -> Vec<f64> {
+    let mut y = vec![0.0; 3 * stride];
+    let (rx, rest) = y.split_at_mut(stride);
+    let (ry, th) = rest.split_at_mut(stride);
+    for (r, x) in rx.iter_mut().zip(xs) {
+        *r = x - p0.x;
     }
-    Ok(dy)
+    for (r, v) in ry.iter_mut().zip(ys) {
+        *r = v - p0.y;
+    }
+    th[..theta.len()].copy_from_slice(theta);
+    y
 }
 
 /// Runs the continuous closed loop on the fast engine with `integrator`
@@ -440,9 +526,16 @@ pub fn run(
     integrator: &mut dyn Integrator,
     observer: &mut dyn Observer,
 ) -> Result<RunReport, SimError> {
+    let pad = integrator.honours_norm_dimension();
     on_team_from_parallel_min(sim.problem().agents(), || {
-        run_on_this_thread(sim, integrator, observer)
+        run_on_this_thread(sim, integrator, observer, pad)
     })
+}
+
+/// The length of each state component of `n` agents: `n` padded to whole
+/// blocks of [`LANES`] with `pad`.
+fn stride(n: usize, pad: bool) -> usize {
+    if pad { n.next_multiple_of(LANES) } else { n }
 }
 
 /// [`run`], its passes on the current team or rayon's pool.
@@ -450,6 +543,7 @@ fn run_on_this_thread(
     sim: &Simulation,
     integrator: &mut dyn Integrator,
     observer: &mut dyn Observer,
+    pad: bool,
 ) -> Result<RunReport, SimError> {
     let law = SoaLaw::new(sim)?;
     let n = law.n;
@@ -461,10 +555,8 @@ fn run_on_this_thread(
         agent: i + 1,
         distance: 0.0,
     })?;
-    let mut y = Vec::with_capacity(3 * n);
-    y.extend(xs.iter().map(|x| x - p0.x));
-    y.extend(ys.iter().map(|v| v - p0.y));
-    y.extend_from_slice(&theta);
+    let stride = stride(n, pad);
+    let mut y = state(&xs, &ys, &theta, p0, stride);
     let offset: Vec<f64> = (0..law.edges())
         .map(|k| {
             let diff = theta[law.dst[k] as usize] - theta[law.src[k] as usize];
@@ -473,7 +565,7 @@ fn run_on_this_thread(
         .collect();
     drop(raw);
     let angles = EdgeAngles {
-        theta: 2 * n,
+        theta: 2 * stride,
         src: law.src.iter().map(|&i| i as usize).collect(),
         dst: law.dst.iter().map(|&j| j as usize).collect(),
         offset: offset.clone(),
@@ -481,6 +573,7 @@ fn run_on_this_thread(
     let switching = Switching::new(law.mode, law.spacing, &angles, &y, cfg.duration);
     let system = FastSystem {
         law: &law,
+        stride,
         target: sim.target(),
         level: SimdLevel::for_len(n, LATENCY_BOUND_MAX),
         parts: if n >= PARALLEL_MIN {
@@ -490,7 +583,7 @@ fn run_on_this_thread(
         },
         offset: &offset,
         switching: &switching,
-        shift: RefCell::new(vec![0.0; law.edges()]),
+        shift: RefCell::new(vec![0.0; law.edges().next_multiple_of(LANES)]),
         shift_version: std::cell::Cell::new(u64::MAX),
         terms: RefCell::new(if law.one_edge_each {
             Vec::new()
@@ -548,4 +641,111 @@ fn run_on_this_thread(
             ..stats
         },
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::engine::NoObserver;
+    use crate::engine::dopri5::DormandPrinceInPlace;
+    use crate::engine::fast::sampled::tests::problem;
+    use crate::variants::{LawVariant, Variants};
+    use crate::{Mode, SimulationConfig};
+
+    /// [`problem`] in continuous mode over 6 s, recording every 0.5 s,
+    /// with a speed limit (`limit`) or not.
+    fn continuous(n: usize, general: bool, seed: u64, limit: bool) -> Simulation {
+        let mode = Mode::Continuous {
+            rtol: 1e-8,
+            atol: 1e-11,
+        };
+        let sim = problem(n, general, 0.5, seed)
+            .with_config(SimulationConfig::new(mode, 6.0, 0.5).unwrap())
+            .unwrap();
+        if !limit {
+            return sim;
+        }
+        sim.with_variants(Variants {
+            law: LawVariant {
+                max_speed: Some(0.8),
+                ..LawVariant::default()
+            },
+            ..Variants::default()
+        })
+        .unwrap()
+    }
+
+    /// The sizes that leave a partial block (and some that do not), on the
+    /// ring and on a general graph, with and without a speed limit (whose
+    /// clip divides by `|r|^2`: zero in the padding lanes).
+    fn cases() -> Vec<(usize, bool, bool)> {
+        let mut v = Vec::new();
+        for n in [2, 3, 5, 7, 8, 9, 12, 15, 16, 23, 40] {
+            for limit in [false, true] {
+                v.push((n, false, limit));
+                if n >= 5 {
+                    v.push((n, true, limit));
+                }
+            }
+        }
+        v
+    }
+
+    /// The padded state gives every rate bit for bit as the unpadded one,
+    /// and the padding's rates are exactly zero.
+    #[test]
+    fn padding_the_state_changes_no_rate() {
+        for (k, (n, general, limit)) in cases().into_iter().enumerate() {
+            let sim = continuous(n, general, 40 + k as u64, limit);
+            for t in [0.0, 1.3] {
+                let padded = rates_in(&sim, t, true).unwrap();
+                let plain = rates_in(&sim, t, false).unwrap();
+                let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+                assert_eq!(bits(&padded), bits(&plain), "n {n}, general {general}");
+                let (raw, stride, _) = system_rates(&sim, t, true).unwrap();
+                assert_eq!(stride, n.next_multiple_of(LANES));
+                for c in 0..3 {
+                    let pad = &raw[c * stride + n..(c + 1) * stride];
+                    assert!(pad.iter().all(|v| v.to_bits() == 0), "n {n}: {pad:?}");
+                }
+            }
+        }
+    }
+
+    /// Whole runs with the padding and without: the padding components
+    /// stay zero and out of the error norm, so the integrator takes the
+    /// same steps and ends where the unpadded run does, to rounding (the
+    /// norm's partial sums take the components in other lanes). Radii of
+    /// 1 to 3 and spacing errors in (-2pi, 2pi): rounding is some 1e-15,
+    /// while a padding that leaked into the rates or the norm would move
+    /// the steps, and the state by the tolerance's order (1e-8). (Without
+    /// the speed limit: its clip's kinks make a step's acceptance turn on
+    /// the last bit of its error, and two runs part there by about 1e-6
+    /// whatever the layout.)
+    #[test]
+    fn a_padded_run_takes_the_unpadded_runs_steps() {
+        let smooth = cases().into_iter().filter(|c| !c.2);
+        for (k, (n, general, limit)) in smooth.enumerate() {
+            let sim = continuous(n, general, 90 + k as u64, limit);
+            let run = |pad: bool| {
+                let mode = sim.config().mode;
+                let Mode::Continuous { rtol, atol } = mode else {
+                    unreachable!()
+                };
+                let mut integrator = DormandPrinceInPlace::new(rtol, atol);
+                run_on_this_thread(&sim, &mut integrator, &mut NoObserver, pad).unwrap()
+            };
+            let (padded, plain) = (run(true), run(false));
+            let case = format!("n {n}, general {general}");
+            assert!(padded.divergence.is_none() && plain.divergence.is_none());
+            assert_eq!(padded.solver, plain.solver, "{case}");
+            let (a, b) = (&padded.metrics, &plain.metrics);
+            let pairs = a.final_radius.iter().zip(&b.final_radius);
+            let errors = a.final_spacing_error.iter().zip(&b.final_spacing_error);
+            for (x, y) in pairs.chain(errors) {
+                assert!((x - y).abs() <= 1e-12, "{case}: {x} vs {y}");
+            }
+            assert_eq!(a.records, b.records);
+        }
+    }
 }

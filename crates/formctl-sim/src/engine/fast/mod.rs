@@ -492,12 +492,20 @@ pub(crate) fn split_edges<'a>(
     out
 }
 
-/// Splits `v` (per agent) into the agent ranges of `chunks`.
+/// Splits `v` (per agent) into the agent ranges of `chunks`, the last one
+/// taking whatever follows (the padding of an array padded to whole
+/// blocks).
 pub(crate) fn split_agents<'a>(chunks: &[(usize, usize)], v: &'a mut [f64]) -> Vec<&'a mut [f64]> {
     let mut out = Vec::with_capacity(chunks.len());
     let mut rest = v;
-    for &(a0, a1) in chunks {
-        let (head, tail) = rest.split_at_mut(a1 - a0);
+    for (c, &(a0, a1)) in chunks.iter().enumerate() {
+        // The last chunk takes the rest: the padding of a padded array.
+        let len = if c + 1 == chunks.len() {
+            rest.len()
+        } else {
+            a1 - a0
+        };
+        let (head, tail) = rest.split_at_mut(len);
         out.push(head);
         rest = tail;
     }

@@ -990,7 +990,7 @@ fn run_blocks<const B: usize>(
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
     use crate::target::{Target, TargetMotion};
     use crate::topology::{Edge, Topology, TopologyPreset};
@@ -1015,7 +1015,7 @@ mod tests {
     /// A random sampled problem of `n` agents on a ring (`general`: with
     /// extra weighted edges, so that agents measure several), a moving
     /// target, a start around it; records every `every` s of 6 s.
-    fn problem(n: usize, general: bool, every: f64, seed: u64) -> Simulation {
+    pub(crate) fn problem(n: usize, general: bool, every: f64, seed: u64) -> Simulation {
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
         let topology = if general {
             let mut edges: Vec<Edge> = (0..n)
