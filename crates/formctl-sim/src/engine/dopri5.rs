@@ -65,9 +65,13 @@ const D7: f64 = 69997945.0 / 29380423.0;
 /// State sizes from which the stage loops run in parallel.
 pub const PARALLEL_MIN: usize = 1 << 15;
 /// State sizes from which the loops are called compiled for the CPU's
-/// [`SimdLevel`]; below, the call costs more than the wider vectors save
-/// (the paper's 21 components ran 15% slower through it), and the loops are
-/// inlined into the step.
+/// [`SimdLevel`]; below, a call per loop costs more than the wider vectors
+/// save (the paper's 21 components ran 15% slower through it), so the loops
+/// are inlined into the step and the whole integration is compiled for the
+/// level instead ([`Integration`]; measured against the same loops at the
+/// baseline level, pinned: the baseline's N = 12 104 -> 96 µs, N = 32 137
+/// -> 112-118 µs, N = 64 546 -> 436-458 µs, N = 128 562 -> 464 µs, N = 7
+/// and the paper's run unchanged).
 pub const SIMD_MIN: usize = 512;
 /// The fixed chunk of the parallel loops and of the error norm's partial
 /// sums (components).
@@ -264,7 +268,7 @@ struct Work {
 }
 
 impl Work {
-    fn new(n: usize) -> Self {
+    fn new(n: usize, level: SimdLevel) -> Self {
         let v = || vec![0.0; n];
         Work {
             k: [v(), v(), v(), v(), v(), v(), v()],
@@ -274,7 +278,7 @@ impl Work {
             cont: [v(), v(), v(), v(), v()],
             dense: v(),
             partial: vec![0.0; n.div_ceil(CHUNK)],
-            level: SimdLevel::for_len(n, LATENCY_BOUND_DIM),
+            level,
         }
     }
 }
@@ -321,9 +325,72 @@ impl Integrator for DormandPrinceInPlace {
         outputs: &[f64],
         sink: &mut dyn StepSink,
     ) -> Result<IntegrationEnd, SimError> {
+        let level = SimdLevel::for_len(y0.len(), LATENCY_BOUND_DIM);
+        let run = Integration {
+            method: self,
+            level,
+            system,
+            t0,
+            y0,
+            t1,
+            outputs,
+            sink,
+        };
+        if y0.len() < SIMD_MIN {
+            // A small state's loops are inlined into the step (a call per
+            // loop costs more than it saves): the whole integration is
+            // compiled for the level instead, so that they are its vectors.
+            level.run(run)
+        } else {
+            run.run()
+        }
+    }
+
+    fn honours_norm_dimension(&self) -> bool {
+        true
+    }
+}
+
+/// One integration by [`DormandPrinceInPlace`], as a [`Kernel`] (see
+/// [`SIMD_MIN`]).
+struct Integration<'a> {
+    method: &'a DormandPrinceInPlace,
+    level: SimdLevel,
+    system: &'a dyn OdeSystem,
+    t0: f64,
+    y0: &'a [f64],
+    t1: f64,
+    outputs: &'a [f64],
+    sink: &'a mut dyn StepSink,
+}
+
+impl Kernel for Integration<'_> {
+    type Output = Result<IntegrationEnd, SimError>;
+
+    #[inline(always)]
+    fn run(self) -> Self::Output {
+        let s = self;
+        let start = (s.t0, s.y0);
+        s.method
+            .integrate_at(s.level, s.system, start, s.t1, s.outputs, s.sink)
+    }
+}
+
+impl DormandPrinceInPlace {
+    /// [`Integrator::integrate`] from `(t0, y0)`, its loops at `level`.
+    #[inline(always)]
+    fn integrate_at(
+        &self,
+        level: SimdLevel,
+        system: &dyn OdeSystem,
+        (t0, y0): (f64, &[f64]),
+        t1: f64,
+        outputs: &[f64],
+        sink: &mut dyn StepSink,
+    ) -> Result<IntegrationEnd, SimError> {
         let n = y0.len();
         let norm_count = system.norm_dimension();
-        let mut w = Work::new(n);
+        let mut w = Work::new(n, level);
         let mut y = y0.to_vec();
         let mut stats = IntegrationStats::default();
         let mut next = outputs.partition_point(|&t| t <= t0);
@@ -441,10 +508,6 @@ impl Integrator for DormandPrinceInPlace {
             stats,
         })
     }
-
-    fn honours_norm_dimension(&self) -> bool {
-        true
-    }
 }
 
 /// The end of a step on the components of one chunk: writes the dense
@@ -546,6 +609,7 @@ impl DormandPrinceInPlace {
     /// in `w.cont`: one pass over the state instead of four, in parallel
     /// chunks of [`CHUNK`] for large states (partial sums combined in
     /// order, so the bits do not depend on the thread count).
+    #[inline(always)]
     fn finish(&self, h: f64, y: &[f64], w: &mut Work, count: usize) -> f64 {
         let Work {
             k,
@@ -619,6 +683,7 @@ impl DormandPrinceInPlace {
     /// The six new stages of a step from `(t, y)` with size `h` (`k[0]` is
     /// `f(t, y)` already); leaves the 5th-order solution in `w.y_new` and
     /// `f(t + h, y_new)` in `k[6]`.
+    #[inline(always)]
     fn stages(&self, system: &dyn OdeSystem, t: f64, h: f64, y: &[f64], w: &mut Work) {
         let Work {
             k,
@@ -727,7 +792,7 @@ mod tests {
         let mut rng = ChaCha8Rng::seed_from_u64(5);
         let method = DormandPrinceInPlace::new(1e-7, 1e-10);
         for n in [1, 7, 21, SIMD_MIN + 13, 3 * CHUNK + 5, PARALLEL_MIN + 77] {
-            let mut w = Work::new(n);
+            let mut w = Work::new(n, SimdLevel::current());
             let mut v = || -> Vec<f64> { (0..n).map(|_| rng.random_range(-3.0..3.0)).collect() };
             let y = v();
             w.y_new = v();
