@@ -25,7 +25,7 @@
 
 use super::{
     PARALLEL_MIN, SoaLaw, chunks, edge_terms, first_readings, gather, load, neighbours,
-    on_team_from_parallel_min, split_agents, split_edges, store,
+    on_team_from_parallel_min, runaway_limit2, split_agents, split_edges, store,
 };
 use crate::engine::continuous::{Diverges, integrate_piecewise};
 use crate::engine::integrator::{Dense, Integrator, OdeSystem, StepSink, StepVerdict};
@@ -318,51 +318,20 @@ struct Reporter<'a> {
 
 impl Reporter<'_> {
     fn check(&mut self, t: f64, y: &[f64]) -> ControlFlow<()> {
-        let n = self.law.n;
-        let s = self.system.stride;
-        let runaway = self.runaway;
-        // A branch-free scan of agents `a0..a1` (it vectorises), in parallel
-        // chunks for a swarm; which agent and why only once one is bad.
-        let any_bad = |(a0, a1): (usize, usize)| {
-            let mut bad = false;
-            for i in a0..a1 {
-                let (x, yy, th) = (y[i], y[s + i], y[2 * s + i]);
-                let d2 = x * x + yy * yy;
-                let d = d2.sqrt();
-                bad |= d.is_nan() || d > runaway || !th.is_finite() || d2 == 0.0;
-            }
-            bad
-        };
-        let bad = if n >= PARALLEL_MIN {
-            team::map(chunks(self.law), any_bad).into_iter().any(|b| b)
+        let parts = if self.law.n >= PARALLEL_MIN {
+            Some(chunks(self.law))
         } else {
-            any_bad((0, n))
+            None
         };
-        if !bad {
+        let Some((i, reason)) = bad_agent(y, self.law.n, self.system.stride, self.runaway, parts)
+        else {
             return ControlFlow::Continue(());
-        }
-        for i in 0..n {
-            let (x, yy, th) = (y[i], y[s + i], y[2 * s + i]);
-            let d = (x * x + yy * yy).sqrt();
-            let reason = if !(d.is_finite() && th.is_finite()) {
-                "the state became non-finite".to_string()
-            } else if d > self.runaway {
-                format!(
-                    "ran away: distance {d:.6e} to the target exceeds {:.6e}",
-                    self.runaway
-                )
-            } else if d == 0.0 {
-                "reached the target (its local frame is undefined)".to_string()
-            } else {
-                continue;
-            };
-            self.divergence = Some(Divergence {
-                t,
-                agent: Some(i + 1),
-                reason,
-            });
-            break;
-        }
+        };
+        self.divergence = Some(Divergence {
+            t,
+            agent: Some(i + 1),
+            reason,
+        });
         ControlFlow::Break(())
     }
 
@@ -398,6 +367,54 @@ impl Reporter<'_> {
         }
         ControlFlow::Continue(())
     }
+}
+
+/// The first of the `n` agents of state `y` (components `stride` long) that
+/// ran beyond `runaway` from the target, reached it, or became non-finite,
+/// and why; `None` when every agent is fine. A branch-free scan on the
+/// squared distance first (it vectorises; in the agent ranges `parts` on
+/// the team for a swarm), against [`runaway_limit2`], which is also true for
+/// NaN; the exact distance, and so the verdict, only once one may be bad.
+fn bad_agent(
+    y: &[f64],
+    n: usize,
+    stride: usize,
+    runaway: f64,
+    parts: Option<Vec<(usize, usize)>>,
+) -> Option<(usize, String)> {
+    let s = stride;
+    let limit2 = runaway_limit2(runaway);
+    let any_bad = |(a0, a1): (usize, usize)| {
+        let mut bad = false;
+        for i in a0..a1 {
+            let (x, yy, th) = (y[i], y[s + i], y[2 * s + i]);
+            let d2 = x * x + yy * yy;
+            bad |= d2 >= limit2 || d2.is_nan() || !th.is_finite() || d2 == 0.0;
+        }
+        bad
+    };
+    let bad = match parts {
+        Some(parts) => team::map(parts, any_bad).into_iter().any(|b| b),
+        None => any_bad((0, n)),
+    };
+    if !bad {
+        return None;
+    }
+    (0..n).find_map(|i| {
+        let (x, yy, th) = (y[i], y[s + i], y[2 * s + i]);
+        let d = (x * x + yy * yy).sqrt();
+        let reason = if !(d.is_finite() && th.is_finite()) {
+            "the state became non-finite".to_string()
+        } else if d > runaway {
+            format!("ran away: distance {d:.6e} to the target exceeds {runaway:.6e}")
+        } else if d == 0.0 {
+            "reached the target (its local frame is undefined)".to_string()
+        } else {
+            // Fine, if within the bound's rounding margin.
+            return None;
+        };
+        Some((i, reason))
+    })
 }
 
 impl StepSink for Reporter<'_> {
@@ -746,6 +763,43 @@ mod tests {
                 assert!((x - y).abs() <= 1e-12, "{case}: {x} vs {y}");
             }
             assert_eq!(a.records, b.records);
+        }
+    }
+
+    /// The runaway scan: an agent within the squared bound's rounding
+    /// margin (below the distance) is fine, one a hair beyond it ran away,
+    /// and the verdicts name the first bad agent and the reason, with and
+    /// without padding.
+    #[test]
+    fn the_scan_flags_exactly_the_agents_beyond_the_distance() {
+        let runaway = 1e3;
+        for (n, stride) in [(3, 3), (3, 8)] {
+            let at = |dist: &[f64], theta1: f64| {
+                let mut y = vec![0.0; 3 * stride];
+                for (i, d) in dist.iter().enumerate() {
+                    // Along the diagonal, so both components round.
+                    y[i] = d * std::f64::consts::FRAC_1_SQRT_2;
+                    y[stride + i] = d * std::f64::consts::FRAC_1_SQRT_2;
+                    y[2 * stride + i] = 0.25 * i as f64;
+                }
+                y[2 * stride + 1] = theta1;
+                bad_agent(&y, n, stride, runaway, None)
+            };
+            let inside = runaway * (1.0 - 1e-13);
+            // Within the margin: flagged by the scan, cleared by the distance.
+            let limit2 = runaway_limit2(runaway);
+            let x = inside * std::f64::consts::FRAC_1_SQRT_2;
+            assert!(x * x + x * x >= limit2);
+            assert_eq!(at(&[1.0, inside, 2.0], 0.0), None);
+            let (i, why) = at(&[1.0, 2.0, runaway * (1.0 + 1e-9)], 0.0).unwrap();
+            assert_eq!(i, 2);
+            assert!(why.starts_with("ran away: distance 1.000000e3"), "{why}");
+            let (i, why) = at(&[1.0, 1.0, 0.0], 0.0).unwrap();
+            assert_eq!((i, why.starts_with("reached the target")), (2, true));
+            let (i, why) = at(&[1.0, 1.0, 1.0], f64::NAN).unwrap();
+            assert_eq!((i, why.as_str()), (1, "the state became non-finite"));
+            let (i, _) = at(&[f64::INFINITY, 1.0, 2e3], 0.0).unwrap();
+            assert_eq!(i, 0);
         }
     }
 }

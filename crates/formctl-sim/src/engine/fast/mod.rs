@@ -492,6 +492,16 @@ pub(crate) fn split_edges<'a>(
     out
 }
 
+/// The squared-distance bound of the engines' runaway scans (the sampled
+/// hold's, the continuous steps'): below `runaway^2` by more than the
+/// rounding of `dx^2 + dy^2` and of `sqrt`, so `sqrt(d2) > runaway` implies
+/// `d2 >= limit2` (an overflow to infinity included). A scan flags an agent
+/// at `d2 >= limit2` without a `sqrt`; only then is the exact distance
+/// taken.
+pub(crate) fn runaway_limit2(runaway: f64) -> f64 {
+    runaway * runaway * (1.0 - 1e-12)
+}
+
 /// Splits `v` (per agent) into the agent ranges of `chunks`, the last one
 /// taking whatever follows (the padding of an array padded to whole
 /// blocks).

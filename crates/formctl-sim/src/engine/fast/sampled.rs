@@ -12,7 +12,8 @@
 
 use super::{
     AGENT_CHUNK, PARALLEL_MIN, SoaLaw, chunks, gather, load, mode_errors,
-    on_team_from_parallel_min, store, track, wrap_atan2_to_two_pi, wrap_to_pi_block,
+    on_team_from_parallel_min, runaway_limit2, store, track, wrap_atan2_to_two_pi,
+    wrap_to_pi_block,
 };
 use crate::engine::math;
 use crate::engine::metrics::MetricsTracker;
@@ -642,13 +643,6 @@ impl Kernel for SmallRing<'_> {
 /// would only add memory traffic (3.5% at 10^5 agents).
 const TRACK_BY_LAST_MAX: usize = 4096;
 
-/// The squared-distance bound of [`HoldTo`]: below `runaway^2` by more than
-/// the rounding of `dx^2 + dy^2` and of `sqrt`, so `sqrt(d2) > runaway`
-/// implies `d2 >= limit2` (an overflow to infinity included).
-fn hold_limit2(runaway: f64) -> f64 {
-    runaway * runaway * (1.0 - 1e-12)
-}
-
 /// `v` cut at the chunks' starts (`start(c)` of each chunk after the
 /// first), the last part taking the rest (the padding).
 fn split_at_starts<'a>(
@@ -793,7 +787,7 @@ fn run_blocks<const B: usize>(
         vec![0.0; e_pad]
     };
     let runaway = sim.runaway_distance();
-    let limit2 = hold_limit2(runaway);
+    let limit2 = runaway_limit2(runaway);
     let mut metrics = MetricsTracker::new(cfg.tolerance);
     let mut stats = SolverStats::default();
     let mut divergence = None;
@@ -1189,7 +1183,7 @@ pub(crate) mod tests {
             let mut xs = pad(sim.initial().iter().map(|p| p.x), LANES);
             let mut ys = pad(sim.initial().iter().map(|p| p.y), LANES);
             let (t, p0, v0, hold) = clock.sample(&sim, 7, None);
-            let limit2 = if case == 1 { 1e-6 } else { hold_limit2(1e6) };
+            let limit2 = if case == 1 { 1e-6 } else { runaway_limit2(1e6) };
             if case == 0 {
                 (xs[2], ys[2]) = (p0.x, p0.y);
             }
