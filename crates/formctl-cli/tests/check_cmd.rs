@@ -522,3 +522,68 @@ fn check_reports_modes_engine_and_stiffness() {
             .contains("noise")
     );
 }
+
+/// A continuous run whose integrator follows the target (the reference
+/// engine, or a speed limit on either engine) gets a warning when the
+/// target turns too fast for the step budget; a run on the fast engine
+/// without a limit does not (its relative coordinates do not see the
+/// target). The estimate is checked against a real run's steps.
+#[test]
+fn check_warns_when_the_integrator_must_follow_a_fast_target() {
+    let omega_warning = |args: &[&str]| -> Option<String> {
+        let mut all = vec!["check", "--json"];
+        all.extend_from_slice(args);
+        let j = formctl(&all).json();
+        j["warnings"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|w| w.as_str().unwrap().to_string())
+            .find(|w| w.starts_with("target.omega:"))
+    };
+    let failures = shipped("agent-failures");
+    let failures = failures.to_str().unwrap();
+    let w = omega_warning(&[failures, "--set", "target.omega=1000001"]).expect("a warning");
+    assert!(
+        w.contains("the reference engine integrates absolute positions"),
+        "{w}"
+    );
+    assert!(w.contains("4.16") && w.contains("e8 steps"), "{w}");
+    // Within the budget: no warning.
+    assert_eq!(
+        omega_warning(&[failures, "--set", "target.omega=100"]),
+        None
+    );
+    let saturated = shipped("saturated");
+    let saturated = saturated.to_str().unwrap();
+    let w = omega_warning(&[saturated, "--set", "target.omega=20000"]).expect("a warning");
+    assert!(
+        w.contains("the speed limit clips the absolute velocity"),
+        "{w}"
+    );
+    // The fast engine without a limit: none, however fast the target.
+    let paper = shipped("paper-continuous");
+    let paper = paper.to_str().unwrap();
+    assert_eq!(omega_warning(&[paper, "--set", "target.omega=1e7"]), None);
+    // The estimate against a run's steps: 0.11 omega T rtol^(-1/5).
+    let dir = Scratch::new("fast-target-steps");
+    let out = dir.path("run");
+    formctl(&[
+        "run",
+        failures,
+        "--set",
+        "target.omega=100",
+        "--out",
+        out.to_str().unwrap(),
+        "--no-plots",
+    ])
+    .expect_code(0);
+    let m = read_json(&out.join("metrics.json"));
+    assert_eq!(m["engine"], "reference");
+    let steps = m["solver"]["steps"].as_f64().unwrap();
+    let estimate = 0.11 * 100.0 * 60.0 * 1e-9f64.powf(-0.2);
+    assert!(
+        (steps / estimate - 1.0).abs() < 0.25,
+        "{steps} steps against the estimate {estimate}"
+    );
+}

@@ -290,6 +290,28 @@ pub fn check_scenario_with(s: &Scenario, strict: bool, mode_trials: bool) -> Che
             s.simulation().max_steps
         ));
     }
+    // A continuous run whose integrator sees the target's motion must
+    // resolve it: the reference engine integrates absolute positions, and
+    // a speed limit clips the absolute velocity on either engine.
+    let follows = match &engine {
+        Some((name, _)) if name == "reference" => {
+            Some("the reference engine integrates absolute positions")
+        }
+        _ if v.law.max_speed.is_some() => Some("the speed limit clips the absolute velocity"),
+        _ => None,
+    };
+    let target_steps = analysis::target_steps(s.target(), s.simulation().duration, s.rtol());
+    if let (None, Some(why), Some(steps)) = (period, follows, target_steps)
+        && steps > budget
+    {
+        warnings.push(format!(
+            "target.omega: the target's velocity turns at {:e} rad/s and this run's integrator follows it ({why}): it needs about {steps:.3e} steps over its {} s at simulation.rtol = {:e}, against simulation.max_steps = {} (the run stops, reported as diverged, if it reaches the budget). A slower target, a shorter duration, a looser rtol or sampled mode avoid it",
+            s.target().turn_rate().unwrap_or(0.0),
+            s.simulation().duration,
+            s.rtol(),
+            s.simulation().max_steps
+        ));
+    }
     let mut errors = Vec::new();
     if strict {
         for w in &warnings {

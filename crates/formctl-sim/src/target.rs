@@ -136,6 +136,20 @@ impl Target {
         &self.motion
     }
 
+    /// How fast the target's velocity turns (rad/s): `|omega|` of a circle
+    /// or of a sine of non-zero amplitude; `None` for a motion whose
+    /// velocity is piecewise constant (static, linear, waypoints), which an
+    /// integrator follows exactly between the breakpoints.
+    pub fn turn_rate(&self) -> Option<f64> {
+        match &self.motion {
+            TargetMotion::Sine {
+                amplitude, omega, ..
+            } if *amplitude != 0.0 && *omega != 0.0 => Some(omega.abs()),
+            TargetMotion::Circle { omega, .. } if *omega != 0.0 => Some(omega.abs()),
+            _ => None,
+        }
+    }
+
     /// Whether the target never moves.
     pub fn is_static(&self) -> bool {
         match &self.motion {
