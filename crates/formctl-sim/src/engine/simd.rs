@@ -17,8 +17,12 @@
 //! lane and in the scalar tail. So every level gives the same bits; the
 //! tests run each available level and compare.
 //!
+//! The engines take the best level the CPU has, but AVX2 rather than
+//! AVX-512 for a run of one block of agents ([`SimdLevel::for_len`]: its
+//! step is a chain of latencies, and 512-bit divisions take longer).
 //! `FORMCTL_SIMD=portable|avx2|avx512` forces a level (capped at what the
-//! CPU supports), for tests and for measuring what SIMD buys.
+//! CPU supports) whatever the size, for tests and for measuring what SIMD
+//! buys.
 
 /// The block width of the kernels: 8 doubles, one AVX-512 register or two
 /// AVX2 registers.
