@@ -754,6 +754,15 @@ mod tests {
             };
             let (padded, plain) = (run(true), run(false));
             let case = format!("n {n}, general {general}");
+            // The engine's own entry pads for Dormand-Prince: its run is
+            // the padded one, bit for bit.
+            let mode = sim.config().mode;
+            let Mode::Continuous { rtol, atol } = mode else {
+                unreachable!()
+            };
+            let mut integrator = DormandPrinceInPlace::new(rtol, atol);
+            let entry = super::run(&sim, &mut integrator, &mut NoObserver).unwrap();
+            assert_eq!(entry, padded, "{case}");
             assert!(padded.divergence.is_none() && plain.divergence.is_none());
             assert_eq!(padded.solver, plain.solver, "{case}");
             let (a, b) = (&padded.metrics, &plain.metrics);
