@@ -325,6 +325,11 @@ impl Integrator for DormandPrinceInPlace {
         outputs: &[f64],
         sink: &mut dyn StepSink,
     ) -> Result<IntegrationEnd, SimError> {
+        assert_eq!(
+            y0.len(),
+            system.dimension(),
+            "a state of the system's length"
+        );
         let level = SimdLevel::for_len(y0.len(), LATENCY_BOUND_DIM);
         let run = Integration {
             method: self,

@@ -356,6 +356,11 @@ impl Integrator for DeIntegrator {
         outputs: &[f64],
         sink: &mut dyn StepSink,
     ) -> Result<IntegrationEnd, SimError> {
+        assert_eq!(
+            y0.len(),
+            system.dimension(),
+            "a state of the system's length"
+        );
         let first = outputs.partition_point(|&t| t <= t0);
         let outputs = &outputs[first..];
         let mut next = 0usize;
