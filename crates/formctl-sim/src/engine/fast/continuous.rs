@@ -809,6 +809,25 @@ mod tests {
             assert_eq!((i, why.as_str()), (1, "the state became non-finite"));
             let (i, _) = at(&[f64::INFINITY, 1.0, 2e3], 0.0).unwrap();
             assert_eq!(i, 0);
+            // Every agent bad the same way: the scan's flags come from each
+            // agent's own test, not from a fine one beside it.
+            let (i, why) = at(&[2e3, 3e3, 4e3], 0.0).unwrap();
+            assert_eq!((i, why.starts_with("ran away")), (0, true));
+            let (i, why) = at(&[0.0, 0.0, 0.0], 0.0).unwrap();
+            assert_eq!((i, why.starts_with("reached the target")), (0, true));
+            let mut y = vec![0.0; 3 * stride];
+            for i in 0..n {
+                y[i] = 1.0;
+                y[2 * stride + i] = f64::NAN;
+            }
+            let (i, why) = bad_agent(&y, n, stride, runaway, None).unwrap();
+            assert_eq!((i, why.as_str()), (0, "the state became non-finite"));
+            // Exactly at the distance (1000^2 and its root are exact): not
+            // beyond it.
+            let mut y = vec![0.0; 3 * stride];
+            y[..n].fill(1.0);
+            y[1] = runaway;
+            assert_eq!(bad_agent(&y, n, stride, runaway, None), None);
         }
     }
 }
