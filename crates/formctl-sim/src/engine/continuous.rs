@@ -153,11 +153,7 @@ struct Reporter<'a> {
 impl Reporter<'_> {
     fn check(&mut self, t: f64, y: &[f64]) -> ControlFlow<()> {
         if let Some((when, agent)) = self.on_target.get() {
-            self.divergence = Some(Divergence {
-                t: when,
-                agent: Some(agent + 1),
-                reason: "reached the target (its local frame is undefined)".into(),
-            });
+            self.divergence = Some(Divergence::reached_target(when, agent));
             return ControlFlow::Break(());
         }
         let n = self.law.agents();
@@ -186,11 +182,7 @@ impl Reporter<'_> {
         let (ys, _) = rest.split_at(n);
         let p0 = self.sim.target().position(t);
         if let Err(OnTarget { agent }) = self.law.raw_alphahat(xs, ys, p0, &mut self.raw) {
-            self.divergence = Some(Divergence {
-                t,
-                agent: Some(agent + 1),
-                reason: "reached the target (its local frame is undefined)".into(),
-            });
+            self.divergence = Some(Divergence::reached_target(t, agent));
             return ControlFlow::Break(());
         }
         let angles = self.angles;

@@ -286,6 +286,16 @@ impl Divergence {
         }
     }
 
+    /// Agent `i` (0-based) on the target at `t`, where its local frame is
+    /// undefined.
+    pub fn reached_target(t: f64, i: usize) -> Self {
+        Divergence {
+            t,
+            agent: Some(i + 1),
+            reason: "reached the target (its local frame is undefined)".into(),
+        }
+    }
+
     /// Agent `i` (0-based) at distance `d` from the target at `t`, farther
     /// than `runaway` allows.
     pub fn ran_away(t: f64, i: usize, d: f64, runaway: f64) -> Self {

@@ -347,11 +347,7 @@ struct Reporter<'a> {
 impl Reporter<'_> {
     fn check(&mut self, t: f64, y: &[f64]) -> ControlFlow<()> {
         if let Some((when, agent)) = self.system.on_target.get() {
-            self.divergence = Some(Divergence {
-                t: when,
-                agent: Some(agent + 1),
-                reason: "reached the target (its local frame is undefined)".into(),
-            });
+            self.divergence = Some(Divergence::reached_target(when, agent));
             return ControlFlow::Break(());
         }
         let n = self.system.law.agents();
@@ -376,11 +372,7 @@ impl Reporter<'_> {
         }
         let n = self.system.law.agents();
         if let Err(OnTarget { agent }) = self.system.evaluate(t, y, &mut self.commands) {
-            self.divergence = Some(Divergence {
-                t,
-                agent: Some(agent + 1),
-                reason: "reached the target (its local frame is undefined)".into(),
-            });
+            self.divergence = Some(Divergence::reached_target(t, agent));
             return ControlFlow::Break(());
         }
         let p0 = self.sim.target().position(t);

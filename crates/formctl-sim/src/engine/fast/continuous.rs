@@ -323,16 +323,13 @@ impl Reporter<'_> {
         } else {
             None
         };
-        let Some((i, reason)) = bad_agent(y, self.law.n, self.system.stride, self.runaway, parts)
-        else {
-            return ControlFlow::Continue(());
-        };
-        self.divergence = Some(Divergence {
-            t,
-            agent: Some(i + 1),
-            reason,
-        });
-        ControlFlow::Break(())
+        match bad_agent(t, y, self.law.n, self.system.stride, self.runaway, parts) {
+            Some(d) => {
+                self.divergence = Some(d);
+                ControlFlow::Break(())
+            }
+            None => ControlFlow::Continue(()),
+        }
     }
 
     fn report(&mut self, t: f64, y: &[f64]) -> ControlFlow<()> {
@@ -369,19 +366,22 @@ impl Reporter<'_> {
     }
 }
 
-/// The first of the `n` agents of state `y` (components `stride` long) that
-/// ran beyond `runaway` from the target, reached it, or became non-finite,
-/// and why; `None` when every agent is fine. A branch-free scan on the
+/// The first of the `n` agents of state `y` at `t` (components `stride`
+/// long) that became non-finite, ran beyond `runaway` from the target or
+/// reached it, as every engine reports it ([`Divergence::non_finite`],
+/// [`Divergence::of_distance`], [`Divergence::reached_target`]); `None`
+/// when every agent is fine. A branch-free scan on the
 /// squared distance first (it vectorises; in the agent ranges `parts` on
 /// the team for a swarm), against [`runaway_limit2`], which is also true for
 /// NaN; the exact distance, and so the verdict, only once one may be bad.
 fn bad_agent(
+    t: f64,
     y: &[f64],
     n: usize,
     stride: usize,
     runaway: f64,
     parts: Option<Vec<(usize, usize)>>,
-) -> Option<(usize, String)> {
+) -> Option<Divergence> {
     let s = stride;
     let limit2 = runaway_limit2(runaway);
     let any_bad = |(a0, a1): (usize, usize)| {
@@ -403,17 +403,12 @@ fn bad_agent(
     (0..n).find_map(|i| {
         let (x, yy, th) = (y[i], y[s + i], y[2 * s + i]);
         let d = (x * x + yy * yy).sqrt();
-        let reason = if !(d.is_finite() && th.is_finite()) {
-            "the state became non-finite".to_string()
-        } else if d > runaway {
-            format!("ran away: distance {d:.6e} to the target exceeds {runaway:.6e}")
-        } else if d == 0.0 {
-            "reached the target (its local frame is undefined)".to_string()
-        } else {
-            // Fine, if within the bound's rounding margin.
-            return None;
-        };
-        Some((i, reason))
+        if !th.is_finite() {
+            return Some(Divergence::non_finite(t, i));
+        }
+        // Fine when none: within the bound's rounding margin.
+        Divergence::of_distance(t, i, d, runaway)
+            .or_else(|| (d == 0.0).then(|| Divergence::reached_target(t, i)))
     })
 }
 
@@ -470,70 +465,114 @@ fn rates_in(sim: &Simulation, t: f64, pad: bool) -> Result<Vec<f64>, SimError> {
 /// target's velocity.
 fn system_rates(sim: &Simulation, t: f64, pad: bool) -> Result<(Vec<f64>, usize, Vec2), SimError> {
     let law = SoaLaw::new(sim)?;
-    let n = law.n;
-    let p0 = sim.target().position(t);
     let v0 = sim.target().velocity(t);
-    let xs: Vec<f64> = sim.initial().iter().map(|p| p.x).collect();
-    let ys: Vec<f64> = sim.initial().iter().map(|p| p.y).collect();
-    let (raw, theta) = first_readings(&law, &xs, &ys, p0).map_err(|i| SimError::AgentOnTarget {
-        agent: i + 1,
-        distance: 0.0,
-    })?;
-    let offset: Vec<f64> = (0..law.edges())
-        .map(|k| {
-            let diff = theta[law.dst[k] as usize] - theta[law.src[k] as usize];
-            TWO_PI * ((raw[k] - diff) / TWO_PI).round()
-        })
-        .collect();
-    let stride = stride(n, pad);
-    let y = state(&xs, &ys, &theta, p0, stride);
-    let angles = EdgeAngles {
-        theta: 2 * stride,
-        src: law.src.iter().map(|&i| i as usize).collect(),
-        dst: law.dst.iter().map(|&j| j as usize).collect(),
-        offset: offset.clone(),
-    };
-    let switching = Switching::new(law.mode, law.spacing, &angles, &y, sim.config().duration);
-    let system = FastSystem {
-        law: &law,
+    let Start {
+        y,
+        offset,
+        angles,
         stride,
-        target: sim.target(),
-        level: SimdLevel::for_len(n, LATENCY_BOUND_MAX),
-        parts: if n >= PARALLEL_MIN {
-            chunks(&law)
-        } else {
-            vec![(0, n)]
-        },
-        offset: &offset,
-        switching: &switching,
-        shift: RefCell::new(vec![0.0; law.edges().next_multiple_of(LANES)]),
-        shift_version: std::cell::Cell::new(u64::MAX),
-        terms: RefCell::new(if law.one_edge_each {
-            Vec::new()
-        } else {
-            vec![0.0; law.edges()]
-        }),
-    };
+        ..
+    } = Start::new(sim, &law, t, pad)?;
+    let switching = Switching::new(law.mode, law.spacing, &angles, &y, sim.config().duration);
+    let system = FastSystem::new(&law, sim.target(), stride, &offset, &switching);
     let mut dy = vec![0.0; 3 * stride];
     system.rhs(t, &y, &mut dy);
     Ok((dy, stride, v0))
 }
 
-/// The state `[rx, ry, theta]` of agents at `(xs, ys)` with angles `theta`
-/// around the target at `p0`, each component padded with zeros to
-/// `stride`.
-fn state(xs: &[f64], ys: &[f64], theta: &[f64], p0: Vec2, stride: usize) -> Vec<f64> {
-    let mut y = vec![0.0; 3 * stride];
-    let (rx, rest) = y.split_at_mut(stride);
-    let (ry, th) = rest.split_at_mut(stride);
-    for (r, x) in rx.iter_mut().zip(xs) {
-        *r = x - p0.x;
+/// What a run starts from: the agents' initial positions `(xs, ys)`, the
+/// state `[rx, ry, theta]` around the target at the start, each component
+/// padded with zeros to `stride`, the edges' branch offsets `n_k` (fixed
+/// so that `alphahat_k` is the local reading in `[0, 2pi)`) and the edges'
+/// angles in that state.
+struct Start {
+    xs: Vec<f64>,
+    ys: Vec<f64>,
+    y: Vec<f64>,
+    offset: Vec<f64>,
+    angles: EdgeAngles,
+    stride: usize,
+}
+
+impl Start {
+    /// The start of `sim` with the target where it is at `t`, padded with
+    /// `pad` (see [`stride`]).
+    fn new(sim: &Simulation, law: &SoaLaw<'_>, t: f64, pad: bool) -> Result<Self, SimError> {
+        let p0 = sim.target().position(t);
+        let xs: Vec<f64> = sim.initial().iter().map(|p| p.x).collect();
+        let ys: Vec<f64> = sim.initial().iter().map(|p| p.y).collect();
+        let (raw, theta) =
+            first_readings(law, &xs, &ys, p0).map_err(|i| SimError::AgentOnTarget {
+                agent: i + 1,
+                distance: 0.0,
+            })?;
+        let offset: Vec<f64> = (0..law.edges())
+            .map(|k| {
+                let diff = theta[law.dst[k] as usize] - theta[law.src[k] as usize];
+                TWO_PI * ((raw[k] - diff) / TWO_PI).round()
+            })
+            .collect();
+        let stride = stride(law.n, pad);
+        let mut y = vec![0.0; 3 * stride];
+        let (rx, rest) = y.split_at_mut(stride);
+        let (ry, th) = rest.split_at_mut(stride);
+        for (r, x) in rx.iter_mut().zip(&xs) {
+            *r = x - p0.x;
+        }
+        for (r, v) in ry.iter_mut().zip(&ys) {
+            *r = v - p0.y;
+        }
+        th[..theta.len()].copy_from_slice(&theta);
+        let angles = EdgeAngles {
+            theta: 2 * stride,
+            src: law.src.iter().map(|&i| i as usize).collect(),
+            dst: law.dst.iter().map(|&j| j as usize).collect(),
+            offset: offset.clone(),
+        };
+        Ok(Start {
+            xs,
+            ys,
+            y,
+            offset,
+            angles,
+            stride,
+        })
     }
-    for (r, v) in ry.iter_mut().zip(ys) {
-        *r = v - p0.y;
+}
+
+impl<'a> FastSystem<'a> {
+    /// The system of `law` around `target`, its state's components
+    /// `stride` long, with the branch offsets `offset` and the angle
+    /// error's branches held by `switching`.
+    fn new(
+        law: &'a SoaLaw<'a>,
+        target: &'a Target,
+        stride: usize,
+        offset: &'a [f64],
+        switching: &'a Switching,
+    ) -> Self {
+        let n = law.n;
+        FastSystem {
+            law,
+            stride,
+            target,
+            level: SimdLevel::for_len(n, LATENCY_BOUND_MAX),
+            parts: if n >= PARALLEL_MIN {
+                chunks(law)
+            } else {
+                vec![(0, n)]
+            },
+            offset,
+            switching,
+            shift: RefCell::new(vec![0.0; law.edges().next_multiple_of(LANES)]),
+            shift_version: std::cell::Cell::new(u64::MAX),
+            terms: RefCell::new(if law.one_edge_each {
+                Vec::new()
+            } else {
+                vec![0.0; law.edges()]
+            }),
+        }
     }
-    th[..theta.len()].copy_from_slice(theta);
-    y
 }
 
 /// Runs the continuous closed loop on the fast engine with `integrator`
@@ -563,51 +602,17 @@ fn run_on_this_thread(
     pad: bool,
 ) -> Result<RunReport, SimError> {
     let law = SoaLaw::new(sim)?;
-    let n = law.n;
     let cfg = sim.config();
-    let p0 = sim.target().position(0.0);
-    let xs: Vec<f64> = sim.initial().iter().map(|p| p.x).collect();
-    let ys: Vec<f64> = sim.initial().iter().map(|p| p.y).collect();
-    let (raw, theta) = first_readings(&law, &xs, &ys, p0).map_err(|i| SimError::AgentOnTarget {
-        agent: i + 1,
-        distance: 0.0,
-    })?;
-    let stride = stride(n, pad);
-    let mut y = state(&xs, &ys, &theta, p0, stride);
-    let offset: Vec<f64> = (0..law.edges())
-        .map(|k| {
-            let diff = theta[law.dst[k] as usize] - theta[law.src[k] as usize];
-            TWO_PI * ((raw[k] - diff) / TWO_PI).round()
-        })
-        .collect();
-    drop(raw);
-    let angles = EdgeAngles {
-        theta: 2 * stride,
-        src: law.src.iter().map(|&i| i as usize).collect(),
-        dst: law.dst.iter().map(|&j| j as usize).collect(),
-        offset: offset.clone(),
-    };
-    let switching = Switching::new(law.mode, law.spacing, &angles, &y, cfg.duration);
-    let system = FastSystem {
-        law: &law,
+    let Start {
+        xs,
+        ys,
+        mut y,
+        offset,
+        angles,
         stride,
-        target: sim.target(),
-        level: SimdLevel::for_len(n, LATENCY_BOUND_MAX),
-        parts: if n >= PARALLEL_MIN {
-            chunks(&law)
-        } else {
-            vec![(0, n)]
-        },
-        offset: &offset,
-        switching: &switching,
-        shift: RefCell::new(vec![0.0; law.edges().next_multiple_of(LANES)]),
-        shift_version: std::cell::Cell::new(u64::MAX),
-        terms: RefCell::new(if law.one_edge_each {
-            Vec::new()
-        } else {
-            vec![0.0; law.edges()]
-        }),
-    };
+    } = Start::new(sim, &law, 0.0, pad)?;
+    let switching = Switching::new(law.mode, law.spacing, &angles, &y, cfg.duration);
+    let system = FastSystem::new(&law, sim.target(), stride, &offset, &switching);
     let mut reporter = Reporter {
         sim,
         law: &law,
@@ -783,6 +788,13 @@ mod tests {
     fn the_scan_flags_exactly_the_agents_beyond_the_distance() {
         let runaway = 1e3;
         for (n, stride) in [(3, 3), (3, 8)] {
+            // The agent (0-based) and the reason, at t = 1.5.
+            let verdict = |y: &[f64]| {
+                bad_agent(1.5, y, n, stride, runaway, None).map(|d| {
+                    assert_eq!(d.t, 1.5);
+                    (d.agent.unwrap() - 1, d.reason)
+                })
+            };
             let at = |dist: &[f64], theta1: f64| {
                 let mut y = vec![0.0; 3 * stride];
                 for (i, d) in dist.iter().enumerate() {
@@ -792,7 +804,7 @@ mod tests {
                     y[2 * stride + i] = 0.25 * i as f64;
                 }
                 y[2 * stride + 1] = theta1;
-                bad_agent(&y, n, stride, runaway, None)
+                verdict(&y)
             };
             let inside = runaway * (1.0 - 1e-13);
             // Within the margin: flagged by the scan, cleared by the distance.
@@ -820,14 +832,14 @@ mod tests {
                 y[i] = 1.0;
                 y[2 * stride + i] = f64::NAN;
             }
-            let (i, why) = bad_agent(&y, n, stride, runaway, None).unwrap();
+            let (i, why) = verdict(&y).unwrap();
             assert_eq!((i, why.as_str()), (0, "the state became non-finite"));
             // Exactly at the distance (1000^2 and its root are exact): not
             // beyond it.
             let mut y = vec![0.0; 3 * stride];
             y[..n].fill(1.0);
             y[1] = runaway;
-            assert_eq!(bad_agent(&y, n, stride, runaway, None), None);
+            assert_eq!(verdict(&y), None);
         }
     }
 }
