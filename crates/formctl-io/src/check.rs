@@ -300,14 +300,13 @@ pub fn check_scenario_with(s: &Scenario, strict: bool, mode_trials: bool) -> Che
         _ if v.law.max_speed.is_some() => Some("the speed limit clips the absolute velocity"),
         _ => None,
     };
-    let target_steps = analysis::target_steps(s.target(), s.simulation().duration, s.rtol());
-    if let (None, Some(why), Some(steps)) = (period, follows, target_steps)
+    let duration = s.simulation().duration;
+    if let (None, Some(why), Some(omega)) = (period, follows, s.target().turn_rate())
+        && let steps = analysis::target_steps(omega, duration, s.rtol())
         && steps > budget
     {
         warnings.push(format!(
-            "target.omega: the target's velocity turns at {:e} rad/s and this run's integrator follows it ({why}): it needs about {steps:.3e} steps over its {} s at simulation.rtol = {:e}, against simulation.max_steps = {} (the run stops, reported as diverged, if it reaches the budget). A slower target, a shorter duration, a looser rtol or sampled mode avoid it",
-            s.target().turn_rate().unwrap_or(0.0),
-            s.simulation().duration,
+            "target.omega: the target's velocity turns at {omega:e} rad/s and this run's integrator follows it ({why}): it needs about {steps:.3e} steps over its {duration} s at simulation.rtol = {:e}, against simulation.max_steps = {} (the run stops, reported as diverged, if it reaches the budget). A slower target, a shorter duration, a looser rtol or sampled mode avoid it",
             s.rtol(),
             s.simulation().max_steps
         ));

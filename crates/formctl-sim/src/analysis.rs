@@ -18,7 +18,6 @@
 use crate::config::Mode;
 use crate::cycles::Forest;
 use crate::problem::Problem;
-use crate::target::Target;
 use crate::variants::LawVariant;
 use formctl_core::{TWO_PI, Vec2, alphahat};
 use nalgebra::DMatrix;
@@ -179,7 +178,7 @@ pub fn stiffness(
 /// integrator sees the target's motion: the reference engine integrates
 /// absolute positions, and either engine with a speed limit feeds the
 /// target's velocity into the clip. For a target whose velocity turns at
-/// `omega` ([`Target::turn_rate`]) Dormand-Prince 5(4) holds its local
+/// `omega` ([`crate::Target::turn_rate`]) Dormand-Prince 5(4) holds its local
 /// error `(omega h)^5` to the tolerance with steps of about `rtol^(1/5) /
 /// omega`, so about
 ///
@@ -191,12 +190,9 @@ pub fn stiffness(
 /// `scenarios/agent-failures.toml` (reference engine, rtol 1e-9, T = 60 s:
 /// 41 611 steps at `omega = 100`, 410 296 at 1000, against 41 600 and
 /// 416 000 by the formula; at `omega` of 1 and 10 the formation's own
-/// dynamics set the steps, 2252 and 5423). `None` for a target whose
-/// velocity does not turn.
-pub fn target_steps(target: &Target, duration: f64, rtol: f64) -> Option<f64> {
-    target
-        .turn_rate()
-        .map(|omega| 0.11 * omega * duration * rtol.powf(-0.2))
+/// dynamics set the steps, 2252 and 5423).
+pub fn target_steps(omega: f64, duration: f64, rtol: f64) -> f64 {
+    0.11 * omega * duration * rtol.powf(-0.2)
 }
 
 /// The relative equilibrium of the true zero-order-hold map, static target.
