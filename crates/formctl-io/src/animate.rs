@@ -100,7 +100,7 @@ pub fn animate_run_directory(dir: &Path, out: Option<&Path>) -> Result<Animated,
     let points = scenario.problem().formation().points();
     let stats = formctl_viz::animation::write_gif(
         &output::run_data(&rec, &points, &title),
-        scenario.output(),
+        &output::animation_settings(scenario.output()),
         &path,
     )
     .map_err(OutputError::from)?;

@@ -6,7 +6,9 @@
 //! excepted, which measures this machine).
 
 use crate::scenario::Scenario;
+use formctl_scenario::output::OutputSettings;
 use formctl_sim::{Edge, Recording, RunReport};
+use formctl_viz::animation::AnimationSettings;
 use formctl_viz::plot::{self, ErrorFigure, ImageFormat, TopologyFigure, TrajectoryFigure};
 use serde_json::{Value, json};
 use std::fs::File;
@@ -981,6 +983,16 @@ pub fn run_data<'a>(
     }
 }
 
+/// The scenario's `[output]` table as `formctl-viz`'s animation settings
+/// (the same three numbers).
+pub fn animation_settings(o: &OutputSettings) -> AnimationSettings {
+    AnimationSettings {
+        fps: o.fps,
+        seconds: o.seconds,
+        size: o.size,
+    }
+}
+
 /// Writes `animation.gif` into `dir` with the scenario's `[output]`
 /// settings; returns its path and what was made.
 pub fn write_animation(
@@ -993,7 +1005,7 @@ pub fn write_animation(
     let points = scenario.problem().formation().points();
     let stats = formctl_viz::animation::write_gif(
         &run_data(rec, &points, title),
-        scenario.output(),
+        &animation_settings(scenario.output()),
         &path,
     )?;
     Ok((path, stats))

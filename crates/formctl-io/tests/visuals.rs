@@ -28,11 +28,31 @@ fn short(extra: &[&str]) -> formctl_io::scenario::Scenario {
     parse_scenario_with_overrides(PAPER_CONTINUOUS, &sets).unwrap()
 }
 
+/// The scenario file's `[output]` (formctl-scenario) and the animation it
+/// is handed to (formctl-viz) keep their own copies of the defaults and
+/// ranges, since neither crate depends on the other: they must agree.
+#[test]
+fn the_output_table_and_the_animation_agree_on_defaults_and_ranges() {
+    use formctl_scenario::output as file;
+    use formctl_viz::animation as gif;
+    assert_eq!(
+        (file::DEFAULT_FPS, file::DEFAULT_SECONDS, file::DEFAULT_SIZE),
+        (gif::DEFAULT_FPS, gif::DEFAULT_SECONDS, gif::DEFAULT_SIZE)
+    );
+    assert_eq!(file::FPS_RANGE, gif::FPS_RANGE);
+    assert_eq!(file::SECONDS_RANGE, gif::SECONDS_RANGE);
+    assert_eq!(file::SIZE_RANGE, gif::SIZE_RANGE);
+}
+
 #[test]
 fn output_keys_have_defaults_ranges_and_are_written_back() {
     let s = parse_scenario(PAPER_CONTINUOUS).unwrap();
     let d = formctl_viz::animation::AnimationSettings::default();
-    assert_eq!(*s.output(), d, "no [output]: the defaults");
+    assert_eq!(
+        formctl_io::output::animation_settings(s.output()),
+        d,
+        "no [output]: the defaults"
+    );
     let s = short(&[]);
     assert_eq!(
         (s.output().fps, s.output().seconds, s.output().size),

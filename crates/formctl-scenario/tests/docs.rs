@@ -1,6 +1,6 @@
 //! The documentation states what the shipped files hold.
 
-use formctl_io::scenario::{PAPER_CONTINUOUS, parse_scenario};
+use formctl_scenario::scenario::{PAPER_CONTINUOUS, parse_scenario};
 use formctl_sim::{InitialSpec, Region};
 use std::path::Path;
 

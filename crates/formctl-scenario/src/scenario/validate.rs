@@ -23,7 +23,7 @@ use super::raw::{
     RawRobot, RawScenario, RawSimulation, RawTarget, RawTopology,
 };
 use super::{MAX_AGENTS, MAX_COMPLETE_AGENTS, RandomSpec, Scenario, ScenarioError, ScenarioErrors};
-use formctl_viz::animation::{self, AnimationSettings};
+use crate::output::{FPS_RANGE, OutputSettings, SECONDS_RANGE, SIZE_RANGE};
 
 /// Default `noise.interval` (s): the noise of continuous runs is drawn 100
 /// times a second, well above the paper's rates (`lambda mu c = 0.55`).
@@ -1612,8 +1612,8 @@ fn simulation(e: &mut Errs, raw: Option<&RawSimulation>) -> Option<SimOut> {
 }
 
 /// `[output]`: every key optional, each checked against its range.
-fn output(e: &mut Errs, raw: Option<&RawOutput>) -> Option<AnimationSettings> {
-    let d = AnimationSettings::default();
+fn output(e: &mut Errs, raw: Option<&RawOutput>) -> Option<OutputSettings> {
+    let d = OutputSettings::default();
     let Some(o) = raw else { return Some(d) };
     let whole = |e: &mut Errs,
                  field: &str,
@@ -1637,19 +1637,19 @@ fn output(e: &mut Errs, raw: Option<&RawOutput>) -> Option<AnimationSettings> {
             }
         },
     };
-    let fps = whole(e, "output.fps", o.fps, animation::FPS_RANGE, "", d.fps);
+    let fps = whole(e, "output.fps", o.fps, FPS_RANGE, "", d.fps);
     let size = whole(
         e,
         "output.animation_size",
         o.animation_size,
-        animation::SIZE_RANGE,
+        SIZE_RANGE,
         " px",
         d.size,
     );
     let seconds = match o.animation_seconds {
         None => Some(d.seconds),
         Some(v) => {
-            let range = animation::SECONDS_RANGE;
+            let range = SECONDS_RANGE;
             if v.is_finite() && range.contains(&v) {
                 Some(v)
             } else {
@@ -1666,7 +1666,7 @@ fn output(e: &mut Errs, raw: Option<&RawOutput>) -> Option<AnimationSettings> {
             }
         }
     };
-    Some(AnimationSettings {
+    Some(OutputSettings {
         fps: fps?,
         seconds: seconds?,
         size: size?,

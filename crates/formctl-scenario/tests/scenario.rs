@@ -4,7 +4,7 @@
 use std::path::{Path, PathBuf};
 
 use formctl_core::{Gains, Vec2};
-use formctl_io::scenario::{
+use formctl_scenario::scenario::{
     KNOWN_KEYS, PAPER_CONTINUOUS, PAPER_SAMPLED, SHIPPED, Scenario, ScenarioErrors, apply_override,
     apply_overrides, load_scenario, load_scenario_with_overrides, paper_scenario, parse_scenario,
     parse_scenario_with_overrides,
@@ -1433,7 +1433,7 @@ fn every_key_is_documented() {
 #[test]
 fn shipped_scenarios_pass_the_whole_check() {
     for (name, text) in SHIPPED {
-        let report = formctl_io::check::check_text(text, &[], false);
+        let report = formctl_scenario::check::check_text(text, &[], false);
         assert!(report.ok(), "{name}: {:?}", report.errors);
         let w = report
             .winding

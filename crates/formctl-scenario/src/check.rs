@@ -16,7 +16,7 @@ pub const STABILITY_ANALYSIS_LIMIT: usize = 256;
 pub const MODE_TRIAL_LIMIT: usize = 256;
 
 /// Above this much work (agents x recorded states, see
-/// [`crate::runner::records`]) `check` does not simulate each angle-error
+/// [`crate::recording::records`]) `check` does not simulate each angle-error
 /// mode either: three runs of a very long scenario (a duration of 10^5 s
 /// took 13 s) are not a check. The paper's scenario is about 8.4e3.
 pub const MODE_TRIAL_WORK: u64 = 1_000_000;
@@ -194,7 +194,7 @@ pub fn check_scenario_with(s: &Scenario, strict: bool, mode_trials: bool) -> Che
     let bounds = problem.bounds();
     let period = s.simulation().mode.period();
     let mut warnings = s.warnings();
-    if let Some((field, message)) = crate::runner::recording_too_large(s) {
+    if let Some((field, message)) = crate::recording::recording_too_large(s) {
         warnings.push(format!(
             "{field}: `formctl run` will refuse this scenario: {message}"
         ));
@@ -260,7 +260,7 @@ pub fn check_scenario_with(s: &Scenario, strict: bool, mode_trials: bool) -> Che
         && (stiffness.steps_estimate.is_nan() || stiffness.steps_estimate > budget);
     // A continuous run that exhausts its step budget says nothing about the
     // angle-error modes, and three of them took 11 s (fuzzer: c = 1e6).
-    let work = (problem.agents() as u64).saturating_mul(crate::runner::records(s));
+    let work = (problem.agents() as u64).saturating_mul(crate::recording::records(s));
     let trials = if !mode_trials {
         None
     } else if problem.agents() > MODE_TRIAL_LIMIT {

@@ -33,13 +33,13 @@ use std::fmt;
 use std::path::Path;
 use std::sync::Arc;
 
+use crate::output::OutputSettings;
 use formctl_core::{Gains, Vec2};
 use formctl_sim::variants::Variants;
 use formctl_sim::{
     Formation, FormationSpec, InitialSpec, Problem, Region, SimError, Simulation, SimulationConfig,
     Target, Topology,
 };
-use formctl_viz::animation::AnimationSettings;
 
 pub use overrides::{KNOWN_KEYS, apply_override, apply_overrides};
 pub use raw::RawScenario;
@@ -246,7 +246,7 @@ pub struct Scenario {
     seed: Option<u64>,
     generated_from: Option<RandomSpec>,
     notes: Vec<String>,
-    output: AnimationSettings,
+    output: OutputSettings,
 }
 
 impl Scenario {
@@ -367,7 +367,7 @@ impl Scenario {
     }
 
     /// `[output]`: how `animation.gif` is made (defaults when the table is absent).
-    pub fn output(&self) -> &AnimationSettings {
+    pub fn output(&self) -> &OutputSettings {
         &self.output
     }
 

@@ -8,7 +8,7 @@
 //! panic; and what it accepts must
 //! resolve to a file that it accepts again, identically.
 
-use formctl_io::scenario::{KNOWN_KEYS, SHIPPED, parse_scenario};
+use formctl_scenario::scenario::{KNOWN_KEYS, SHIPPED, parse_scenario};
 use proptest::prelude::*;
 use toml::{Table, Value};
 

@@ -1,0 +1,4 @@
+//! formctl-scenario tests, one binary.
+mod docs;
+mod scenario;
+mod scenario_fuzz;
