@@ -117,6 +117,9 @@ enum Command {
         #[arg(long)]
         quiet: bool,
     },
+    /// Write a scenario for another platform (`export robotarium FILE`).
+    #[command(subcommand)]
+    Export(ExportCmd),
     /// Print a commented starter scenario.
     Init {
         /// Which shipped scenario to start from (see `formctl presets`).
@@ -125,6 +128,22 @@ enum Command {
     },
     /// List the shapes, graphs, target motions and starter scenarios.
     Presets,
+}
+
+#[derive(Subcommand)]
+enum ExportCmd {
+    /// One Python script the Robotarium accepts as a submission: the law from each robot's local
+    /// measurements, the barrier certificate, the robots' limits with a margin (needs robot.profile).
+    Robotarium {
+        /// The scenario file (TOML).
+        file: PathBuf,
+        /// Where to write the script.
+        #[arg(long, default_value = "main.py")]
+        out: PathBuf,
+        /// Override a key before validation, e.g. --set safety.barrier=local.
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        sets: Vec<String>,
+    },
 }
 
 /// A progress bar on a terminal, nothing otherwise.
@@ -388,6 +407,9 @@ fn main() -> ExitCode {
                 Err(e) => fail(e),
             }
         }
+        Command::Export(ExportCmd::Robotarium { file, out, sets }) => {
+            export_robotarium(&file, &out, &sets)
+        }
         Command::Init { preset } => {
             let wanted = format!("{preset}.toml");
             match SHIPPED
@@ -439,4 +461,49 @@ fn main() -> ExitCode {
             ExitCode::SUCCESS
         }
     }
+}
+
+/// `formctl export robotarium`: validate, refuse what the testbed cannot
+/// run (nothing written), write the script.
+fn export_robotarium(file: &Path, out: &Path, sets: &[String]) -> ExitCode {
+    let text = match read_file(file) {
+        Ok(t) => t,
+        Err(e) => return fail(e),
+    };
+    let scenario = match parse_scenario_with_overrides(&text, sets) {
+        Ok(s) => s,
+        Err(errors) => {
+            eprint!(
+                "formctl: `{}` is not a valid scenario:\n{errors}",
+                file.display()
+            );
+            if !errors.to_string().ends_with('\n') {
+                eprintln!();
+            }
+            return ExitCode::from(1);
+        }
+    };
+    let script = match formctl_io::export::robotarium_script(&scenario, &file.display().to_string())
+    {
+        Ok(s) => s,
+        Err(refusal) => {
+            return fail(format!(
+                "the Robotarium cannot run `{}`: {refusal}; nothing written",
+                file.display()
+            ));
+        }
+    };
+    if let Err(e) = std::fs::write(out, script) {
+        return fail(format!("--out: cannot write `{}`: {e}", out.display()));
+    }
+    let report = check_scenario_with(&scenario, false, false);
+    for w in &report.warnings {
+        eprintln!("warning: {w}");
+    }
+    println!(
+        "wrote {}: run it with `python3 {}` (add --headless for no figure, --record FILE for the poses)",
+        out.display(),
+        out.display()
+    );
+    ExitCode::SUCCESS
 }

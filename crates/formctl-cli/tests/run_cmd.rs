@@ -130,6 +130,8 @@ fn check_run_directory(dir: &Path, n: usize, edges: &[(usize, usize)], plots: bo
             "sampling_seed",
             "solver",
             "robot",
+            "safety",
+            "robotarium",
             "wall_time_s",
         ],
         "metrics.json",
@@ -765,8 +767,31 @@ fn readme_lists_exactly_the_metrics_keys() {
     let mut actual: Vec<String> = m.as_object().unwrap().keys().cloned().collect();
     actual.sort();
     assert_eq!(listed, actual, "README's metrics.json keys");
+    // The robots' keys (`robot`, `safety`, `robotarium`) are null above: a
+    // run of the shipped Robotarium scenario (a profile and a barrier) has
+    // them, shortened to 3 s.
+    let robots = s.path("robots");
+    formctl(&[
+        "run".as_ref(),
+        shipped("robotarium").as_os_str(),
+        "--no-plots".as_ref(),
+        "--quiet".as_ref(),
+        "--set".as_ref(),
+        "simulation.duration=3".as_ref(),
+        "--out".as_ref(),
+        robots.as_os_str(),
+    ])
+    .expect_code(0);
+    let mr = read_json(&robots.join("metrics.json"));
+    for owner in ["robot", "safety", "robotarium"] {
+        assert!(mr[owner].is_object(), "{owner}: {}", mr[owner]);
+    }
     for (owner, keys) in inner {
-        let v = &m[owner.as_str()];
+        let v = if m[owner.as_str()].is_null() {
+            &mr[owner.as_str()]
+        } else {
+            &m[owner.as_str()]
+        };
         let obj = match v {
             serde_json::Value::Array(a) => a.first().and_then(|x| x.as_object()),
             v => v.as_object(),

@@ -23,6 +23,10 @@
 //! * [`robot`]: differential-drive robots: the single-integrator command of
 //!   the point `l` ahead of the axle mapped to `(v, omega)` and wheel
 //!   speeds with actuator limits ([`Unicycle`], [`UnicycleController`]).
+//! * [`barrier`]: the rows of the safety barrier certificates that keep
+//!   agents apart (pairs, one agent's half of a pair, the arena's walls).
+//! * [`testbed`]: the Robotarium's robots as its simulator steps and judges
+//!   them (profiles, actuator clipping, the Euler step, collisions).
 //!
 //! Every transcendental function comes from `libm`, so the law gives the same
 //! bits on every platform.
@@ -34,12 +38,14 @@
 extern crate std;
 
 pub mod angle;
+pub mod barrier;
 pub mod controller;
 pub mod error;
 pub mod frame;
 pub mod gains;
 pub mod law;
 pub mod robot;
+pub mod testbed;
 pub mod vec2;
 
 pub use angle::{AngleError, ContinuousAngle, alphahat, wrap_shortest, wrap_to_pi, wrap_to_two_pi};
@@ -52,6 +58,7 @@ pub use robot::{
     LimitFlags, Pose, Unicycle, UnicycleCommand, UnicycleController, UnicycleOutput, Wheels,
     controlled_point, si_to_uni, wheel_speeds,
 };
+pub use testbed::{Profile, Testbed};
 pub use vec2::Vec2;
 
 /// `2 pi`, the period of every angle here.

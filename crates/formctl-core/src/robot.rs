@@ -147,6 +147,9 @@ impl LimitFlags {
     pub const ANGULAR: u8 = 2;
     /// The wheel speeds were scaled to `max_wheel_speed`.
     pub const WHEEL: u8 = 4;
+    /// A testbed's simulator changed the command the robot's own limits
+    /// gave (`formctl_core::testbed::Testbed`'s clipping).
+    pub const TESTBED: u8 = 8;
 
     /// Whether the limit `bit` was active.
     pub fn has(self, bit: u8) -> bool {

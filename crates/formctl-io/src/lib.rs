@@ -8,6 +8,7 @@
 #![warn(missing_docs)]
 
 pub mod animate;
+pub mod export;
 pub mod output;
 pub mod reproduce;
 pub mod runner;

@@ -194,6 +194,7 @@ pub fn robot_json(report: &RunReport) -> Value {
             "linear": series(&r.at_linear),
             "angular": series(&r.at_angular),
             "wheel": series(&r.at_wheel),
+            "testbed": series(&r.at_testbed),
             "any": series(&r.at_any),
         },
     })
@@ -413,7 +414,50 @@ fn metrics_skeleton(scenario: &Scenario, report: &RunReport, wall_time_s: f64) -
             "switches": report.solver.switches,
         },
         "robot": robot_json(report),
+        "safety": safety_json(report),
+        "robotarium": robotarium_json(report),
         "wall_time_s": num(wall_time_s),
+    })
+}
+
+/// `metrics.json`'s `safety`: what the barrier certificate did (null
+/// without one). `active_fraction`: the share of control steps (sampled)
+/// or accepted steps (continuous) at which it changed a command;
+/// `min_distance`: the closest two agents' points came at those steps and
+/// the records, against `radius`, the distance the rows keep;
+/// `infeasible_steps`: steps whose program was infeasible or failed (the
+/// step then used the clipped law command or the solver's last iterate).
+pub fn safety_json(report: &RunReport) -> Value {
+    let Some(s) = &report.safety else {
+        return Value::Null;
+    };
+    let (i, j) = s.min_distance_agents;
+    json!({
+        "barrier": s.barrier,
+        "radius": num(s.radius),
+        "steps": s.steps,
+        "active_fraction": num(s.active_fraction()),
+        "min_distance": if s.min_distance.is_finite() { json!(num(s.min_distance)) } else { Value::Null },
+        "min_distance_t": num(s.min_distance_t),
+        "min_distance_agents": [i + 1, j + 1],
+        "infeasible_steps": s.infeasible_steps,
+    })
+}
+
+/// `metrics.json`'s `robotarium`: what the testbed's simulator would count
+/// and say (null without `robot.profile`).
+pub fn robotarium_json(report: &RunReport) -> Value {
+    let Some(v) = report.robot.as_ref().and_then(|r| r.testbed.as_ref()) else {
+        return Value::Null;
+    };
+    json!({
+        "profile": v.profile().name(),
+        "robots": v.robots,
+        "iterations": v.iterations,
+        "too_close": v.too_close,
+        "outside": v.outside,
+        "actuator": v.actuator,
+        "verdict": v.verdict().name(),
     })
 }
 

@@ -165,6 +165,69 @@ pub fn time_decimals(cfg: &SimulationConfig) -> usize {
     9
 }
 
+/// The summary's line on the barrier certificate.
+fn safety_line(f: &formctl_sim::engine::safety::SafetyReport, dec: usize) -> String {
+    let closest = if f.min_distance.is_finite() {
+        format!(
+            "closest points {:.4} (agents {} and {}, t = {:.dec$} s) against the radius {}",
+            f.min_distance,
+            f.min_distance_agents.0 + 1,
+            f.min_distance_agents.1 + 1,
+            f.min_distance_t,
+            f.radius
+        )
+    } else {
+        "one agent, no pair".to_string()
+    };
+    let infeasible = if f.infeasible_steps == 0 {
+        "every program feasible".to_string()
+    } else {
+        format!(
+            "WARNING: {} step(s) infeasible or failed (those used the clipped law command or the solver's last iterate)",
+            f.infeasible_steps
+        )
+    };
+    format!(
+        "  barrier ({}): changed the commands at {:.1}% of {} steps; {closest}; {infeasible}",
+        f.barrier,
+        100.0 * f.active_fraction(),
+        f.steps
+    )
+}
+
+/// The summary's line on a testbed's verdict.
+fn robotarium_line(v: &formctl_sim::engine::unicycle::TestbedVerdict, duration: f64, dec: usize) -> String {
+    use formctl_sim::engine::unicycle::Verdict;
+    let said = match v.verdict() {
+        Verdict::Accepted => "\"No errors in your simulation! Acceptance of your experiment is likely!\"".to_string(),
+        Verdict::Warning => "actuator errors only: a warning, the experiment may run".to_string(),
+        Verdict::Refused if v.robots > formctl_core::Testbed::MAX_ROBOTS => format!(
+            "{} robots, the testbed has {}",
+            v.robots,
+            formctl_core::Testbed::MAX_ROBOTS
+        ),
+        Verdict::Refused => "robots too close or outside the arena: the experiment would be refused".to_string(),
+    };
+    let end = v.iterations as f64 * v.testbed.time_step;
+    let steps = if (end - duration).abs() > 1e-9 * duration {
+        format!(
+            " ({} whole steps of {} s, to t = {end:.dec$})",
+            v.iterations, v.testbed.time_step
+        )
+    } else {
+        String::new()
+    };
+    format!(
+        "  Robotarium ({}): {} over {} iterations{steps}: {} too close, {} outside, {} actuator; {said}",
+        v.profile().name(),
+        v.verdict().name(),
+        v.iterations,
+        v.too_close,
+        v.outside,
+        v.actuator
+    )
+}
+
 /// The one-screen summary of a run.
 pub fn summary(s: &Scenario, o: &RunOutcome) -> String {
     let m = &o.report.metrics;
@@ -207,11 +270,11 @@ pub fn summary(s: &Scenario, o: &RunOutcome) -> String {
             d.reason
         ));
     }
+    let dec = time_decimals(s.simulation());
     line(format!(
-        "  at t = {}: max |rho_i - R_i| = {:.3e}, max |alphahat_ij - d_ij| = {:.3e} rad",
+        "  at t = {:.dec$}: max |rho_i - R_i| = {:.3e}, max |alphahat_ij - d_ij| = {:.3e} rad",
         m.final_t, m.radial_error_max, m.spacing_error_max
     ));
-    let dec = time_decimals(s.simulation());
     match m.convergence_time {
         Some(t) => line(format!(
             "  converged (both errors < {}) from t = {t:.dec$}",
@@ -234,6 +297,12 @@ pub fn summary(s: &Scenario, o: &RunOutcome) -> String {
             },
             p.t
         ));
+    }
+    if let Some(f) = &o.report.safety {
+        line(safety_line(f, dec));
+    }
+    if let Some(v) = o.report.robot.as_ref().and_then(|r| r.testbed.as_ref()) {
+        line(robotarium_line(v, s.simulation().duration, dec));
     }
     line(format!(
         "  solver: {} steps, {} rejected, {} evaluations; {:.3} s wall",

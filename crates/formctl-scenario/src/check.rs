@@ -3,7 +3,8 @@
 
 use crate::scenario::{Scenario, ScenarioError, inspect_scenario, parse_scenario_with_overrides};
 use formctl_sim::analysis::{self, SampledEquilibrium, Stiffness, WindingReport};
-use formctl_sim::variants::AngleError;
+use formctl_sim::testbed::TestbedFit;
+use formctl_sim::variants::{AngleError, Barrier, Safety};
 use formctl_sim::{SpanningTree, TheoremBounds};
 use serde_json::{Value, json};
 
@@ -92,11 +93,27 @@ pub struct CheckReport {
     /// Why the angle-error modes were not simulated, when `check` would
     /// have (`None` when they were, or for `formctl run`'s own check).
     pub modes_skipped: Option<String>,
+    /// The barrier certificate, described (`None` without one).
+    pub safety: Option<SafetyCheck>,
+    /// Whether the scenario fits its robots' testbed (`robot.profile`).
+    pub testbed: Option<TestbedFit>,
     /// The continuous law's stiffness.
     pub stiffness: Option<Stiffness>,
     /// Whether the sampled law compensates the hold (it then settles at
     /// `R_i`).
     pub compensated: bool,
+}
+
+/// The barrier certificate as `check` reports it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SafetyCheck {
+    /// The scenario's `[safety]`.
+    pub safety: Safety,
+    /// The radius the rows keep between the points (with the projection
+    /// for unicycles).
+    pub radius: f64,
+    /// The formation's closest pair `(distance, i, j)`, 1-based.
+    pub formation_closest: Option<(f64, usize, usize)>,
 }
 
 impl CheckReport {
@@ -129,6 +146,8 @@ pub fn check_text(text: &str, sets: &[String], strict: bool) -> CheckReport {
                 robot: None,
                 modes: None,
                 modes_skipped: None,
+                safety: None,
+                testbed: None,
                 stiffness: None,
                 compensated: false,
             }
@@ -311,6 +330,18 @@ pub fn check_scenario_with(s: &Scenario, strict: bool, mode_trials: bool) -> Che
             s.simulation().max_steps
         ));
     }
+    let safety = v.safety.map(|safety| SafetyCheck {
+        safety,
+        radius: v.barrier_radius().unwrap_or(safety.safety_radius),
+        formation_closest: problem
+            .formation()
+            .closest_pair()
+            .map(|(d, i, j)| (d, i + 1, j + 1)),
+    });
+    let testbed = sim.as_ref().and_then(formctl_sim::testbed::fit);
+    if let Some(fit) = &testbed {
+        warnings.extend(testbed_warnings(fit, safety.is_some()));
+    }
     let mut errors = Vec::new();
     if strict {
         for w in &warnings {
@@ -334,16 +365,100 @@ pub fn check_scenario_with(s: &Scenario, strict: bool, mode_trials: bool) -> Che
         robot: v.robot.unicycle().map(describe_robot),
         modes,
         modes_skipped,
+        safety,
+        testbed,
         stiffness: Some(stiffness),
         compensated: v.law.compensate_hold && period.is_some(),
     }
 }
 
-/// One line on a unicycle model: projection, limits, wheels.
+/// What a testbed's fit warns of: each names the key to change.
+fn testbed_warnings(fit: &TestbedFit, barrier: bool) -> Vec<String> {
+    let tb = &fit.testbed;
+    let name = tb.profile.name();
+    let mut w = Vec::new();
+    if fit.robots > formctl_core::Testbed::MAX_ROBOTS {
+        w.push(format!(
+            "robot.profile: {} robots: the testbed ({name}) runs at most {}",
+            fit.robots,
+            formctl_core::Testbed::MAX_ROBOTS
+        ));
+    }
+    if !fit.starts_outside.is_empty() {
+        w.push(format!(
+            "initial: robot(s) {} start outside the testbed's arena [{}, {}] x [{}, {}]: its simulator counts every step a robot is outside as an error",
+            formctl_sim::error::fmt_list(&fit.starts_outside),
+            tb.arena.x_min,
+            tb.arena.x_max,
+            tb.arena.y_min,
+            tb.arena.y_max
+        ));
+    }
+    if !fit.starts_too_close.is_empty() {
+        let pairs: Vec<String> = fit
+            .starts_too_close
+            .iter()
+            .map(|(i, j)| format!("{i} and {j}"))
+            .collect();
+        w.push(format!(
+            "initial: robots {} start with their collision points within {} m: the testbed's simulator counts that as a collision from the first step",
+            pairs.join(", "),
+            short(tb.collision_distance)
+        ));
+    }
+    if fit.path_margin < 0.0 {
+        w.push(format!(
+            "formation: the formation turning around the target (its outermost axle {} m from it) leaves the testbed's arena by {} m at t = {} s",
+            short(fit.reach),
+            short(-fit.path_margin),
+            short(fit.path_margin_t)
+        ));
+    }
+    if !fit.wheels_keep_up() {
+        w.push(format!(
+            "controller: the pattern turns at lambda |mu| c = {} rad/s, faster than the wheels allow the outermost robot, max_linear / (R_max + axle / 2) = {} rad/s: the robots cannot hold the formation (lower lambda, mu or c)",
+            short(fit.turn_rate_needed),
+            short(fit.turn_rate_allowed)
+        ));
+    }
+    match fit.barrier_guarantees() {
+        Some(false) => w.push(format!(
+            "safety.safety_radius: the barrier keeps the controlled points {} m apart, which keeps the collision points only {} m apart when the headings oppose; the testbed ({name}) counts {} m as too close (safety_radius {} guarantees it)",
+            short(fit.barrier_radius.unwrap_or(0.0)),
+            short(fit.collision_points_kept().unwrap_or(0.0)),
+            short(tb.collision_distance),
+            short(fit.safety_radius_needed())
+        )),
+        None if !barrier => w.push(format!(
+            "safety.barrier: no barrier certificate: nothing keeps the robots apart, and the testbed ({name}) refuses an experiment whose robots come within {} m (set safety.barrier = \"centralized\" or \"local\")",
+            short(tb.collision_distance)
+        )),
+        _ => {}
+    }
+    w
+}
+
+/// A number rounded for reading: six significant digits, trailing zeros
+/// dropped.
+pub fn short(v: f64) -> String {
+    if !v.is_finite() || v == 0.0 {
+        return format!("{v}");
+    }
+    let digits = (5 - v.abs().log10().floor() as i32).clamp(0, 15) as usize;
+    let s = format!("{v:.digits$}");
+    if s.contains('.') {
+        s.trim_end_matches('0').trim_end_matches('.').to_string()
+    } else {
+        s
+    }
+}
+
+/// One line on a unicycle model: projection, limits, wheels (rounded for
+/// reading; the resolved scenario has every digit).
 fn describe_robot(u: &formctl_core::Unicycle) -> String {
     let lim = |v: f64, unit: &str| {
         if v.is_finite() {
-            format!("{v} {unit}")
+            format!("{} {unit}", short(v))
         } else {
             "none".into()
         }
@@ -352,17 +467,114 @@ fn describe_robot(u: &formctl_core::Unicycle) -> String {
         None => "no wheels modelled".to_string(),
         Some(w) => format!(
             "wheels r = {}, axle {}, max wheel speed {}",
-            w.wheel_radius,
-            w.axle_length,
+            short(w.wheel_radius),
+            short(w.axle_length),
             w.max_wheel_speed
-                .map_or("none".to_string(), |m| format!("{m} rad/s"))
+                .map_or("none".to_string(), |m| format!("{} rad/s", short(m)))
         ),
     };
     format!(
         "unicycle: projection l = {}, max |v| {}, max |omega| {}, {wheels}; metrics are the controlled points'",
-        u.projection(),
+        short(u.projection()),
         lim(u.max_linear(), "/s"),
         lim(u.max_angular(), "rad/s")
+    )
+}
+
+impl SafetyCheck {
+    fn describe(&self) -> String {
+        let s = &self.safety;
+        let radius = if self.radius == s.safety_radius {
+            format!("points kept {} apart", short(self.radius))
+        } else {
+            format!(
+                "points kept {} apart (safety_radius {} + projection {})",
+                short(self.radius),
+                short(s.safety_radius),
+                short(self.radius - s.safety_radius)
+            )
+        };
+        let clip = if s.magnitude_limit.is_finite() {
+            format!(", commands first clipped to {}", short(s.magnitude_limit))
+        } else {
+            String::new()
+        };
+        let arena = s.arena.map_or(String::new(), |a| {
+            format!(
+                ", arena [{}, {}] x [{}, {}]",
+                short(a.x_min),
+                short(a.x_max),
+                short(a.y_min),
+                short(a.y_max)
+            )
+        });
+        let sensing = match s.barrier {
+            Barrier::Local { sensing_radius } => {
+                format!(", each agent sensing others within {}", short(sensing_radius))
+            }
+            Barrier::Centralized => String::new(),
+        };
+        let closest = self.formation_closest.map_or(String::new(), |(d, i, j)| {
+            format!("; the formation's closest pair, agents {i} and {j}, is {} apart", short(d))
+        });
+        format!(
+            "{} barrier: {radius}, gain {}{clip}{arena}{sensing}{closest}",
+            s.barrier.name(),
+            short(s.gain)
+        )
+    }
+
+    fn to_json(&self) -> Value {
+        let s = &self.safety;
+        json!({
+            "barrier": s.barrier.name(),
+            "safety_radius": num(s.safety_radius),
+            "radius": num(self.radius),
+            "barrier_gain": num(s.gain),
+            "magnitude_limit": num(s.magnitude_limit),
+            "arena": s.arena.map(|a| [a.x_min, a.x_max, a.y_min, a.y_max]),
+            "sensing_radius": match s.barrier { Barrier::Local { sensing_radius } => num(sensing_radius), Barrier::Centralized => Value::Null },
+            "formation_closest_pair": self.formation_closest.map(|(d, i, j)| json!({"distance": num(d), "agents": [i, j]})),
+        })
+    }
+}
+
+fn testbed_json(fit: &TestbedFit) -> Value {
+    json!({
+        "profile": fit.testbed.profile.name(),
+        "fits": fit.fits(),
+        "robots": fit.robots,
+        "max_robots": formctl_core::Testbed::MAX_ROBOTS,
+        "starts_outside": fit.starts_outside,
+        "starts_too_close": fit.starts_too_close.iter().map(|(i, j)| [i, j]).collect::<Vec<_>>(),
+        "path_margin": num(fit.path_margin),
+        "turn_rate_needed": num(fit.turn_rate_needed),
+        "turn_rate_allowed": num(fit.turn_rate_allowed),
+        "barrier_guarantees_collision_test": fit.barrier_guarantees(),
+        "barrier_radius_needed": num(fit.barrier_radius_needed),
+    })
+}
+
+fn describe_testbed(fit: &TestbedFit) -> String {
+    let verdict = if fit.fits() { "fits" } else { "does NOT fit" };
+    let starts = match (fit.starts_outside.is_empty(), fit.starts_too_close.is_empty()) {
+        (true, true) => "starts inside the arena, none too close".to_string(),
+        (false, _) => format!("{} start(s) outside the arena", fit.starts_outside.len()),
+        (true, false) => format!("{} pair(s) start too close", fit.starts_too_close.len()),
+    };
+    let path = if fit.path_margin >= 0.0 {
+        format!("the turning formation stays {} m inside the walls", short(fit.path_margin))
+    } else {
+        format!("the turning formation leaves the arena by {} m", short(-fit.path_margin))
+    };
+    format!(
+        "{}: {verdict} ({} robots of at most {}; {starts}; {path}; turning {} rad/s {} the {} rad/s the wheels allow)",
+        fit.testbed.profile.name(),
+        fit.robots,
+        formctl_core::Testbed::MAX_ROBOTS,
+        short(fit.turn_rate_needed),
+        if fit.wheels_keep_up() { "<" } else { ">=" },
+        short(fit.turn_rate_allowed)
     )
 }
 
@@ -410,6 +622,8 @@ impl CheckReport {
                 })).collect::<Vec<_>>()),
                 "modes_skipped": self.modes_skipped,
                 "stiffness": self.stiffness.map(|st| json!({"rate": num(st.rate), "steps_estimate": num(st.steps_estimate)})),
+                "safety": self.safety.as_ref().map(SafetyCheck::to_json),
+                "testbed": self.testbed.as_ref().map(testbed_json),
             })
         });
         json!({
@@ -557,6 +771,12 @@ impl CheckReport {
         }
         if let Some(r) = &self.robot {
             line(format!("  robot          {r}"));
+        }
+        if let Some(sc) = &self.safety {
+            line(format!("  safety         {}", sc.describe()));
+        }
+        if let Some(fit) = &self.testbed {
+            line(format!("  testbed        {}", describe_testbed(fit)));
         }
         if let Some((name, why)) = &self.engine {
             line(format!(

@@ -250,6 +250,24 @@ impl Formation {
         self.radii.iter().copied().fold(0.0, f64::max)
     }
 
+    /// The closest pair of desired positions, `(distance, i, j)` with
+    /// `i < j` (0-based), or `None` for fewer than two agents. The formation
+    /// turns rigidly, so this is the closest the agents come once formed.
+    /// Quadratic in the number of agents.
+    pub fn closest_pair(&self) -> Option<(f64, usize, usize)> {
+        let p = self.points();
+        let mut best: Option<(f64, usize, usize)> = None;
+        for i in 0..p.len() {
+            for j in i + 1..p.len() {
+                let d = (p[i] - p[j]).norm();
+                if best.is_none_or(|(b, _, _)| d < b) {
+                    best = Some((d, i, j));
+                }
+            }
+        }
+        best
+    }
+
     /// The desired positions relative to the target, `R_i (cos d_i, sin d_i)`.
     pub fn points(&self) -> Vec<Vec2> {
         self.radii

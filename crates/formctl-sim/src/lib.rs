@@ -23,6 +23,7 @@ pub mod paper;
 pub mod presets;
 pub mod problem;
 pub mod target;
+pub mod testbed;
 pub mod topology;
 pub mod variants;
 

@@ -232,6 +232,10 @@ pub enum Headings {
     },
 }
 
+/// The most agents a barrier certificate is posed for (it has a row for
+/// every pair).
+pub const MAX_BARRIER_AGENTS: usize = 256;
+
 /// The ChaCha8 stream offset of random headings: the positions of run `s`
 /// use stream `s`, its headings stream `HEADING_STREAM + s`, so the two
 /// never share draws and adding headings changes no position.
@@ -250,11 +254,118 @@ pub enum RobotModel {
     /// command for the point is mapped to `(v, omega)` and limited (see
     /// `formctl_core::robot`). Reference engines only.
     Unicycle {
-        /// Projection and limits.
+        /// Projection and limits (what the robot's own controller enforces).
         robot: formctl_core::Unicycle,
         /// Initial headings.
         headings: Headings,
+        /// How a sampled run moves a robot over one hold.
+        stepping: Stepping,
+        /// A testbed's robots (`robot.profile`): what its simulator does to
+        /// each command and how it judges the run (`None`: no testbed).
+        testbed: Option<TestbedRobots>,
     },
+}
+
+/// A testbed's robots as a scenario sets them (`robot.profile`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TestbedRobots {
+    /// The testbed: its simulator's rules, with the scenario's robot keys
+    /// (limits, wheels) in place of the profile's where given.
+    pub testbed: formctl_core::Testbed,
+    /// The fraction the robot's own limits stay below the testbed's
+    /// (`robot.limit_margin`): the robot enforces `(1 - margin)` of each.
+    pub margin: f64,
+}
+
+impl TestbedRobots {
+    /// The default `robot.limit_margin`: 0.1% below each limit. Rounding in
+    /// the simulator's formulas moves a command by ~1e-16 relative; 1e-3
+    /// clears that by twelve orders of magnitude and costs 0.1% of speed.
+    pub const DEFAULT_MARGIN: f64 = 1e-3;
+}
+
+/// How a sampled unicycle run moves a robot over one hold
+/// (`simulation.stepping`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Hash)]
+pub enum Stepping {
+    /// The exact circular arc of the held `(v, omega)` (the default).
+    #[default]
+    Exact,
+    /// The Robotarium simulator's step: one Euler step of the held
+    /// `(v, omega)` and the heading wrapped by `atan2(sin, cos)`
+    /// ([`formctl_core::testbed::euler`]). Runs take whole periods only.
+    Euler,
+}
+
+impl Stepping {
+    /// `"exact"` or `"euler"`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Stepping::Exact => "exact",
+            Stepping::Euler => "euler",
+        }
+    }
+}
+
+/// How the barrier certificate's quadratic programs are posed
+/// (`safety.barrier`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Barrier {
+    /// One program over every agent's velocity, every pair and wall row
+    /// (the Robotarium's form).
+    Centralized,
+    /// One program per agent over its own velocity: half of each pair's row
+    /// for every agent it senses within `sensing_radius` (from that
+    /// agent's position in its own local frame), and its wall rows.
+    Local {
+        /// How far an agent senses others (length, `> safety_radius`).
+        sensing_radius: f64,
+    },
+}
+
+impl Barrier {
+    /// `"centralized"` or `"local"`.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Barrier::Centralized => "centralized",
+            Barrier::Local { .. } => "local",
+        }
+    }
+}
+
+/// `[safety]`: barrier certificates that keep the agents apart
+/// (`formctl_core::barrier`). The law's command is clipped to
+/// `magnitude_limit`, then replaced by the closest command that satisfies
+/// every row. For unicycles the rows are the controlled points', with the
+/// radius `safety_radius + projection` (the Robotarium's convention).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Safety {
+    /// How the programs are posed.
+    pub barrier: Barrier,
+    /// `D_s` (length, `> 0`): the distance the certificate keeps between
+    /// agents (unicycles: plus the projection).
+    pub safety_radius: f64,
+    /// `gamma_b` (1 / (length^4 s), `> 0`): how fast agents may close in.
+    pub gain: f64,
+    /// The law's command is first clipped to this speed (length/s;
+    /// `INFINITY` for none).
+    pub magnitude_limit: f64,
+    /// Walls (`None`: none).
+    pub arena: Option<formctl_core::barrier::Arena>,
+}
+
+impl Safety {
+    /// The Robotarium's `gamma_b`
+    /// (`create_single_integrator_barrier_certificate`'s `barrier_gain`).
+    pub const ROBOTARIUM_GAIN: f64 = 100.0;
+    /// The Robotarium's `magnitude_limit` (m/s).
+    pub const ROBOTARIUM_MAGNITUDE_LIMIT: f64 = 0.2;
+
+    /// The radius the rows use for points `projection` ahead of their
+    /// axles (0 for single integrators): `safety_radius + projection`.
+    pub fn point_radius(&self, projection: f64) -> f64 {
+        self.safety_radius + projection
+    }
 }
 
 impl RobotModel {
@@ -288,12 +399,17 @@ pub struct Variants {
     pub events: Vec<AgentEvent>,
     /// What the agents are (`[robot]`).
     pub robot: RobotModel,
+    /// Barrier certificates (`None`: `safety.barrier = "none"`, the paper).
+    pub safety: Option<Safety>,
 }
 
 impl Variants {
     /// Whether this is the paper's setting exactly.
     pub fn is_paper(&self) -> bool {
-        self.law.is_paper() && self.has_no_stress() && self.robot == RobotModel::SingleIntegrator
+        self.law.is_paper()
+            && self.has_no_stress()
+            && self.robot == RobotModel::SingleIntegrator
+            && self.safety.is_none()
     }
 
     /// Whether nothing beyond the law's variant is asked for: no noise (or
@@ -400,6 +516,9 @@ impl Variants {
         if self.events.windows(2).any(|w| w[1].t < w[0].t) {
             return bad("events", f64::NAN, "events must be listed in time order");
         }
+        if let Some(safety) = &self.safety {
+            self.validate_safety(safety, problem)?;
+        }
         if let RobotModel::Unicycle { headings, .. } = &self.robot {
             if let Headings::Given(h) = headings {
                 if h.len() != problem.agents() {
@@ -431,6 +550,103 @@ impl Variants {
                     &format!("the unicycle engines do not (yet) combine with {what}"),
                 );
             }
+        }
+        Ok(())
+    }
+
+    /// The barrier's radius on the points it acts on: `safety_radius`, plus
+    /// the projection for unicycles.
+    pub fn barrier_radius(&self) -> Option<f64> {
+        let projection = self.robot.unicycle().map_or(0.0, |r| r.projection());
+        self.safety.map(|s| s.point_radius(projection))
+    }
+
+    fn validate_safety(&self, safety: &Safety, problem: &Problem) -> Result<(), SimError> {
+        let bad = |field: &str, value: f64, reason: String| {
+            Err(SimError::InvalidValue {
+                field: field.into(),
+                value,
+                reason,
+            })
+        };
+        let positive = |x: f64| x.is_finite() && x > 0.0;
+        if !positive(safety.safety_radius) {
+            return bad(
+                "safety.safety_radius",
+                safety.safety_radius,
+                "the distance kept between agents must be a finite number > 0".into(),
+            );
+        }
+        if !positive(safety.gain) {
+            return bad(
+                "safety.barrier_gain",
+                safety.gain,
+                "the barrier gain must be a finite number > 0".into(),
+            );
+        }
+        if safety.magnitude_limit.is_nan() || safety.magnitude_limit <= 0.0 {
+            return bad(
+                "safety.magnitude_limit",
+                safety.magnitude_limit,
+                "a speed limit must be > 0".into(),
+            );
+        }
+        let radius = self.barrier_radius().unwrap_or(safety.safety_radius);
+        if let Barrier::Local { sensing_radius } = safety.barrier
+            && !(sensing_radius.is_finite() && sensing_radius > radius)
+        {
+            return bad(
+                "safety.sensing_radius",
+                sensing_radius,
+                format!(
+                    "an agent must sense others farther than the barrier's radius {radius} (a finite number)"
+                ),
+            );
+        }
+        if let Some(a) = &safety.arena {
+            let ok = [a.x_min, a.x_max, a.y_min, a.y_max]
+                .iter()
+                .all(|v| v.is_finite())
+                && a.x_min + radius < a.x_max
+                && a.y_min + radius < a.y_max;
+            if !ok {
+                return bad(
+                    "safety.arena",
+                    f64::NAN,
+                    format!(
+                        "[x_min, x_max, y_min, y_max] must be finite with room for the barrier's radius {radius} inside: x_min + {radius} < x_max and y_min + {radius} < y_max"
+                    ),
+                );
+            }
+        }
+        if problem.agents() > MAX_BARRIER_AGENTS {
+            return bad(
+                "safety.barrier",
+                problem.agents() as f64,
+                format!(
+                    "barrier certificates are posed over every pair: at most {MAX_BARRIER_AGENTS} agents"
+                ),
+            );
+        }
+        if !self.has_no_stress() {
+            return bad(
+                "safety.barrier",
+                f64::NAN,
+                "the barrier certificates do not (yet) combine with measurement noise, timing stresses (delay, phases, jitter) or [[events]]".into(),
+            );
+        }
+        if let Some((d, i, j)) = problem.formation().closest_pair()
+            && d <= radius
+        {
+            return bad(
+                "safety.safety_radius",
+                safety.safety_radius,
+                format!(
+                    "larger than the formation allows: the barrier keeps points {radius} apart, but agents {} and {} are {d:.6} apart in the formation",
+                    i + 1,
+                    j + 1
+                ),
+            );
         }
         Ok(())
     }

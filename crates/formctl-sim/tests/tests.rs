@@ -7,6 +7,7 @@ mod fast;
 mod math;
 mod model;
 mod references;
+mod safety;
 mod unicycle;
 mod variants;
 mod winding;

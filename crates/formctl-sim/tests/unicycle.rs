@@ -6,7 +6,7 @@ use formctl_sim::config::EngineChoice;
 use formctl_sim::engine::unicycle::arc;
 use formctl_sim::engine::{EngineKind, Recording};
 use formctl_sim::initial::initial_headings;
-use formctl_sim::variants::{HEADING_STREAM, Headings, Noise, RobotModel, Variants};
+use formctl_sim::variants::{HEADING_STREAM, Headings, Noise, RobotModel, Stepping, Variants};
 use formctl_sim::{
     FormationSpec, Mode, Problem, SimError, Simulation, SimulationConfig, Target, Topology,
     TopologyPreset, paper,
@@ -15,7 +15,12 @@ use proptest::prelude::*;
 
 fn unicycle(sim: Simulation, robot: Unicycle, headings: Headings) -> Simulation {
     sim.with_variants(Variants {
-        robot: RobotModel::Unicycle { robot, headings },
+        robot: RobotModel::Unicycle {
+            robot,
+            headings,
+            stepping: Stepping::Exact,
+            testbed: None,
+        },
         ..Variants::default()
     })
     .unwrap()
@@ -434,6 +439,8 @@ fn unicycles_run_on_the_reference_engine_and_bad_combinations_are_refused() {
     let robot = RobotModel::Unicycle {
         robot: limited(),
         headings: Headings::Given(vec![0.0; 3]),
+        stepping: Stepping::Exact,
+        testbed: None,
     };
     let e = paper::simulation(mode)
         .with_variants(Variants {
@@ -447,6 +454,8 @@ fn unicycles_run_on_the_reference_engine_and_bad_combinations_are_refused() {
             robot: RobotModel::Unicycle {
                 robot: limited(),
                 headings: Headings::FacingTarget,
+                stepping: Stepping::Exact,
+                testbed: None,
             },
             noise: Some(Noise {
                 bearing: 0.01,

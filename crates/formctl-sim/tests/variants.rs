@@ -58,6 +58,7 @@ fn neutral_values_change_nothing() {
             },
             events: Vec::new(),
             robot: Default::default(),
+            safety: None,
         };
         let (r1, rec1) = run(&with(base.clone(), neutral));
         assert_eq!(rec0, rec1, "{}", mode.name());

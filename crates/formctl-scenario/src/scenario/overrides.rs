@@ -19,7 +19,7 @@ const INITIAL_RANDOM_KEYS: &[&str] = &[
 
 /// Every table of a scenario file (`""` is the top level) with the keys it
 /// may hold. `--set` refuses any other key.
-pub const KNOWN_KEYS: [(&str, &[&str]); 12] = [
+pub const KNOWN_KEYS: [(&str, &[&str]); 13] = [
     (
         "",
         &[
@@ -34,6 +34,7 @@ pub const KNOWN_KEYS: [(&str, &[&str]); 12] = [
             "noise",
             "events",
             "robot",
+            "safety",
         ],
     ),
     (
@@ -95,6 +96,7 @@ pub const KNOWN_KEYS: [(&str, &[&str]); 12] = [
             "phases",
             "jitter",
             "sampling_seed",
+            "stepping",
         ],
     ),
     ("output", &["fps", "animation_seconds", "animation_size"]),
@@ -112,6 +114,19 @@ pub const KNOWN_KEYS: [(&str, &[&str]); 12] = [
             "wheel_radius",
             "axle_length",
             "max_wheel_speed",
+            "profile",
+            "limit_margin",
+        ],
+    ),
+    (
+        "safety",
+        &[
+            "barrier",
+            "safety_radius",
+            "barrier_gain",
+            "magnitude_limit",
+            "arena",
+            "sensing_radius",
         ],
     ),
 ];

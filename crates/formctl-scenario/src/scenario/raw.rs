@@ -35,6 +35,26 @@ pub struct RawScenario {
     pub events: Option<Vec<RawEvent>>,
     /// `[robot]`.
     pub robot: Option<RawRobot>,
+    /// `[safety]`.
+    pub safety: Option<RawSafety>,
+}
+
+/// `[safety]`: barrier certificates.
+#[derive(Debug, Clone, Default, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawSafety {
+    /// `barrier`: `"none"` (default), `"centralized"` or `"local"`.
+    pub barrier: Option<String>,
+    /// `safety_radius` (length).
+    pub safety_radius: Option<f64>,
+    /// `barrier_gain` (1 / (length^4 s)).
+    pub barrier_gain: Option<f64>,
+    /// `magnitude_limit` (length/s).
+    pub magnitude_limit: Option<f64>,
+    /// `arena = [x_min, x_max, y_min, y_max]` (length).
+    pub arena: Option<Vec<f64>>,
+    /// `sensing_radius` (length, `local` only).
+    pub sensing_radius: Option<f64>,
 }
 
 /// `[robot]`: what the agents are.
@@ -56,6 +76,11 @@ pub struct RawRobot {
     pub axle_length: Option<f64>,
     /// `max_wheel_speed` (rad/s).
     pub max_wheel_speed: Option<f64>,
+    /// `profile`: `"gternal"` or `"gritsbot"`, a testbed's robots.
+    pub profile: Option<String>,
+    /// `limit_margin`: the fraction the robot's own limits stay below a
+    /// profile's.
+    pub limit_margin: Option<f64>,
 }
 
 /// `[noise]`: measurement noise.
@@ -248,6 +273,8 @@ pub struct RawSimulation {
     pub jitter: Option<f64>,
     /// `sampling_seed`.
     pub sampling_seed: Option<i64>,
+    /// `stepping`: `"exact"` or `"euler"` (sampled unicycles).
+    pub stepping: Option<String>,
 }
 
 /// `[output]`: how the run is shown (the animation's settings).

@@ -3,7 +3,7 @@
 
 use std::collections::HashMap;
 
-use formctl_core::{Gains, TWO_PI, Unicycle, Vec2, Wheels};
+use formctl_core::{Gains, Profile, TWO_PI, Testbed, Unicycle, Vec2, Wheels};
 use formctl_sim::config::{
     DEFAULT_ATOL, DEFAULT_CONVERGENCE_TOLERANCE, DEFAULT_MAX_STEPS, DEFAULT_RTOL,
     DEFAULT_RUNAWAY_FACTOR, EngineChoice, Method,
@@ -11,7 +11,7 @@ use formctl_sim::config::{
 use formctl_sim::presets::{SHAPES, big_dipper, polygon};
 use formctl_sim::variants::{
     AgentEvent, AngleError, EventKind, Headings, LawVariant, Noise, Phases, RobotModel, Sampling,
-    Variants,
+    Stepping, Variants,
 };
 use formctl_sim::{
     Edge, Formation, FormationSpec, InitialSpec, Mode, Problem, Region, SimError, SimulationConfig,
@@ -22,6 +22,7 @@ use super::raw::{
     RawController, RawEvent, RawFormation, RawInitial, RawNoise, RawOutput, RawPhases, RawRandom,
     RawRobot, RawScenario, RawSimulation, RawTarget, RawTopology,
 };
+use super::testbed;
 use super::{MAX_AGENTS, MAX_COMPLETE_AGENTS, RandomSpec, Scenario, ScenarioError, ScenarioErrors};
 use crate::output::{FPS_RANGE, OutputSettings, SECONDS_RANGE, SIZE_RANGE};
 
@@ -34,15 +35,15 @@ pub(super) const DEFAULT_OUTPUT_INTERVAL: f64 = 0.05;
 
 /// The collected errors.
 #[derive(Default)]
-struct Errs(Vec<ScenarioError>);
+pub(super) struct Errs(pub(super) Vec<ScenarioError>);
 
 impl Errs {
-    fn push(&mut self, field: impl Into<String>, message: impl Into<String>) {
+    pub(super) fn push(&mut self, field: impl Into<String>, message: impl Into<String>) {
         self.0.push(ScenarioError::new(field, message));
     }
 
     /// `v` if finite.
-    fn finite(&mut self, field: &str, v: f64) -> Option<f64> {
+    pub(super) fn finite(&mut self, field: &str, v: f64) -> Option<f64> {
         if v.is_finite() {
             Some(v)
         } else {
@@ -52,7 +53,7 @@ impl Errs {
     }
 
     /// `v` if finite and `> 0`.
-    fn positive(&mut self, field: &str, v: f64) -> Option<f64> {
+    pub(super) fn positive(&mut self, field: &str, v: f64) -> Option<f64> {
         let v = self.finite(field, v)?;
         if v > 0.0 {
             Some(v)
@@ -63,7 +64,7 @@ impl Errs {
     }
 
     /// An optional positive value with a default.
-    fn positive_or(&mut self, field: &str, v: Option<f64>, default: f64) -> Option<f64> {
+    pub(super) fn positive_or(&mut self, field: &str, v: Option<f64>, default: f64) -> Option<f64> {
         match v {
             None => Some(default),
             Some(v) => self.positive(field, v),
@@ -71,7 +72,7 @@ impl Errs {
     }
 
     /// A required value.
-    fn required<T: Copy>(&mut self, field: &str, v: Option<T>, what: &str) -> Option<T> {
+    pub(super) fn required<T: Copy>(&mut self, field: &str, v: Option<T>, what: &str) -> Option<T> {
         if v.is_none() {
             self.push(field, format!("missing: {what}"));
         }
@@ -79,7 +80,7 @@ impl Errs {
     }
 
     /// A point `[x, y]` of finite numbers.
-    fn point(&mut self, field: &str, v: &[f64]) -> Option<Vec2> {
+    pub(super) fn point(&mut self, field: &str, v: &[f64]) -> Option<Vec2> {
         if v.len() != 2 {
             self.push(
                 field,
@@ -100,7 +101,7 @@ impl Errs {
     }
 
     /// A list of points, every entry checked.
-    fn points(&mut self, field: &str, list: &[Vec<f64>]) -> Option<Vec<Vec2>> {
+    pub(super) fn points(&mut self, field: &str, list: &[Vec<f64>]) -> Option<Vec<Vec2>> {
         let mut out = Vec::with_capacity(list.len());
         let mut ok = true;
         for (k, p) in list.iter().enumerate() {
@@ -113,7 +114,7 @@ impl Errs {
     }
 
     /// A non-negative whole number (seeds, streams).
-    fn unsigned(&mut self, field: &str, v: i64) -> Option<u64> {
+    pub(super) fn unsigned(&mut self, field: &str, v: i64) -> Option<u64> {
         match u64::try_from(v) {
             Ok(u) => Some(u),
             Err(_) => {
@@ -124,7 +125,7 @@ impl Errs {
     }
 
     /// A key that must not be there.
-    fn forbid<T>(&mut self, field: &str, v: &Option<T>, why: &str) {
+    pub(super) fn forbid<T>(&mut self, field: &str, v: &Option<T>, why: &str) {
         if v.is_some() {
             self.push(field, why.to_string());
         }
@@ -132,7 +133,7 @@ impl Errs {
 }
 
 /// A number as a message shows it.
-fn show(v: f64) -> String {
+pub(super) fn show(v: f64) -> String {
     if v.is_nan() {
         "nan".into()
     } else if v.is_infinite() {
@@ -249,9 +250,22 @@ pub(super) fn from_raw(raw: RawScenario) -> Result<Scenario, ScenarioErrors> {
         }
         _ => None,
     };
-    let sim = simulation(&mut e, raw.simulation.as_ref());
+    let profile = testbed::profile(&mut e, raw.robot.as_ref());
+    let sim = simulation(&mut e, raw.simulation.as_ref(), profile.flatten());
     let output = output(&mut e, raw.output.as_ref());
-    let robot_model = robot(&mut e, raw.robot.as_ref(), raw.initial.as_ref());
+    let stepping = sim.as_ref().and_then(|s| s.stepping);
+    let robot_model = profile.and_then(|profile| {
+        robot(
+            &mut e,
+            raw.robot.as_ref(),
+            raw.initial.as_ref(),
+            profile,
+            stepping,
+        )
+    });
+    let safety = robot_model
+        .as_ref()
+        .and_then(|m| testbed::safety(&mut e, raw.safety.as_ref(), m));
 
     if !e.0.is_empty() {
         return Err(ScenarioErrors(e.0));
@@ -270,6 +284,7 @@ pub(super) fn from_raw(raw: RawScenario) -> Result<Scenario, ScenarioErrors> {
         Some(output),
         Some((noise, sampling, events)),
         Some(robot_model),
+        Some(safety),
     ) = (
         name,
         gains,
@@ -284,6 +299,7 @@ pub(super) fn from_raw(raw: RawScenario) -> Result<Scenario, ScenarioErrors> {
         output,
         stress,
         robot_model,
+        safety,
     )
     else {
         // Every `None` above comes with an error; this is a safety net.
@@ -316,29 +332,27 @@ pub(super) fn from_raw(raw: RawScenario) -> Result<Scenario, ScenarioErrors> {
         },
         events,
         robot: robot_model,
+        safety,
     };
     if let Err(err) = variants.validate(&problem, &sim.config.mode, sim.config.duration) {
         return Err(ScenarioError::new(sim_field(&err, "controller"), err.to_string()).into());
     }
-    if let RobotModel::Unicycle { robot, headings } = &variants.robot {
-        let start = target.position(0.0);
-        let theta = formctl_sim::initial::initial_headings(headings, &positions, start);
-        for (k, (a, th)) in positions.iter().zip(&theta).enumerate() {
-            let p = formctl_core::controlled_point(
-                formctl_core::Pose::new(a.x, a.y, *th),
-                robot.projection(),
-            );
-            if p == start {
-                return Err(ScenarioError::new(
-                    "robot.projection",
-                    format!(
-                        "robot {}'s controlled point, projection ahead of its axle, starts on the target: its local frame is undefined",
-                        k + 1
-                    ),
-                )
-                .into());
-            }
-        }
+    let start = target.position(0.0);
+    let points = testbed::start_points(&variants.robot, &positions, start);
+    if let RobotModel::Unicycle { .. } = &variants.robot
+        && let Some(k) = points.iter().position(|&p| p == start)
+    {
+        return Err(ScenarioError::new(
+            "robot.projection",
+            format!(
+                "robot {}'s controlled point, projection ahead of its axle, starts on the target: its local frame is undefined",
+                k + 1
+            ),
+        )
+        .into());
+    }
+    if let Some(err) = testbed::arena_holds_starts(variants.safety.as_ref(), &points) {
+        return Err(err.into());
     }
     Ok(Scenario {
         name,
@@ -1491,9 +1505,13 @@ struct SimOut {
     rtol: f64,
     atol: f64,
     period: Option<f64>,
+    /// `simulation.stepping` when given.
+    stepping: Option<Stepping>,
 }
 
-fn simulation(e: &mut Errs, raw: Option<&RawSimulation>) -> Option<SimOut> {
+/// `[simulation]`; a testbed's `profile` makes the mode sampled at its
+/// time step and the stepping Euler unless given.
+fn simulation(e: &mut Errs, raw: Option<&RawSimulation>, profile: Option<Profile>) -> Option<SimOut> {
     let Some(s) = raw else {
         e.push(
             "simulation",
@@ -1502,6 +1520,14 @@ fn simulation(e: &mut Errs, raw: Option<&RawSimulation>) -> Option<SimOut> {
         return None;
     };
     let sampled = match s.mode.as_deref() {
+        None if profile.is_some() => Some(true),
+        Some("continuous") if profile.is_some() => {
+            e.push(
+                "simulation.mode",
+                "robot.profile models the testbed's simulator, which steps the robots every 0.033 s: a profile runs sampled (leave simulation.mode out, or set the robot's keys without a profile to run it continuously)",
+            );
+            None
+        }
         None | Some("continuous") => Some(false),
         Some("sampled") => Some(true),
         Some(other) => {
@@ -1520,6 +1546,7 @@ fn simulation(e: &mut Errs, raw: Option<&RawSimulation>) -> Option<SimOut> {
         )
         .and_then(|d| e.positive("simulation.duration", d));
     let period = match s.period {
+        None if profile.is_some() => Some(Some(Testbed::TIME_STEP)),
         None => {
             if sampled == Some(true) {
                 e.push(
@@ -1589,6 +1616,24 @@ fn simulation(e: &mut Errs, raw: Option<&RawSimulation>) -> Option<SimOut> {
             None
         }
     };
+    let stepping = match s.stepping.as_deref() {
+        None => Some(None),
+        Some("exact") => Some(Some(Stepping::Exact)),
+        Some("euler") => Some(Some(Stepping::Euler)),
+        Some(other) => {
+            e.push(
+                "simulation.stepping",
+                format!("unknown stepping `{other}`: \"exact\" (the exact arc of each held command, the default) or \"euler\" (the Robotarium simulator's step)"),
+            );
+            None
+        }
+    };
+    if stepping.flatten().is_some() && !matches!(mode, Mode::Sampled { .. }) {
+        e.push(
+            "simulation.stepping",
+            "applies to sampled runs: a continuous run integrates the unicycles exactly",
+        );
+    }
     let config = SimulationConfig {
         mode,
         duration: duration?,
@@ -1608,6 +1653,7 @@ fn simulation(e: &mut Errs, raw: Option<&RawSimulation>) -> Option<SimOut> {
         rtol,
         atol,
         period,
+        stepping: stepping?,
     })
 }
 
@@ -1676,9 +1722,22 @@ fn output(e: &mut Errs, raw: Option<&RawOutput>) -> Option<OutputSettings> {
 /// `[robot]` with the unicycles' initial headings (`initial.headings`,
 /// `initial.random.headings`). Every key that does not belong to the model
 /// is refused, naming it.
-fn robot(e: &mut Errs, raw: Option<&RawRobot>, init: Option<&RawInitial>) -> Option<RobotModel> {
+fn robot(
+    e: &mut Errs,
+    raw: Option<&RawRobot>,
+    init: Option<&RawInitial>,
+    profile: Option<Profile>,
+    stepping: Option<Stepping>,
+) -> Option<RobotModel> {
     let empty = RawRobot::default();
     let r = raw.unwrap_or(&empty);
+    if profile.is_none() {
+        e.forbid(
+            "robot.limit_margin",
+            &r.limit_margin,
+            "only with robot.profile: it keeps the commands below a testbed's limits (without a profile, give the limits themselves)",
+        );
+    }
     let given = init.and_then(|i| i.headings.as_ref());
     let drawn = init
         .and_then(|i| i.random.as_ref())
@@ -1693,8 +1752,24 @@ fn robot(e: &mut Errs, raw: Option<&RawRobot>, init: Option<&RawInitial>) -> Opt
         );
     }
     match r.model.as_deref() {
+        Some("single-integrator") if profile.is_some() => {
+            e.push(
+                "robot.model",
+                "robot.profile names a testbed's differential-drive robots: leave robot.model out or set it to \"unicycle\"",
+            );
+            None
+        }
+        None | Some("unicycle") if profile.is_some() => {
+            let headings = headings_of(e, given, drawn, init)?;
+            testbed::robots(e, r, profile?, headings, stepping)
+        }
         None | Some("single-integrator") => {
             let why = "only for robot.model = \"unicycle\" (a single integrator has no heading, projection or wheels)";
+            e.forbid(
+                "simulation.stepping",
+                &stepping,
+                "applies to unicycles: a single integrator's hold is exact",
+            );
             for (key, v) in [
                 ("robot.projection", r.projection),
                 ("robot.max_linear", r.max_linear),
@@ -1765,44 +1840,7 @@ fn robot(e: &mut Errs, raw: Option<&RawRobot>, init: Option<&RawInitial>) -> Opt
                     }
                 }
             };
-            let headings = match (given, drawn) {
-                (Some(_), Some(_)) => {
-                    e.push(
-                        "initial.headings",
-                        "give either initial.headings or initial.random.headings, not both",
-                    );
-                    None
-                }
-                (Some(list), None) => {
-                    let mut ok = true;
-                    for (k, &h) in list.iter().enumerate() {
-                        ok &= e.finite(&format!("initial.headings[{k}]"), h).is_some();
-                    }
-                    ok.then(|| Headings::Given(list.clone()))
-                }
-                (None, None) | (None, Some("facing-target")) => Some(Headings::FacingTarget),
-                (None, Some("random")) => {
-                    let rr = init.and_then(|i| i.random.as_ref());
-                    let seed = rr.and_then(|r| r.seed).and_then(|s| u64::try_from(s).ok());
-                    let stream = rr
-                        .map(|r| r.stream.unwrap_or(0))
-                        .and_then(|s| u64::try_from(s).ok());
-                    // A bad seed or stream is reported by initial.random.
-                    match (seed, stream) {
-                        (Some(seed), Some(stream)) => Some(Headings::Random { seed, stream }),
-                        _ => None,
-                    }
-                }
-                (None, Some(other)) => {
-                    e.push(
-                        "initial.random.headings",
-                        format!(
-                            "unknown headings `{other}`: \"facing-target\" (the default) or \"random\""
-                        ),
-                    );
-                    None
-                }
-            };
+            let headings = headings_of(e, given, drawn, init);
             let robot = match (projection, max_linear, max_angular) {
                 (Some(l), Some(v), Some(w)) => match Unicycle::new(l, v, w) {
                     Ok(u) => Some(u),
@@ -1827,12 +1865,63 @@ fn robot(e: &mut Errs, raw: Option<&RawRobot>, init: Option<&RawInitial>) -> Opt
             Some(RobotModel::Unicycle {
                 robot: robot?,
                 headings: headings?,
+                stepping: stepping.unwrap_or_default(),
+                testbed: None,
             })
         }
         Some(other) => {
             e.push(
                 "robot.model",
                 format!("unknown model `{other}`: \"single-integrator\" (the default, the paper's) or \"unicycle\""),
+            );
+            None
+        }
+    }
+}
+
+/// Unicycles' initial headings: `initial.headings`, or
+/// `initial.random.headings` (`"facing-target"`, the default, or
+/// `"random"`, drawn from the positions' seed).
+fn headings_of(
+    e: &mut Errs,
+    given: Option<&Vec<f64>>,
+    drawn: Option<&str>,
+    init: Option<&RawInitial>,
+) -> Option<Headings> {
+    match (given, drawn) {
+        (Some(_), Some(_)) => {
+            e.push(
+                "initial.headings",
+                "give either initial.headings or initial.random.headings, not both",
+            );
+            None
+        }
+        (Some(list), None) => {
+            let mut ok = true;
+            for (k, &h) in list.iter().enumerate() {
+                ok &= e.finite(&format!("initial.headings[{k}]"), h).is_some();
+            }
+            ok.then(|| Headings::Given(list.clone()))
+        }
+        (None, None) | (None, Some("facing-target")) => Some(Headings::FacingTarget),
+        (None, Some("random")) => {
+            let rr = init.and_then(|i| i.random.as_ref());
+            let seed = rr.and_then(|r| r.seed).and_then(|s| u64::try_from(s).ok());
+            let stream = rr
+                .map(|r| r.stream.unwrap_or(0))
+                .and_then(|s| u64::try_from(s).ok());
+            // A bad seed or stream is reported by initial.random.
+            match (seed, stream) {
+                (Some(seed), Some(stream)) => Some(Headings::Random { seed, stream }),
+                _ => None,
+            }
+        }
+        (None, Some(other)) => {
+            e.push(
+                "initial.random.headings",
+                format!(
+                    "unknown headings `{other}`: \"facing-target\" (the default) or \"random\""
+                ),
             );
             None
         }

@@ -10,7 +10,7 @@ use std::fmt::Write as _;
 
 use formctl_core::Vec2;
 use formctl_sim::initial::initial_headings;
-use formctl_sim::variants::{Phases, RobotModel};
+use formctl_sim::variants::{Barrier, Phases, RobotModel};
 use formctl_sim::{FormationSpec, Mode, Region, TargetMotion};
 
 use super::{RandomSpec, Scenario};
@@ -285,6 +285,9 @@ pub(super) fn write_resolved_toml(s: &Scenario, w: &mut dyn std::io::Write) -> s
     if sampling.phases == Phases::Random || sampling.jitter > 0.0 || sampling.seed != 0 {
         let _ = writeln!(o, "sampling_seed = {}", sampling.seed);
     }
+    if let (RobotModel::Unicycle { stepping, .. }, Mode::Sampled { .. }) = (&v.robot, sim.mode) {
+        let _ = writeln!(o, "stepping = {}", string(stepping.name()));
+    }
     if let Some(n) = &v.noise {
         let _ = write!(
             o,
@@ -306,7 +309,25 @@ pub(super) fn write_resolved_toml(s: &Scenario, w: &mut dyn std::io::Write) -> s
         );
     }
 
-    if let RobotModel::Unicycle { robot, .. } = &v.robot {
+    if let RobotModel::Unicycle {
+        robot,
+        testbed: Some(t),
+        ..
+    } = &v.robot
+    {
+        // The testbed's values (the robot's own limits are these, less the
+        // margin): reading them back rebuilds the same robot.
+        let tb = &t.testbed;
+        o.push_str("\n[robot]\nmodel = \"unicycle\"\n");
+        let _ = writeln!(o, "profile = {}", string(tb.profile.name()));
+        let _ = writeln!(o, "projection = {}", float(robot.projection()));
+        let _ = writeln!(o, "max_linear = {}", float(tb.max_linear));
+        let _ = writeln!(o, "max_angular = {}", float(tb.max_angular));
+        let _ = writeln!(o, "wheel_radius = {}", float(tb.wheel_radius));
+        let _ = writeln!(o, "axle_length = {}", float(tb.axle_length));
+        let _ = writeln!(o, "max_wheel_speed = {}", float(tb.max_wheel_speed));
+        let _ = writeln!(o, "limit_margin = {}", float(t.margin));
+    } else if let RobotModel::Unicycle { robot, .. } = &v.robot {
         o.push_str("\n[robot]\nmodel = \"unicycle\"\n");
         let _ = writeln!(o, "projection = {}", float(robot.projection()));
         if robot.max_linear().is_finite() {
@@ -321,6 +342,26 @@ pub(super) fn write_resolved_toml(s: &Scenario, w: &mut dyn std::io::Write) -> s
             if let Some(m) = w.max_wheel_speed {
                 let _ = writeln!(o, "max_wheel_speed = {}", float(m));
             }
+        }
+    }
+
+    if let Some(safety) = &v.safety {
+        o.push_str("\n[safety]\n");
+        let _ = writeln!(o, "barrier = {}", string(safety.barrier.name()));
+        let _ = writeln!(o, "safety_radius = {}", float(safety.safety_radius));
+        let _ = writeln!(o, "barrier_gain = {}", float(safety.gain));
+        if safety.magnitude_limit.is_finite() {
+            let _ = writeln!(o, "magnitude_limit = {}", float(safety.magnitude_limit));
+        }
+        if let Some(a) = &safety.arena {
+            let _ = writeln!(
+                o,
+                "arena = {}",
+                floats(&[a.x_min, a.x_max, a.y_min, a.y_max])
+            );
+        }
+        if let Barrier::Local { sensing_radius } = safety.barrier {
+            let _ = writeln!(o, "sensing_radius = {}", float(sensing_radius));
         }
     }
 

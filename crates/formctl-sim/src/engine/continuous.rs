@@ -18,8 +18,9 @@
 use super::EventOutcome;
 use super::closed_loop::{ClosedLoop, OnTarget};
 use super::integrator::{Dense, Integrator, OdeSystem, StepSink, StepVerdict};
-use super::metrics::MetricsTracker;
 use super::noise::Sensors;
+use super::run::{Tally, first_bad_agent};
+use super::safety::SafetyFilter;
 use super::switching::{EdgeAngles, Switching};
 use super::{Divergence, Observer, RunReport, Simulation, SolverStats, StateView, output_times};
 use crate::error::SimError;
@@ -43,6 +44,8 @@ struct System<'a> {
     sensors: Option<&'a RefCell<Sensors>>,
     /// Which agents still move and which edges are still measured.
     dynamics: &'a RefCell<Dynamics>,
+    /// The barrier certificate (`[safety]`), with its scratch.
+    filter: Option<&'a RefCell<SafetyFilter>>,
 }
 
 /// What `[[events]]` changed so far.
@@ -130,6 +133,41 @@ impl OdeSystem for System<'_> {
                 }
             }
         }
+        if let Some(filter) = self.filter {
+            // The filtered velocities, and the angles' rates they give
+            // (barrier runs have every agent moving: no events).
+            self.filtered(xs, ys, p0, dy, &mut filter.borrow_mut());
+            for i in 0..n {
+                let r = Vec2::new(xs[i], ys[i]) - p0;
+                if r.norm_squared() > 0.0 {
+                    let u = Vec2::new(dy[i], dy[n + i]);
+                    dy[2 * n + i] = r.cross(u - v0) / r.norm_squared();
+                }
+            }
+        }
+    }
+}
+
+impl System<'_> {
+    /// The commands in `dy[..2N]` passed through the barrier certificate at
+    /// the positions `(xs, ys)`; what it did.
+    fn filtered(
+        &self,
+        xs: &[f64],
+        ys: &[f64],
+        p0: Vec2,
+        dy: &mut [f64],
+        filter: &mut SafetyFilter,
+    ) -> super::safety::FilterOutcome {
+        let n = xs.len();
+        let points: Vec<Vec2> = (0..n).map(|i| Vec2::new(xs[i], ys[i])).collect();
+        let mut u: Vec<Vec2> = (0..n).map(|i| Vec2::new(dy[i], dy[n + i])).collect();
+        let outcome = filter.apply(&points, &[], p0, &mut u);
+        for (i, v) in u.iter().enumerate() {
+            dy[i] = v.x;
+            dy[n + i] = v.y;
+        }
+        outcome
     }
 }
 
@@ -141,52 +179,62 @@ struct Reporter<'a> {
     switching: &'a Switching,
     raw: Vec<f64>,
     alphahat: Vec<f64>,
-    metrics: MetricsTracker,
-    observer: &'a mut dyn Observer,
+    tally: Tally<'a>,
     runaway: f64,
-    on_target: &'a Cell<Option<(f64, usize)>>,
-    divergence: Option<Divergence>,
-    observer_stopped: bool,
-    last_t: f64,
+}
+
+/// The checks a continuous engine makes of state `y` at time `t` (after
+/// every accepted step and at every output): an agent found on the target
+/// by an evaluation, then the first agent whose `components` entries
+/// (`y[q N + i]`, `q < components`) are not all finite or whose position
+/// `(y[i], y[N + i])` is farther than `runaway` from the target at `p0`.
+pub(crate) fn state_check(
+    on_target: &Cell<Option<(f64, usize)>>,
+    t: f64,
+    n: usize,
+    components: usize,
+    p0: Vec2,
+    runaway: f64,
+    y: &[f64],
+) -> Option<Divergence> {
+    if let Some((when, agent)) = on_target.get() {
+        return Some(Divergence::reached_target(when, agent));
+    }
+    first_bad_agent(
+        t,
+        n,
+        p0,
+        runaway,
+        |i| Vec2::new(y[i], y[n + i]),
+        |i| (0..components).all(|q| y[q * n + i].is_finite()),
+    )
 }
 
 impl Reporter<'_> {
     fn check(&mut self, t: f64, y: &[f64]) -> ControlFlow<()> {
-        if let Some((when, agent)) = self.on_target.get() {
-            self.divergence = Some(Divergence::reached_target(when, agent));
-            return ControlFlow::Break(());
-        }
         let n = self.law.agents();
         let p0 = self.sim.target().position(t);
-        for i in 0..n {
-            let (x, yy, th) = (y[i], y[n + i], y[2 * n + i]);
-            if !(x.is_finite() && yy.is_finite() && th.is_finite()) {
-                self.divergence = Some(Divergence::non_finite(t, i));
-                return ControlFlow::Break(());
-            }
-            let d = (Vec2::new(x, yy) - p0).norm();
-            if d > self.runaway {
-                self.divergence = Some(Divergence::ran_away(t, i, d, self.runaway));
-                return ControlFlow::Break(());
-            }
+        match state_check(self.system.on_target, t, n, 3, p0, self.runaway, y) {
+            Some(d) => self.tally.diverge(d),
+            None => ControlFlow::Continue(()),
         }
-        ControlFlow::Continue(())
     }
 
     fn report(&mut self, t: f64, y: &[f64]) -> ControlFlow<()> {
-        if self.check(t, y).is_break() {
-            return ControlFlow::Break(());
-        }
+        self.check(t, y)?;
         let n = self.law.agents();
         let (xs, rest) = y.split_at(n);
         let (ys, _) = rest.split_at(n);
         let p0 = self.sim.target().position(t);
         if let Err(OnTarget { agent }) = self.law.raw_alphahat(xs, ys, p0, &mut self.raw) {
-            self.divergence = Some(Divergence::reached_target(t, agent));
-            return ControlFlow::Break(());
+            return self.tally.diverge(Divergence::reached_target(t, agent));
         }
         let angles = self.angles;
         ClosedLoop::track_all(&self.raw, |k| angles.alphahat(y, k), &mut self.alphahat);
+        if let Some(f) = self.system.filter {
+            let points: Vec<Vec2> = (0..n).map(|i| Vec2::new(xs[i], ys[i])).collect();
+            f.borrow_mut().observe(t, &points);
+        }
         let dynamics = self.system.dynamics.borrow();
         let view = StateView {
             t,
@@ -199,13 +247,28 @@ impl Reporter<'_> {
             active: dynamics.any_removed.then_some(&dynamics.present[..]),
             robot: None,
         };
-        self.metrics.update(&view);
-        self.last_t = t;
-        if self.observer.observe(&view).is_break() {
-            self.observer_stopped = true;
-            return ControlFlow::Break(());
-        }
-        ControlFlow::Continue(())
+        self.tally.record(&view)
+    }
+
+    /// Counts an accepted step ending at `(t, y)` in the barrier's report.
+    fn count_safety(&self, t: f64, y: &[f64]) {
+        let Some(filter) = self.system.filter else {
+            return;
+        };
+        let n = self.law.agents();
+        let mut dy = vec![0.0; 3 * n];
+        // The law's commands, then the filter on them, as the step's end
+        // state sees it.
+        let unfiltered = System {
+            filter: None,
+            ..*self.system
+        };
+        unfiltered.rhs(t, y, &mut dy);
+        let p0 = self.sim.target().position(t);
+        let mut f = filter.borrow_mut();
+        let outcome = self.system.filtered(&y[..n], &y[n..2 * n], p0, &mut dy, &mut f);
+        let points: Vec<Vec2> = (0..n).map(|i| Vec2::new(y[i], y[n + i])).collect();
+        f.count(t, &points, outcome);
     }
 }
 
@@ -218,6 +281,7 @@ impl StepSink for Reporter<'_> {
         if self.check(t1, y1).is_break() {
             return StepVerdict::Stop;
         }
+        self.count_safety(t1, y1);
         match self
             .switching
             .after_step(t0, t1, y1, dense, self.angles, self.system)
@@ -305,6 +369,7 @@ pub fn rates_at(sim: &Simulation, t: f64) -> Result<Vec<f64>, SimError> {
     );
     let on_target = Cell::new(None);
     let dynamics = RefCell::new(Dynamics::new(n, law.edges()));
+    let filter = safety_filter(sim);
     let system = System {
         law: &law,
         target: sim.target(),
@@ -313,6 +378,7 @@ pub fn rates_at(sim: &Simulation, t: f64) -> Result<Vec<f64>, SimError> {
         on_target: &on_target,
         sensors: None,
         dynamics: &dynamics,
+        filter: filter.as_ref(),
     };
     let mut dy = vec![0.0; 3 * n];
     system.rhs(t, &y, &mut dy);
@@ -358,6 +424,7 @@ pub fn run(
         RefCell::new(s)
     });
     let dynamics = RefCell::new(Dynamics::new(n, law.edges()));
+    let filter = safety_filter(sim);
     let system = System {
         law: &law,
         target: sim.target(),
@@ -366,6 +433,7 @@ pub fn run(
         on_target: &on_target,
         sensors: sensors.as_ref(),
         dynamics: &dynamics,
+        filter: filter.as_ref(),
     };
     // The integrator stops at every noise draw and every agent event.
     let mut knots: Vec<f64> = variants.events.iter().map(|e| e.t).collect();
@@ -416,13 +484,8 @@ pub fn run(
         switching: &switching,
         raw,
         alphahat: vec![0.0; law.edges()],
-        metrics: MetricsTracker::new(cfg.tolerance),
-        observer,
+        tally: Tally::new(cfg.tolerance, observer),
         runaway: sim.runaway_distance(),
-        on_target: &on_target,
-        divergence: None,
-        observer_stopped: false,
-        last_t: 0.0,
     };
     let outputs = output_times(cfg.duration, cfg.output_interval);
     let mut stats = SolverStats::default();
@@ -440,26 +503,24 @@ pub fn run(
         &mut on_knot,
     )?;
     let chattering = switching.chattering();
-    let t_end = match &reporter.divergence {
-        Some(d) => d.t,
-        None if reporter.observer_stopped => t,
-        None => cfg.duration,
+    let t_end = reporter.tally.t_end(t, cfg.duration);
+    let solver = SolverStats {
+        switches: switching.switches(),
+        ..stats
     };
     Ok(RunReport {
-        robot: None,
-        mode: "continuous",
-        engine: "reference",
-        t_end,
-        metrics: reporter.metrics.finish(),
-        solver: SolverStats {
-            switches: switching.switches(),
-            ..stats
-        },
-        divergence: reporter.divergence,
-        stopped_by_observer: reporter.observer_stopped,
         chattering,
         events: outcomes,
+        safety: filter.as_ref().map(|f| f.borrow().report()),
+        ..reporter.tally.finish("continuous", t_end, solver)
     })
+}
+
+/// The barrier certificate of a single-integrator simulation, if any.
+fn safety_filter(sim: &Simulation) -> Option<RefCell<SafetyFilter>> {
+    sim.variants()
+        .safety
+        .map(|s| RefCell::new(SafetyFilter::new(&s)))
 }
 
 /// What the continuous engines' reporters share: where divergence is noted.
@@ -472,10 +533,10 @@ pub(crate) trait Diverges {
 
 impl Diverges for Reporter<'_> {
     fn last_t(&self) -> f64 {
-        self.last_t
+        self.tally.last_t
     }
     fn diverge(&mut self, d: Divergence) {
-        self.divergence = Some(d);
+        let _ = self.tally.diverge(d);
     }
 }
 

@@ -30,7 +30,9 @@ pub mod integrator;
 pub mod math;
 pub mod metrics;
 pub(crate) mod noise;
+pub(crate) mod run;
 pub mod sampled;
+pub mod safety;
 pub mod sampled_events;
 pub mod simd;
 pub mod switching;
@@ -343,9 +345,11 @@ pub struct RunReport {
     pub chattering: Option<Chattering>,
     /// What each `[[events]]` entry did, in time order.
     pub events: Vec<EventOutcome>,
-    /// Unicycles: the time each robot spent at each limit (`None` for
-    /// single integrators).
+    /// Unicycles: the time each robot spent at each limit, and a testbed's
+    /// verdict (`None` for single integrators).
     pub robot: Option<RobotReport>,
+    /// What the barrier certificate did (`None` without one).
+    pub safety: Option<safety::SafetyReport>,
 }
 
 /// A problem with its target, initial positions and run configuration:

@@ -423,6 +423,7 @@ pub fn run(sim: &Simulation, h: f64, observer: &mut dyn Observer) -> Result<RunR
     }
     Ok(RunReport {
         robot: None,
+        safety: None,
         mode: "sampled",
         engine: "reference",
         t_end,

@@ -4,11 +4,19 @@
 //! Each robot has pose `(x_i, y_i, theta_i)` (axle and heading) and its
 //! **controlled point** `p_i = (x_i, y_i) + l (cos theta_i, sin theta_i)` is
 //! the law's agent: every measurement, every metric and every `x, y` handed
-//! to the observer is that point's. At each evaluation the law gives the
-//! point's single-integrator velocity `u_i` from its local measurements
-//! (through the same `ClosedLoop` as the single-integrator engines), and
-//! [`formctl_core::Unicycle::command`] maps it to `(v_i, omega_i)` with the
-//! limits. Without limits the point moves with `u_i` exactly.
+//! to the observer is that point's. At each evaluation:
+//!
+//! 1. the law gives each point's single-integrator velocity `u_i` from its
+//!    local measurements (the same `ClosedLoop` as the single-integrator
+//!    engines);
+//! 2. with `[safety]`, the barrier certificate filters the `u_i` at the
+//!    points, with the radius `safety_radius + l` ([`super::safety`]);
+//! 3. [`formctl_core::Unicycle::command`] maps each `u_i` to `(v_i,
+//!    omega_i)` and applies the robot's own limits (without limits the
+//!    point moves with `u_i` exactly);
+//! 4. with a testbed (`robot.profile`), its simulator's handling of the
+//!    stored command follows ([`formctl_core::testbed`]), and its verdict
+//!    is counted at every step ([`TestbedVerdict`]).
 //!
 //! * **Continuous**: state `[x (N), y (N), alpha (N), theta (N)]`, the axle,
 //!   each point's unwrapped angle around the target (as in
@@ -16,27 +24,30 @@
 //!   which keeps `alphahat_ij` exact for any step) and the heading;
 //!   `x' = v cos theta`, `y' = v sin theta`, `theta' = omega`. Integrated by
 //!   the simulation's integrator (dopri5, dopri5-de, dop853).
-//! * **Sampled**: `(v_i, omega_i)` computed at `k h` and held, so each axle
-//!   drives an exact circular arc ([`arc`]).
+//! * **Sampled**: `(v_i, omega_i)` computed at `k h` and held; each axle
+//!   drives the exact circular arc ([`arc`], `simulation.stepping =
+//!   "exact"`) or the testbed's Euler step ([`formctl_core::testbed::euler`],
+//!   `"euler"`, whole periods only). The loop itself is the single-integrator
+//!   engine's ([`super::run::run_sampled`]).
 //!
 //! Time at each limit ([`RobotReport`]): sampled, exact (each held command
 //! counts its interval); continuous, each accepted step counts its length
 //! with the limits active at its end.
 
-#![allow(clippy::needless_range_loop)]
-
 use super::closed_loop::{ClosedLoop, OnTarget};
-use super::continuous::{Diverges, edge_sources, integrate_piecewise};
+use super::continuous::{Diverges, edge_sources, integrate_piecewise, state_check};
 use super::integrator::{Dense, Integrator, OdeSystem, StepSink, StepVerdict};
-use super::metrics::MetricsTracker;
+use super::run::{self, Sampler, Schedule, Tally, first_bad_agent};
+use super::safety::SafetyFilter;
 use super::{Divergence, Observer, RunReport, Simulation, SolverStats, StateView, output_times};
 use crate::error::SimError;
 use crate::initial::initial_headings;
 use crate::target::Target;
-use crate::variants::RobotModel;
+use crate::variants::{AngleError, RobotModel, Stepping};
 use formctl_core::robot::uni_to_si;
+use formctl_core::testbed::{Profile, Testbed, euler};
 use formctl_core::{ContinuousAngle, LimitFlags, Pose, Unicycle, Vec2, controlled_point};
-use std::cell::Cell;
+use std::cell::{Cell, RefCell};
 use std::ops::ControlFlow;
 
 /// The robots' side of one recorded state (structure of arrays, one entry
@@ -49,11 +60,12 @@ pub struct RobotView<'a> {
     pub axle_x: &'a [f64],
     /// Axle y.
     pub axle_y: &'a [f64],
-    /// Heading (rad, unwrapped).
+    /// Heading (rad; unwrapped, or in `(-pi, pi]` with Euler stepping).
     pub theta: &'a [f64],
-    /// Linear speed `v` after the limits (length/s).
+    /// Linear speed `v` the robot drives (length/s): after its limits and a
+    /// testbed's clipping.
     pub v: &'a [f64],
-    /// Angular speed `omega` after the limits (rad/s).
+    /// Angular speed `omega` the robot drives (rad/s).
     pub omega: &'a [f64],
     /// The active limits ([`LimitFlags`] bits).
     pub limits: &'a [u8],
@@ -112,7 +124,95 @@ impl RobotRecording {
     }
 }
 
-/// How long each robot spent at each limit.
+/// What a testbed's simulator counts over a run, exactly as it counts it
+/// (`rps`'s `_validate`, once per `step()`, on the poses before the move).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TestbedVerdict {
+    /// The testbed.
+    pub testbed: Testbed,
+    /// Robots in the run.
+    pub robots: usize,
+    /// `step()` calls: the run's holds.
+    pub iterations: u64,
+    /// Too-close pairs, summed over the pairs at every step.
+    pub too_close: u64,
+    /// Robots outside the arena, summed over the robots at every step.
+    pub outside: u64,
+    /// Steps at which a wheel of a stored command exceeded its limit.
+    pub actuator: u64,
+}
+
+/// The testbed's judgement of a run.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Verdict {
+    /// No error: the simulator prints "No errors in your simulation!
+    /// Acceptance of your experiment is likely!".
+    Accepted,
+    /// Actuator errors only: a warning, the experiment may still run.
+    Warning,
+    /// Robots too close or outside the arena, or more robots than the
+    /// testbed has: the experiment is refused.
+    Refused,
+}
+
+impl Verdict {
+    /// `"accepted"`, `"warning"` or `"refused"`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Verdict::Accepted => "accepted",
+            Verdict::Warning => "warning",
+            Verdict::Refused => "refused",
+        }
+    }
+}
+
+impl TestbedVerdict {
+    fn new(testbed: Testbed, robots: usize) -> Self {
+        TestbedVerdict {
+            testbed,
+            robots,
+            iterations: 0,
+            too_close: 0,
+            outside: 0,
+            actuator: 0,
+        }
+    }
+
+    /// The profile judged by.
+    pub fn profile(&self) -> Profile {
+        self.testbed.profile
+    }
+
+    /// Hard errors (too close, outside, too many robots) refuse the
+    /// experiment; actuator errors alone warn.
+    pub fn verdict(&self) -> Verdict {
+        if self.too_close > 0 || self.outside > 0 || self.robots > Testbed::MAX_ROBOTS {
+            Verdict::Refused
+        } else if self.actuator > 0 {
+            Verdict::Warning
+        } else {
+            Verdict::Accepted
+        }
+    }
+
+    /// One `step()`'s counts at the poses `(xs, ys, theta)` before the move;
+    /// `over`: whether a stored command exceeded a wheel limit.
+    fn count(&mut self, xs: &[f64], ys: &[f64], theta: &[f64], over: bool) {
+        let tb = &self.testbed;
+        self.iterations += 1;
+        let poses = || (0..xs.len()).map(|i| Pose::new(xs[i], ys[i], theta[i]));
+        self.outside += poses().filter(|p| tb.arena.is_outside(p.axle())).count() as u64;
+        let points: Vec<Vec2> = poses().map(|p| tb.collision_point(p)).collect();
+        for i in 0..points.len() {
+            for j in i + 1..points.len() {
+                self.too_close += u64::from(tb.collides(points[i], points[j]));
+            }
+        }
+        self.actuator += u64::from(over);
+    }
+}
+
+/// How long each robot spent at each limit, and a testbed's verdict.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RobotReport {
     /// The robot model.
@@ -123,18 +223,25 @@ pub struct RobotReport {
     pub at_angular: Vec<f64>,
     /// Per robot: time with the wheel speeds scaled to `max_wheel_speed` (s).
     pub at_wheel: Vec<f64>,
+    /// Per robot: time with a testbed's simulator changing the command
+    /// the robot's limits gave (s).
+    pub at_testbed: Vec<f64>,
     /// Per robot: time with any limit active (s).
     pub at_any: Vec<f64>,
+    /// The testbed's counts (`robot.profile`; `None` without one).
+    pub testbed: Option<TestbedVerdict>,
 }
 
 impl RobotReport {
-    fn new(model: Unicycle, n: usize) -> Self {
+    fn new(model: Unicycle, n: usize, testbed: Option<Testbed>) -> Self {
         RobotReport {
             model,
             at_linear: vec![0.0; n],
             at_angular: vec![0.0; n],
             at_wheel: vec![0.0; n],
+            at_testbed: vec![0.0; n],
             at_any: vec![0.0; n],
+            testbed: testbed.map(|t| TestbedVerdict::new(t, n)),
         }
     }
 
@@ -149,6 +256,9 @@ impl RobotReport {
             }
             if f.has(LimitFlags::WHEEL) {
                 self.at_wheel[i] += dt;
+            }
+            if f.has(LimitFlags::TESTBED) {
+                self.at_testbed[i] += dt;
             }
             if f.any() {
                 self.at_any[i] += dt;
@@ -196,13 +306,28 @@ pub fn arc(pose: Pose, v: f64, omega: f64, dt: f64) -> Pose {
     Pose::new(pose.x + chord * c, pose.y + chord * s, pose.theta + phi)
 }
 
-/// The robot model and initial headings of a unicycle simulation.
-fn model_of(sim: &Simulation) -> Result<(Unicycle, Vec<f64>), SimError> {
+/// A unicycle simulation's model: the robot, the initial headings, the
+/// stepping and the testbed.
+struct Model {
+    robot: Unicycle,
+    theta0: Vec<f64>,
+    stepping: Stepping,
+    testbed: Option<Testbed>,
+}
+
+fn model_of(sim: &Simulation) -> Result<Model, SimError> {
     match &sim.variants().robot {
-        RobotModel::Unicycle { robot, headings } => Ok((
-            *robot,
-            initial_headings(headings, sim.initial(), sim.target().position(0.0)),
-        )),
+        RobotModel::Unicycle {
+            robot,
+            headings,
+            stepping,
+            testbed,
+        } => Ok(Model {
+            robot: *robot,
+            theta0: initial_headings(headings, sim.initial(), sim.target().position(0.0)),
+            stepping: *stepping,
+            testbed: testbed.map(|t| t.testbed),
+        }),
         RobotModel::SingleIntegrator => Err(SimError::InvalidValue {
             field: "robot.model".into(),
             value: f64::NAN,
@@ -211,13 +336,27 @@ fn model_of(sim: &Simulation) -> Result<(Unicycle, Vec<f64>), SimError> {
     }
 }
 
+/// The law of a simulation, with its variant's radii.
+fn law_of(sim: &Simulation) -> Result<ClosedLoop, SimError> {
+    let variant = sim.variants().law;
+    Ok(ClosedLoop::new(
+        sim.problem(),
+        &variant,
+        variant.radii_squared(sim.problem(), &sim.config().mode)?,
+    ))
+}
+
 /// Per-robot buffers of the commands at one state.
 struct Commands {
     px: Vec<f64>,
     py: Vec<f64>,
+    points: Vec<Vec2>,
+    u: Vec<Vec2>,
     v: Vec<f64>,
     omega: Vec<f64>,
     limits: Vec<u8>,
+    /// Whether a stored command exceeded a testbed's wheel limit.
+    over: bool,
 }
 
 impl Commands {
@@ -225,9 +364,12 @@ impl Commands {
         Commands {
             px: vec![0.0; n],
             py: vec![0.0; n],
+            points: vec![Vec2::ZERO; n],
+            u: vec![Vec2::ZERO; n],
             v: vec![0.0; n],
             omega: vec![0.0; n],
             limits: vec![0; n],
+            over: false,
         }
     }
 
@@ -237,32 +379,63 @@ impl Commands {
             let p = controlled_point(Pose::new(xs[i], ys[i], theta[i]), robot.projection());
             self.px[i] = p.x;
             self.py[i] = p.y;
+            self.points[i] = p;
         }
+    }
+
+    /// Every robot's command at the state whose controlled points are set
+    /// (steps 1 to 4 of the module's list); `error(i, k, raw)` gives edge
+    /// k's spacing error. Returns what the barrier did.
+    #[allow(clippy::too_many_arguments)]
+    fn evaluate<F>(
+        &mut self,
+        law: &ClosedLoop,
+        robot: &Unicycle,
+        testbed: Option<&Testbed>,
+        filter: Option<&mut SafetyFilter>,
+        theta: &[f64],
+        p0: Vec2,
+        v0: Vec2,
+        mut error: F,
+    ) -> Result<Option<super::safety::FilterOutcome>, OnTarget>
+    where
+        F: FnMut(usize, usize, f64) -> f64,
+    {
+        for i in 0..law.agents() {
+            self.u[i] = law.command(i, &self.px, &self.py, p0, v0, |k, raw| error(i, k, raw))?;
+        }
+        let outcome = filter.map(|f| f.apply(&self.points, theta, p0, &mut self.u));
+        self.over = false;
+        for i in 0..law.agents() {
+            let cmd = robot.command(theta[i], self.u[i]);
+            let mut limits = cmd.limits.0;
+            let (mut v, mut omega) = (cmd.v, cmd.omega);
+            if let Some(tb) = testbed {
+                let stored = tb.set_velocities(v, omega);
+                self.over |= tb.over_wheel_limit(stored.0, stored.1);
+                let (va, wa, clipped) = tb.actuate(stored.0, stored.1);
+                if clipped || stored != (v, omega) {
+                    limits |= LimitFlags::TESTBED;
+                }
+                (v, omega) = (va, wa);
+            }
+            self.v[i] = v;
+            self.omega[i] = omega;
+            self.limits[i] = limits;
+        }
+        Ok(outcome)
     }
 }
 
-/// Every robot's limited command at the state whose controlled points are
-/// in `c.px, c.py`; `error(i, k, raw)` gives edge k's spacing error.
-fn commands<F>(
-    law: &ClosedLoop,
-    robot: &Unicycle,
-    theta: &[f64],
-    p0: Vec2,
-    v0: Vec2,
-    c: &mut Commands,
-    mut error: F,
-) -> Result<(), OnTarget>
-where
-    F: FnMut(usize, usize, f64) -> f64,
-{
-    for i in 0..law.agents() {
-        let u = law.command(i, &c.px, &c.py, p0, v0, |k, raw| error(i, k, raw))?;
-        let cmd = robot.command(theta[i], u);
-        c.v[i] = cmd.v;
-        c.omega[i] = cmd.omega;
-        c.limits[i] = cmd.limits.0;
+/// Checks that no controlled point starts on the target.
+fn check_points(c: &Commands, p0: Vec2) -> Result<(), SimError> {
+    match c.points.iter().position(|&p| p == p0) {
+        Some(i) => Err(SimError::AgentOnTarget {
+            agent: i + 1,
+            distance: 0.0,
+        }),
+        None => Ok(()),
     }
-    Ok(())
 }
 
 // ---------------------------------------------------------------- continuous
@@ -273,25 +446,39 @@ struct System<'a> {
     target: &'a Target,
     branch: &'a [f64],
     on_target: &'a Cell<Option<(f64, usize)>>,
+    filter: Option<&'a RefCell<SafetyFilter>>,
 }
 
 impl System<'_> {
     /// The commands at state `y` (time `t`) into `c`.
-    fn evaluate(&self, t: f64, y: &[f64], c: &mut Commands) -> Result<(), OnTarget> {
+    fn evaluate(
+        &self,
+        t: f64,
+        y: &[f64],
+        c: &mut Commands,
+    ) -> Result<Option<super::safety::FilterOutcome>, OnTarget> {
         let n = self.law.agents();
         let (xs, rest) = y.split_at(n);
         let (ys, rest) = rest.split_at(n);
         let (alpha, theta) = rest.split_at(n);
         c.points(&self.robot, xs, ys, theta);
-        let p0 = self.target.position(t);
-        let v0 = self.target.velocity(t);
         let law = self.law;
         let branch = self.branch;
-        commands(law, &self.robot, theta, p0, v0, c, |i, k, raw| {
-            let j = law.measured[k];
-            let a = ContinuousAngle::track_near(raw, alpha[j] - alpha[i] + branch[k]);
-            a - law.spacing[k]
-        })
+        let mut filter = self.filter.map(|f| f.borrow_mut());
+        c.evaluate(
+            law,
+            &self.robot,
+            None,
+            filter.as_deref_mut(),
+            theta,
+            self.target.position(t),
+            self.target.velocity(t),
+            |i, k, raw| {
+                let j = law.measured[k];
+                let a = ContinuousAngle::track_near(raw, alpha[j] - alpha[i] + branch[k]);
+                a - law.spacing[k]
+            },
+        )
     }
 }
 
@@ -305,7 +492,7 @@ impl OdeSystem for System<'_> {
         let mut c = Commands::new(n);
         let l = self.robot.projection();
         match self.evaluate(t, y, &mut c) {
-            Ok(()) => {
+            Ok(_) => {
                 let p0 = self.target.position(t);
                 let v0 = self.target.velocity(t);
                 for i in 0..n {
@@ -314,7 +501,7 @@ impl OdeSystem for System<'_> {
                     dy[i] = c.v[i] * co;
                     dy[n + i] = c.v[i] * s;
                     let pdot = uni_to_si(th, c.v[i], c.omega[i], l);
-                    let r = Vec2::new(c.px[i], c.py[i]) - p0;
+                    let r = c.points[i] - p0;
                     dy[2 * n + i] = r.cross(pdot - v0) / r.norm_squared();
                     dy[3 * n + i] = c.omega[i];
                 }
@@ -334,72 +521,45 @@ struct Reporter<'a> {
     system: &'a System<'a>,
     commands: Commands,
     alphahat: Vec<f64>,
+    raw: Vec<f64>,
     src: Vec<usize>,
-    metrics: MetricsTracker,
+    tally: Tally<'a>,
     report: RobotReport,
-    observer: &'a mut dyn Observer,
     runaway: f64,
-    divergence: Option<Divergence>,
-    observer_stopped: bool,
-    last_t: f64,
 }
 
 impl Reporter<'_> {
     fn check(&mut self, t: f64, y: &[f64]) -> ControlFlow<()> {
-        if let Some((when, agent)) = self.system.on_target.get() {
-            self.divergence = Some(Divergence::reached_target(when, agent));
-            return ControlFlow::Break(());
-        }
         let n = self.system.law.agents();
         let p0 = self.sim.target().position(t);
-        for i in 0..n {
-            if (0..4).any(|q| !y[q * n + i].is_finite()) {
-                self.divergence = Some(Divergence::non_finite(t, i));
-                return ControlFlow::Break(());
-            }
-            let d = (Vec2::new(y[i], y[n + i]) - p0).norm();
-            if d > self.runaway {
-                self.divergence = Some(Divergence::ran_away(t, i, d, self.runaway));
-                return ControlFlow::Break(());
-            }
+        match state_check(self.system.on_target, t, n, 4, p0, self.runaway, y) {
+            Some(d) => self.tally.diverge(d),
+            None => ControlFlow::Continue(()),
         }
-        ControlFlow::Continue(())
     }
 
     fn output(&mut self, t: f64, y: &[f64]) -> ControlFlow<()> {
-        if self.check(t, y).is_break() {
-            return ControlFlow::Break(());
-        }
+        self.check(t, y)?;
         let n = self.system.law.agents();
         if let Err(OnTarget { agent }) = self.system.evaluate(t, y, &mut self.commands) {
-            self.divergence = Some(Divergence::reached_target(t, agent));
-            return ControlFlow::Break(());
+            return self.tally.diverge(Divergence::reached_target(t, agent));
         }
         let p0 = self.sim.target().position(t);
-        let mut raw = vec![0.0; self.alphahat.len()];
         let law = self.system.law;
-        if law
-            .raw_alphahat(&self.commands.px, &self.commands.py, p0, &mut raw)
-            .is_err()
-        {
+        let c = &self.commands;
+        if law.raw_alphahat(&c.px, &c.py, p0, &mut self.raw).is_err() {
             return ControlFlow::Break(());
         }
         let alpha = &y[2 * n..3 * n];
-        for k in 0..raw.len() {
-            let (i, j) = (self.src[k], law.measured[k]);
-            self.alphahat[k] =
-                ContinuousAngle::track_near(raw[k], alpha[j] - alpha[i] + self.system.branch[k]);
+        let (src, branch) = (&self.src, self.system.branch);
+        ClosedLoop::track_all(
+            &self.raw,
+            |k| alpha[law.measured[k]] - alpha[src[k]] + branch[k],
+            &mut self.alphahat,
+        );
+        if let Some(f) = self.system.filter {
+            f.borrow_mut().observe(t, &c.points);
         }
-        let c = &self.commands;
-        let robot = RobotView {
-            model: &self.system.robot,
-            axle_x: &y[..n],
-            axle_y: &y[n..2 * n],
-            theta: &y[3 * n..],
-            v: &c.v,
-            omega: &c.omega,
-            limits: &c.limits,
-        };
         let view = StateView {
             t,
             target: p0,
@@ -409,15 +569,17 @@ impl Reporter<'_> {
             problem: self.sim.problem(),
             angle_error: law.angle_error,
             active: None,
-            robot: Some(robot),
+            robot: Some(RobotView {
+                model: &self.system.robot,
+                axle_x: &y[..n],
+                axle_y: &y[n..2 * n],
+                theta: &y[3 * n..],
+                v: &c.v,
+                omega: &c.omega,
+                limits: &c.limits,
+            }),
         };
-        self.metrics.update(&view);
-        self.last_t = t;
-        if self.observer.observe(&view).is_break() {
-            self.observer_stopped = true;
-            return ControlFlow::Break(());
-        }
-        ControlFlow::Continue(())
+        self.tally.record(&view)
     }
 }
 
@@ -431,8 +593,11 @@ impl StepSink for Reporter<'_> {
             return StepVerdict::Stop;
         }
         let mut c = Commands::new(self.system.law.agents());
-        if self.system.evaluate(t1, y1, &mut c).is_ok() {
+        if let Ok(outcome) = self.system.evaluate(t1, y1, &mut c) {
             self.report.credit(&c.limits, t1 - t0);
+            if let (Some(f), Some(o)) = (self.system.filter, outcome) {
+                f.borrow_mut().count(t1, &c.points, o);
+            }
         }
         StepVerdict::Continue
     }
@@ -440,25 +605,11 @@ impl StepSink for Reporter<'_> {
 
 impl Diverges for Reporter<'_> {
     fn last_t(&self) -> f64 {
-        self.last_t
+        self.tally.last_t
     }
     fn diverge(&mut self, d: Divergence) {
-        self.divergence = Some(d);
+        let _ = self.tally.diverge(d);
     }
-}
-
-/// Checks that no controlled point starts on the target.
-fn check_points(px: &[f64], py: &[f64], p0: Vec2) -> Result<(), SimError> {
-    for i in 0..px.len() {
-        let d = (Vec2::new(px[i], py[i]) - p0).norm();
-        if d == 0.0 {
-            return Err(SimError::AgentOnTarget {
-                agent: i + 1,
-                distance: d,
-            });
-        }
-    }
-    Ok(())
 }
 
 /// Runs the continuous unicycle closed loop with `integrator`.
@@ -467,48 +618,45 @@ pub fn run_continuous(
     integrator: &mut dyn Integrator,
     observer: &mut dyn Observer,
 ) -> Result<RunReport, SimError> {
-    let (robot, theta0) = model_of(sim)?;
-    let variant = sim.variants().law;
-    let law = ClosedLoop::new(
-        sim.problem(),
-        &variant,
-        variant.radii_squared(sim.problem(), &sim.config().mode)?,
-    );
+    let model = model_of(sim)?;
+    let robot = model.robot;
+    let law = law_of(sim)?;
     let n = law.agents();
     let cfg = sim.config();
     let p0 = sim.target().position(0.0);
     let xs: Vec<f64> = sim.initial().iter().map(|p| p.x).collect();
     let ys: Vec<f64> = sim.initial().iter().map(|p| p.y).collect();
     let mut c = Commands::new(n);
-    c.points(&robot, &xs, &ys, &theta0);
-    check_points(&c.px, &c.py, p0)?;
-    let (alpha0, _, branch) = super::continuous::initial_angles(&law, &c.px, &c.py, p0)?;
+    c.points(&robot, &xs, &ys, &model.theta0);
+    check_points(&c, p0)?;
+    let (alpha0, raw, branch) = super::continuous::initial_angles(&law, &c.px, &c.py, p0)?;
     let mut y = Vec::with_capacity(4 * n);
-    y.extend_from_slice(&xs);
-    y.extend_from_slice(&ys);
-    y.extend_from_slice(&alpha0);
-    y.extend_from_slice(&theta0);
+    for part in [&xs, &ys, &alpha0, &model.theta0] {
+        y.extend_from_slice(part);
+    }
     let on_target = Cell::new(None);
+    let filter = sim
+        .variants()
+        .safety
+        .map(|s| RefCell::new(SafetyFilter::for_unicycles(&s, &robot)));
     let system = System {
         law: &law,
         robot,
         target: sim.target(),
         branch: &branch,
         on_target: &on_target,
+        filter: filter.as_ref(),
     };
     let mut reporter = Reporter {
         sim,
         system: &system,
         commands: Commands::new(n),
         alphahat: vec![0.0; law.edges()],
+        raw,
         src: edge_sources(&law),
-        metrics: MetricsTracker::new(cfg.tolerance),
-        report: RobotReport::new(robot, n),
-        observer,
+        tally: Tally::new(cfg.tolerance, observer),
+        report: RobotReport::new(robot, n, None),
         runaway: sim.runaway_distance(),
-        divergence: None,
-        observer_stopped: false,
-        last_t: 0.0,
     };
     let outputs = output_times(cfg.duration, cfg.output_interval);
     let mut stats = SolverStats::default();
@@ -525,156 +673,156 @@ pub fn run_continuous(
         &[],
         &mut |_, _| {},
     )?;
-    let t_end = match &reporter.divergence {
-        Some(d) => d.t,
-        None if reporter.observer_stopped => t,
-        None => cfg.duration,
-    };
+    let t_end = reporter.tally.t_end(t, cfg.duration);
+    let robot_report = reporter.report;
     Ok(RunReport {
-        mode: "continuous",
-        engine: "reference",
-        t_end,
-        metrics: reporter.metrics.finish(),
-        solver: stats,
-        divergence: reporter.divergence,
-        stopped_by_observer: reporter.observer_stopped,
-        chattering: None,
-        events: Vec::new(),
-        robot: Some(reporter.report),
+        robot: Some(robot_report),
+        safety: filter.as_ref().map(|f| f.borrow().report()),
+        ..reporter.tally.finish("continuous", t_end, stats)
     })
 }
 
 // ------------------------------------------------------------------- sampled
 
+/// The unicycle loop between two samples.
+struct Robots<'a> {
+    sim: &'a Simulation,
+    law: ClosedLoop,
+    mode: AngleError,
+    robot: Unicycle,
+    stepping: Stepping,
+    testbed: Option<Testbed>,
+    xs: Vec<f64>,
+    ys: Vec<f64>,
+    theta: Vec<f64>,
+    c: Commands,
+    alphahat: Vec<f64>,
+    filter: Option<SafetyFilter>,
+    report: RobotReport,
+    runaway: f64,
+}
+
+impl Sampler for Robots<'_> {
+    fn sample(&mut self, t: f64, p0: Vec2, v0: Vec2) -> Result<(), OnTarget> {
+        self.c.points(&self.robot, &self.xs, &self.ys, &self.theta);
+        let (law, mode, alphahat) = (&self.law, self.mode, &mut self.alphahat);
+        let outcome = self.c.evaluate(
+            law,
+            &self.robot,
+            self.testbed.as_ref(),
+            self.filter.as_mut(),
+            &self.theta,
+            p0,
+            v0,
+            |_, e, raw| {
+                alphahat[e] = ContinuousAngle::track_near(raw, alphahat[e]);
+                mode.from_reading(raw, alphahat[e], law.spacing[e])
+            },
+        )?;
+        if let (Some(f), Some(o)) = (&mut self.filter, outcome) {
+            f.count(t, &self.c.points, o);
+        }
+        Ok(())
+    }
+
+    fn view(&self, t: f64, p0: Vec2) -> StateView<'_> {
+        StateView {
+            t,
+            target: p0,
+            xs: &self.c.px,
+            ys: &self.c.py,
+            alphahat: &self.alphahat,
+            problem: self.sim.problem(),
+            angle_error: self.mode,
+            active: None,
+            robot: Some(RobotView {
+                model: &self.robot,
+                axle_x: &self.xs,
+                axle_y: &self.ys,
+                theta: &self.theta,
+                v: &self.c.v,
+                omega: &self.c.omega,
+                limits: &self.c.limits,
+            }),
+        }
+    }
+
+    fn hold(&mut self, t: f64, dt: f64, p_next: Vec2) -> Option<Divergence> {
+        self.report.credit(&self.c.limits, dt);
+        if let Some(v) = &mut self.report.testbed {
+            v.count(&self.xs, &self.ys, &self.theta, self.c.over);
+        }
+        for i in 0..self.xs.len() {
+            let pose = Pose::new(self.xs[i], self.ys[i], self.theta[i]);
+            let (v, omega) = (self.c.v[i], self.c.omega[i]);
+            let next = match self.stepping {
+                Stepping::Exact => arc(pose, v, omega, dt),
+                Stepping::Euler => euler(pose, v, omega, dt),
+            };
+            self.xs[i] = next.x;
+            self.ys[i] = next.y;
+            self.theta[i] = next.theta;
+        }
+        let (xs, ys, theta) = (&self.xs, &self.ys, &self.theta);
+        first_bad_agent(
+            t + dt,
+            xs.len(),
+            p_next,
+            self.runaway,
+            |i| Vec2::new(xs[i], ys[i]),
+            |i| theta[i].is_finite(),
+        )
+    }
+}
+
 /// Runs the sampled unicycle closed loop with period `h`: every robot
-/// samples at `k h`, holds its limited `(v, omega)` and drives the exact arc.
+/// samples at `k h`, holds its limited `(v, omega)` and drives the exact arc
+/// or the testbed's Euler step.
 pub fn run_sampled(
     sim: &Simulation,
     h: f64,
     observer: &mut dyn Observer,
 ) -> Result<RunReport, SimError> {
-    let (robot, mut theta) = model_of(sim)?;
-    let variant = sim.variants().law;
-    let law = ClosedLoop::new(
-        sim.problem(),
-        &variant,
-        variant.radii_squared(sim.problem(), &sim.config().mode)?,
-    );
-    let mode = law.angle_error;
+    let model = model_of(sim)?;
+    let law = law_of(sim)?;
     let n = law.agents();
-    let cfg = sim.config();
-    let record_every = cfg.record_every();
-    let duration = cfg.duration;
-    let full = (duration / h * (1.0 + 1e-12)).floor() as u64;
-    let partial = duration - full as f64 * h > 1e-9 * h;
-    let last_k = if partial { full + 1 } else { full };
-    let time_of = |k: u64| if k >= last_k { duration } else { k as f64 * h };
-
-    let mut xs: Vec<f64> = sim.initial().iter().map(|p| p.x).collect();
-    let mut ys: Vec<f64> = sim.initial().iter().map(|p| p.y).collect();
+    let xs: Vec<f64> = sim.initial().iter().map(|p| p.x).collect();
+    let ys: Vec<f64> = sim.initial().iter().map(|p| p.y).collect();
     let mut c = Commands::new(n);
-    c.points(&robot, &xs, &ys, &theta);
+    c.points(&model.robot, &xs, &ys, &model.theta0);
     let p_start = sim.target().position(0.0);
-    check_points(&c.px, &c.py, p_start)?;
+    check_points(&c, p_start)?;
     let mut alphahat = vec![0.0; law.edges()];
     law.raw_alphahat(&c.px, &c.py, p_start, &mut alphahat)
         .map_err(|OnTarget { agent }| SimError::AgentOnTarget {
             agent: agent + 1,
             distance: 0.0,
         })?;
-    let runaway = sim.runaway_distance();
-    let mut metrics = MetricsTracker::new(cfg.tolerance);
-    let mut report = RobotReport::new(robot, n);
-    let mut stats = SolverStats::default();
-    let mut divergence = None;
-    let mut observer_stopped = false;
-    let mut t_end = 0.0;
-
-    for k in 0..=last_k {
-        let t = time_of(k);
-        t_end = t;
-        let p0 = sim.target().position(t);
-        let v0 = sim.target().velocity(t);
-        c.points(&robot, &xs, &ys, &theta);
-        let spacing = &law.spacing;
-        let sampled = commands(&law, &robot, &theta, p0, v0, &mut c, |_, e, raw| {
-            alphahat[e] = ContinuousAngle::track_near(raw, alphahat[e]);
-            mode.from_reading(raw, alphahat[e], spacing[e])
-        });
-        if let Err(OnTarget { agent }) = sampled {
-            divergence = Some(Divergence {
-                t,
-                agent: Some(agent + 1),
-                reason: "landed on the target (its local frame is undefined)".into(),
-            });
-            break;
-        }
-        stats.rhs_evaluations += 1;
-        if k % record_every == 0 || k == last_k {
-            let view = StateView {
-                t,
-                target: p0,
-                xs: &c.px,
-                ys: &c.py,
-                alphahat: &alphahat,
-                problem: sim.problem(),
-                angle_error: mode,
-                active: None,
-                robot: Some(RobotView {
-                    model: &robot,
-                    axle_x: &xs,
-                    axle_y: &ys,
-                    theta: &theta,
-                    v: &c.v,
-                    omega: &c.omega,
-                    limits: &c.limits,
-                }),
-            };
-            metrics.update(&view);
-            if observer.observe(&view).is_break() {
-                observer_stopped = true;
-                break;
-            }
-        }
-        if k == last_k {
-            break;
-        }
-        let dt = time_of(k + 1) - t;
-        report.credit(&c.limits, dt);
-        for i in 0..n {
-            let next = arc(Pose::new(xs[i], ys[i], theta[i]), c.v[i], c.omega[i], dt);
-            xs[i] = next.x;
-            ys[i] = next.y;
-            theta[i] = next.theta;
-        }
-        stats.steps += 1;
-        let p_next = sim.target().position(t + dt);
-        for i in 0..n {
-            let d = (Vec2::new(xs[i], ys[i]) - p_next).norm();
-            if !(d.is_finite() && theta[i].is_finite()) {
-                divergence = Some(Divergence::non_finite(t + dt, i));
-                break;
-            }
-            if d > runaway {
-                divergence = Some(Divergence::ran_away(t + dt, i, d, runaway));
-                break;
-            }
-        }
-        if let Some(d) = &divergence {
-            t_end = d.t;
-            break;
-        }
-    }
+    let mut robots = Robots {
+        sim,
+        mode: law.angle_error,
+        law,
+        robot: model.robot,
+        stepping: model.stepping,
+        testbed: model.testbed,
+        xs,
+        ys,
+        theta: model.theta0,
+        c,
+        alphahat,
+        filter: sim
+            .variants()
+            .safety
+            .map(|s| SafetyFilter::for_unicycles(&s, &model.robot)),
+        report: RobotReport::new(model.robot, n, model.testbed),
+        runaway: sim.runaway_distance(),
+    };
+    let whole = model.stepping == Stepping::Euler;
+    let schedule = Schedule::new(sim.config().duration, h, whole);
+    let report = run::run_sampled(sim, schedule, &mut robots, observer);
     Ok(RunReport {
-        mode: "sampled",
-        engine: "reference",
-        chattering: None,
-        events: Vec::new(),
-        t_end,
-        metrics: metrics.finish(),
-        solver: stats,
-        divergence,
-        stopped_by_observer: observer_stopped,
-        robot: Some(report),
+        robot: Some(robots.report),
+        safety: robots.filter.map(|f| f.report()),
+        ..report
     })
 }

@@ -650,6 +650,7 @@ fn run_on_this_thread(
     };
     Ok(RunReport {
         robot: None,
+        safety: None,
         mode: "continuous",
         engine: "fast",
         t_end,

@@ -78,6 +78,9 @@ pub fn uncovered(sim: &Simulation) -> Option<String> {
     if v.robot.unicycle().is_some() {
         return Some("unicycle robots ([robot] model = \"unicycle\")".into());
     }
+    if v.safety.is_some() {
+        return Some("barrier certificates ([safety] barrier)".into());
+    }
     None
 }
 

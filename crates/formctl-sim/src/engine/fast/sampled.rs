@@ -971,6 +971,7 @@ fn run_blocks<const B: usize>(
     }
     Ok(RunReport {
         robot: None,
+        safety: None,
         mode: "sampled",
         engine: "fast",
         t_end,

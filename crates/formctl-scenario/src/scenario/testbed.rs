@@ -1,0 +1,263 @@
+//! The keys of a testbed's robots (`robot.profile`, `robot.limit_margin`)
+//! and of the barrier certificates (`[safety]`), validated like every other
+//! key: each error names its key.
+//!
+//! A profile sets every robot key to the testbed's value (projection 0.05
+//! m, the limits and wheels of [`formctl_core::testbed`]); a key given
+//! beside it overrides that value, in the robot the run models and in the
+//! testbed's rules alike. The robot's own controller then enforces each
+//! limit `limit_margin` below it.
+
+use formctl_core::barrier::Arena;
+use formctl_core::testbed::{Profile, Testbed};
+use formctl_core::{Pose, Vec2, controlled_point};
+use formctl_sim::variants::{
+    Barrier, Headings, RobotModel, Safety, Stepping, TestbedRobots,
+};
+
+use super::ScenarioError;
+use super::raw::{RawRobot, RawSafety};
+use super::validate::{Errs, show};
+
+/// `robot.profile`: `Some(None)` without one, `None` on an error.
+pub(super) fn profile(e: &mut Errs, raw: Option<&RawRobot>) -> Option<Option<Profile>> {
+    let Some(name) = raw.and_then(|r| r.profile.as_deref()) else {
+        return Some(None);
+    };
+    match Profile::from_name(name) {
+        Some(p) => Some(Some(p)),
+        None => {
+            let known: Vec<&str> = Profile::ALL.iter().map(|p| p.name()).collect();
+            e.push(
+                "robot.profile",
+                format!(
+                    "unknown profile `{name}`: known are {} (the current Robotarium simulator's robots, and those of the simulator on PyPI)",
+                    known.join(", ")
+                ),
+            );
+            None
+        }
+    }
+}
+
+/// The Robotarium's projection distance (`create_si_to_uni_mapping`), a
+/// profile's default `robot.projection` (m).
+pub const PROFILE_PROJECTION: f64 = 0.05;
+
+/// A profile's unicycles: the testbed with the keys given beside it, the
+/// robot's controller `limit_margin` below its limits, Euler stepping
+/// unless `simulation.stepping` says otherwise.
+pub(super) fn robots(
+    e: &mut Errs,
+    r: &RawRobot,
+    profile: Profile,
+    headings: Headings,
+    stepping: Option<Stepping>,
+) -> Option<RobotModel> {
+    let mut tb = profile.testbed();
+    let mut ok = true;
+    for (key, value, slot) in [
+        ("robot.max_linear", r.max_linear, &mut tb.max_linear),
+        ("robot.max_angular", r.max_angular, &mut tb.max_angular),
+        ("robot.wheel_radius", r.wheel_radius, &mut tb.wheel_radius),
+        ("robot.axle_length", r.axle_length, &mut tb.axle_length),
+        ("robot.max_wheel_speed", r.max_wheel_speed, &mut tb.max_wheel_speed),
+    ] {
+        if let Some(v) = value {
+            match e.positive(key, v) {
+                Some(v) => *slot = v,
+                None => ok = false,
+            }
+        }
+    }
+    let projection = match r.projection {
+        None => Some(PROFILE_PROJECTION),
+        Some(l) => e.positive("robot.projection", l),
+    };
+    let margin = match r.limit_margin {
+        None => Some(TestbedRobots::DEFAULT_MARGIN),
+        Some(m) if m.is_finite() && (0.0..0.5).contains(&m) => Some(m),
+        Some(m) => {
+            e.push(
+                "robot.limit_margin",
+                format!(
+                    "must be a fraction in [0, 0.5) (the share each limit is kept below the testbed's), got {}",
+                    show(m)
+                ),
+            );
+            None
+        }
+    };
+    let (projection, margin) = (projection?, margin?);
+    if !ok {
+        return None;
+    }
+    let robot = match tb.controller(projection, margin) {
+        Ok(robot) => robot,
+        Err(err) => {
+            e.push("robot", err.to_string());
+            return None;
+        }
+    };
+    Some(RobotModel::Unicycle {
+        robot,
+        headings,
+        stepping: stepping.unwrap_or(Stepping::Euler),
+        testbed: Some(TestbedRobots {
+            testbed: tb,
+            margin,
+        }),
+    })
+}
+
+/// The default safety radius of a profile: the smallest `D_s` for which
+/// the certificate keeps the testbed's collision test clean whatever the
+/// robots' headings. The rows keep the controlled points (`l` ahead of the
+/// axle) `D_s + l` apart; the collision points sit `o` ahead, so they are
+/// at least `D_s + l - 2 |l - o|` apart, which must exceed the collision
+/// distance `c`: `D_s = c + 2 |l - o| - l`. (The Robotarium's own helper
+/// defaults to 0.12 m, which guarantees only 0.12 m between the gternal's
+/// collision points, less than its 0.135, and 0.07 m between gritsbot
+/// axles, less than 0.11.)
+pub fn profile_safety_radius(tb: &Testbed, projection: f64) -> f64 {
+    tb.collision_distance + 2.0 * (projection - tb.collision_offset).abs() - projection
+}
+
+/// `[safety]`: `Some(None)` for `barrier = "none"` (the default), `None`
+/// on an error. Defaults come from the robots' profile when there is one.
+pub(super) fn safety(
+    e: &mut Errs,
+    raw: Option<&RawSafety>,
+    model: &RobotModel,
+) -> Option<Option<Safety>> {
+    let empty = RawSafety::default();
+    let s = raw.unwrap_or(&empty);
+    let (testbed, projection) = match model {
+        RobotModel::Unicycle { robot, testbed, .. } => (testbed.map(|t| t.testbed), robot.projection()),
+        RobotModel::SingleIntegrator => (None, 0.0),
+    };
+    let barrier = match s.barrier.as_deref() {
+        None | Some("none") => {
+            let why = "only with a barrier: set safety.barrier = \"centralized\" or \"local\"";
+            e.forbid("safety.safety_radius", &s.safety_radius, why);
+            e.forbid("safety.barrier_gain", &s.barrier_gain, why);
+            e.forbid("safety.magnitude_limit", &s.magnitude_limit, why);
+            e.forbid("safety.arena", &s.arena, why);
+            e.forbid("safety.sensing_radius", &s.sensing_radius, why);
+            return Some(None);
+        }
+        Some("centralized") => {
+            e.forbid(
+                "safety.sensing_radius",
+                &s.sensing_radius,
+                "only for barrier = \"local\" (the centralized program sees every pair)",
+            );
+            Some(Barrier::Centralized)
+        }
+        Some("local") => e
+            .required(
+                "safety.sensing_radius",
+                s.sensing_radius,
+                "barrier = \"local\" needs how far an agent senses the others (length, > the barrier's radius)",
+            )
+            .and_then(|r| e.finite("safety.sensing_radius", r))
+            .map(|sensing_radius| Barrier::Local { sensing_radius }),
+        Some(other) => {
+            e.push(
+                "safety.barrier",
+                format!(
+                    "unknown barrier `{other}`: \"none\" (the default, the paper's law), \"centralized\" or \"local\""
+                ),
+            );
+            None
+        }
+    };
+    let safety_radius = match (s.safety_radius, &testbed) {
+        (Some(r), _) => e.finite("safety.safety_radius", r),
+        (None, Some(tb)) => Some(profile_safety_radius(tb, projection)),
+        (None, None) => e.required(
+            "safety.safety_radius",
+            None,
+            "a barrier needs the distance it keeps between agents (length, > 0; with robot.profile it defaults to what the testbed's collision test needs)",
+        ),
+    };
+    let gain = match s.barrier_gain {
+        None => Some(Safety::ROBOTARIUM_GAIN),
+        Some(g) => e.finite("safety.barrier_gain", g),
+    };
+    let magnitude_limit = match (s.magnitude_limit, &testbed) {
+        (Some(m), _) => e.finite("safety.magnitude_limit", m),
+        (None, Some(_)) => Some(Safety::ROBOTARIUM_MAGNITUDE_LIMIT),
+        (None, None) => Some(f64::INFINITY),
+    };
+    let arena = match (&s.arena, &testbed) {
+        (Some(a), _) => arena(e, a).map(Some),
+        (None, Some(tb)) => Some(Some(tb.arena)),
+        (None, None) => Some(None),
+    };
+    Some(Some(Safety {
+        barrier: barrier?,
+        safety_radius: safety_radius?,
+        gain: gain?,
+        magnitude_limit: magnitude_limit?,
+        arena: arena?,
+    }))
+}
+
+fn arena(e: &mut Errs, a: &[f64]) -> Option<Arena> {
+    if a.len() != 4 || a.iter().any(|v| !v.is_finite()) {
+        e.push(
+            "safety.arena",
+            format!(
+                "must be four finite numbers [x_min, x_max, y_min, y_max], got {:?}",
+                a
+            ),
+        );
+        return None;
+    }
+    Some(Arena {
+        x_min: a[0],
+        x_max: a[1],
+        y_min: a[2],
+        y_max: a[3],
+    })
+}
+
+/// The points the law and the barrier act on at the start: the positions
+/// themselves, or for unicycles the controlled points of the axles at
+/// their initial headings.
+pub(super) fn start_points(model: &RobotModel, positions: &[Vec2], target_start: Vec2) -> Vec<Vec2> {
+    match model {
+        RobotModel::SingleIntegrator => positions.to_vec(),
+        RobotModel::Unicycle {
+            robot, headings, ..
+        } => {
+            let theta = formctl_sim::initial::initial_headings(headings, positions, target_start);
+            positions
+                .iter()
+                .zip(&theta)
+                .map(|(a, &th)| controlled_point(Pose::new(a.x, a.y, th), robot.projection()))
+                .collect()
+        }
+    }
+}
+
+/// The first start (as [`start_points`] gives them) outside the barrier's
+/// arena, as the error naming `safety.arena`.
+pub(super) fn arena_holds_starts(safety: Option<&Safety>, points: &[Vec2]) -> Option<ScenarioError> {
+    let arena = safety?.arena?;
+    let k = points.iter().position(|&p| arena.is_outside(p))?;
+    Some(ScenarioError::new(
+        "safety.arena",
+        format!(
+            "agent {} starts outside the arena [{}, {}] x [{}, {}], at ({}, {})",
+            k + 1,
+            arena.x_min,
+            arena.x_max,
+            arena.y_min,
+            arena.y_max,
+            points[k].x,
+            points[k].y
+        ),
+    ))
+}
