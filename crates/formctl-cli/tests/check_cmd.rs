@@ -587,3 +587,57 @@ fn check_warns_when_the_integrator_must_follow_a_fast_target() {
         "{steps} steps against the estimate {estimate}"
     );
 }
+
+/// A profile's scenario: `check` says whether it fits the testbed and what
+/// the barrier keeps, in text and JSON; a start that collides, a formation
+/// that leaves the arena, a pattern faster than the wheels and a radius
+/// that does not guarantee the collision test are warnings naming their key.
+#[test]
+fn check_reports_the_testbed_fit_and_the_barrier() {
+    let file = shipped("robotarium");
+    let j = check_json(&file);
+    let t = &j["analysis"]["testbed"];
+    assert_eq!(t["profile"], "gternal");
+    assert_eq!(t["fits"], true);
+    assert_eq!(t["robots"], 7);
+    assert_eq!(t["iterations"], 6060);
+    assert_eq!(t["barrier_guarantees_collision_test"], true);
+    assert!(f(&t["turn_rate_needed"], "needed") < f(&t["turn_rate_allowed"], "allowed"));
+    let s = &j["analysis"]["safety"];
+    assert_eq!(s["barrier"], "centralized");
+    assert!((f(&s["radius"], "radius") - 0.185).abs() < 1e-12);
+    assert_eq!(s["formation_closest_pair"]["agents"], serde_json::json!([5, 6]));
+    let text = formctl(&["check".as_ref(), file.as_os_str()]);
+    text.expect_code(0);
+    assert!(text.stdout.contains("testbed        gternal: fits"), "{}", text.stdout);
+    assert!(text.stdout.contains("max |omega| 3.63273 rad/s"), "rounded for reading: {}", text.stdout);
+    let warned = |sets: &[&str], key: &str| {
+        let mut args: Vec<&std::ffi::OsStr> = vec!["check".as_ref(), "--json".as_ref(), file.as_os_str()];
+        for s in sets {
+            args.push("--set".as_ref());
+            args.push(s.as_ref());
+        }
+        let out = formctl(&args);
+        out.expect_code(0);
+        let j = out.json();
+        let w: Vec<String> = j["warnings"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|w| w.as_str().unwrap().to_string())
+            .collect();
+        assert!(w.iter().any(|w| w.starts_with(key)), "{sets:?}: {w:?}");
+        j
+    };
+    let j = warned(&["initial.random.seed=1"], "initial: robots");
+    assert_eq!(j["analysis"]["testbed"]["fits"], false);
+    warned(&["controller.lambda=0.5"], "controller:");
+    let j = warned(&["safety.safety_radius=0.12"], "safety.safety_radius:");
+    assert_eq!(j["analysis"]["testbed"]["barrier_guarantees_collision_test"], false);
+    warned(&["safety.barrier=none"], "safety.barrier:");
+    let j = warned(
+        &["target.start=[1.2, 0.3]", "initial.random.half_width=0.3", "safety.barrier=none"],
+        "formation:",
+    );
+    assert!(f(&j["analysis"]["testbed"]["path_margin"], "margin") < 0.0);
+}

@@ -213,7 +213,8 @@ pub const ACTUATOR_ROWS: usize = 8;
 /// heading and `n = (-sin, cos) / l`,
 /// `+-hd . u <= max_linear`, `+-n . u <= max_angular`, and for each wheel
 /// `+-(hd +- (b / 2) n) . u <= r max_wheel_speed`. Infinite limits give no
-/// row. Writes the rows into `out` and returns how many.
+/// row, nor limits the wheel rows already imply. Writes the rows into `out`
+/// and returns how many.
 pub fn actuator_rows(theta: f64, robot: &Unicycle, out: &mut [Constraint; ACTUATOR_ROWS]) -> usize {
     let (s, c) = libm::sincos(theta);
     let hd = Vec2::new(c, s);
@@ -231,14 +232,28 @@ pub fn actuator_rows(theta: f64, robot: &Unicycle, out: &mut [Constraint; ACTUAT
             }
         }
     };
-    push(hd, robot.max_linear());
-    push(n, robot.max_angular());
-    if let Some(w) = robot.wheels()
-        && let Some(max) = w.max_wheel_speed
-    {
-        let half = 0.5 * w.axle_length;
-        push(hd + half * n, w.wheel_radius * max);
-        push(hd - half * n, w.wheel_radius * max);
+    // With wheel limits, `|v| <= r w_max` and `|omega| <= 2 r w_max / b`
+    // already follow from the two wheels' rows (v and omega are their half
+    // sum and difference): a limit at least that loose adds a row that is
+    // active only where two wheel rows are (a degenerate vertex), so it is
+    // left out.
+    let wheel = robot
+        .wheels()
+        .and_then(|w| w.max_wheel_speed.map(|m| (w.wheel_radius * m, w.axle_length)));
+    let (v_implied, omega_implied) = match wheel {
+        Some((rm, b)) => (rm, 2.0 * rm / b),
+        None => (f64::INFINITY, f64::INFINITY),
+    };
+    if robot.max_linear() < v_implied {
+        push(hd, robot.max_linear());
+    }
+    if robot.max_angular() < omega_implied {
+        push(n, robot.max_angular());
+    }
+    if let Some((rm, b)) = wheel {
+        let half = 0.5 * b;
+        push(hd + half * n, rm);
+        push(hd - half * n, rm);
     }
     k
 }

@@ -263,12 +263,12 @@ fn sign(x: f64) -> f64 {
 /// `(-pi, pi]`), each in the simulator's operation order.
 #[inline]
 pub fn euler(pose: Pose, v: f64, omega: f64, dt: f64) -> Pose {
-    let (s, c) = libm::sincos(pose.theta);
+    // `sin` and `cos` apart, as numpy calls them (`sincos` may differ from
+    // the pair in the last bit).
     let theta = pose.theta + dt * omega;
-    let (s1, c1) = libm::sincos(theta);
     Pose::new(
-        pose.x + dt * c * v,
-        pose.y + dt * s * v,
-        libm::atan2(s1, c1),
+        pose.x + dt * libm::cos(pose.theta) * v,
+        pose.y + dt * libm::sin(pose.theta) * v,
+        libm::atan2(libm::sin(theta), libm::cos(theta)),
     )
 }

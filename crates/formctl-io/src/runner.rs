@@ -174,7 +174,7 @@ fn safety_line(f: &formctl_sim::engine::safety::SafetyReport, dec: usize) -> Str
             f.min_distance_agents.0 + 1,
             f.min_distance_agents.1 + 1,
             f.min_distance_t,
-            f.radius
+            crate::check::short(f.radius)
         )
     } else {
         "one agent, no pair".to_string()

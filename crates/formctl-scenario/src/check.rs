@@ -362,7 +362,7 @@ pub fn check_scenario_with(s: &Scenario, strict: bool, mode_trials: bool) -> Che
         equilibrium,
         variant_boundary,
         engine,
-        robot: v.robot.unicycle().map(describe_robot),
+        robot: describe_model(&v.robot),
         modes,
         modes_skipped,
         safety,
@@ -404,6 +404,18 @@ fn testbed_warnings(fit: &TestbedFit, barrier: bool) -> Vec<String> {
             "initial: robots {} start with their collision points within {} m: the testbed's simulator counts that as a collision from the first step",
             pairs.join(", "),
             short(tb.collision_distance)
+        ));
+    }
+    if !fit.starts_within_barrier.is_empty() && fit.starts_too_close.is_empty() {
+        let pairs: Vec<String> = fit
+            .starts_within_barrier
+            .iter()
+            .map(|(i, j)| format!("{i} and {j}"))
+            .collect();
+        w.push(format!(
+            "initial: robots {} start closer than the barrier's radius {} m: the certificate pushes them apart first, and the testbed may count collisions while it does",
+            pairs.join(", "),
+            short(fit.barrier_radius.unwrap_or(0.0))
         ));
     }
     if fit.path_margin < 0.0 {
@@ -451,6 +463,26 @@ pub fn short(v: f64) -> String {
     } else {
         s
     }
+}
+
+/// The robot line: the model, and for a profile its testbed and margin.
+fn describe_model(model: &formctl_sim::variants::RobotModel) -> Option<String> {
+    let formctl_sim::variants::RobotModel::Unicycle { robot, testbed, .. } = model else {
+        return None;
+    };
+    let line = describe_robot(robot);
+    Some(match testbed {
+        Some(t) => line.replacen(
+            "unicycle: ",
+            &format!(
+                "unicycle, the {} profile (each limit {}% below the testbed's): ",
+                t.testbed.profile.name(),
+                short(100.0 * t.margin)
+            ),
+            1,
+        ),
+        None => line,
+    })
 }
 
 /// One line on a unicycle model: projection, limits, wheels (rounded for
@@ -547,6 +579,8 @@ fn testbed_json(fit: &TestbedFit) -> Value {
         "max_robots": formctl_core::Testbed::MAX_ROBOTS,
         "starts_outside": fit.starts_outside,
         "starts_too_close": fit.starts_too_close.iter().map(|(i, j)| [i, j]).collect::<Vec<_>>(),
+        "starts_within_barrier": fit.starts_within_barrier.iter().map(|(i, j)| [i, j]).collect::<Vec<_>>(),
+        "iterations": fit.iterations,
         "path_margin": num(fit.path_margin),
         "turn_rate_needed": num(fit.turn_rate_needed),
         "turn_rate_allowed": num(fit.turn_rate_allowed),
@@ -567,8 +601,18 @@ fn describe_testbed(fit: &TestbedFit) -> String {
     } else {
         format!("the turning formation leaves the arena by {} m", short(-fit.path_margin))
     };
+    let steps = if fit.whole_duration {
+        format!("{} steps of {} s", fit.iterations, short(fit.testbed.time_step))
+    } else {
+        format!(
+            "{} whole steps of {} s (the testbed's), to t = {}",
+            fit.iterations,
+            short(fit.testbed.time_step),
+            short(fit.iterations as f64 * fit.testbed.time_step)
+        )
+    };
     format!(
-        "{}: {verdict} ({} robots of at most {}; {starts}; {path}; turning {} rad/s {} the {} rad/s the wheels allow)",
+        "{}: {verdict} ({} robots of at most {}; {starts}; {path}; turning {} rad/s {} the {} rad/s the wheels allow); {steps}",
         fit.testbed.profile.name(),
         fit.robots,
         formctl_core::Testbed::MAX_ROBOTS,

@@ -38,6 +38,14 @@ pub struct TestbedFit {
     pub starts_outside: Vec<usize>,
     /// Pairs (1-based) whose collision points start too close.
     pub starts_too_close: Vec<(usize, usize)>,
+    /// Pairs (1-based) whose controlled points start closer than the
+    /// barrier's radius (the certificate then pushes them apart first).
+    pub starts_within_barrier: Vec<(usize, usize)>,
+    /// Whole steps of the testbed's time step in the duration.
+    pub iterations: u64,
+    /// Whether the duration is a whole number of steps (else the run stops
+    /// at the last whole step).
+    pub whole_duration: bool,
     /// How far from the target the outermost axle sweeps: `R_max + l` (m).
     pub reach: f64,
     /// The robots' projection `l` (m).
@@ -134,8 +142,27 @@ pub fn fit(sim: &Simulation) -> Option<TestbedFit> {
             }
         }
     }
-    let formation = sim.problem().formation();
     let l = robot.projection();
+    let barrier_radius = sim.variants().barrier_radius();
+    let controlled: Vec<Vec2> = poses
+        .iter()
+        .map(|&p| formctl_core::controlled_point(p, l))
+        .collect();
+    let mut starts_within_barrier = Vec::new();
+    if let Some(r) = barrier_radius {
+        for i in 0..controlled.len() {
+            for j in i + 1..controlled.len() {
+                if (controlled[i] - controlled[j]).norm() < r {
+                    starts_within_barrier.push((i + 1, j + 1));
+                }
+            }
+        }
+    }
+    let h = sim.config().mode.period().unwrap_or(tb.time_step);
+    let duration = sim.config().duration;
+    let iterations = (duration / h + 1e-9).floor() as u64;
+    let whole_duration = (iterations as f64 * h - duration).abs() <= 1e-9 * duration;
+    let formation = sim.problem().formation();
     let reach = formation.r_max() + l;
     let cfg = sim.config();
     let (mut path_margin, mut path_margin_t) = (f64::INFINITY, 0.0);
@@ -158,13 +185,16 @@ pub fn fit(sim: &Simulation) -> Option<TestbedFit> {
         robots: poses.len(),
         starts_outside,
         starts_too_close,
+        starts_within_barrier,
+        iterations,
+        whole_duration,
         reach,
         projection: l,
         path_margin,
         path_margin_t,
         turn_rate_needed,
         turn_rate_allowed,
-        barrier_radius: sim.variants().barrier_radius(),
+        barrier_radius,
         barrier_radius_needed: tb.collision_distance + 2.0 * (l - tb.collision_offset).abs(),
         formation_closest: formation.closest_pair().map_or(f64::INFINITY, |(d, _, _)| d),
     })

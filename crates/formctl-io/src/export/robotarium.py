@@ -219,10 +219,18 @@ def actuator_rows(theta):
     hd = np.array([c, s])
     n = (1.0 / PROJECTION) * np.array([-s, c])
     keep = 1.0 - 1e-9
-    rows = []
+    rm = WHEEL_RADIUS * MAX_WHEEL_SPEED
     half = 0.5 * AXLE_LENGTH
-    for normal, limit in ((hd, MAX_LINEAR), (n, MAX_ANGULAR), (hd + half * n, WHEEL_RADIUS * MAX_WHEEL_SPEED),
-                          (hd - half * n, WHEEL_RADIUS * MAX_WHEEL_SPEED)):
+    limits = []
+    # |v| and |omega| limits the two wheel rows already imply are left out
+    # (they would be active only at a degenerate vertex).
+    if MAX_LINEAR < rm:
+        limits.append((hd, MAX_LINEAR))
+    if MAX_ANGULAR < 2.0 * rm / AXLE_LENGTH:
+        limits.append((n, MAX_ANGULAR))
+    limits += [(hd + half * n, rm), (hd - half * n, rm)]
+    rows = []
+    for normal, limit in limits:
         rows.append((normal, keep * limit))
         rows.append((-normal, keep * limit))
     return rows

@@ -138,12 +138,20 @@ pub(super) fn safety(
     };
     let barrier = match s.barrier.as_deref() {
         None | Some("none") => {
-            let why = "only with a barrier: set safety.barrier = \"centralized\" or \"local\"";
-            e.forbid("safety.safety_radius", &s.safety_radius, why);
-            e.forbid("safety.barrier_gain", &s.barrier_gain, why);
-            e.forbid("safety.magnitude_limit", &s.magnitude_limit, why);
-            e.forbid("safety.arena", &s.arena, why);
-            e.forbid("safety.sensing_radius", &s.sensing_radius, why);
+            // Kept but unused (like `period` in continuous mode), so that a
+            // file with a barrier can be run without one by `--set
+            // safety.barrier=none` or swept over `barrier`; `ignored_keys`
+            // says so.
+            for (key, v) in [
+                ("safety.safety_radius", s.safety_radius),
+                ("safety.barrier_gain", s.barrier_gain),
+                ("safety.magnitude_limit", s.magnitude_limit),
+                ("safety.sensing_radius", s.sensing_radius),
+            ] {
+                if let Some(v) = v {
+                    e.finite(key, v);
+                }
+            }
             return Some(None);
         }
         Some("centralized") => {
@@ -260,4 +268,23 @@ pub(super) fn arena_holds_starts(safety: Option<&Safety>, points: &[Vec2]) -> Op
             points[k].y
         ),
     ))
+}
+
+/// The `[safety]` keys a scenario without a barrier gives (and ignores).
+pub(super) fn ignored_keys(raw: Option<&RawSafety>) -> Vec<&'static str> {
+    let Some(s) = raw else { return Vec::new() };
+    if !matches!(s.barrier.as_deref(), None | Some("none")) {
+        return Vec::new();
+    }
+    [
+        ("safety_radius", s.safety_radius.is_some()),
+        ("barrier_gain", s.barrier_gain.is_some()),
+        ("magnitude_limit", s.magnitude_limit.is_some()),
+        ("arena", s.arena.is_some()),
+        ("sensing_radius", s.sensing_radius.is_some()),
+    ]
+    .into_iter()
+    .filter(|(_, given)| *given)
+    .map(|(k, _)| k)
+    .collect()
 }

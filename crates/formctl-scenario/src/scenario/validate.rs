@@ -311,6 +311,13 @@ pub(super) fn from_raw(raw: RawScenario) -> Result<Scenario, ScenarioErrors> {
             return Err(ScenarioError::new(sim_field(&err, "formation"), err.to_string()).into());
         }
     };
+    let ignored = testbed::ignored_keys(raw.safety.as_ref());
+    if !ignored.is_empty() {
+        notes.push(format!(
+            "safety.barrier: without a barrier (\"none\") the run ignores safety.{}",
+            ignored.join(", safety.")
+        ));
+    }
     let sampled = matches!(sim.config.mode, Mode::Sampled { .. });
     if law.compensate_hold && !sampled {
         notes.push(

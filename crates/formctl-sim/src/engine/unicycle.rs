@@ -691,6 +691,7 @@ struct Robots<'a> {
     mode: AngleError,
     robot: Unicycle,
     stepping: Stepping,
+    period: f64,
     testbed: Option<Testbed>,
     xs: Vec<f64>,
     ys: Vec<f64>,
@@ -757,7 +758,9 @@ impl Sampler for Robots<'_> {
             let (v, omega) = (self.c.v[i], self.c.omega[i]);
             let next = match self.stepping {
                 Stepping::Exact => arc(pose, v, omega, dt),
-                Stepping::Euler => euler(pose, v, omega, dt),
+                // The testbed's step is its time step exactly, whatever the
+                // rounding of `t_{k+1} - t_k` (whole periods only here).
+                Stepping::Euler => euler(pose, v, omega, self.period),
             };
             self.xs[i] = next.x;
             self.ys[i] = next.y;
@@ -804,6 +807,7 @@ pub fn run_sampled(
         law,
         robot: model.robot,
         stepping: model.stepping,
+        period: h,
         testbed: model.testbed,
         xs,
         ys,
