@@ -1015,9 +1015,15 @@ fn bad_robot_keys_are_refused_with_the_key_named() {
         ),
         (
             "robot.model=\"single-integrator\"",
-            "robot.projection",
-            "only for robot.model = \"unicycle\"",
+            "robot.model",
+            "robot.profile names a testbed's differential-drive robots",
         ),
+        (
+            "robot.profile=\"khepera\"",
+            "robot.profile",
+            "unknown profile",
+        ),
+        ("robot.limit_margin=0.7", "robot.limit_margin", "[0, 0.5)"),
         ("robot.bogus=1", "robot.bogus", "unknown key"),
     ]
     .into_iter()

@@ -1065,46 +1065,51 @@ fn readme_variant_numbers_are_the_measured_ones() {
     );
 }
 
-/// The README's Robotarium numbers, recomputed: the shipped file's
-/// convergence time and its worst robot's time at a limit; the paper's
-/// gains never converging; the threshold bracketed by two runs on either
-/// side of the wheel limit's turning rate, which is recomputed from the
-/// file's own limits and formation (a second route to the same number).
+/// The README's robot numbers, recomputed: the shipped file's robot keys,
+/// its convergence time without the barrier and its worst robot's time at
+/// a limit; the paper's gains never converging; the threshold bracketed by
+/// two runs on either side of the wheel limit's turning rate, which is
+/// recomputed from the file's own limits and formation (a second route to
+/// the same number).
 #[test]
 fn readme_robotarium_numbers_are_the_measured_ones() {
-    use formctl_sim::engine::NoObserver;
     use formctl_sim::variants::RobotModel;
     let text = readme();
-    let file = shipped("robotarium");
     let run = |sets: &[String]| {
-        let s = load_scenario_with_overrides(&file, sets).unwrap();
-        let r = formctl_io::runner::simulation(&s)
-            .unwrap()
-            .run(&mut NoObserver)
-            .unwrap();
-        assert!(r.divergence.is_none(), "{sets:?}");
-        (s, r)
+        let mut all = vec!["safety.barrier=none".to_string()];
+        all.extend_from_slice(sets);
+        robotarium_run(&all)
     };
     let (s, shipped_run) = run(&[]);
-    let RobotModel::Unicycle { robot, .. } = &s.variants().robot else {
-        panic!("robotarium.toml is a unicycle scenario")
+    let RobotModel::Unicycle {
+        robot,
+        testbed: Some(t),
+        ..
+    } = &s.variants().robot
+    else {
+        panic!("robotarium.toml is a profile's unicycles")
     };
-    let wheels = robot.wheels().expect("the GRITSbot's wheels");
+    let tb = &t.testbed;
     same(
-        number_after(&text, "(`max_linear` "),
-        robot.max_linear(),
+        number_after(&text, ": `max_linear` "),
+        tb.max_linear,
         "max_linear",
     );
     same(
-        number_after(&text, "wheel radius "),
-        wheels.wheel_radius,
+        number_after(&text, "m/s, wheel radius "),
+        tb.wheel_radius,
         "wheel radius",
     );
-    same(number_after(&text, "m, axle "), wheels.axle_length, "axle");
+    same(number_after(&text, "m, axle "), tb.axle_length, "axle");
     same(
         number_after(&text, "m, `projection` "),
         robot.projection(),
         "projection",
+    );
+    same(
+        number_after(&text, "the robot's own limits "),
+        100.0 * t.margin,
+        "the margin (%)",
     );
     let g = s.gains();
     let rate = |lambda: f64| lambda * g.mu().abs() * g.c();
@@ -1118,19 +1123,11 @@ fn readme_robotarium_numbers_are_the_measured_ones() {
         shipped_run.metrics.convergence_time.unwrap(),
         "the shipped convergence time",
     );
-    let worst = shipped_run
-        .robot
-        .as_ref()
-        .unwrap()
-        .at_any
-        .iter()
-        .fold(0.0f64, |a, &b| a.max(b));
     same(
-        number_after(&text, "its worst robot "),
-        worst,
+        number_after(&text, "without the barrier, its worst robot "),
+        shipped_run.robot.as_ref().unwrap().max_at_any(),
         "the worst robot's time at a limit",
     );
-    // The paper's gains: lambda = 0.5.
     same(
         number_after(&text, "turns at `lambda |mu| c = "),
         rate(0.5),
@@ -1138,26 +1135,24 @@ fn readme_robotarium_numbers_are_the_measured_ones() {
     );
     let (_, paper) = run(&["controller.lambda=0.5".into()]);
     assert!(paper.metrics.convergence_time.is_none());
-    // The threshold, from the limits and the outermost radius.
-    let r_max = s
-        .problem()
-        .formation()
-        .radii()
-        .iter()
-        .fold(0.0f64, |a, &b| a.max(b));
-    let limit_rate = robot.max_linear() / (r_max + wheels.axle_length / 2.0);
+    // The threshold, from the robot's own limits and the outermost radius.
+    let wheels = robot.wheels().unwrap();
+    let r_max = s.problem().formation().r_max();
+    let limit_rate = robot
+        .max_linear()
+        .min(wheels.wheel_radius * wheels.max_wheel_speed.unwrap())
+        / (r_max + wheels.axle_length / 2.0);
     same(
         number_after(&text, "(R_max + axle / 2) = "),
         limit_rate,
         "the wheel limit's turning rate",
     );
     let below = number_after(&text, "rad/s: at `lambda |mu| c = ").value;
-    let above = number_after(&text, "114.7 s), at ").value;
+    let above = number_after(&text, "105.93 s), at ").value;
     assert!(
         below < limit_rate && limit_rate < above,
         "{below} < {limit_rate} < {above}"
     );
-    // The gain that turns at `rate`, to the digits the README gives.
     let lambda = |rate: f64| (rate / (g.mu().abs() * g.c()) * 1e9).round() / 1e9;
     let (_, slow) = run(&[format!("controller.lambda={}", lambda(below))]);
     same(
@@ -1171,5 +1166,277 @@ fn readme_robotarium_numbers_are_the_measured_ones() {
     assert!(
         fast.metrics.convergence_time.is_none(),
         "above the threshold"
+    );
+}
+
+/// The shipped Robotarium file run with `sets`; no divergence.
+fn robotarium_run(sets: &[String]) -> (Scenario, formctl_sim::RunReport) {
+    use formctl_sim::engine::NoObserver;
+    let s = load_scenario_with_overrides(&shipped("robotarium"), sets).unwrap();
+    let r = formctl_io::runner::simulation(&s)
+        .unwrap()
+        .run(&mut NoObserver)
+        .unwrap();
+    assert!(r.divergence.is_none(), "{sets:?}");
+    (s, r)
+}
+
+/// "On the Robotarium", recomputed: the table's five runs (verdict and
+/// counts, convergence time or the spacing error left, the closest
+/// controlled points), the barrier's cost for both profiles, the walls'
+/// part in the Robotarium gain's failure, the study of 20 starts (and
+/// `check`'s verdict on the refused ones), and the polygon chain kept apart
+/// but not formed.
+#[test]
+fn readme_on_the_robotarium_numbers_are_the_measured_ones() {
+    let text = readme();
+    let sets = |list: &[&str]| list.iter().map(|s| s.to_string()).collect::<Vec<_>>();
+    let verdict = |r: &formctl_sim::RunReport| {
+        let v = r.robot.as_ref().unwrap().testbed.unwrap();
+        (v.verdict().name(), v.too_close, v.outside, v.actuator)
+    };
+    // The table.
+    let (_, none) = robotarium_run(&sets(&["safety.barrier=none"]));
+    assert_eq!(verdict(&none), ("accepted", 0, 0, 0));
+    same(
+        number_after(
+            &text,
+            "| none | accepted (0 too close, 0 outside, 0 actuator) | t = ",
+        ),
+        none.metrics.convergence_time.unwrap(),
+        "no barrier: convergence",
+    );
+    let p = none.metrics.min_pair_distance.unwrap();
+    same(
+        number_after(&text, "| t = 130.58 s | "),
+        p.value,
+        "no barrier: closest points",
+    );
+    assert_eq!(p.agents, (4, 5));
+    let (_, shipped_run) = robotarium_run(&[]);
+    assert_eq!(verdict(&shipped_run), ("accepted", 0, 0, 0));
+    let f = shipped_run.safety.unwrap();
+    same(
+        number_after(&text, "(shipped) | accepted (0, 0, 0) | t = "),
+        shipped_run.metrics.convergence_time.unwrap(),
+        "shipped: convergence",
+    );
+    same(
+        number_after(&text, "| t = 130.19 s | "),
+        f.min_distance,
+        "shipped: closest points",
+    );
+    same(
+        number_after(&text, "(the start), radius "),
+        f.radius,
+        "shipped: radius",
+    );
+    assert_eq!(f.min_distance_t, 0.0);
+    let (_, g100) = robotarium_run(&sets(&["safety.barrier_gain=100"]));
+    assert_eq!(verdict(&g100), ("accepted", 0, 0, 0));
+    assert!(g100.metrics.convergence_time.is_none());
+    same(
+        number_after(&text, "not below 1e-3: "),
+        g100.metrics.spacing_error_max,
+        "gain 100: error left",
+    );
+    let local = |gain: &str| {
+        robotarium_run(&sets(&[
+            "safety.barrier=local",
+            "safety.sensing_radius=0.5",
+            &format!("safety.barrier_gain={gain}"),
+        ]))
+        .1
+    };
+    let l4 = local("10000");
+    assert_eq!(verdict(&l4), ("accepted", 0, 0, 0));
+    same(
+        number_after(&text, "`barrier_gain` 1e4 | accepted (0, 0, 0) | t = "),
+        l4.metrics.convergence_time.unwrap(),
+        "local 1e4: convergence",
+    );
+    same(
+        number_after(&text, "| t = 126.72 s | "),
+        l4.safety.unwrap().min_distance,
+        "local 1e4: closest",
+    );
+    let l300 = local("300");
+    assert_eq!(verdict(&l300), ("accepted", 0, 0, 0));
+    assert!(l300.metrics.convergence_time.is_none());
+    same(
+        number_after(&text, "| never: "),
+        l300.metrics.spacing_error_max,
+        "local 300: error left",
+    );
+    // The cost, and the gritsbots'.
+    let (_, gb) = robotarium_run(&sets(&["robot.profile=gritsbot"]));
+    let (_, gb_none) = robotarium_run(&sets(&["robot.profile=gritsbot", "safety.barrier=none"]));
+    let (gbt, gbn) = (
+        gb.metrics.convergence_time.unwrap(),
+        gb_none.metrics.convergence_time.unwrap(),
+    );
+    same(
+        number_after(&text, "the gritsbots "),
+        gbt - gbn,
+        "the gritsbots' cost",
+    );
+    same(
+        number_after(&text, "the gritsbots 58.11 s ("),
+        gbt,
+        "gritsbot: with the barrier",
+    );
+    same(
+        number_after(&text, "no convergence time here** ("),
+        shipped_run.metrics.convergence_time.unwrap(),
+        "gternal with",
+    );
+    same(
+        number_after(&text, "(130.19 s against "),
+        none.metrics.convergence_time.unwrap(),
+        "gternal without",
+    );
+    same(
+        number_after(&text, "(188.60 s against "),
+        gbn,
+        "gritsbot: without",
+    );
+    // The default radius, from each profile's collision test.
+    use formctl_core::testbed::Profile;
+    use formctl_io::scenario::testbed::profile_safety_radius;
+    let gt = profile_safety_radius(&Profile::Gternal.testbed(), 0.05);
+    let gr = profile_safety_radius(&Profile::Gritsbot.testbed(), 0.05);
+    same(
+        number_after(&text, "whatever the headings ("),
+        gt,
+        "gternal's default radius",
+    );
+    same(
+        number_after(&text, "m for gternal, "),
+        gr,
+        "gritsbot's default radius",
+    );
+    let robotarium_default: f64 = 0.12;
+    let kept = robotarium_default + 0.05 - 2.0 * (0.05f64 - 0.025).abs();
+    same(
+        number_after(&text, "collision points come within "),
+        kept,
+        "0.12 m's guarantee",
+    );
+    // The walls: the Robotarium's gain without them, and their margin.
+    let (s, walls) = robotarium_run(&sets(&[
+        "safety.barrier_gain=100",
+        "safety.arena=[-10.0, 10.0, -10.0, 10.0]",
+    ]));
+    same(
+        number_after(&text, "walls it converges at t = "),
+        walls.metrics.convergence_time.unwrap(),
+        "no walls",
+    );
+    let margin = 1.0 - f.radius / 2.0 - s.problem().formation().r_max();
+    same(
+        number_after(&text, "of its circle, "),
+        margin,
+        "the outer robot's margin to the walls' margin",
+    );
+    // The study of 20 starts.
+    let (mut accepted, mut converged, mut refused_at_start, mut within) = ([0; 3], [0; 3], 0, 0);
+    for seed in 0..20 {
+        let seed = format!("initial.random.seed={seed}");
+        let cfgs = [
+            vec![seed.clone(), "safety.barrier=none".into()],
+            vec![seed.clone()],
+            sets(&[
+                "safety.barrier=local",
+                "safety.sensing_radius=0.5",
+                "safety.barrier_gain=10000",
+            ])
+            .into_iter()
+            .chain([seed.clone()])
+            .collect(),
+        ];
+        for (k, c) in cfgs.iter().enumerate() {
+            let (sc, r) = robotarium_run(c);
+            accepted[k] += usize::from(verdict(&r).0 == "accepted");
+            converged[k] += usize::from(r.metrics.convergence_time.is_some());
+            if k == 1 && verdict(&r).0 == "refused" {
+                let fit = formctl_sim::testbed::fit(&sc.simulation_spec().unwrap()).unwrap();
+                refused_at_start += usize::from(!fit.starts_too_close.is_empty());
+                within += usize::from(
+                    fit.starts_too_close.is_empty() && !fit.starts_within_barrier.is_empty(),
+                );
+            }
+        }
+    }
+    same(
+        number_after(&text, "the experiment is accepted for "),
+        accepted[0] as f64,
+        "accepted, none",
+    );
+    same(
+        number_after(&text, "accepted for 1 without a barrier, "),
+        accepted[1] as f64,
+        "accepted, centralized",
+    );
+    same(
+        number_after(&text, "the centralized certificate and "),
+        accepted[2] as f64,
+        "accepted, local",
+    );
+    same(
+        number_after(&text, "(`barrier_gain` 1e4); "),
+        refused_at_start as f64,
+        "refused at the start",
+    );
+    assert_eq!(
+        refused_at_start + within,
+        20 - accepted[1],
+        "every refusal with a barrier is the start's"
+    );
+    same(
+        number_after(&text, "`check` says before any run, and the other "),
+        within as f64,
+        "within the radius at the start",
+    );
+    same(
+        number_after(&text, "reach the formation ("),
+        converged[0] as f64,
+        "converged, none",
+    );
+    same(
+        number_after(&text, "reach the formation (6, "),
+        converged[1] as f64,
+        "converged, centralized",
+    );
+    same(
+        number_after(&text, "reach the formation (6, 6 and "),
+        converged[2] as f64,
+        "converged, local",
+    );
+    // Kept apart, not formed.
+    let pc = load_scenario_with_overrides(
+        &shipped("polygon-chain"),
+        &sets(&[
+            "safety.barrier=centralized",
+            "safety.safety_radius=0.5",
+            "simulation.output_interval=0.01",
+        ]),
+    )
+    .unwrap();
+    let mut rec = formctl_sim::Recording::default();
+    let r = formctl_io::runner::simulation(&pc)
+        .unwrap()
+        .run(&mut rec)
+        .unwrap();
+    let closest = r.metrics.min_pair_distance.unwrap().value;
+    same(
+        number_after(&text, "(the closest recorded "),
+        closest,
+        "polygon-chain: closest",
+    );
+    assert!(r.safety.unwrap().min_distance >= 0.5 && closest >= 0.5);
+    same(
+        number_after(&text, "cannot, and "),
+        r.metrics.spacing_error_max,
+        "polygon-chain: error left",
     );
 }

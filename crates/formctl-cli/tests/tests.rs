@@ -7,6 +7,7 @@ mod bad_input;
 mod check_cmd;
 mod claims;
 mod divergence;
+mod export_cmd;
 mod figures;
 mod init_presets;
 mod regressions;

@@ -253,3 +253,16 @@ def test_the_script_speaks_to_rps_version_2(cli, tmp_path):
                          timeout=120, env=env, cwd=tmp_path)
     assert out.returncode == 0, out.stdout + out.stderr
     assert "debug() called after 30 steps" in out.stdout, out.stdout
+
+
+def test_without_a_margin_the_simulator_counts_the_readmes_actuator_steps(cli, tmp_path):
+    """README: at limit_margin = 0 the PyPI simulator counts actuator steps
+    on the gritsbot variant without a barrier (commands on the wheel limit,
+    crossing it by rounding); its number, recomputed."""
+    from conftest import REPO
+
+    readme = " ".join((REPO / "README.md").read_text().split())
+    claimed = int(re.search(r"at 0 the PyPI simulator counted (\d+) actuator steps", readme).group(1))
+    script = export(cli, tmp_path, ["robot.profile=gritsbot", "safety.barrier=none", "robot.limit_margin=0"])
+    stdout = run_script(script, tmp_path / "poses.csv")
+    assert simulator_counts(stdout)["actuator"] == claimed, stdout
