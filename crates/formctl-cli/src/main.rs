@@ -117,6 +117,12 @@ enum Command {
         #[arg(long)]
         quiet: bool,
     },
+    /// Write the playground: one offline page where the simulator runs live in the browser.
+    Playground {
+        /// Where to write the page.
+        #[arg(long, default_value = "playground.html")]
+        out: PathBuf,
+    },
     /// Print a commented starter scenario.
     Init {
         /// Which shipped scenario to start from (see `formctl presets`).
@@ -185,6 +191,32 @@ fn run_failed(e: RunError) -> ExitCode {
             path.display()
         )),
         other => fail(other),
+    }
+}
+
+/// The page `scripts/build-playground` wrote, when this build embedded it.
+#[cfg(formctl_playground)]
+const PLAYGROUND: Option<&str> = Some(include_str!(concat!(env!("OUT_DIR"), "/playground.html")));
+#[cfg(not(formctl_playground))]
+const PLAYGROUND: Option<&str> = None;
+
+/// `formctl playground --out FILE`.
+fn playground(out: &Path) -> ExitCode {
+    let Some(page) = PLAYGROUND else {
+        return fail(
+            "this formctl was built without the playground page: run `scripts/build-playground` (it writes target/playground/playground.html), then build formctl again (`cargo build --release -p formctl-cli`), or open that page directly",
+        );
+    };
+    match std::fs::write(out, page) {
+        Ok(()) => {
+            println!(
+                "wrote {} ({} bytes): open it in a browser, offline",
+                out.display(),
+                page.len()
+            );
+            ExitCode::SUCCESS
+        }
+        Err(e) => fail(format!("--out: cannot write `{}`: {e}", out.display())),
     }
 }
 
@@ -388,6 +420,7 @@ fn main() -> ExitCode {
                 Err(e) => fail(e),
             }
         }
+        Command::Playground { out } => playground(&out),
         Command::Init { preset } => {
             let wanted = format!("{preset}.toml");
             match SHIPPED

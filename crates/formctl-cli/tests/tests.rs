@@ -9,6 +9,7 @@ mod claims;
 mod divergence;
 mod figures;
 mod init_presets;
+mod playground_cmd;
 mod regressions;
 mod reproduce_cmd;
 mod run_cmd;

@@ -19,7 +19,7 @@ use serde_json::{Value, json};
 
 /// Where the browser and its driver are: `FORMCTL_CHROMIUM` and
 /// `FORMCTL_CHROMEDRIVER`, else Debian's `chromium` / `chromium-driver`.
-fn browser() -> Option<(PathBuf, PathBuf)> {
+pub(crate) fn browser() -> Option<(PathBuf, PathBuf)> {
     let pick = |var: &str, defaults: &[&str]| {
         std::env::var_os(var)
             .map(PathBuf::from)
@@ -37,7 +37,7 @@ fn browser() -> Option<(PathBuf, PathBuf)> {
 }
 
 /// Kills chromedriver when the test ends, however it ends.
-struct Driver(Child);
+pub(crate) struct Driver(Child);
 
 impl Drop for Driver {
     fn drop(&mut self) {
@@ -47,14 +47,14 @@ impl Drop for Driver {
 }
 
 /// A WebDriver session over HTTP.
-struct Session {
+pub(crate) struct Session {
     base: String,
     id: String,
     agent: ureq::Agent,
 }
 
 impl Session {
-    fn call(&self, method: &str, path: &str, body: Option<Value>) -> Value {
+    pub(crate) fn call(&self, method: &str, path: &str, body: Option<Value>) -> Value {
         let url = format!("{}/session/{}{path}", self.base, self.id);
         let response = match (method, body) {
             ("GET", _) => self.agent.get(&url).call(),
@@ -66,7 +66,7 @@ impl Session {
         v["value"].clone()
     }
 
-    fn script(&self, source: &str, args: Value) -> Value {
+    pub(crate) fn script(&self, source: &str, args: Value) -> Value {
         let v = self.call(
             "POST",
             "/execute/sync",
@@ -75,10 +75,22 @@ impl Session {
         assert!(v.get("error").is_none(), "script failed: {source}\n{v}");
         v
     }
+
+    /// Runs `source` as an asynchronous script: its last argument is the
+    /// callback that returns the result.
+    pub(crate) fn script_async(&self, source: &str, args: Value) -> Value {
+        let v = self.call(
+            "POST",
+            "/execute/async",
+            Some(json!({"script": source, "args": args})),
+        );
+        assert!(v.get("error").is_none(), "script failed: {source}\n{v}");
+        v
+    }
 }
 
 /// `trajectory.csv` as records `(t, [(x, y)])`, agent 0 (the target) first.
-fn read_trajectory(path: &Path) -> Vec<(f64, Vec<(f64, f64)>)> {
+pub(crate) fn read_trajectory(path: &Path) -> Vec<(f64, Vec<(f64, f64)>)> {
     let text = std::fs::read_to_string(path).unwrap();
     let mut out: Vec<(f64, Vec<(f64, f64)>)> = Vec::new();
     for line in text.lines().skip(1) {
@@ -99,17 +111,104 @@ fn free_port() -> u16 {
         .port()
 }
 
-#[test]
-fn viewer_in_headless_chromium() {
-    let Some((chromium, chromedriver)) = browser() else {
+/// Starts chromedriver and a headless Chromium session (1400 x 1000 CSS
+/// pixels at a device pixel ratio of 1, the browser log kept), with its
+/// profile in `profile`.
+pub(crate) fn open_browser(
+    chromium: &Path,
+    chromedriver: &Path,
+    profile: &Path,
+) -> (Driver, Session) {
+    let port = free_port();
+    let driver = Driver(
+        Command::new(chromedriver)
+            .arg(format!("--port={port}"))
+            .stdout(Stdio::null())
+            .stderr(Stdio::null())
+            .spawn()
+            .expect("chromedriver starts"),
+    );
+    let base = format!("http://127.0.0.1:{port}");
+    let agent: ureq::Agent = ureq::Agent::config_builder()
+        .timeout_global(Some(Duration::from_secs(60)))
+        .http_status_as_error(false)
+        .build()
+        .into();
+    let deadline = Instant::now() + Duration::from_secs(20);
+    loop {
+        let ready = agent
+            .get(&format!("{base}/status"))
+            .call()
+            .ok()
+            .and_then(|mut r| r.body_mut().read_json::<Value>().ok())
+            .is_some_and(|v| v["value"]["ready"] == json!(true));
+        if ready {
+            break;
+        }
+        assert!(Instant::now() < deadline, "chromedriver did not come up");
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    let caps = json!({"capabilities": {"alwaysMatch": {
+        "browserName": "chrome",
+        "goog:loggingPrefs": {"browser": "ALL"},
+        "goog:chromeOptions": {
+            "binary": chromium,
+            "args": [
+                "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic",
+                "--no-first-run", "--disable-background-networking",
+                "--disable-component-update", "--disable-sync",
+                "--force-device-scale-factor=1", "--window-size=1400,1000",
+                format!("--user-data-dir={}", profile.display()),
+            ],
+        },
+    }}});
+    let mut resp = agent
+        .post(&format!("{base}/session"))
+        .send_json(caps)
+        .unwrap();
+    let created: Value = resp.body_mut().read_json().unwrap();
+    let id = created["value"]["sessionId"]
+        .as_str()
+        .unwrap_or_else(|| panic!("no session: {created}"))
+        .to_string();
+    let s = Session { base, id, agent };
+    (driver, s)
+}
+
+/// Skips a browser test without a browser (says so), or fails it when
+/// `FORMCTL_REQUIRE_BROWSER=1`.
+pub(crate) fn browser_or_skip(test: &str) -> Option<(PathBuf, PathBuf)> {
+    let found = browser();
+    if found.is_none() {
         if std::env::var("FORMCTL_REQUIRE_BROWSER").is_ok_and(|v| v == "1") {
             panic!(
                 "FORMCTL_REQUIRE_BROWSER=1 but no browser was found: install Debian's chromium and chromium-driver (or set FORMCTL_CHROMIUM and FORMCTL_CHROMEDRIVER)"
             );
         }
         eprintln!(
-            "SKIPPED viewer_in_headless_chromium: no browser found (/usr/bin/chromium and /usr/bin/chromedriver; apt-get install chromium chromium-driver)"
+            "SKIPPED {test}: no browser found (/usr/bin/chromium and /usr/bin/chromedriver; apt-get install chromium chromium-driver)"
         );
+    }
+    found
+}
+
+/// The SEVERE entries of the browser's console log since the last call.
+pub(crate) fn console_errors(s: &Session) -> Vec<Value> {
+    let log = s.call("POST", "/se/log", Some(json!({"type": "browser"})));
+    assert!(log.is_array(), "no browser log: {log}");
+    log.as_array()
+        .map(|l| {
+            l.iter()
+                .filter(|e| e["level"] == json!("SEVERE"))
+                .cloned()
+                .collect()
+        })
+        .unwrap_or_default()
+}
+
+#[test]
+fn viewer_in_headless_chromium() {
+    let Some((chromium, chromedriver)) = browser_or_skip("viewer_in_headless_chromium") else {
         return;
     };
     let started = Instant::now();
@@ -144,60 +243,7 @@ fn viewer_in_headless_chromium() {
     let page = dir.join("run/view.html");
     let records = read_trajectory(&dir.join("run/trajectory.csv"));
 
-    let port = free_port();
-    let _driver = Driver(
-        Command::new(&chromedriver)
-            .arg(format!("--port={port}"))
-            .stdout(Stdio::null())
-            .stderr(Stdio::null())
-            .spawn()
-            .expect("chromedriver starts"),
-    );
-    let base = format!("http://127.0.0.1:{port}");
-    let agent: ureq::Agent = ureq::Agent::config_builder()
-        .timeout_global(Some(Duration::from_secs(60)))
-        .http_status_as_error(false)
-        .build()
-        .into();
-    let deadline = Instant::now() + Duration::from_secs(20);
-    loop {
-        let ready = agent
-            .get(&format!("{base}/status"))
-            .call()
-            .ok()
-            .and_then(|mut r| r.body_mut().read_json::<Value>().ok())
-            .is_some_and(|v| v["value"]["ready"] == json!(true));
-        if ready {
-            break;
-        }
-        assert!(Instant::now() < deadline, "chromedriver did not come up");
-        std::thread::sleep(Duration::from_millis(50));
-    }
-    let profile = dir.join("profile");
-    let caps = json!({"capabilities": {"alwaysMatch": {
-        "browserName": "chrome",
-        "goog:loggingPrefs": {"browser": "ALL"},
-        "goog:chromeOptions": {
-            "binary": chromium,
-            "args": [
-                "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic",
-                "--no-first-run", "--disable-background-networking",
-                "--disable-component-update", "--disable-sync",
-                "--force-device-scale-factor=1", "--window-size=1400,1000",
-                format!("--user-data-dir={}", profile.display()),
-            ],
-        },
-    }}});
-    let mut resp = agent
-        .post(&format!("{base}/session"))
-        .send_json(caps)
-        .unwrap();
-    let created: Value = resp.body_mut().read_json().unwrap();
-    let id = created["value"]["sessionId"]
-        .as_str()
-        .unwrap_or_else(|| panic!("no session: {created}"))
-        .to_string();
-    let s = Session { base, id, agent };
+    let (_driver, s) = open_browser(&chromium, &chromedriver, &dir.join("profile"));
     s.call(
         "POST",
         "/url",
@@ -320,12 +366,7 @@ fn viewer_in_headless_chromium() {
     assert_eq!(stepped, json!(r10 + 1));
 
     // No console errors (chromedriver's browser log).
-    let log = s.call("POST", "/se/log", Some(json!({"type": "browser"})));
-    let severe: Vec<&Value> = log
-        .as_array()
-        .map(|l| l.iter().filter(|e| e["level"] == json!("SEVERE")).collect())
-        .unwrap_or_default();
-    assert!(log.is_array(), "no browser log: {log}");
+    let severe = console_errors(&s);
     assert!(severe.is_empty(), "console errors: {severe:?}");
 
     s.call("DELETE", "", None);

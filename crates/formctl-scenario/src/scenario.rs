@@ -43,7 +43,7 @@ use formctl_sim::{
 
 pub use overrides::{KNOWN_KEYS, apply_override, apply_overrides};
 pub use raw::RawScenario;
-pub use validate::Inspection;
+pub use validate::{Inspection, MOTIONS};
 
 /// The paper's Sec. V scenario, continuous-time case (the text of
 /// `scenarios/paper-continuous.toml`).

@@ -85,7 +85,7 @@ pub fn winding(
     let spacing = problem.formation().spacing();
     let angle = |p: Vec2| {
         let r = p - target_start;
-        r.y.atan2(r.x)
+        libm::atan2(r.y, r.x)
     };
     // Per edge: alphahat_ij(0) = theta_j - theta_i + 2 pi k_ij and
     // d_ij = d_j - d_i + 2 pi m_ij; the cycle sums are 2 pi sum(k) and
@@ -192,7 +192,7 @@ pub fn stiffness(
 /// 416 000 by the formula; at `omega` of 1 and 10 the formation's own
 /// dynamics set the steps, 2252 and 5423).
 pub fn target_steps(omega: f64, duration: f64, rtol: f64) -> f64 {
-    0.11 * omega * duration * rtol.powf(-0.2)
+    0.11 * omega * duration * libm::pow(rtol, -0.2)
 }
 
 /// The relative equilibrium of the true zero-order-hold map, static target.
@@ -252,8 +252,8 @@ pub fn sampled_equilibrium(problem: &Problem, period: f64) -> Option<SampledEqui
         period,
         radii,
         radial_offset,
-        angle_per_sample: b.asin(),
-        rotation_rate: b.asin() / period,
+        angle_per_sample: libm::asin(b),
+        rotation_rate: libm::asin(b) / period,
     })
 }
 
@@ -285,13 +285,13 @@ fn hold_map(problem: &Problem, period: f64, r2: &[f64], state: &[f64], out: &mut
         let mut sum = 0.0;
         for e in problem.topology().measured_by(i) {
             let err = (state[n + e.j] - a) - (d[e.j] - d[i]);
-            sum += e.weight * err.tanh();
+            sum += e.weight * libm::tanh(err);
         }
         let f = g.c() + g.mu() * sum;
         let one_plus_a = 1.0 + period * g.lambda() * g.gamma() * f * (r2[i] - s);
         let b = period * g.lambda() * g.mu() * f;
         out[i] = s * (one_plus_a * one_plus_a + b * b);
-        out[n + i] = a + b.atan2(one_plus_a);
+        out[n + i] = a + libm::atan2(b, one_plus_a);
     }
 }
 
@@ -333,7 +333,7 @@ fn spectral_radius_gelfand(a: &DMatrix<f64>) -> f64 {
             return if norm == 0.0 { 0.0 } else { f64::INFINITY };
         }
         m /= norm;
-        log_scale += norm.ln() / power;
+        log_scale += libm::log(norm) / power;
         m = &m * &m;
         power *= 2.0;
     }
@@ -341,7 +341,7 @@ fn spectral_radius_gelfand(a: &DMatrix<f64>) -> f64 {
     if norm == 0.0 {
         return 0.0;
     }
-    (log_scale + norm.ln() / power).exp()
+    libm::exp(log_scale + libm::log(norm) / power)
 }
 
 /// Linearises the hold map at its relative equilibrium (central
@@ -454,11 +454,13 @@ fn delayed_period_map(
     let n = problem.agents();
     let spacing = problem.formation().spacing();
     let edges = problem.topology().edges();
-    let theta: Vec<f64> = (0..n).map(|i| z[2 * i + 1].atan2(z[2 * i])).collect();
+    let theta: Vec<f64> = (0..n)
+        .map(|i| libm::atan2(z[2 * i + 1], z[2 * i]))
+        .collect();
     let mut sum = vec![0.0; n];
     for (e, d) in edges.iter().zip(spacing) {
         let err = formctl_core::wrap_to_pi(theta[e.j] - theta[e.i] - d);
-        sum[e.i] += e.weight * err.tanh();
+        sum[e.i] += e.weight * libm::tanh(err);
     }
     for i in 0..n {
         let (x, y) = (z[2 * i], z[2 * i + 1]);
@@ -495,8 +497,8 @@ fn reduced_delayed_map(
     full[2..].copy_from_slice(&z[1..]);
     let mut next = vec![0.0; 4 * n];
     delayed_period_map(problem, period, delay, r2, &full, &mut next);
-    let a = next[1].atan2(next[0]);
-    let (c, s) = (a.cos(), a.sin());
+    let a = libm::atan2(next[1], next[0]);
+    let (c, s) = (libm::cos(a), libm::sin(a));
     for k in 0..2 * n {
         let (x, y) = (next[2 * k], next[2 * k + 1]);
         next[2 * k] = c * x + s * y;
@@ -533,8 +535,8 @@ pub fn delayed_hold_map_stability(
     for i in 0..n {
         let rho = (r2[i] + lift).sqrt();
         let a = d[i] - d[0];
-        full[2 * i] = rho * a.cos();
-        full[2 * i + 1] = rho * a.sin();
+        full[2 * i] = rho * libm::cos(a);
+        full[2 * i + 1] = rho * libm::sin(a);
     }
     let mut held = vec![0.0; 4 * n];
     let zero_hold = full.clone();
@@ -610,7 +612,7 @@ pub fn stability_boundary_with(problem: &Problem, variant: &LawVariant, delay: f
     }
     // The delayed map costs a Newton solve per period: a coarser scan.
     let steps = if delay > 0.0 { 120 } else { 400 };
-    let ratio = (h_exist / lo0).powf(1.0 / steps as f64);
+    let ratio = libm::pow(h_exist / lo0, 1.0 / steps as f64);
     let mut lo = lo0;
     let mut hi = None;
     for k in 1..=steps {

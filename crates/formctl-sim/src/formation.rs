@@ -135,10 +135,10 @@ impl Formation {
                 }
                 // hypot, not sqrt(x^2 + y^2): exact to the last bit for axis-aligned and
                 // symmetric points (a polygon of radius 2 has R_i = 2 exactly).
-                let radii: Vec<f64> = points.iter().map(|p| p.x.hypot(p.y)).collect();
+                let radii: Vec<f64> = points.iter().map(|p| libm::hypot(p.x, p.y)).collect();
                 let angles = points
                     .iter()
-                    .map(|p| wrap_to_two_pi(p.y.atan2(p.x)))
+                    .map(|p| wrap_to_two_pi(libm::atan2(p.y, p.x)))
                     .collect();
                 (radii, angles, None)
             }
@@ -255,7 +255,7 @@ impl Formation {
         self.radii
             .iter()
             .zip(&self.angles)
-            .map(|(r, a)| Vec2::new(r * a.cos(), r * a.sin()))
+            .map(|(r, a)| Vec2::new(r * libm::cos(*a), r * libm::sin(*a)))
             .collect()
     }
 }

@@ -109,7 +109,7 @@ pub fn initial_positions(
                             let v: f64 = rng.random();
                             let r = radius * u.sqrt();
                             let a = TWO_PI * v;
-                            target_start + Vec2::new(r * a.cos(), r * a.sin())
+                            target_start + Vec2::new(r * libm::cos(a), r * libm::sin(a))
                         })
                         .collect()
                 }
@@ -146,7 +146,7 @@ pub fn initial_headings(headings: &Headings, axles: &[Vec2], target_start: Vec2)
                 if d.x == 0.0 && d.y == 0.0 {
                     0.0
                 } else {
-                    d.y.atan2(d.x)
+                    libm::atan2(d.y, d.x)
                 }
             })
             .collect(),

@@ -114,9 +114,12 @@ pub fn big_dipper() -> Vec<Vec2> {
         .iter()
         .zip(&decs)
         .map(|(&a, &d)| {
-            let cos_c = d0.sin() * d.sin() + d0.cos() * d.cos() * (a - a0).cos();
-            let xi = d.cos() * (a - a0).sin() / cos_c;
-            let eta = (d0.cos() * d.sin() - d0.sin() * d.cos() * (a - a0).cos()) / cos_c;
+            let cos_c =
+                libm::sin(d0) * libm::sin(d) + libm::cos(d0) * libm::cos(d) * libm::cos(a - a0);
+            let xi = libm::cos(d) * libm::sin(a - a0) / cos_c;
+            let eta = (libm::cos(d0) * libm::sin(d)
+                - libm::sin(d0) * libm::cos(d) * libm::cos(a - a0))
+                / cos_c;
             Vec2::new(-xi, eta)
         })
         .collect();
@@ -146,7 +149,7 @@ pub fn polygon(count: usize, radius: f64) -> Result<Vec<Vec2>, SimError> {
     Ok((0..count)
         .map(|k| {
             let a = TWO_PI * k as f64 / count as f64;
-            Vec2::new(radius * a.cos(), radius * a.sin())
+            Vec2::new(radius * libm::cos(a), radius * libm::sin(a))
         })
         .collect())
 }

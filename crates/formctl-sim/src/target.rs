@@ -176,7 +176,7 @@ impl Target {
                 speed,
                 amplitude,
                 omega,
-            } => *start + Vec2::new(speed * t, amplitude * (omega * t).sin()),
+            } => *start + Vec2::new(speed * t, amplitude * libm::sin(omega * t)),
             TargetMotion::Circle {
                 center,
                 radius,
@@ -184,7 +184,7 @@ impl Target {
                 phase,
             } => {
                 let a = phase + omega * t;
-                *center + Vec2::new(radius * a.cos(), radius * a.sin())
+                *center + Vec2::new(radius * libm::cos(a), radius * libm::sin(a))
             }
             TargetMotion::Waypoints { points, .. } => {
                 let k = self.segment(t);
@@ -209,7 +209,7 @@ impl Target {
                 amplitude,
                 omega,
                 ..
-            } => Vec2::new(*speed, amplitude * omega * (omega * t).cos()),
+            } => Vec2::new(*speed, amplitude * omega * libm::cos(omega * t)),
             TargetMotion::Circle {
                 radius,
                 omega,
@@ -217,7 +217,10 @@ impl Target {
                 ..
             } => {
                 let a = phase + omega * t;
-                Vec2::new(-radius * omega * a.sin(), radius * omega * a.cos())
+                Vec2::new(
+                    -radius * omega * libm::sin(a),
+                    radius * omega * libm::cos(a),
+                )
             }
             TargetMotion::Waypoints { points, speed } => {
                 let k = self.segment(t);

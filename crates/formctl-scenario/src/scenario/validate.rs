@@ -903,7 +903,7 @@ fn formation_preset(
     };
     let spec = match (points, scale, rotation) {
         (Some(points), Some(scale), Some(rotation)) => {
-            let (s, c) = rotation.sin_cos();
+            let (s, c) = libm::sincos(rotation);
             let points = points
                 .into_iter()
                 .map(|q| {
@@ -1140,8 +1140,9 @@ fn resolve_formation(e: &mut Errs, spec: &FormationSpec, topology: &Topology) ->
     }
 }
 
-const MOTIONS: [(&str, &[&str], &[&str]); 5] = [
-    // (name, required keys, optional keys)
+/// The target motions of `target.motion`: `(name, required keys, optional
+/// keys)`.
+pub const MOTIONS: [(&str, &[&str], &[&str]); 5] = [
     ("static", &[], &["start"]),
     ("linear", &["velocity"], &["start"]),
     ("sine", &["speed", "amplitude", "omega"], &["start"]),

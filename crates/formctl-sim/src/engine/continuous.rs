@@ -242,7 +242,9 @@ pub(crate) fn initial_angles(
     p0: Vec2,
 ) -> Result<InitialAngles, SimError> {
     let n = law.agents();
-    let theta: Vec<f64> = (0..n).map(|i| (ys[i] - p0.y).atan2(xs[i] - p0.x)).collect();
+    let theta: Vec<f64> = (0..n)
+        .map(|i| libm::atan2(ys[i] - p0.y, xs[i] - p0.x))
+        .collect();
     let mut raw = vec![0.0; law.edges()];
     law.raw_alphahat(xs, ys, p0, &mut raw)
         .map_err(|OnTarget { agent }| SimError::AgentOnTarget {

@@ -407,7 +407,7 @@ impl DormandPrinceInPlace {
         // than after the step's error: the same number, but its `pow` no
         // longer waits on the step's chain (the next step's stages
         // overlap it; a small formation's step is one chain of latencies).
-        let mut fac_old_pow: f64 = 1e-4f64.powf(0.04);
+        let mut fac_old_pow: f64 = libm::pow(1e-4, 0.04);
         let mut last_rejected = false;
         let mut steps = 0u64;
         while t < t1 {
@@ -434,7 +434,7 @@ impl DormandPrinceInPlace {
                 continue;
             }
             // Hairer's step control with Lund's stabilisation (beta = 0.04).
-            let fac11 = err.powf(0.17);
+            let fac11 = libm::pow(err, 0.17);
             let fac = (fac11 / fac_old_pow / 0.9).clamp(0.1, 5.0);
             let h_new = h / fac;
             if err > 1.0 {
@@ -443,7 +443,7 @@ impl DormandPrinceInPlace {
                 h /= (fac11 / 0.9).min(5.0);
                 continue;
             }
-            fac_old_pow = err.max(1e-4).powf(0.04);
+            fac_old_pow = libm::pow(err.max(1e-4), 0.04);
             stats.accepted += 1;
             let t_new = if last { t1 } else { t + h };
             let mut dense = StepDense {
@@ -776,7 +776,7 @@ impl DormandPrinceInPlace {
         let h1 = if der <= 1e-15 {
             (h * 1e-3).max(1e-6)
         } else {
-            (0.01 / der).powf(0.2)
+            libm::pow(0.01 / der, 0.2)
         };
         (100.0 * h).min(h1).min(span)
     }

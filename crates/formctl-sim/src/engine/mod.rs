@@ -110,7 +110,7 @@ impl StateView<'_> {
     /// Agent i's global angle around the target, in `[0, 2pi)`.
     pub fn angle(&self, i: usize) -> f64 {
         let r = self.position(i) - self.target;
-        wrap_to_two_pi(r.y.atan2(r.x))
+        wrap_to_two_pi(libm::atan2(r.y, r.x))
     }
 }
 

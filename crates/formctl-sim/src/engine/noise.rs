@@ -51,8 +51,8 @@ impl Sensors {
         let r: f64 = rng.sample(StandardNormal);
         let angle = bearing * b;
         Perturbation {
-            cos: angle.cos(),
-            sin: angle.sin(),
+            cos: libm::cos(angle),
+            sin: libm::sin(angle),
             scale: 1.0 + range * r,
         }
     }

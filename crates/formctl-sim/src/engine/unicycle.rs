@@ -171,7 +171,7 @@ fn sinc(x: f64) -> f64 {
         let x2 = x * x;
         1.0 - x2 / 6.0 * (1.0 - x2 / 20.0)
     } else {
-        x.sin() / x
+        libm::sin(x) / x
     }
 }
 
@@ -192,7 +192,7 @@ pub fn arc(pose: Pose, v: f64, omega: f64, dt: f64) -> Pose {
     let phi = omega * dt;
     let mid = pose.theta + 0.5 * phi;
     let chord = v * dt * sinc(0.5 * phi);
-    let (s, c) = mid.sin_cos();
+    let (s, c) = libm::sincos(mid);
     Pose::new(pose.x + chord * c, pose.y + chord * s, pose.theta + phi)
 }
 
@@ -310,7 +310,7 @@ impl OdeSystem for System<'_> {
                 let v0 = self.target.velocity(t);
                 for i in 0..n {
                     let th = y[3 * n + i];
-                    let (s, co) = th.sin_cos();
+                    let (s, co) = libm::sincos(th);
                     dy[i] = c.v[i] * co;
                     dy[n + i] = c.v[i] * s;
                     let pdot = uni_to_si(th, c.v[i], c.omega[i], l);

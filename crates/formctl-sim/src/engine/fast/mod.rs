@@ -442,7 +442,7 @@ pub(crate) fn first_readings(
         }
         Ok(())
     };
-    let angle = |i: usize| (ys[i] - p0.y).atan2(xs[i] - p0.x);
+    let angle = |i: usize| libm::atan2(ys[i] - p0.y, xs[i] - p0.x);
     if law.n < PARALLEL_MIN {
         read((0, law.n), &mut raw)?;
         return Ok((raw, (0..law.n).map(angle).collect()));

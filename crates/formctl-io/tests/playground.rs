@@ -1,0 +1,386 @@
+//! The playground (`scripts/build-playground`:
+//! `target/playground/playground.html`) in headless Chromium, driven
+//! through `window.formctl` and synthetic pointer events.
+//!
+//! What `formctl run` and `formctl check` give is computed here by the
+//! library functions those commands call (`runner::run_scenario`, which
+//! writes `trajectory.csv`, and `check::check_text`), natively; the page
+//! computes the same in wasm. Positions are compared bit for bit.
+//!
+//! Without the page the test says it was skipped; with
+//! `FORMCTL_REQUIRE_PLAYGROUND=1` (as `scripts/test-all` sets it, after
+//! building the page) a missing page fails it.
+
+use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
+
+use formctl_io::check::check_text;
+use formctl_io::output::DataFormat;
+use formctl_io::runner::{RunOptions, run_scenario};
+use formctl_io::scenario::{PAPER_CONTINUOUS, PAPER_SAMPLED, parse_scenario};
+use formctl_sim::engine::NoObserver;
+use serde_json::{Value, json};
+
+use crate::browser::{Session, browser_or_skip, console_errors, open_browser, read_trajectory};
+
+fn page() -> Option<PathBuf> {
+    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../target/playground/playground.html");
+    if p.is_file() {
+        return Some(p.canonicalize().unwrap());
+    }
+    if std::env::var("FORMCTL_REQUIRE_PLAYGROUND").is_ok_and(|v| v == "1") {
+        panic!(
+            "FORMCTL_REQUIRE_PLAYGROUND=1 but {} is missing: run scripts/build-playground",
+            p.display()
+        );
+    }
+    eprintln!(
+        "SKIPPED playground_in_headless_chromium: no {} (scripts/build-playground makes it)",
+        p.display()
+    );
+    None
+}
+
+/// Waits until the page has instantiated its module and drawn.
+fn wait_ready(s: &Session) {
+    let deadline = Instant::now() + Duration::from_secs(60);
+    loop {
+        let state = s.script("return document.body.dataset.ready || null", json!([]));
+        if state == json!("1") {
+            return;
+        }
+        assert_ne!(
+            state,
+            json!("error"),
+            "the page failed to start: {:?}",
+            console_errors(s)
+        );
+        assert!(Instant::now() < deadline, "the page did not start");
+        std::thread::sleep(Duration::from_millis(50));
+    }
+}
+
+/// `f64` bits as the page gives them (hex of the IEEE 754 pattern).
+const HEX: &str = "const dv = new DataView(new ArrayBuffer(8)); const hex = (x) => { dv.setFloat64(0, x); return dv.getBigUint64(0).toString(16); };";
+
+/// JSON with every number as an `f64` (the browser sends `1.0` as `1`).
+fn numeric(v: &Value) -> Value {
+    match v {
+        Value::Number(n) => json!(n.as_f64().unwrap()),
+        Value::Array(a) => Value::Array(a.iter().map(numeric).collect()),
+        Value::Object(o) => Value::Object(o.iter().map(|(k, v)| (k.clone(), numeric(v))).collect()),
+        other => other.clone(),
+    }
+}
+
+fn bits(v: &Value) -> u64 {
+    u64::from_str_radix(v.as_str().unwrap(), 16).unwrap()
+}
+
+/// The page's record at or before `t`: its time and positions, as bits.
+fn page_state(s: &Session, t: f64) -> (u64, Vec<(u64, u64)>) {
+    let got = s.script(
+        &format!("{HEX} const r = window.formctl.run_to(arguments[0]); return {{t: hex(r.t), p: window.formctl.positions().map(q => [hex(q[0]), hex(q[1])])}};"),
+        json!([t]),
+    );
+    let p = got["p"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|q| (bits(&q[0]), bits(&q[1])))
+        .collect();
+    (bits(&got["t"]), p)
+}
+
+fn load(s: &Session, text: &str) -> Value {
+    s.script("return window.formctl.load(arguments[0]);", json!([text]))
+}
+
+fn set(s: &Session, key: &str, value: &str) -> Value {
+    s.script(
+        "return window.formctl.set(arguments[0], arguments[1]);",
+        json!([key, value]),
+    )
+}
+
+/// A sampled ring of 10^4 agents (the issue's swarm), recorded every half
+/// second so that the page keeps it.
+const RING_10K: &str = r#"name = "ring-10k"
+[controller]
+lambda = 0.5
+gamma = 1.0
+mu = -1.0
+c = 1.1
+[formation]
+preset = "polygon"
+count = 10000
+radius = 5.0
+[topology]
+preset = "ring"
+[target]
+motion = "static"
+[initial]
+random = { region = "disk", radius = 8.0, seed = 1 }
+[simulation]
+mode = "sampled"
+period = 0.1
+duration = 60.0
+output_interval = 0.5
+"#;
+
+#[test]
+fn playground_in_headless_chromium() {
+    let Some(page) = page() else { return };
+    let Some((chromium, chromedriver)) = browser_or_skip("playground_in_headless_chromium") else {
+        return;
+    };
+    let started = Instant::now();
+    let dir = std::env::temp_dir().join(format!("formctl-playground-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let (_driver, s) = open_browser(&chromium, &chromedriver, &dir.join("profile"));
+    let url = format!("file://{}", page.display());
+    s.call("POST", "/url", Some(json!({ "url": url })));
+    wait_ready(&s);
+
+    // 1. Without edits, the paper's two runs are `formctl run`'s, bit for
+    //    bit, at every record time asked for (t = 60 the last).
+    for (name, text) in [
+        ("paper-sampled", PAPER_SAMPLED),
+        ("paper-continuous", PAPER_CONTINUOUS),
+    ] {
+        assert_eq!(load(&s, text)["ok"], json!(true), "{name}");
+        let scenario = parse_scenario(text).unwrap();
+        let out = dir.join(name);
+        let run = run_scenario(
+            &scenario,
+            &RunOptions {
+                out: out.clone(),
+                format: DataFormat::Csv,
+                plots: false,
+            },
+            &mut NoObserver,
+        )
+        .unwrap();
+        let records = read_trajectory(&out.join("trajectory.csv"));
+        let summary = s.script("return window.formctl.summary();", json!([]));
+        assert_eq!(
+            summary["engine"],
+            json!(run.report.engine),
+            "{name}: the engine"
+        );
+        assert_eq!(
+            summary["records"],
+            json!(records.len()),
+            "{name}: the records"
+        );
+        for t in [0.0, 13.7, 42.05, 60.0] {
+            let r = records.iter().rposition(|(rt, _)| *rt <= t).unwrap();
+            let (pt, p) = page_state(&s, t);
+            assert_eq!(pt, records[r].0.to_bits(), "{name}: the record at t = {t}");
+            let want: Vec<(u64, u64)> = records[r].1[1..]
+                .iter()
+                .map(|&(x, y)| (x.to_bits(), y.to_bits()))
+                .collect();
+            assert_eq!(p, want, "{name}: positions at t = {t}, bit for bit");
+        }
+        eprintln!(
+            "playground: {name} bit for bit with formctl run at t = 0, 13.7, 42.05, 60 ({} engine)",
+            run.report.engine
+        );
+    }
+
+    // 2. c below c_min: Theorem 1's verdict turns to "not satisfied", as
+    //    `check` says of the page's TOML.
+    assert_eq!(load(&s, PAPER_SAMPLED)["ok"], json!(true));
+    let a = s.script("return window.formctl.analysis();", json!([]));
+    assert_eq!(a["bounds"]["c_satisfied"], json!(true));
+    let c_min = a["bounds"]["c_min"].as_f64().unwrap();
+    assert_eq!(
+        set(&s, "controller.c", &format!("{:?}", 0.9 * c_min))["ok"],
+        json!(true)
+    );
+    let a = s.script("return window.formctl.analysis();", json!([]));
+    assert_eq!(a["bounds"]["c_satisfied"], json!(false));
+    let shown = s.script(
+        "return document.getElementById('analysis').textContent;",
+        json!([]),
+    );
+    assert!(shown.as_str().unwrap().contains("not satisfied"), "{shown}");
+    let toml = s.script("return window.formctl.toml();", json!([]));
+    let native = check_text(toml.as_str().unwrap(), &[], false).to_json();
+    assert_eq!(
+        numeric(&native["bounds"]),
+        numeric(&a["bounds"]),
+        "the page's bounds are check's"
+    );
+    assert_eq!(
+        native["warnings"], a["warnings"],
+        "the page's warnings are check's"
+    );
+    assert_eq!(set(&s, "controller.c", "1.1")["ok"], json!(true));
+
+    // 3. Agent 1 dragged by pointer events to points around the target's
+    //    start: its start moves there, and the winding verdict is the one
+    //    `check` gives for the downloaded TOML, every time; it flips.
+    let mut verdicts = Vec::new();
+    for k in 0..12 {
+        let a = std::f64::consts::TAU * k as f64 / 12.0;
+        let to = (2.5 * a.cos(), 2.5 * a.sin());
+        let moved = s.script(
+            "const [k, x, y] = arguments; const f = window.formctl; f.run_to(0); \
+             const c = document.getElementById('arena'); \
+             const from = f.toClient(...f.starts()[k]), to = f.toClient(x, y); \
+             const ev = (type, p) => c.dispatchEvent(new PointerEvent(type, {clientX: p[0], clientY: p[1], bubbles: true, pointerId: 1, isPrimary: true, pointerType: 'mouse', buttons: type === 'pointerup' ? 0 : 1})); \
+             ev('pointerdown', from); for (let i = 1; i <= 4; i++) ev('pointermove', [from[0] + (to[0] - from[0]) * i / 4, from[1] + (to[1] - from[1]) * i / 4]); ev('pointerup', to); \
+             const a = f.toClient(0, 0), b = f.toClient(1, 0); \
+             return {start: f.starts()[k], px: Math.hypot(b[0] - a[0], b[1] - a[1]), toml: f.toml(), analysis: f.analysis(), errors: f.errors()};",
+            json!([0, to.0, to.1]),
+        );
+        assert_eq!(moved["errors"], json!([]), "drag {k}");
+        let start = (
+            moved["start"][0].as_f64().unwrap(),
+            moved["start"][1].as_f64().unwrap(),
+        );
+        // Where it was dropped, to the pixel (pointer events may round
+        // client coordinates).
+        let pixel = 1.0 / moved["px"].as_f64().unwrap();
+        assert!(
+            (start.0 - to.0).hypot(start.1 - to.1) < pixel,
+            "drag {k}: agent 1 starts at {start:?}, dropped at {to:?} (a pixel is {pixel})"
+        );
+        let toml = moved["toml"].as_str().unwrap();
+        let file = parse_scenario(toml).unwrap();
+        assert_eq!(file.initial_positions()[0].x.to_bits(), start.0.to_bits());
+        assert_eq!(file.initial_positions()[0].y.to_bits(), start.1.to_bits());
+        let native = check_text(toml, &[], false).to_json();
+        let page_verdict = &moved["analysis"]["analysis"]["winding_consistent"];
+        assert_eq!(
+            page_verdict, &native["analysis"]["winding_consistent"],
+            "drag {k}"
+        );
+        verdicts.push(page_verdict.as_bool().unwrap());
+    }
+    assert!(
+        verdicts.contains(&true) && verdicts.contains(&false),
+        "dragging agent 1 around the target never flipped the winding verdict: {verdicts:?}"
+    );
+
+    // 4. The URL fragment holds the scenario: a fresh page opened on the
+    //    link shows the same document, the same resolved file and the
+    //    same run.
+    assert_eq!(set(&s, "controller.gamma", "1.25")["ok"], json!(true));
+    let before = s.script(
+        &format!("{HEX} const f = window.formctl; f.run_to(60); return {{link: f.link(), doc: f.document(), toml: f.toml(), p: f.positions().map(q => [hex(q[0]), hex(q[1])])}};"),
+        json!([]),
+    );
+    let link = before["link"].as_str().unwrap().to_string();
+    assert!(
+        link.starts_with(&url) && link.contains("#scenario="),
+        "{link}"
+    );
+    s.call("POST", "/url", Some(json!({"url": "about:blank"})));
+    s.call("POST", "/url", Some(json!({ "url": link })));
+    wait_ready(&s);
+    let after = s.script(
+        &format!("{HEX} const f = window.formctl; f.run_to(60); return {{link: f.link(), doc: f.document(), toml: f.toml(), p: f.positions().map(q => [hex(q[0]), hex(q[1])])}};"),
+        json!([]),
+    );
+    assert_eq!(
+        after, before,
+        "the link reproduces the scenario and its run"
+    );
+
+    // 5. Bad input: refused next to its field, nothing half-applied, the
+    //    page still answering.
+    let toml_before = s.script("return window.formctl.toml();", json!([]));
+    let r = set(&s, "controller.lambda", "-1.0");
+    assert_eq!(r["ok"], json!(false));
+    assert_eq!(r["errors"][0]["field"], json!("controller.lambda"), "{r}");
+    let slot = s.script(
+        "return document.querySelector('.knob[data-key=\"controller.lambda\"] .err').textContent;",
+        json!([]),
+    );
+    assert!(
+        slot.as_str().unwrap().starts_with("controller.lambda: "),
+        "{slot}"
+    );
+    let r = s.script(
+        "return window.formctl.set_all(['formation.radii=[1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0]', 'formation.spacing=[[1, 2, 1.0], [2, 3, 1.0], [3, 4, 1.0], [4, 5, 1.0], [5, 6, 1.0], [6, 7, 1.0], [7, 1, 1.0]]']);",
+        json!([]),
+    );
+    assert_eq!(r["ok"], json!(false));
+    assert!(
+        r["errors"][0]["message"]
+            .as_str()
+            .unwrap()
+            .contains("not admissible"),
+        "{r}"
+    );
+    let slot = s.script("return document.querySelector('fieldset[data-table=\"formation\"] .table-err').textContent;", json!([]));
+    assert!(slot.as_str().unwrap().contains("not admissible"), "{slot}");
+    let r = load(&s, "name = \"broken\"\n[controller\nlambda = 0.5\n");
+    assert_eq!(r["ok"], json!(false));
+    let native = check_text("name = \"broken\"\n[controller\nlambda = 0.5\n", &[], false).to_json();
+    assert_eq!(
+        r["errors"], native["errors"],
+        "malformed TOML: the errors `check` lists"
+    );
+    let r = load(&s, "name = \"x\"\n[controller]\nlambda = -1.0\n");
+    let native = check_text("name = \"x\"\n[controller]\nlambda = -1.0\n", &[], false).to_json();
+    assert_eq!(
+        r["errors"], native["errors"],
+        "invalid values: the errors `check` lists"
+    );
+    assert_eq!(
+        s.script("return window.formctl.toml();", json!([])),
+        toml_before,
+        "nothing half-applied"
+    );
+    assert_eq!(
+        set(&s, "controller.c", "1.2")["ok"],
+        json!(true),
+        "the page still takes edits"
+    );
+
+    // 6. Frames per second while playing (measured and reported; asserted
+    //    only loosely: the machine is shared).
+    let mut report = Vec::new();
+    for (name, text, speed) in [
+        ("paper-sampled", PAPER_SAMPLED, 16),
+        ("paper-continuous", PAPER_CONTINUOUS, 16),
+        ("ring of 10^4 agents, sampled", RING_10K, 4),
+    ] {
+        let t0 = Instant::now();
+        assert_eq!(load(&s, text)["ok"], json!(true), "{name}");
+        let load_s = t0.elapsed().as_secs_f64();
+        let timings = s.script("return window.formctl.timings();", json!([]));
+        let fps = s.script_async(
+            "const done = arguments[arguments.length - 1]; window.formctl.measureFps(3000, arguments[0]).then(done);",
+            json!([speed]),
+        );
+        let f = fps["fps"].as_f64().unwrap();
+        let line = format!(
+            "{name} at {speed}x: {f:.1} frames/s over 3 s (worst frame {:.1} ms); load {load_s:.2} s, run {:.1} ms, check {:.1} ms",
+            fps["worst_ms"].as_f64().unwrap(),
+            timings["run_ms"].as_f64().unwrap(),
+            timings["check_ms"].as_f64().unwrap()
+        );
+        eprintln!("playground: {line}");
+        assert!(f > 5.0, "{line}");
+        report.push(line);
+    }
+    if let Some(path) = std::env::var_os("FORMCTL_PLAYGROUND_REPORT") {
+        std::fs::write(path, report.join("\n") + "\n").unwrap();
+    }
+
+    // 7. No console errors.
+    let severe = console_errors(&s);
+    assert!(severe.is_empty(), "console errors: {severe:?}");
+
+    s.call("DELETE", "", None);
+    let _ = std::fs::remove_dir_all(&dir);
+    eprintln!(
+        "playground_in_headless_chromium: {:.1} s",
+        started.elapsed().as_secs_f64()
+    );
+}
