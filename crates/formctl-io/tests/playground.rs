@@ -14,7 +14,8 @@
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
-use formctl_io::check::check_text;
+use base64::Engine as _;
+use formctl_io::check::{check_scenario_with, check_text};
 use formctl_io::output::DataFormat;
 use formctl_io::runner::{RunOptions, run_scenario};
 use formctl_io::scenario::{PAPER_CONTINUOUS, PAPER_SAMPLED, parse_scenario};
@@ -127,6 +128,14 @@ period = 0.1
 duration = 60.0
 output_interval = 0.5
 "#;
+
+/// 100 agents on a ring (the issue's bound for the analysis), sampled.
+fn ring_100() -> String {
+    RING_10K
+        .replace("ring-10k", "ring-100")
+        .replace("count = 10000", "count = 100")
+        .replace("output_interval = 0.5", "output_interval = 0.1")
+}
 
 #[test]
 fn playground_in_headless_chromium() {
@@ -346,8 +355,9 @@ fn playground_in_headless_chromium() {
     //    only loosely: the machine is shared).
     let mut report = Vec::new();
     for (name, text, speed) in [
-        ("paper-sampled", PAPER_SAMPLED, 16),
+        ("paper-sampled", PAPER_SAMPLED as &str, 16),
         ("paper-continuous", PAPER_CONTINUOUS, 16),
+        ("ring of 100 agents, sampled", &ring_100(), 16),
         ("ring of 10^4 agents, sampled", RING_10K, 4),
     ] {
         let t0 = Instant::now();
@@ -369,8 +379,54 @@ fn playground_in_headless_chromium() {
         assert!(f > 5.0, "{line}");
         report.push(line);
     }
+    // Above LIVE_BOUNDARY_AGENTS the page checks every edit without the
+    // true boundary and computes it in a worker: what it then shows is
+    // `check`'s whole report.
+    let ring_20 = ring_100().replace("count = 100", "count = 20");
+    assert_eq!(load(&s, &ring_20)["ok"], json!(true));
+    let t0 = Instant::now();
+    let shown = s.script_async(
+        "const done = arguments[arguments.length - 1]; window.formctl.shown_analysis().then(done);",
+        json!([]),
+    );
+    let timings = s.script("return window.formctl.timings();", json!([]));
+    // `check` without the mode trials, as the page documents it.
+    let native = check_scenario_with(&parse_scenario(&ring_20).unwrap(), false, false).to_json();
+    assert!(
+        shown["analysis"]["stability_boundary"].is_number(),
+        "{shown}"
+    );
+    for key in ["bounds", "warnings", "analysis"] {
+        assert_eq!(
+            numeric(&shown[key]),
+            numeric(&native[key]),
+            "ring of 20: {key}"
+        );
+    }
+    let line = format!(
+        "ring of 20 agents: check without h* {:.1} ms on every edit, h* in the worker {:.0} ms (shown {:.2} s after the load)",
+        timings["check_ms"].as_f64().unwrap(),
+        timings["boundaries_ms"].as_f64().unwrap(),
+        t0.elapsed().as_secs_f64()
+    );
+    eprintln!("playground: {line}");
+    report.push(line);
     if let Some(path) = std::env::var_os("FORMCTL_PLAYGROUND_REPORT") {
         std::fs::write(path, report.join("\n") + "\n").unwrap();
+    }
+
+    // The README's picture: the paper's sampled case at t = 24 s.
+    if let Some(keep) = std::env::var_os("FORMCTL_PLAYGROUND_SCREENSHOT") {
+        assert_eq!(load(&s, PAPER_SAMPLED)["ok"], json!(true));
+        s.script(
+            "window.formctl.run_to(24); window.scrollTo(0, 0);",
+            json!([]),
+        );
+        let png = s.call("GET", "/screenshot", None);
+        let png = base64::engine::general_purpose::STANDARD
+            .decode(png.as_str().unwrap())
+            .unwrap();
+        std::fs::write(keep, png).unwrap();
     }
 
     // 7. No console errors.

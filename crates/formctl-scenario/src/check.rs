@@ -190,6 +190,22 @@ pub fn check_scenario(s: &Scenario, strict: bool) -> CheckReport {
 /// validation of each grid point need the errors and warnings, not three
 /// extra simulations (the report's `modes` is then `None`).
 pub fn check_scenario_with(s: &Scenario, strict: bool, mode_trials: bool) -> CheckReport {
+    check_scenario_opts(s, strict, mode_trials, true)
+}
+
+/// [`check_scenario_with`], with the true stability boundaries (the
+/// paper's hold map's and the scenario's own law's: a few hundred
+/// eigenvalue problems of size `2N`, seconds at 100 agents) only when
+/// `boundaries` is true; without them `stability_boundary` and
+/// `variant_boundary` are `None` and their warning is not raised. The
+/// playground checks every edit this way and computes the boundaries
+/// apart.
+pub fn check_scenario_opts(
+    s: &Scenario,
+    strict: bool,
+    mode_trials: bool,
+    boundaries: bool,
+) -> CheckReport {
     let problem = s.problem();
     let bounds = problem.bounds();
     let period = s.simulation().mode.period();
@@ -205,7 +221,7 @@ pub fn check_scenario_with(s: &Scenario, strict: bool, mode_trials: bool) -> Che
     }
     // The boundary takes a few hundred dense eigenvalue problems of size 2N:
     // worth it for the formations people study, not for swarms.
-    let stability_boundary = if problem.agents() <= STABILITY_ANALYSIS_LIMIT {
+    let stability_boundary = if boundaries && problem.agents() <= STABILITY_ANALYSIS_LIMIT {
         analysis::stability_boundary(problem)
     } else {
         None
@@ -215,7 +231,8 @@ pub fn check_scenario_with(s: &Scenario, strict: bool, mode_trials: bool) -> Che
     let delay = v.sampling.delay;
     let variant_boundary = match period {
         Some(_)
-            if (v.law.compensate_hold || delay > 0.0)
+            if boundaries
+                && (v.law.compensate_hold || delay > 0.0)
                 && problem.agents() <= STABILITY_ANALYSIS_LIMIT / 4 =>
         {
             let label = match (v.law.compensate_hold, delay > 0.0) {

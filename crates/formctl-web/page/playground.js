@@ -21,10 +21,45 @@
     const stream = new Blob([u]).stream().pipeThrough(new DecompressionStream("gzip"));
     return new Response(stream).arrayBuffer();
   }
-  await wasm_bindgen({ module_or_path: await wasmBytes() });
+  const wasmModule = await WebAssembly.compile(await wasmBytes());
+  await wasm_bindgen({ module_or_path: wasmModule });
   const W = wasm_bindgen;
   const PRESETS = JSON.parse(W.presets());
   const pg = new W.Playground();
+
+  // ---- the true stability boundaries of a large formation: in a worker
+  // (the same module), so that the page keeps answering while they are
+  // computed (seconds at 100 agents); a newer edit restarts it.
+  const WORKER_MAIN = `
+    let ready = null;
+    self.onmessage = async (ev) => {
+      const m = ev.data;
+      if (m.module) { ready = wasm_bindgen({ module_or_path: m.module }); return; }
+      await ready;
+      const pg = new wasm_bindgen.Playground();
+      const r = JSON.parse(pg.load(m.toml));
+      const t0 = performance.now();
+      const analysis = r.ok ? pg.analysis() : null;
+      self.postMessage({ id: m.id, analysis: analysis, ms: performance.now() - t0 });
+      pg.free();
+    };`;
+  const workerUrl = URL.createObjectURL(new Blob([$("formctl-glue").textContent, WORKER_MAIN], { type: "text/javascript" }));
+  const boundaries = { worker: null, busy: false, id: 0, ms: 0 };
+  function computeBoundaries() {
+    if (boundaries.busy && boundaries.worker) { boundaries.worker.terminate(); boundaries.worker = null; }
+    if (!boundaries.worker) {
+      boundaries.worker = new Worker(workerUrl);
+      boundaries.worker.postMessage({ module: wasmModule });
+      boundaries.worker.onmessage = (ev) => {
+        if (ev.data.id !== boundaries.id) return;
+        boundaries.busy = false; boundaries.ms = ev.data.ms;
+        if (ev.data.analysis) { S.analysis = JSON.parse(ev.data.analysis); S.pending = false; showAnalysis(); }
+      };
+      boundaries.worker.onerror = (e) => { boundaries.busy = false; $("took").textContent = "the boundaries could not be computed: " + e.message; };
+    }
+    boundaries.id++; boundaries.busy = true;
+    boundaries.worker.postMessage({ id: boundaries.id, toml: pg.toml() });
+  }
 
   // ---- the state the page draws: the last valid scenario and its run
   const S = {
@@ -119,8 +154,10 @@
   function refresh(fit) {
     let t0 = performance.now();
     S.values = JSON.parse(pg.values());
-    S.analysis = JSON.parse(pg.analysis());
+    S.analysis = JSON.parse(pg.analysis_live());
     S.checkMs = performance.now() - t0;
+    S.pending = !S.values.live_boundaries;
+    if (S.pending) computeBoundaries();
     t0 = performance.now();
     S.summary = JSON.parse(pg.run());
     S.runMs = performance.now() - t0;
@@ -308,7 +345,7 @@
       ["spanning tree", st.exists === undefined ? "—" : st.exists ? yes(true, "yes") + " · roots " + st.roots.join(", ") : yes(false, "no") + " · unreachable " + st.unreachable.join(", ")],
       ["Theorem 1: c > c_min", b.c_satisfied === undefined ? "—" : yes(b.c_satisfied, b.c_satisfied ? "satisfied" : "not satisfied") + " · c = " + num(b.c) + ", c_min = " + num(b.c_min)],
       ["Theorem 2: h < h_max", b.period === null || b.period === undefined ? "continuous law · h_max = " + num(b.h_max_paper) : yes(b.period_within_h_max, b.period_within_h_max ? "satisfied" : "not satisfied") + " · h = " + num(b.period) + ", h_max = " + num(b.h_max_paper, 6)],
-      ["true boundary h*", num(an.stability_boundary, 6) + (an.variant_boundary ? " · " + an.variant_boundary.law + ": " + num(an.variant_boundary.h, 6) : "")],
+      ["true boundary h*", S.pending ? "computing (" + S.N + " agents)…" : num(an.stability_boundary, 6) + (an.variant_boundary ? " · " + an.variant_boundary.law + ": " + num(an.variant_boundary.h, 6) : "")],
       ["settled radius ρ* − R (max)", an.settled_radius_offset_max === null || an.settled_radius_offset_max === undefined ? "— (continuous law: ρ* = R)" : num(an.settled_radius_offset_max, 6)],
       ["winding", an.winding_consistent === null || an.winding_consistent === undefined ? "—" : yes(an.winding_consistent, an.winding_consistent ? "can reach the formation" : "cannot reach the formation")],
       ["rotation λμc", num(b.rotation_rate) + " rad/s" + (b.direction ? " · " + b.direction : "")],
@@ -323,7 +360,7 @@
       tr.append(th, td); table.append(tr);
     }
     $("warnings").replaceChildren(...a.warnings.map(li));
-    $("took").textContent = "checked in " + S.checkMs.toFixed(1) + " ms";
+    $("took").textContent = "checked in " + S.checkMs.toFixed(1) + " ms" + (S.pending ? "; h* in the background" : !S.values.live_boundaries ? "; h* in " + (boundaries.ms / 1000).toFixed(1) + " s" : "");
   }
 
   // ---- the arena
@@ -817,12 +854,14 @@
     target: () => [S.TG[2 * S.frame], S.TG[2 * S.frame + 1]],
     starts: () => S.starts.map((q) => q.slice()),
     analysis: () => JSON.parse(pg.analysis()),
+    // What the page shows, once the background boundaries (if any) are in.
+    shown_analysis: () => new Promise((done) => { const wait = () => (S.pending ? setTimeout(wait, 20) : done(S.analysis)); wait(); }),
     toml: () => pg.toml(),
     document: () => pg.document(),
     link: () => link(),
     errors: () => (S.errors || []).slice(),
     summary: () => S.summary,
-    timings: () => ({ run_ms: S.runMs, check_ms: S.checkMs }),
+    timings: () => ({ run_ms: S.runMs, check_ms: S.checkMs, boundaries_ms: boundaries.ms, pending: S.pending }),
     get t() { return S.R ? S.T[S.frame] : 0; },
     get frame() { return S.frame; },
     get frames() { return S.R; },

@@ -24,7 +24,7 @@
 
 use std::ops::ControlFlow;
 
-use formctl_scenario::check::check_scenario_with;
+use formctl_scenario::check::check_scenario_opts;
 use formctl_scenario::scenario::{
     MOTIONS, PAPER_SAMPLED, SHIPPED, Scenario, ScenarioError, apply_override, scenario_from_table,
 };
@@ -41,6 +41,15 @@ use wasm_bindgen::prelude::wasm_bindgen;
 /// `simulation.output_interval`, as `formctl run` refuses above its own
 /// limit.
 pub const PAGE_MAX_VALUES: u64 = 4_000_000;
+
+/// Up to this many agents the page computes the true stability
+/// boundaries (`h*`) with every edit, as `formctl check` does: measured in
+/// Chromium here, the paper's seven agents take 15-35 ms for the whole
+/// check, and the boundary's cost grows as `N^3` (a few hundred eigenvalue
+/// problems of size `2N`; 100 agents take 27 s natively). Above it
+/// [`Playground::analysis_live`] leaves them out, and the page computes
+/// them apart, in a worker, with [`Playground::analysis`].
+pub const LIVE_BOUNDARY_AGENTS: usize = 12;
 
 /// A run as the page draws it, record by record.
 #[derive(Debug, Default, Clone)]
@@ -234,14 +243,25 @@ impl Playground {
     /// `formctl check --json` of the scenario, without the three trial runs
     /// of the angle-error modes (`modes` is null).
     pub fn analysis(&self) -> String {
-        check_scenario_with(&self.scenario, false, false)
+        check_scenario_opts(&self.scenario, false, false, true)
+            .to_json()
+            .to_string()
+    }
+
+    /// [`Playground::analysis`] up to [`LIVE_BOUNDARY_AGENTS`] agents; above,
+    /// the same without the true stability boundaries (`stability_boundary`
+    /// and `variant_boundary` null, their warning not raised), which is
+    /// quick at any size.
+    pub fn analysis_live(&self) -> String {
+        let boundaries = self.scenario.agents() <= LIVE_BOUNDARY_AGENTS;
+        check_scenario_opts(&self.scenario, false, false, boundaries)
             .to_json()
             .to_string()
     }
 
     /// `formctl check`'s report as text (the same trials left out).
     pub fn analysis_text(&self) -> String {
-        check_scenario_with(&self.scenario, false, false).to_text()
+        check_scenario_opts(&self.scenario, false, false, true).to_text()
     }
 
     /// The values the page's controls show, as JSON: the gains, the mode
@@ -274,6 +294,7 @@ impl Playground {
             "compensate_hold": law.compensate_hold,
             "motion": motion,
             "events": s.variants().events.len(),
+            "live_boundaries": s.agents() <= LIVE_BOUNDARY_AGENTS,
             "doc": serde_json::to_value(&self.doc).unwrap_or(Value::Null),
         })
         .to_string()
