@@ -236,13 +236,13 @@ fn playground_in_headless_chromium() {
         let a = std::f64::consts::TAU * k as f64 / 12.0;
         let to = (2.5 * a.cos(), 2.5 * a.sin());
         let moved = s.script(
-            "const [k, x, y] = arguments; const f = window.formctl; f.run_to(0); \
+            &(HEX.to_string() + " const [k, x, y] = arguments; const f = window.formctl; f.run_to(0); \
              const c = document.getElementById('arena'); \
              const from = f.toClient(...f.starts()[k]), to = f.toClient(x, y); \
              const ev = (type, p) => c.dispatchEvent(new PointerEvent(type, {clientX: p[0], clientY: p[1], bubbles: true, pointerId: 1, isPrimary: true, pointerType: 'mouse', buttons: type === 'pointerup' ? 0 : 1})); \
              ev('pointerdown', from); for (let i = 1; i <= 4; i++) ev('pointermove', [from[0] + (to[0] - from[0]) * i / 4, from[1] + (to[1] - from[1]) * i / 4]); ev('pointerup', to); \
              const a = f.toClient(0, 0), b = f.toClient(1, 0); \
-             return {start: f.starts()[k], px: Math.hypot(b[0] - a[0], b[1] - a[1]), toml: f.toml(), analysis: f.analysis(), errors: f.errors()};",
+             return {start: f.starts()[k], bits: f.starts()[k].map(hex), px: Math.hypot(b[0] - a[0], b[1] - a[1]), toml: f.toml(), analysis: f.analysis(), errors: f.errors()};"),
             json!([0, to.0, to.1]),
         );
         assert_eq!(moved["errors"], json!([]), "drag {k}");
@@ -259,8 +259,12 @@ fn playground_in_headless_chromium() {
         );
         let toml = moved["toml"].as_str().unwrap();
         let file = parse_scenario(toml).unwrap();
-        assert_eq!(file.initial_positions()[0].x.to_bits(), start.0.to_bits());
-        assert_eq!(file.initial_positions()[0].y.to_bits(), start.1.to_bits());
+        // The downloaded file holds the page's start, bit for bit.
+        let p0 = file.initial_positions()[0];
+        assert_eq!(
+            (p0.x.to_bits(), p0.y.to_bits()),
+            (bits(&moved["bits"][0]), bits(&moved["bits"][1]))
+        );
         let native = check_text(toml, &[], false).to_json();
         let page_verdict = &moved["analysis"]["analysis"]["winding_consistent"];
         assert_eq!(
@@ -272,6 +276,90 @@ fn playground_in_headless_chromium() {
     assert!(
         verdicts.contains(&true) && verdicts.contains(&false),
         "dragging agent 1 around the target never flipped the winding verdict: {verdicts:?}"
+    );
+
+    // 3b. The other tools of the arena and the menus, through the DOM: an
+    //     edge added and removed by clicking two agents, an agent stopped
+    //     by a click (an `[[events]]` entry at the current time), a ghost
+    //     ring dragged (`formation.points`), a preset chosen.
+    assert_eq!(load(&s, PAPER_SAMPLED)["ok"], json!(true));
+    const CLICK: &str = "const f = window.formctl, c = document.getElementById('arena'); \
+        const ev = (type, p) => c.dispatchEvent(new PointerEvent(type, {clientX: p[0], clientY: p[1], bubbles: true, pointerId: 1, isPrimary: true, pointerType: 'mouse', buttons: type === 'pointerup' ? 0 : 1})); \
+        const click = (k) => { const p = f.toClient(...f.positions()[k]); ev('pointerdown', p); ev('pointerup', p); }; \
+        const tool = (name) => document.querySelector('input[name=tool][value=' + name + ']').click();";
+    let edges = s.script(
+        &(CLICK.to_string() + " tool('edge'); f.run_to(30); click(0); click(2); const added = f.toml(); click(0); click(2); return {added: added, removed: f.toml(), errors: f.errors()};"),
+        json!([]),
+    );
+    assert_eq!(edges["errors"], json!([]));
+    let added = parse_scenario(edges["added"].as_str().unwrap()).unwrap();
+    assert!(
+        added
+            .topology()
+            .edges()
+            .iter()
+            .any(|e| (e.i, e.j) == (0, 2)),
+        "agent 1 measures agent 3"
+    );
+    assert_eq!(added.topology().edges().len(), 8);
+    let removed = parse_scenario(edges["removed"].as_str().unwrap()).unwrap();
+    assert_eq!(
+        removed.topology().edges(),
+        parse_scenario(PAPER_SAMPLED).unwrap().topology().edges()
+    );
+    let stopped = s.script(
+        &(HEX.to_string() + CLICK + " tool('stop'); f.run_to(10); click(1); const at10 = f.positions()[1].map(hex); f.run_to(30); return {doc: f.document(), summary: f.summary(), at10: at10, at30: f.positions()[1].map(hex), t: f.t};"),
+        json!([]),
+    );
+    assert_eq!(
+        numeric(&stopped["summary"]["events"]),
+        numeric(&json!([{"t": 10.0, "agent": 2, "spanning_tree": true}])),
+        "{stopped}"
+    );
+    assert!(
+        stopped["doc"].as_str().unwrap().contains("agent = 2\n"),
+        "{stopped}"
+    );
+    assert_eq!(
+        stopped["at10"], stopped["at30"],
+        "agent 2 stands still after its stop"
+    );
+    assert_eq!(
+        stopped["t"].as_f64(),
+        Some(30.0),
+        "the page stays at its time through the edit"
+    );
+    let dragged = s.script(
+        &(CLICK.to_string() + " tool('formation'); f.run_to(0); const q = f.formation()[0], o = f.target(); \
+            const from = f.toClient(o[0] + q[0], o[1] + q[1]), to = f.toClient(o[0] + q[0] + 0.5, o[1] + q[1] + 0.3); \
+            ev('pointerdown', from); ev('pointermove', to); ev('pointerup', to); tool('start'); \
+            const a = f.toClient(0, 0), b = f.toClient(1, 0); \
+            return {q: q, moved: f.formation()[0], doc: f.document(), px: Math.hypot(b[0] - a[0], b[1] - a[1]), errors: f.errors()};"),
+        json!([]),
+    );
+    assert_eq!(dragged["errors"], json!([]), "{dragged}");
+    assert!(
+        dragged["doc"].as_str().unwrap().contains("points = "),
+        "{dragged}"
+    );
+    let (q, m) = (&dragged["q"], &dragged["moved"]);
+    let dx = m[0].as_f64().unwrap() - q[0].as_f64().unwrap() - 0.5;
+    let dy = m[1].as_f64().unwrap() - q[1].as_f64().unwrap() - 0.3;
+    assert!(
+        dx.hypot(dy) < 1.0 / dragged["px"].as_f64().unwrap(),
+        "the ghost ring moved with the pointer: {dragged}"
+    );
+    let shape = s.script(
+        "const sel = document.querySelector('[data-key=\"formation.preset\"] select'); sel.value = 'polygon'; sel.dispatchEvent(new Event('change')); return {doc: window.formctl.document(), errors: window.formctl.errors()};",
+        json!([]),
+    );
+    assert_eq!(shape["errors"], json!([]), "{shape}");
+    assert!(
+        shape["doc"]
+            .as_str()
+            .unwrap()
+            .contains("preset = \"polygon\""),
+        "{shape}"
     );
 
     // 4. The URL fragment holds the scenario: a fresh page opened on the
@@ -370,7 +458,8 @@ fn playground_in_headless_chromium() {
         );
         let f = fps["fps"].as_f64().unwrap();
         let line = format!(
-            "{name} at {speed}x: {f:.1} frames/s over 3 s (worst frame {:.1} ms); load {load_s:.2} s, run {:.1} ms, check {:.1} ms",
+            "{name} at {speed}x: {f:.1} frames/s over 3 s (drawing {:.1} ms a frame, worst frame {:.1} ms); load {load_s:.2} s, run {:.1} ms, check {:.1} ms",
+            fps["draw_ms"].as_f64().unwrap(),
             fps["worst_ms"].as_f64().unwrap(),
             timings["run_ms"].as_f64().unwrap(),
             timings["check_ms"].as_f64().unwrap()

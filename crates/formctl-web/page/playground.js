@@ -101,6 +101,7 @@
   }
   function load(text, fit) {
     const r = JSON.parse(pg.load(text));
+    $("status").textContent = "";
     const list = $("load-errors");
     if (!r.ok) {
       list.replaceChildren(...r.errors.map((e) => li(e.field + ": " + e.message)));
@@ -211,6 +212,7 @@
   function showValues() {
     const v = S.values, doc = v.doc || {};
     $("name").textContent = v.name;
+    $("shipped").value = PRESETS.shipped.includes(v.name) && W.shipped(v.name) && sameAsShipped(v.name) ? v.name : "";
     for (const k of ["lambda", "gamma", "mu", "c"]) setControl("controller." + k, v[k]);
     setControl("simulation.mode", v.mode);
     setControl("simulation.period", v.period);
@@ -240,6 +242,13 @@
         + (s.diverged ? " · diverged at t = " + s.diverged.t + ": " + s.diverged.reason : "")
         + (s.convergence_time !== null && s.convergence_time !== undefined ? " · converged at t = " + s.convergence_time + " s" : " · not converged within tolerance")
       : "run failed: " + s.error;
+  }
+
+  // Whether the document is the shipped file of that name, unedited.
+  const shippedDocs = new Map();
+  function sameAsShipped(name) {
+    if (!shippedDocs.has(name)) { const p = new W.Playground(); p.load(W.shipped(name)); shippedDocs.set(name, p.document()); p.free(); }
+    return shippedDocs.get(name) === pg.document();
   }
 
   // The target's parameters: one field per key of the motion.
@@ -324,7 +333,9 @@
     }
     return sets;
   }
-  const inlineTable = (o) => "{ " + Object.entries(o).map(([k, v]) => k + " = " + tomlValue(v)).join(", ") + " }";
+  // An inline table; the keys in `ints` are whole numbers in the file.
+  const INT_KEYS = new Set(["agent", "seed", "stream"]);
+  const inlineTable = (o) => "{ " + Object.entries(o).map(([k, v]) => k + " = " + (INT_KEYS.has(k) && typeof v === "number" ? String(Math.round(v)) : tomlValue(v))).join(", ") + " }";
   // formation.count goes through withStarts (not the generic handler).
   const countKnob = document.querySelector('[data-key="formation.count"]');
   countKnob.querySelector("input").addEventListener("change", () => {
@@ -501,7 +512,8 @@
       }
     }
     if (ui.trails.checked && N <= 200 && r > 0) {
-      const start = recordAt(S.T[r] - TRAIL_FRACTION * duration()), span = r - start, P = 8;
+      // Fading in eight steps for a few agents, three for many.
+      const start = recordAt(S.T[r] - TRAIL_FRACTION * duration()), span = r - start, P = N <= 20 ? 8 : 3;
       ctx.lineWidth = 2; ctx.lineJoin = "round";
       for (let k = 0; k < N; k++) {
         ctx.strokeStyle = colour(k);
@@ -545,8 +557,8 @@
   }
 
   // ---- the error panels: every record of the run, the tolerance marked
-  const plots = $("plots"), pctx = plots.getContext("2d");
-  const still = document.createElement("canvas");
+  const plots = $("plots");
+  const cursors = Array.from(document.querySelectorAll(".plots .cursor"));
   let panels = [];
   function buildPlots() {
     const R = S.R, N = S.N, E = S.E, tol = S.values.tolerance;
@@ -590,10 +602,10 @@
   const tx = (t, b) => b.x0 + (t - (S.R ? S.T[0] : 0)) / (duration() || 1) * (b.x1 - b.x0);
   function layoutPlots() {
     const dpr = window.devicePixelRatio || 1;
-    const w = plots.clientWidth || 400, h = Math.max(260, Math.round(w * 0.55));
+    const w = plots.clientWidth || 400, h = Math.max(260, Math.round(w * 0.42));
     plots.style.height = h + "px";
-    for (const c of [plots, still]) { c.width = Math.round(w * dpr); c.height = Math.round(h * dpr); }
-    const ctx = still.getContext("2d");
+    plots.width = Math.round(w * dpr); plots.height = Math.round(h * dpr);
+    const ctx = plots.getContext("2d");
     ctx.setTransform(dpr, 0, 0, dpr, 0, 0);
     ctx.fillStyle = "#fff"; ctx.fillRect(0, 0, w, h);
     ctx.font = "11px 'DejaVu Sans', sans-serif";
@@ -646,20 +658,14 @@
     ctx.textAlign = "center"; ctx.textBaseline = "bottom"; ctx.fillStyle = "#222";
     ctx.fillText("t (s)", (PL.left + w - PL.right) / 2, h - 1);
   }
-  // The curves up to the current time are drawn over a faded whole run, so
-  // they grow as the run plays.
+  // The cursor at the current time, one per panel.
   function drawPlots() {
-    const dpr = window.devicePixelRatio || 1;
-    const w = plots.width / dpr, h = plots.height / dpr;
-    pctx.setTransform(1, 0, 0, 1, 0, 0);
-    pctx.drawImage(still, 0, 0);
-    pctx.setTransform(dpr, 0, 0, dpr, 0, 0);
+    const w = plots.clientWidth, h = plots.clientHeight;
     panels.forEach((p, k) => {
-      const b = panelBox(k, w, h), x = tx(S.R ? S.T[S.frame] : 0, b);
-      pctx.fillStyle = "rgba(255,255,255,0.6)";
-      pctx.fillRect(x, b.y0 + 1, b.x1 - x - 1, b.y1 - b.y0 - 1);
-      pctx.strokeStyle = "rgba(200,0,0,0.85)"; pctx.lineWidth = 1.5;
-      pctx.beginPath(); pctx.moveTo(x, b.y0); pctx.lineTo(x, b.y1); pctx.stroke();
+      const b = panelBox(k, w, h), c = cursors[k];
+      if (!c) return;
+      c.style.top = b.y0 + "px"; c.style.height = (b.y1 - b.y0) + "px";
+      c.style.transform = "translateX(" + tx(S.R ? S.T[S.frame] : 0, b).toFixed(1) + "px)";
     });
   }
 
@@ -677,7 +683,7 @@
     S.frame = recordAt(S.t);
     show();
   }
-  const frames = { count: 0, since: 0, fps: 0 };
+  const frames = { count: 0, since: 0, fps: 0, drawMs: 0, drawn: 0 };
   function tick(now) {
     if (!S.playing) return;
     if (S.last !== null) {
@@ -685,7 +691,9 @@
       const end = S.R ? S.T[S.R - 1] : 0;
       if (S.t >= end) { S.t = end; pause(); }
       S.frame = recordAt(S.t);
+      const d0 = performance.now();
       show();
+      frames.drawMs += performance.now() - d0; frames.drawn++;
       frames.count++;
       if (now - frames.since >= 1000) { frames.fps = frames.count * 1000 / (now - frames.since); frames.count = 0; frames.since = now; $("status").textContent = frames.fps.toFixed(0) + " frames/s"; }
     } else { frames.count = 0; frames.since = now; }
@@ -853,6 +861,7 @@
     positions: () => agentsAt(S.frame),
     target: () => [S.TG[2 * S.frame], S.TG[2 * S.frame + 1]],
     starts: () => S.starts.map((q) => q.slice()),
+    formation: () => S.formation.map((q) => q.slice()),
     analysis: () => JSON.parse(pg.analysis()),
     // What the page shows, once the background boundaries (if any) are in.
     shown_analysis: () => new Promise((done) => { const wait = () => (S.pending ? setTimeout(wait, 20) : done(S.analysis)); wait(); }),
@@ -871,13 +880,14 @@
     measureFps(ms, speed) {
       return new Promise((done) => {
         ui.speed.value = String(speed); seek(0);
+        frames.drawMs = 0; frames.drawn = 0;
         let n = 0, first = null, worst = 0, prev = null;
         const count = (now) => {
           if (first === null) first = now;
           if (prev !== null) worst = Math.max(worst, now - prev);
           prev = now; n++;
           if (now - first < ms) requestAnimationFrame(count);
-          else { pause(); done({ fps: (n - 1) * 1000 / (now - first), frames: n, worst_ms: worst, t: S.T[S.frame] }); }
+          else { pause(); done({ fps: (n - 1) * 1000 / (now - first), frames: n, worst_ms: worst, draw_ms: frames.drawMs / Math.max(1, frames.drawn), t: S.T[S.frame] }); }
         };
         play();
         requestAnimationFrame(count);
