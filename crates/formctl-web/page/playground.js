@@ -161,6 +161,7 @@
     if (S.pending) computeBoundaries();
     t0 = performance.now();
     S.summary = JSON.parse(pg.run());
+    S.runId = (S.runId || 0) + 1;
     S.runMs = performance.now() - t0;
     S.T = pg.times(); S.TG = pg.targets(); S.P = pg.positions();
     S.RAD = pg.radial_errors(); S.SPC = pg.spacing_errors();
@@ -471,18 +472,35 @@
       return [x0 + c * p[0] - s * p[1], y0 + s * p[0] + c * p[1]];
     });
   }
-  function drawArena() {
-    const ctx = actx, r = S.frame, N = S.N;
+  // The still part of the arena (grid, labels, the target's dashed path),
+  // painted once per run and layout, then copied under every frame.
+  const still = document.createElement("canvas");
+  let stillKey = "";
+  function drawStill() {
+    const dpr = window.devicePixelRatio || 1;
+    const key = [arena.width, arena.height, view.scale, view.cx, view.cy, S.runId].join(",");
+    if (key === stillKey) return;
+    stillKey = key;
+    still.width = arena.width; still.height = arena.height;
+    const ctx = still.getContext("2d");
+    ctx.setTransform(dpr, 0, 0, dpr, 0, 0);
     ctx.fillStyle = "#fff"; ctx.fillRect(0, 0, view.w, view.h);
     drawGrid(ctx);
     if (!S.R) return;
-    const big = N > 200, rad = N > 50 ? (big ? 1.5 : 3) : 6;
-    // The target's whole path, dashed.
     ctx.strokeStyle = "#999"; ctx.lineWidth = 1.5; ctx.setLineDash([6, 4]);
     ctx.beginPath();
     const every = Math.max(1, Math.floor(S.R / 2000));
     for (let q = 0; q < S.R; q += every) { const x = sx(S.TG[2 * q]), y = sy(S.TG[2 * q + 1]); if (q) ctx.lineTo(x, y); else ctx.moveTo(x, y); }
     ctx.stroke(); ctx.setLineDash([]);
+  }
+  function drawArena() {
+    const ctx = actx, r = S.frame, N = S.N;
+    drawStill();
+    ctx.setTransform(1, 0, 0, 1, 0, 0);
+    ctx.drawImage(still, 0, 0);
+    ctx.setTransform(window.devicePixelRatio || 1, 0, 0, window.devicePixelRatio || 1, 0, 0);
+    if (!S.R) return;
+    const big = N > 200, rad = N > 50 ? (big ? 1.5 : 3) : 6;
     const x0 = S.TG[2 * r], y0 = S.TG[2 * r + 1];
     if (ui.ghost.checked && N <= 1000) {
       ctx.lineWidth = 1.5; ctx.globalAlpha = 0.55;
@@ -855,7 +873,9 @@
   // ---- for scripts and tests
   window.formctl = {
     load: (text) => load(text),
-    set: (key, value) => { const r = apply([key + "=" + (typeof value === "number" ? fl(value) : String(value))]); return r; },
+    // `value`: a TOML value as text, or a number (a whole one is a TOML
+    // integer, which float keys take too).
+    set: (key, value) => apply([key + "=" + String(value)]),
     set_all: (sets) => apply(sets.slice()),
     run_to: (t) => { pause(); seek(Number(t)); return { t: S.R ? S.T[S.frame] : 0, frame: S.frame }; },
     positions: () => agentsAt(S.frame),
