@@ -370,6 +370,30 @@ fn playground_in_headless_chromium() {
         &format!("{HEX} const f = window.formctl; f.run_to(60); return {{link: f.link(), doc: f.document(), toml: f.toml(), p: f.positions().map(q => [hex(q[0]), hex(q[1])])}};"),
         json!([]),
     );
+    // "Download TOML" after the edits (a gain, a dragged start): the file
+    // runs to the page's numbers.
+    let downloaded = parse_scenario(before["toml"].as_str().unwrap()).unwrap();
+    let out = dir.join("downloaded");
+    run_scenario(
+        &downloaded,
+        &RunOptions {
+            out: out.clone(),
+            format: DataFormat::Csv,
+            plots: false,
+        },
+        &mut NoObserver,
+    )
+    .unwrap();
+    let last = read_trajectory(&out.join("trajectory.csv")).pop().unwrap();
+    let want: Vec<Value> = last.1[1..]
+        .iter()
+        .map(|&(x, y)| json!([format!("{:x}", x.to_bits()), format!("{:x}", y.to_bits())]))
+        .collect();
+    assert_eq!(
+        before["p"],
+        json!(want),
+        "the downloaded file runs to the page's positions"
+    );
     let link = before["link"].as_str().unwrap().to_string();
     assert!(
         link.starts_with(&url) && link.contains("#scenario="),
@@ -433,6 +457,30 @@ fn playground_in_headless_chromium() {
         toml_before,
         "nothing half-applied"
     );
+    // A file dropped on the page: a bad one lists check's errors and
+    // changes nothing, a good one loads.
+    const DROP: &str = "const dt = new DataTransfer(); dt.items.add(new File([arguments[0]], 'dropped.toml')); \
+        document.dispatchEvent(new DragEvent('drop', {dataTransfer: dt, bubbles: true, cancelable: true}));";
+    let bad = "name = \"x\"\n[controller]\nlambda = -1.0\n";
+    let listed = s.script_async(
+        &(DROP.to_string() + " const done = arguments[arguments.length - 1]; setTimeout(() => done(Array.from(document.querySelectorAll('#load-errors li')).map(e => e.textContent)), 300);"),
+        json!([bad]),
+    );
+    let native: Vec<String> = check_text(bad, &[], false)
+        .errors
+        .iter()
+        .map(|e| format!("{}: {}", e.field, e.message))
+        .collect();
+    assert_eq!(listed, json!(native), "a dropped file's errors are check's");
+    assert_eq!(
+        s.script("return window.formctl.toml();", json!([])),
+        toml_before
+    );
+    let name = s.script_async(
+        &(DROP.to_string() + " const done = arguments[arguments.length - 1]; setTimeout(() => done(document.getElementById('name').textContent), 300);"),
+        json!([PAPER_CONTINUOUS]),
+    );
+    assert_eq!(name, json!("paper-continuous"), "a dropped good file loads");
     assert_eq!(
         set(&s, "controller.c", "1.2")["ok"],
         json!(true),
