@@ -490,14 +490,24 @@ fn playground_in_headless_chromium() {
     // 6. Frames per second while playing (measured and reported; asserted
     //    only loosely: the machine is shared).
     let mut report = Vec::new();
-    for (name, text, speed) in [
-        ("paper-sampled", PAPER_SAMPLED as &str, 16),
-        ("paper-continuous", PAPER_CONTINUOUS, 16),
-        ("ring of 100 agents, sampled", &ring_100(), 16),
-        ("ring of 10^4 agents, sampled", RING_10K, 4),
+    for (name, text, speed, bare) in [
+        ("paper-sampled", PAPER_SAMPLED as &str, 16, false),
+        (
+            "paper-sampled, agents only (no trails, ghost, edges)",
+            PAPER_SAMPLED,
+            16,
+            true,
+        ),
+        ("paper-continuous", PAPER_CONTINUOUS, 16, false),
+        ("ring of 100 agents, sampled", &ring_100(), 16, false),
+        ("ring of 10^4 agents, sampled", RING_10K, 4, false),
     ] {
         let t0 = Instant::now();
         assert_eq!(load(&s, text)["ok"], json!(true), "{name}");
+        s.script(
+            "for (const id of ['show-trails', 'show-ghost', 'show-edges']) document.getElementById(id).checked = !arguments[0];",
+            json!([bare]),
+        );
         let load_s = t0.elapsed().as_secs_f64();
         let timings = s.script("return window.formctl.timings();", json!([]));
         let fps = s.script_async(
