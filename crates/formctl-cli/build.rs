@@ -14,12 +14,16 @@ fn main() {
             PathBuf::from(env!("CARGO_MANIFEST_DIR"))
                 .join("../../target/playground/playground.html")
         });
-    // Watched whether or not it exists, so that building the page later
-    // embeds it in the next build of formctl.
-    println!("cargo::rerun-if-changed={}", page.display());
-    if page.is_file() {
-        let out = PathBuf::from(std::env::var_os("OUT_DIR").expect("cargo sets OUT_DIR"));
-        std::fs::copy(&page, out.join("playground.html")).expect("cannot copy the playground page");
-        println!("cargo::rustc-cfg=formctl_playground");
+    if !page.is_file() {
+        // A missing file would make cargo rerun this script, and rebuild
+        // formctl, on every build: watch this file instead, which
+        // scripts/build-playground touches once the page is written, so
+        // that the next build embeds it.
+        println!("cargo::rerun-if-changed=build.rs");
+        return;
     }
+    println!("cargo::rerun-if-changed={}", page.display());
+    let out = PathBuf::from(std::env::var_os("OUT_DIR").expect("cargo sets OUT_DIR"));
+    std::fs::copy(&page, out.join("playground.html")).expect("cannot copy the playground page");
+    println!("cargo::rustc-cfg=formctl_playground");
 }
