@@ -10,6 +10,7 @@ mod divergence;
 mod export_cmd;
 mod figures;
 mod init_presets;
+mod playground_cmd;
 mod regressions;
 mod reproduce_cmd;
 mod run_cmd;

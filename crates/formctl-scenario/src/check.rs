@@ -209,6 +209,22 @@ pub fn check_scenario(s: &Scenario, strict: bool) -> CheckReport {
 /// validation of each grid point need the errors and warnings, not three
 /// extra simulations (the report's `modes` is then `None`).
 pub fn check_scenario_with(s: &Scenario, strict: bool, mode_trials: bool) -> CheckReport {
+    check_scenario_opts(s, strict, mode_trials, true)
+}
+
+/// [`check_scenario_with`], with the true stability boundaries (the
+/// paper's hold map's and the scenario's own law's: a few hundred
+/// eigenvalue problems of size `2N`, seconds at 100 agents) only when
+/// `boundaries` is true; without them `stability_boundary` and
+/// `variant_boundary` are `None` and their warning is not raised. The
+/// playground checks every edit this way and computes the boundaries
+/// apart.
+pub fn check_scenario_opts(
+    s: &Scenario,
+    strict: bool,
+    mode_trials: bool,
+    boundaries: bool,
+) -> CheckReport {
     let problem = s.problem();
     let bounds = problem.bounds();
     let period = s.simulation().mode.period();
@@ -224,7 +240,7 @@ pub fn check_scenario_with(s: &Scenario, strict: bool, mode_trials: bool) -> Che
     }
     // The boundary takes a few hundred dense eigenvalue problems of size 2N:
     // worth it for the formations people study, not for swarms.
-    let stability_boundary = if problem.agents() <= STABILITY_ANALYSIS_LIMIT {
+    let stability_boundary = if boundaries && problem.agents() <= STABILITY_ANALYSIS_LIMIT {
         analysis::stability_boundary(problem)
     } else {
         None
@@ -234,7 +250,8 @@ pub fn check_scenario_with(s: &Scenario, strict: bool, mode_trials: bool) -> Che
     let delay = v.sampling.delay;
     let variant_boundary = match period {
         Some(_)
-            if (v.law.compensate_hold || delay > 0.0)
+            if boundaries
+                && (v.law.compensate_hold || delay > 0.0)
                 && problem.agents() <= STABILITY_ANALYSIS_LIMIT / 4 =>
         {
             let label = match (v.law.compensate_hold, delay > 0.0) {
@@ -456,7 +473,7 @@ pub fn short(v: f64) -> String {
     if !v.is_finite() || v == 0.0 {
         return format!("{v}");
     }
-    let digits = (5 - v.abs().log10().floor() as i32).clamp(0, 15) as usize;
+    let digits = (5 - libm::floor(libm::log10(v.abs())) as i32).clamp(0, 15) as usize;
     let s = format!("{v:.digits$}");
     if s.contains('.') {
         s.trim_end_matches('0').trim_end_matches('.').to_string()
