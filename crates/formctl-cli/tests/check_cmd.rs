@@ -660,3 +660,52 @@ fn check_reports_the_testbed_fit_and_the_barrier() {
     );
     assert!(f(&j["analysis"]["testbed"]["path_margin"], "margin") < 0.0);
 }
+
+/// A barrier whose program has no solution at the start (robots already
+/// inside the radius, a gain that asks more than their limits give): `check`
+/// warns before the run, and the run counts every such step in
+/// `metrics.json` and says so in its summary.
+#[test]
+fn an_infeasible_barrier_is_said_by_check_and_counted_by_run() {
+    let file = shipped("robotarium");
+    let sets = [
+        "initial.random.seed=1",
+        "safety.barrier_gain=100000",
+        "simulation.duration=2",
+    ];
+    let mut args: Vec<std::ffi::OsString> =
+        vec!["check".into(), "--json".into(), file.clone().into()];
+    for s in sets {
+        args.extend(["--set".into(), s.into()]);
+    }
+    let out = formctl(&args);
+    out.expect_code(0);
+    let w = out.json()["warnings"].to_string();
+    assert!(
+        w.contains("safety.barrier: the barrier's program is infeasible at the start"),
+        "{w}"
+    );
+    let s = Scratch::new("infeasible-barrier");
+    let dir = s.path("out");
+    let mut args: Vec<std::ffi::OsString> = vec![
+        "run".into(),
+        file.into(),
+        "--no-plots".into(),
+        "--out".into(),
+        dir.clone().into(),
+    ];
+    for s in sets {
+        args.extend(["--set".into(), s.into()]);
+    }
+    let run = formctl(&args);
+    run.expect_code(0);
+    let m = read_json(&dir.join("metrics.json"));
+    let infeasible = m["safety"]["infeasible_steps"].as_u64().unwrap();
+    assert!(infeasible > 0, "{}", m["safety"]);
+    assert!(
+        run.stdout
+            .contains(&format!("WARNING: {infeasible} step(s) infeasible")),
+        "{}",
+        run.stdout
+    );
+}

@@ -355,6 +355,12 @@ pub fn check_scenario_opts(
             .closest_pair()
             .map(|(d, i, j)| (d, i + 1, j + 1)),
     });
+    if safety.is_some()
+        && let Some(sim) = &sim
+        && let Some(why) = barrier_infeasible_at_start(sim)
+    {
+        warnings.push(why);
+    }
     let testbed = sim.as_ref().and_then(formctl_sim::testbed::fit);
     if let Some(fit) = &testbed {
         warnings.extend(testbed_warnings(fit, safety.is_some()));
@@ -387,6 +393,28 @@ pub fn check_scenario_opts(
         stiffness: Some(stiffness),
         compensated: v.law.compensate_hold && period.is_some(),
     }
+}
+
+/// The barrier's program at the start: the run's first control step (a
+/// sampled run's first hold, a continuous run's first accepted step), run
+/// alone; a warning when its program is infeasible (or the solver failed),
+/// since the run then uses the clipped law command there.
+fn barrier_infeasible_at_start(sim: &formctl_sim::Simulation) -> Option<String> {
+    let mut cfg = *sim.config();
+    let first = cfg.mode.period().unwrap_or(cfg.output_interval);
+    cfg.duration = first.min(cfg.duration);
+    cfg.output_interval = cfg.duration;
+    let report = sim
+        .with_config(cfg)
+        .ok()?
+        .run(&mut formctl_sim::engine::NoObserver)
+        .ok()?;
+    let f = report.safety?;
+    (f.infeasible_steps > 0).then(|| {
+        format!(
+            "safety.barrier: the barrier's program is infeasible at the start (no command keeps every pair and wall row, e.g. agents already inside the radius with the robots' limits): the run counts such steps and uses the clipped law command there"
+        )
+    })
 }
 
 /// What a testbed's fit warns of: each names the key to change.
