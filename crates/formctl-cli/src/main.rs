@@ -299,18 +299,9 @@ fn main() -> ExitCode {
                     }
                 ));
             }
-            let scenario = match parse_scenario_with_overrides(&text, &sets) {
+            let scenario = match valid_scenario(&file, &text, &sets) {
                 Ok(s) => s,
-                Err(errors) => {
-                    eprint!(
-                        "formctl: `{}` is not a valid scenario:\n{errors}",
-                        file.display()
-                    );
-                    if !errors.to_string().ends_with('\n') {
-                        eprintln!();
-                    }
-                    return ExitCode::from(1);
-                }
+                Err(code) => return code,
             };
             let report = check_scenario_with(&scenario, strict, false);
             if !report.ok() {
@@ -496,6 +487,25 @@ fn main() -> ExitCode {
     }
 }
 
+/// The scenario of `text` with `sets` applied, or every error printed
+/// (naming `file`) and exit code 1.
+fn valid_scenario(
+    file: &Path,
+    text: &str,
+    sets: &[String],
+) -> Result<formctl_io::scenario::Scenario, ExitCode> {
+    parse_scenario_with_overrides(text, sets).map_err(|errors| {
+        eprint!(
+            "formctl: `{}` is not a valid scenario:\n{errors}",
+            file.display()
+        );
+        if !errors.to_string().ends_with('\n') {
+            eprintln!();
+        }
+        ExitCode::from(1)
+    })
+}
+
 /// `formctl export robotarium`: validate, refuse what the testbed cannot
 /// run (nothing written), write the script.
 fn export_robotarium(file: &Path, out: &Path, sets: &[String]) -> ExitCode {
@@ -503,18 +513,9 @@ fn export_robotarium(file: &Path, out: &Path, sets: &[String]) -> ExitCode {
         Ok(t) => t,
         Err(e) => return fail(e),
     };
-    let scenario = match parse_scenario_with_overrides(&text, sets) {
+    let scenario = match valid_scenario(file, &text, sets) {
         Ok(s) => s,
-        Err(errors) => {
-            eprint!(
-                "formctl: `{}` is not a valid scenario:\n{errors}",
-                file.display()
-            );
-            if !errors.to_string().ends_with('\n') {
-                eprintln!();
-            }
-            return ExitCode::from(1);
-        }
+        Err(code) => return code,
     };
     let script = match formctl_io::export::robotarium_script(&scenario, &file.display().to_string())
     {
