@@ -2,4 +2,5 @@
 mod law;
 mod properties;
 mod robot;
+mod testbed;
 mod variants;
