@@ -66,7 +66,7 @@ proptest! {
             .unwrap();
         let mut rows = [Constraint { normal: Vec2::ZERO, bound: 0.0 }; ACTUATOR_ROWS];
         let k = actuator_rows(theta, &robot, &mut rows);
-        prop_assert!(k >= 4 && k % 2 == 0);
+        prop_assert!(k >= 4 && k.is_multiple_of(2));
         let worst = rows[..k].iter().map(|r| r.violation(u) / r.bound).fold(f64::MIN, f64::max);
         prop_assume!(worst.abs() > 1e-6);
         let limited = robot.command(theta, u).limits.any();

@@ -411,9 +411,8 @@ fn barrier_infeasible_at_start(sim: &formctl_sim::Simulation) -> Option<String> 
         .ok()?;
     let f = report.safety?;
     (f.infeasible_steps > 0).then(|| {
-        format!(
-            "safety.barrier: the barrier's program is infeasible at the start (no command keeps every pair and wall row, e.g. agents already inside the radius with the robots' limits): the run counts such steps and uses the clipped law command there"
-        )
+        "safety.barrier: the barrier's program is infeasible at the start (no command keeps every pair and wall row, e.g. agents already inside the radius with the robots' limits): the run counts such steps and uses the clipped law command there"
+            .to_string()
     })
 }
 

@@ -486,7 +486,7 @@ fn polish(uhat: &[Vec2], rows: &[Row], z: &[f64], s: &[f64]) -> Option<Vec<f64>>
         if let Some((worst, _)) = lambda
             .iter()
             .enumerate()
-            .filter(|(_, l)| !(**l >= 0.0))
+            .filter(|(_, l)| l.is_nan() || **l < 0.0)
             .min_by(|x, y| x.1.total_cmp(y.1))
         {
             active.remove(worst);

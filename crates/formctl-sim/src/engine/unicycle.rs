@@ -406,8 +406,8 @@ impl Commands {
         }
         let outcome = filter.map(|f| f.apply(&self.points, theta, p0, &mut self.u));
         self.over = false;
-        for i in 0..law.agents() {
-            let cmd = robot.command(theta[i], self.u[i]);
+        for (i, &heading) in theta.iter().enumerate().take(law.agents()) {
+            let cmd = robot.command(heading, self.u[i]);
             let mut limits = cmd.limits.0;
             let (mut v, mut omega) = (cmd.v, cmd.omega);
             if let Some(tb) = testbed {
