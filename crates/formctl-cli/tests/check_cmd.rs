@@ -606,13 +606,25 @@ fn check_reports_the_testbed_fit_and_the_barrier() {
     let s = &j["analysis"]["safety"];
     assert_eq!(s["barrier"], "centralized");
     assert!((f(&s["radius"], "radius") - 0.185).abs() < 1e-12);
-    assert_eq!(s["formation_closest_pair"]["agents"], serde_json::json!([5, 6]));
+    assert_eq!(
+        s["formation_closest_pair"]["agents"],
+        serde_json::json!([5, 6])
+    );
     let text = formctl(&["check".as_ref(), file.as_os_str()]);
     text.expect_code(0);
-    assert!(text.stdout.contains("testbed        gternal: fits"), "{}", text.stdout);
-    assert!(text.stdout.contains("max |omega| 3.63273 rad/s"), "rounded for reading: {}", text.stdout);
+    assert!(
+        text.stdout.contains("testbed        gternal: fits"),
+        "{}",
+        text.stdout
+    );
+    assert!(
+        text.stdout.contains("max |omega| 3.63273 rad/s"),
+        "rounded for reading: {}",
+        text.stdout
+    );
     let warned = |sets: &[&str], key: &str| {
-        let mut args: Vec<&std::ffi::OsStr> = vec!["check".as_ref(), "--json".as_ref(), file.as_os_str()];
+        let mut args: Vec<&std::ffi::OsStr> =
+            vec!["check".as_ref(), "--json".as_ref(), file.as_os_str()];
         for s in sets {
             args.push("--set".as_ref());
             args.push(s.as_ref());
@@ -633,10 +645,17 @@ fn check_reports_the_testbed_fit_and_the_barrier() {
     assert_eq!(j["analysis"]["testbed"]["fits"], false);
     warned(&["controller.lambda=0.5"], "controller:");
     let j = warned(&["safety.safety_radius=0.12"], "safety.safety_radius:");
-    assert_eq!(j["analysis"]["testbed"]["barrier_guarantees_collision_test"], false);
+    assert_eq!(
+        j["analysis"]["testbed"]["barrier_guarantees_collision_test"],
+        false
+    );
     warned(&["safety.barrier=none"], "safety.barrier:");
     let j = warned(
-        &["target.start=[1.2, 0.3]", "initial.random.half_width=0.3", "safety.barrier=none"],
+        &[
+            "target.start=[1.2, 0.3]",
+            "initial.random.half_width=0.3",
+            "safety.barrier=none",
+        ],
         "formation:",
     );
     assert!(f(&j["analysis"]["testbed"]["path_margin"], "margin") < 0.0);

@@ -195,11 +195,7 @@ pub fn walls(p: Vec2, arena: &Arena, safety_radius: f64, gain: f64) -> [Constrai
 #[inline]
 pub fn clip_magnitude(u: Vec2, limit: f64) -> Vec2 {
     let norm = u.norm();
-    if norm > limit {
-        (limit / norm) * u
-    } else {
-        u
-    }
+    if norm > limit { (limit / norm) * u } else { u }
 }
 
 /// The most rows [`actuator_rows`] gives: two for `|v|`, two for
@@ -237,9 +233,10 @@ pub fn actuator_rows(theta: f64, robot: &Unicycle, out: &mut [Constraint; ACTUAT
     // sum and difference): a limit at least that loose adds a row that is
     // active only where two wheel rows are (a degenerate vertex), so it is
     // left out.
-    let wheel = robot
-        .wheels()
-        .and_then(|w| w.max_wheel_speed.map(|m| (w.wheel_radius * m, w.axle_length)));
+    let wheel = robot.wheels().and_then(|w| {
+        w.max_wheel_speed
+            .map(|m| (w.wheel_radius * m, w.axle_length))
+    });
     let (v_implied, omega_implied) = match wheel {
         Some((rm, b)) => (rm, 2.0 * rm / b),
         None => (f64::INFINITY, f64::INFINITY),

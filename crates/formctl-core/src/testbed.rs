@@ -132,9 +132,8 @@ impl Testbed {
     /// `max_angular_velocity = 2 (wheel_radius / robot_diameter)
     /// (max_linear_velocity / wheel_radius)` (rad/s), in the simulator's
     /// operation order.
-    pub const MAX_ANGULAR: f64 = 2.0
-        * (Self::WHEEL_RADIUS / Self::ROBOT_DIAMETER)
-        * (Self::MAX_LINEAR / Self::WHEEL_RADIUS);
+    pub const MAX_ANGULAR: f64 =
+        2.0 * (Self::WHEEL_RADIUS / Self::ROBOT_DIAMETER) * (Self::MAX_LINEAR / Self::WHEEL_RADIUS);
     /// The GTernal's axle (m).
     pub const GTERNAL_AXLE: f64 = 0.11;
     /// The GRITSbot's `base_length` (m).

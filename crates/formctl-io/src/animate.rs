@@ -1,7 +1,8 @@
 //! `formctl animate DIR`: `animation.gif` again from a run directory,
 //! without running the simulation: the resolved `scenario.toml` gives the
-//! formation and the `[output]` settings, `trajectory.csv` (or
-//! `trajectory.parquet`) the motion.
+//! formation, the `[output]` settings and the barrier's safety distance,
+//! `trajectory.csv` (or `trajectory.parquet`) the motion and, for
+//! unicycles, the headings.
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -48,6 +49,17 @@ pub enum AnimateError {
     Output(#[from] OutputError),
 }
 
+/// A trajectory file read back.
+#[derive(Debug, Clone, Default)]
+pub struct Trajectory {
+    /// Times, the target and the agents' positions (unicycles: their
+    /// controlled points); no robot part.
+    pub recording: Recording,
+    /// Unicycles: `theta` of every record and robot (record-major, as the
+    /// positions), from the `theta` column; empty when the file has none.
+    pub headings: Vec<f64>,
+}
+
 /// What `animate` made.
 #[derive(Debug, Clone)]
 pub struct Animated {
@@ -82,7 +94,7 @@ pub fn animate_run_directory(dir: &Path, out: Option<&Path>) -> Result<Animated,
     })?;
     let csv = dir.join("trajectory.csv");
     let parquet = dir.join("trajectory.parquet");
-    let rec = if csv.is_file() {
+    let read = if csv.is_file() {
         read_trajectory_csv(&csv, scenario.agents())?
     } else if parquet.is_file() {
         read_trajectory_parquet(&parquet, scenario.agents())?
@@ -98,8 +110,9 @@ pub fn animate_run_directory(dir: &Path, out: Option<&Path>) -> Result<Animated,
         scenario.simulation().mode.name()
     );
     let points = scenario.problem().formation().points();
+    let headings = (!read.headings.is_empty()).then_some(read.headings.as_slice());
     let stats = formctl_viz::animation::write_gif(
-        &output::run_data(&rec, &points, &title),
+        &output::run_data(&scenario, &read.recording, headings, &points, &title),
         &output::animation_settings(scenario.output()),
         &path,
     )
@@ -111,14 +124,18 @@ pub fn animate_run_directory(dir: &Path, out: Option<&Path>) -> Result<Animated,
     })
 }
 
-/// Adds one `(t, agent, x, y)` row to the recording being rebuilt, checking
-/// that records come whole: agent 0 (the target) first, then 1..N in order,
-/// all at the same time, times not decreasing.
+/// Adds one `(t, agent, x, y)` row (with a robot's `theta`, `None` on the
+/// target's rows and in files without the column) to the trajectory being
+/// rebuilt, checking that records come whole: agent 0 (the target) first,
+/// then 1..N in order, all at the same time, times not decreasing; and
+/// that a file with headings has one on every robot's row.
 fn push_row(
-    rec: &mut Recording,
+    read: &mut Trajectory,
     agents: usize,
     (t, agent, x, y): (f64, i64, f64, f64),
+    theta: Option<f64>,
 ) -> Result<(), String> {
+    let rec = &mut read.recording;
     let expected = if rec.t.is_empty() {
         0
     } else {
@@ -147,22 +164,34 @@ fn push_row(
             ));
         }
         rec.positions.push(p);
+        if let Some(theta) = theta {
+            if read.headings.len() + 1 != rec.positions.len() {
+                return Err(format!(
+                    "agent {agent} has a heading, earlier robots had none"
+                ));
+            }
+            read.headings.push(theta);
+        } else if !read.headings.is_empty() {
+            return Err(format!("agent {agent} has no heading (theta)"));
+        }
     }
     Ok(())
 }
 
-fn finish(rec: Recording, agents: usize) -> Result<Recording, String> {
+fn finish(read: Trajectory, agents: usize) -> Result<Trajectory, String> {
+    let rec = &read.recording;
     if rec.t.is_empty() {
         return Err("no record".into());
     }
     if rec.positions.len() != rec.t.len() * agents {
         return Err(format!("the last record stops before agent {agents}"));
     }
-    Ok(rec)
+    Ok(read)
 }
 
-/// Reads `trajectory.csv` (`t,agent,x,y`) of a run of `agents` agents.
-pub fn read_trajectory_csv(path: &Path, agents: usize) -> Result<Recording, AnimateError> {
+/// Reads `trajectory.csv` (`t,agent,x,y`, or for unicycles
+/// `t,agent,x,y,axle_x,axle_y,theta`) of a run of `agents` agents.
+pub fn read_trajectory_csv(path: &Path, agents: usize) -> Result<Trajectory, AnimateError> {
     let bad = |line: Option<usize>, message: String| AnimateError::Trajectory {
         path: path.to_path_buf(),
         line,
@@ -171,7 +200,7 @@ pub fn read_trajectory_csv(path: &Path, agents: usize) -> Result<Recording, Anim
     let text = std::fs::read_to_string(path).map_err(|e| bad(None, e.to_string()))?;
     let mut lines = text.lines();
     // Unicycle runs add `axle_x,axle_y,theta`; the animation shows the
-    // controlled points, `x, y`.
+    // controlled points, `x, y`, and the headings.
     let fields = match lines.next().map(str::trim) {
         Some("t,agent,x,y") => 4,
         Some("t,agent,x,y,axle_x,axle_y,theta") => 7,
@@ -182,9 +211,12 @@ pub fn read_trajectory_csv(path: &Path, agents: usize) -> Result<Recording, Anim
             ));
         }
     };
-    let mut rec = Recording {
-        agents,
-        ..Recording::default()
+    let mut read = Trajectory {
+        recording: Recording {
+            agents,
+            ..Recording::default()
+        },
+        headings: Vec::new(),
     };
     for (k, line) in lines.enumerate() {
         let n = k + 2;
@@ -208,14 +240,20 @@ pub fn read_trajectory_csv(path: &Path, agents: usize) -> Result<Recording, Anim
             .parse::<i64>()
             .map_err(|_| bad(Some(n), format!("agent `{}` is not a whole number", f[1])))?;
         let row = (num(f[0], "t")?, agent, num(f[2], "x")?, num(f[3], "y")?);
-        push_row(&mut rec, agents, row).map_err(|m| bad(Some(n), m))?;
+        // The target's rows leave the robot's columns empty.
+        let theta = match f.get(6).map(|s| s.trim()) {
+            Some(s) if agent != 0 => Some(num(s, "theta")?),
+            _ => None,
+        };
+        push_row(&mut read, agents, row, theta).map_err(|m| bad(Some(n), m))?;
     }
-    finish(rec, agents).map_err(|m| bad(None, m))
+    finish(read, agents).map_err(|m| bad(None, m))
 }
 
-/// Reads `trajectory.parquet` (columns `t`, `agent`, `x`, `y`).
+/// Reads `trajectory.parquet` (columns `t`, `agent`, `x`, `y`, and for
+/// unicycles `axle_x`, `axle_y`, `theta`, null on the target's rows).
 #[cfg(feature = "parquet")]
-pub fn read_trajectory_parquet(path: &Path, agents: usize) -> Result<Recording, AnimateError> {
+pub fn read_trajectory_parquet(path: &Path, agents: usize) -> Result<Trajectory, AnimateError> {
     use parquet::file::reader::{FileReader, SerializedFileReader};
     use parquet::record::Field;
     let bad = |message: String| AnimateError::Trajectory {
@@ -225,9 +263,12 @@ pub fn read_trajectory_parquet(path: &Path, agents: usize) -> Result<Recording, 
     };
     let file = std::fs::File::open(path).map_err(|e| bad(e.to_string()))?;
     let reader = SerializedFileReader::new(file).map_err(|e| bad(e.to_string()))?;
-    let mut rec = Recording {
-        agents,
-        ..Recording::default()
+    let mut read = Trajectory {
+        recording: Recording {
+            agents,
+            ..Recording::default()
+        },
+        headings: Vec::new(),
     };
     for (k, row) in reader
         .get_row_iter(None)
@@ -236,23 +277,39 @@ pub fn read_trajectory_parquet(path: &Path, agents: usize) -> Result<Recording, 
     {
         let row = row.map_err(|e| bad(e.to_string()))?;
         let cols: Vec<&Field> = row.get_column_iter().map(|(_, f)| f).collect();
-        let row = match cols.as_slice() {
+        let (row, theta) = match cols.as_slice() {
             [
                 Field::Double(t),
                 Field::Int(a),
                 Field::Double(x),
                 Field::Double(y),
-            ] => (*t, i64::from(*a), *x, *y),
-            _ => return Err(bad(format!("row {k}: expected columns t, agent, x, y"))),
+                robot @ ..,
+            ] => {
+                let theta = match robot {
+                    [] | [Field::Null, Field::Null, Field::Null] => None,
+                    [_, _, Field::Double(theta)] => Some(*theta),
+                    _ => {
+                        return Err(bad(format!(
+                            "row {k}: expected columns t, agent, x, y (and axle_x, axle_y, theta)"
+                        )));
+                    }
+                };
+                ((*t, i64::from(*a), *x, *y), theta)
+            }
+            _ => {
+                return Err(bad(format!(
+                    "row {k}: expected columns t, agent, x, y (and axle_x, axle_y, theta)"
+                )));
+            }
         };
-        push_row(&mut rec, agents, row).map_err(|m| bad(format!("row {k}: {m}")))?;
+        push_row(&mut read, agents, row, theta).map_err(|m| bad(format!("row {k}: {m}")))?;
     }
-    finish(rec, agents).map_err(bad)
+    finish(read, agents).map_err(bad)
 }
 
 /// Without the `parquet` feature: a clear error.
 #[cfg(not(feature = "parquet"))]
-pub fn read_trajectory_parquet(path: &Path, _agents: usize) -> Result<Recording, AnimateError> {
+pub fn read_trajectory_parquet(path: &Path, _agents: usize) -> Result<Trajectory, AnimateError> {
     Err(AnimateError::Trajectory {
         path: path.to_path_buf(),
         line: None,

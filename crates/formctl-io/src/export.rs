@@ -119,7 +119,11 @@ pub fn robotarium_script(scenario: &Scenario, source: &str) -> Result<String, Re
     for (key, mine, theirs) in [
         ("robot.max_linear", tb.max_linear, real.max_linear),
         ("robot.max_angular", tb.max_angular, real.max_angular),
-        ("robot.max_wheel_speed", tb.max_wheel_speed, real.max_wheel_speed),
+        (
+            "robot.max_wheel_speed",
+            tb.max_wheel_speed,
+            real.max_wheel_speed,
+        ),
     ] {
         if mine > theirs {
             return Err(refuse(
@@ -164,7 +168,8 @@ pub fn robotarium_script(scenario: &Scenario, source: &str) -> Result<String, Re
         .radii_squared(scenario.problem(), &scenario.simulation().mode)
         .map_err(|e| refuse("controller.compensate_hold", e.to_string()))?;
     let axles = scenario.initial_positions();
-    let theta = formctl_sim::initial::initial_headings(headings, axles, scenario.target().position(0.0));
+    let theta =
+        formctl_sim::initial::initial_headings(headings, axles, scenario.target().position(0.0));
     let whole = (scenario.simulation().duration / h + 1e-9).floor() as u64;
 
     let mut d = String::new();
@@ -172,10 +177,20 @@ pub fn robotarium_script(scenario: &Scenario, source: &str) -> Result<String, Re
     let spacing = scenario.formation().spacing();
     let _ = writeln!(d, "# ---- the scenario, resolved by formctl ----");
     let _ = writeln!(d, "N = {}", scenario.agents());
-    let _ = writeln!(d, "# (i, j, a_ij, d_ij): robot i measures robot j (0-based), edges by i.");
+    let _ = writeln!(
+        d,
+        "# (i, j, a_ij, d_ij): robot i measures robot j (0-based), edges by i."
+    );
     let _ = writeln!(d, "EDGES = [");
     for (k, e) in topo.edges().iter().enumerate() {
-        let _ = writeln!(d, "    ({}, {}, {}, {}),", e.i, e.j, py(e.weight), py(spacing[k]));
+        let _ = writeln!(
+            d,
+            "    ({}, {}, {}, {}),",
+            e.i,
+            e.j,
+            py(e.weight),
+            py(spacing[k])
+        );
     }
     let _ = writeln!(d, "]");
     let offsets: Vec<String> = (0..scenario.agents())
@@ -287,7 +302,9 @@ pub fn robotarium_script(scenario: &Scenario, source: &str) -> Result<String, Re
 fn target_dict(scenario: &Scenario) -> Result<String, Refusal> {
     let p = |v: formctl_core::Vec2| format!("({}, {})", py(v.x), py(v.y));
     Ok(match scenario.target().motion() {
-        TargetMotion::Static { start } => format!("{{\"motion\": \"static\", \"start\": {}}}", p(*start)),
+        TargetMotion::Static { start } => {
+            format!("{{\"motion\": \"static\", \"start\": {}}}", p(*start))
+        }
         TargetMotion::Linear { start, velocity } => format!(
             "{{\"motion\": \"linear\", \"start\": {}, \"velocity\": {}}}",
             p(*start),

@@ -863,6 +863,7 @@ pub fn write_figures(
         agents: &agents,
         target: &target,
         desired_final: &desired,
+        safety: safety_radius(scenario),
     };
     let trajectories = match rec.robot.as_ref() {
         None => plot::render_trajectories(&traj, tw, th)?,
@@ -1010,13 +1011,28 @@ fn wheel_panels(
     }
 }
 
-/// The run as `formctl-viz` takes it (the desired shape as offsets from
-/// the target).
+/// The run as `formctl-viz` takes it: the desired shape as offsets from
+/// the target, unicycles' headings (from `headings`, `theta` of every
+/// record and robot, when the recording has no robot part: a run directory
+/// read back) and the barrier's safety distance.
 pub fn run_data<'a>(
+    scenario: &Scenario,
     rec: &'a Recording,
+    headings: Option<&'a [f64]>,
     formation: &'a [formctl_core::Vec2],
     title: &'a str,
 ) -> formctl_viz::RunData<'a> {
+    let robots = scenario.variants().robot.unicycle().and_then(|robot| {
+        let headings = rec
+            .robot
+            .as_ref()
+            .map(|rb| rb.theta.as_slice())
+            .or(headings)?;
+        Some(formctl_viz::Robots {
+            headings,
+            projection: robot.projection(),
+        })
+    });
     formctl_viz::RunData {
         title,
         t: &rec.t,
@@ -1024,7 +1040,22 @@ pub fn run_data<'a>(
         positions: &rec.positions,
         agents: rec.agents,
         formation,
+        robots,
+        safety: safety_radius(scenario),
     }
+}
+
+/// The barrier certificate's safety distance as the figures, the animation
+/// and the viewer draw it: [`formctl_sim::variants::Variants::barrier_radius`]
+/// (`D_s`, plus the projection for unicycles); `None` without a barrier.
+pub fn safety_radius(scenario: &Scenario) -> Option<formctl_viz::SafetyRadius> {
+    let v = scenario.variants();
+    let safety = v.safety.as_ref()?;
+    Some(formctl_viz::SafetyRadius {
+        distance: v.barrier_radius()?,
+        safety_radius: safety.safety_radius,
+        projection: v.robot.unicycle().map(|r| r.projection()),
+    })
 }
 
 /// The scenario's `[output]` table as `formctl-viz`'s animation settings
@@ -1048,7 +1079,7 @@ pub fn write_animation(
     let path = dir.join("animation.gif");
     let points = scenario.problem().formation().points();
     let stats = formctl_viz::animation::write_gif(
-        &run_data(rec, &points, title),
+        &run_data(scenario, rec, None, &points, title),
         &animation_settings(scenario.output()),
         &path,
     )?;
@@ -1150,7 +1181,7 @@ pub fn write_viewer(
     let _ = scenario.write_resolved_toml(&mut scenario_text);
     let alphahat_ok = rec.alphahat.len() == rec.len() * edges.len();
     let html = formctl_viz::viewer::viewer_html(&formctl_viz::viewer::ViewerData {
-        run: run_data(rec, &points, title),
+        run: run_data(scenario, rec, None, &points, title),
         radii: problem.formation().radii(),
         edges: &edges,
         alphahat: if alphahat_ok { &rec.alphahat } else { &[] },

@@ -196,17 +196,25 @@ fn safety_line(f: &formctl_sim::engine::safety::SafetyReport, dec: usize) -> Str
 }
 
 /// The summary's line on a testbed's verdict.
-fn robotarium_line(v: &formctl_sim::engine::unicycle::TestbedVerdict, duration: f64, dec: usize) -> String {
+fn robotarium_line(
+    v: &formctl_sim::engine::unicycle::TestbedVerdict,
+    duration: f64,
+    dec: usize,
+) -> String {
     use formctl_sim::engine::unicycle::Verdict;
     let said = match v.verdict() {
-        Verdict::Accepted => "\"No errors in your simulation! Acceptance of your experiment is likely!\"".to_string(),
+        Verdict::Accepted => {
+            "\"No errors in your simulation! Acceptance of your experiment is likely!\"".to_string()
+        }
         Verdict::Warning => "actuator errors only: a warning, the experiment may run".to_string(),
         Verdict::Refused if v.robots > formctl_core::Testbed::MAX_ROBOTS => format!(
             "{} robots, the testbed has {}",
             v.robots,
             formctl_core::Testbed::MAX_ROBOTS
         ),
-        Verdict::Refused => "robots too close or outside the arena: the experiment would be refused".to_string(),
+        Verdict::Refused => {
+            "robots too close or outside the arena: the experiment would be refused".to_string()
+        }
     };
     let end = v.iterations as f64 * v.testbed.time_step;
     let steps = if (end - duration).abs() > 1e-9 * duration {

@@ -232,9 +232,110 @@ fn the_trajectory_file_reads_back_as_the_recording() {
     sim.run(&mut rec).unwrap();
     let path = dir.join("trajectory.csv");
     formctl_io::output::write_trajectory_csv(&path, &rec).unwrap();
-    let back = read_trajectory_csv(&path, 7).unwrap();
+    let read = read_trajectory_csv(&path, 7).unwrap();
+    let back = &read.recording;
     assert_eq!(back.t, rec.t);
     assert_eq!(back.target, rec.target);
     assert_eq!(back.positions, rec.positions);
+    assert!(
+        read.headings.is_empty(),
+        "single integrators have no heading"
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// `scenarios/robotarium.toml` (unicycles, a centralized barrier) cut to a
+/// few seconds with a small animation, plus `extra`.
+fn robotarium(extra: &[&str]) -> formctl_io::scenario::Scenario {
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../scenarios/robotarium.toml"
+    );
+    let mut sets = vec![
+        "simulation.duration=6".to_string(),
+        "output.fps=4".to_string(),
+        "output.animation_seconds=2".to_string(),
+        "output.animation_size=240".to_string(),
+    ];
+    sets.extend(extra.iter().map(|s| s.to_string()));
+    formctl_io::scenario::load_scenario_with_overrides(std::path::Path::new(path), &sets).unwrap()
+}
+
+/// A unicycle run's headings and its barrier reach the animation, and
+/// `animate` reads them back (the `theta` column of CSV or Parquet, the
+/// radius from `scenario.toml`): the same bytes as `run` wrote. Without
+/// them the GIF would differ (dots, no circles).
+#[test]
+fn animate_redraws_a_unicycle_run_with_its_headings_and_safety_radius() {
+    let s = robotarium(&[]);
+    let v = s.variants();
+    assert!(v.robot.unicycle().is_some() && v.safety.is_some());
+    let radius = formctl_io::output::safety_radius(&s).unwrap();
+    assert_eq!(Some(radius.distance), v.barrier_radius());
+    assert_eq!(radius.projection, Some(0.05));
+    assert_eq!(radius.safety_radius, 0.135);
+    let dir = scratch("robots");
+    let mut gifs = Vec::new();
+    let formats = [DataFormat::Csv, DataFormat::Parquet];
+    // Parquet only where it is built (the default).
+    let formats = &formats[..if cfg!(feature = "parquet") { 2 } else { 1 }];
+    for &format in formats {
+        let out = dir.join(format!("{format:?}"));
+        let run = run_scenario(
+            &s,
+            &RunOptions {
+                out: out.clone(),
+                format,
+                plots: true,
+            },
+            &mut NoObserver,
+        )
+        .unwrap();
+        let rec = &run.recording;
+        let theta = &rec.robot.as_ref().expect("unicycles").theta;
+        let read = match format {
+            DataFormat::Csv => read_trajectory_csv(&out.join("trajectory.csv"), 7),
+            DataFormat::Parquet => {
+                formctl_io::animate::read_trajectory_parquet(&out.join("trajectory.parquet"), 7)
+            }
+        }
+        .unwrap();
+        assert_eq!(&read.headings, theta, "{format:?}: theta read back");
+        assert_eq!(read.recording.positions, rec.positions);
+        let gif = std::fs::read(out.join("animation.gif")).unwrap();
+        let again = animate_run_directory(&out, Some(&dir.join("again.gif"))).unwrap();
+        assert!(
+            std::fs::read(dir.join("again.gif")).unwrap() == gif,
+            "{format:?}: animate differs from run ({} frames)",
+            again.stats.frames
+        );
+        gifs.push(gif);
+    }
+    assert!(
+        gifs.iter().all(|g| *g == gifs[0]),
+        "CSV and Parquet runs draw the same clip"
+    );
+    // The same run without its barrier: no safety circle, another clip.
+    let bare = robotarium(&["safety.barrier=\"none\""]);
+    assert!(formctl_io::output::safety_radius(&bare).is_none());
+    let out = dir.join("bare");
+    run_scenario(
+        &bare,
+        &RunOptions {
+            out: out.clone(),
+            format: DataFormat::Csv,
+            plots: true,
+        },
+        &mut NoObserver,
+    )
+    .unwrap();
+    assert!(std::fs::read(out.join("animation.gif")).unwrap() != gifs[0]);
+    let page = std::fs::read_to_string(out.join("view.html")).unwrap();
+    assert!(page.contains("\"headings\":") && !page.contains("\"safety\":{"));
+    let page = std::fs::read_to_string(dir.join("Csv/view.html")).unwrap();
+    assert!(
+        page.contains("\"safety\":{\"distance\":0.185"),
+        "the page's radius"
+    );
     std::fs::remove_dir_all(&dir).unwrap();
 }

@@ -542,12 +542,18 @@ impl SafetyCheck {
         });
         let sensing = match s.barrier {
             Barrier::Local { sensing_radius } => {
-                format!(", each agent sensing others within {}", short(sensing_radius))
+                format!(
+                    ", each agent sensing others within {}",
+                    short(sensing_radius)
+                )
             }
             Barrier::Centralized => String::new(),
         };
         let closest = self.formation_closest.map_or(String::new(), |(d, i, j)| {
-            format!("; the formation's closest pair, agents {i} and {j}, is {} apart", short(d))
+            format!(
+                "; the formation's closest pair, agents {i} and {j}, is {} apart",
+                short(d)
+            )
         });
         format!(
             "{} barrier: {radius}, gain {}{clip}{arena}{sensing}{closest}",
@@ -591,18 +597,31 @@ fn testbed_json(fit: &TestbedFit) -> Value {
 
 fn describe_testbed(fit: &TestbedFit) -> String {
     let verdict = if fit.fits() { "fits" } else { "does NOT fit" };
-    let starts = match (fit.starts_outside.is_empty(), fit.starts_too_close.is_empty()) {
+    let starts = match (
+        fit.starts_outside.is_empty(),
+        fit.starts_too_close.is_empty(),
+    ) {
         (true, true) => "starts inside the arena, none too close".to_string(),
         (false, _) => format!("{} start(s) outside the arena", fit.starts_outside.len()),
         (true, false) => format!("{} pair(s) start too close", fit.starts_too_close.len()),
     };
     let path = if fit.path_margin >= 0.0 {
-        format!("the turning formation stays {} m inside the walls", short(fit.path_margin))
+        format!(
+            "the turning formation stays {} m inside the walls",
+            short(fit.path_margin)
+        )
     } else {
-        format!("the turning formation leaves the arena by {} m", short(-fit.path_margin))
+        format!(
+            "the turning formation leaves the arena by {} m",
+            short(-fit.path_margin)
+        )
     };
     let steps = if fit.whole_duration {
-        format!("{} steps of {} s", fit.iterations, short(fit.testbed.time_step))
+        format!(
+            "{} steps of {} s",
+            fit.iterations,
+            short(fit.testbed.time_step)
+        )
     } else {
         format!(
             "{} whole steps of {} s (the testbed's), to t = {}",

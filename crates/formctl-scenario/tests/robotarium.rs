@@ -65,7 +65,10 @@ fn a_profile_sets_the_testbeds_robots_and_the_resolved_file_round_trips() {
     let keep = 1.0 - t.margin;
     assert_eq!(t.margin, 1e-3);
     assert_eq!(robot.max_linear(), keep * 0.2);
-    assert_eq!(robot.max_angular(), keep * 2.0 * (0.016 / 0.11) * (0.2 / 0.016));
+    assert_eq!(
+        robot.max_angular(),
+        keep * 2.0 * (0.016 / 0.11) * (0.2 / 0.016)
+    );
     let w = robot.wheels().unwrap();
     assert_eq!((w.wheel_radius, w.axle_length), (0.016, 0.11));
     assert_eq!(w.max_wheel_speed, Some(keep * 12.5));
@@ -109,12 +112,18 @@ fn keys_beside_a_profile_override_it() {
     assert_eq!(robot.wheels().unwrap().axle_length, 0.105);
     assert_eq!(robot.max_linear(), 0.99 * 0.2);
     let g = load(&["robot.profile=gritsbot"]);
-    let RobotModel::Unicycle { testbed: Some(t), .. } = &g.variants().robot else {
+    let RobotModel::Unicycle {
+        testbed: Some(t), ..
+    } = &g.variants().robot
+    else {
         panic!()
     };
     assert_eq!(t.testbed, Profile::Gritsbot.testbed());
     assert!(!t.testbed.clip_wheels);
-    assert_eq!((t.testbed.collision_offset, t.testbed.collision_distance), (0.0, 0.11));
+    assert_eq!(
+        (t.testbed.collision_offset, t.testbed.collision_distance),
+        (0.0, 0.11)
+    );
     // gritsbot: 0.11 + 2 |0.05 - 0| - 0.05.
     assert!((g.variants().safety.unwrap().safety_radius - 0.16).abs() < 1e-15);
     let exact = load(&["simulation.stepping=exact"]);
@@ -127,22 +136,58 @@ fn keys_beside_a_profile_override_it() {
 /// Every bad key is refused with its name and the reason.
 #[test]
 fn bad_profile_and_safety_keys_are_refused_with_the_key() {
-    refused(&["robot.profile=khepera"], "robot.profile", "unknown profile");
-    refused(&["robot.model=single-integrator"], "robot.model", "differential-drive");
-    refused(&["simulation.mode=continuous"], "simulation.mode", "steps the robots every 0.033 s");
-    refused(&["robot.limit_margin=0.5"], "robot.limit_margin", "[0, 0.5)");
-    refused(&["robot.limit_margin=-0.1"], "robot.limit_margin", "[0, 0.5)");
+    refused(
+        &["robot.profile=khepera"],
+        "robot.profile",
+        "unknown profile",
+    );
+    refused(
+        &["robot.model=single-integrator"],
+        "robot.model",
+        "differential-drive",
+    );
+    refused(
+        &["simulation.mode=continuous"],
+        "simulation.mode",
+        "steps the robots every 0.033 s",
+    );
+    refused(
+        &["robot.limit_margin=0.5"],
+        "robot.limit_margin",
+        "[0, 0.5)",
+    );
+    refused(
+        &["robot.limit_margin=-0.1"],
+        "robot.limit_margin",
+        "[0, 0.5)",
+    );
     refused(&["robot.max_wheel_speed=0"], "robot.max_wheel_speed", "> 0");
-    refused(&["simulation.stepping=rk4"], "simulation.stepping", "unknown stepping");
+    refused(
+        &["simulation.stepping=rk4"],
+        "simulation.stepping",
+        "unknown stepping",
+    );
     refused(&["safety.barrier=cbf"], "safety.barrier", "unknown barrier");
-    refused(&["safety.safety_radius=0"], "safety.safety_radius", "must be a finite number > 0");
-    refused(&["safety.safety_radius=-0.1"], "safety.safety_radius", "must be a finite number > 0");
+    refused(
+        &["safety.safety_radius=0"],
+        "safety.safety_radius",
+        "must be a finite number > 0",
+    );
+    refused(
+        &["safety.safety_radius=-0.1"],
+        "safety.safety_radius",
+        "must be a finite number > 0",
+    );
     refused(
         &["safety.safety_radius=0.3"],
         "safety.safety_radius",
         "larger than the formation allows",
     );
-    refused(&["safety.barrier=local"], "safety.sensing_radius", "missing");
+    refused(
+        &["safety.barrier=local"],
+        "safety.sensing_radius",
+        "missing",
+    );
     refused(
         &["safety.barrier=local", "safety.sensing_radius=0.1"],
         "safety.sensing_radius",
@@ -154,7 +199,11 @@ fn bad_profile_and_safety_keys_are_refused_with_the_key() {
         "safety.arena",
         "starts outside the arena",
     );
-    refused(&["safety.arena=[0.0, 1.0, 1.0]"], "safety.arena", "four finite numbers");
+    refused(
+        &["safety.arena=[0.0, 1.0, 1.0]"],
+        "safety.arena",
+        "four finite numbers",
+    );
     // Without a profile: the margin means nothing, nor does Euler stepping
     // for single integrators.
     let paper = formctl_scenario::scenario::PAPER_SAMPLED;
@@ -216,7 +265,11 @@ fn every_step_is_the_testbeds_euler_step() {
                 a.y + dt * libm::sin(th) * v,
                 libm::atan2(libm::sin(th1), libm::cos(th1)),
             );
-            let got = (robots.axle[k + n].x, robots.axle[k + n].y, robots.theta[k + n]);
+            let got = (
+                robots.axle[k + n].x,
+                robots.axle[k + n].y,
+                robots.theta[k + n],
+            );
             assert_eq!(
                 (next.0.to_bits(), next.1.to_bits(), next.2.to_bits()),
                 (got.0.to_bits(), got.1.to_bits(), got.2.to_bits()),
@@ -239,9 +292,17 @@ fn the_testbeds_counts_recounted_from_the_recording() {
         // gternal, no barrier, a start that collides.
         &["safety.barrier=none", "initial.random.seed=0"],
         // gritsbot, no barrier, no margin: commands on the wheel limit.
-        &["robot.profile=gritsbot", "safety.barrier=none", "robot.limit_margin=0"],
+        &[
+            "robot.profile=gritsbot",
+            "safety.barrier=none",
+            "robot.limit_margin=0",
+        ],
         // The target near a wall: the formation leaves the arena.
-        &["safety.barrier=none", "target.start=[1.2, 0.3]", "initial.random.half_width=0.3"],
+        &[
+            "safety.barrier=none",
+            "target.start=[1.2, 0.3]",
+            "initial.random.half_width=0.3",
+        ],
     ];
     let mut seen = [0u64; 3];
     for sets in cases {
@@ -249,8 +310,16 @@ fn the_testbeds_counts_recounted_from_the_recording() {
         all.extend_from_slice(sets);
         let s = load(&all);
         let (report, rec) = record(&s);
-        let v = report.robot.as_ref().unwrap().testbed.expect("a profile's verdict");
-        let RobotModel::Unicycle { testbed: Some(t), .. } = &s.variants().robot else {
+        let v = report
+            .robot
+            .as_ref()
+            .unwrap()
+            .testbed
+            .expect("a profile's verdict");
+        let RobotModel::Unicycle {
+            testbed: Some(t), ..
+        } = &s.variants().robot
+        else {
             panic!()
         };
         let tb = t.testbed;
@@ -291,12 +360,19 @@ fn the_testbeds_counts_recounted_from_the_recording() {
             actuator += u64::from(over);
         }
         assert_eq!(v.iterations, (rec.len() - 1) as u64);
-        assert_eq!((v.outside, v.too_close, v.actuator), (outside, close, actuator), "{sets:?}");
+        assert_eq!(
+            (v.outside, v.too_close, v.actuator),
+            (outside, close, actuator),
+            "{sets:?}"
+        );
         seen[0] += outside;
         seen[1] += close;
         seen[2] += actuator;
     }
-    assert!(seen.iter().all(|&c| c > 0), "every count was exercised: {seen:?}");
+    assert!(
+        seen.iter().all(|&c| c > 0),
+        "every count was exercised: {seen:?}"
+    );
 }
 
 /// With the barrier, the shipped file's robots never come within its radius
@@ -311,4 +387,3 @@ fn the_shipped_barrier_keeps_the_robots_apart() {
     let v = report.robot.unwrap().testbed.unwrap();
     assert_eq!((v.too_close, v.outside, v.actuator), (0, 0, 0));
 }
-

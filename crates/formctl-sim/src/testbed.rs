@@ -120,8 +120,7 @@ pub fn fit(sim: &Simulation) -> Option<TestbedFit> {
     };
     let tb = t.testbed;
     let axles = sim.initial();
-    let theta =
-        crate::initial::initial_headings(headings, axles, sim.target().position(0.0));
+    let theta = crate::initial::initial_headings(headings, axles, sim.target().position(0.0));
     let poses: Vec<Pose> = axles
         .iter()
         .zip(&theta)
@@ -196,6 +195,8 @@ pub fn fit(sim: &Simulation) -> Option<TestbedFit> {
         turn_rate_allowed,
         barrier_radius,
         barrier_radius_needed: tb.collision_distance + 2.0 * (l - tb.collision_offset).abs(),
-        formation_closest: formation.closest_pair().map_or(f64::INFINITY, |(d, _, _)| d),
+        formation_closest: formation
+            .closest_pair()
+            .map_or(f64::INFINITY, |(d, _, _)| d),
     })
 }

@@ -92,7 +92,10 @@ fn dense(spec: &Safety, points: &[Vec2]) -> Vec<(Vec<f64>, f64)> {
 /// feasible, else the best of the projections onto each row's line and
 /// onto each pair of lines' intersection that satisfies every row.
 fn exact_2d(uhat: Vec2, rows: &[barrier::Constraint]) -> Option<Vec2> {
-    let feasible = |u: Vec2| rows.iter().all(|r| r.violation(u) <= 1e-9 * (1.0 + r.bound.abs()));
+    let feasible = |u: Vec2| {
+        rows.iter()
+            .all(|r| r.violation(u) <= 1e-9 * (1.0 + r.bound.abs()))
+    };
     if feasible(uhat) {
         return Some(uhat);
     }
@@ -258,7 +261,10 @@ fn continuous_single_integrators_never_come_closer_than_the_radius() {
     let bare = polygon_chain(30.0, 0.01);
     let mut rec = Recording::default();
     bare.run(&mut rec).unwrap();
-    assert!(closest_recorded(&rec) < 0.1, "without a barrier they pass close");
+    assert!(
+        closest_recorded(&rec) < 0.1,
+        "without a barrier they pass close"
+    );
     for barrier in [
         Barrier::Centralized,
         Barrier::Local {
@@ -294,11 +300,41 @@ fn bad_barrier_settings_are_refused_with_the_key() {
     let sim = || paper::simulation(Mode::Sampled { period: 0.1 });
     let base = spec(Barrier::Centralized, 0.2, None);
     let cases: Vec<(Safety, &str)> = vec![
-        (Safety { safety_radius: 0.0, ..base }, "safety.safety_radius"),
-        (Safety { safety_radius: -1.0, ..base }, "safety.safety_radius"),
-        (Safety { safety_radius: 1.2, ..base }, "safety.safety_radius"),
-        (Safety { gain: f64::NAN, ..base }, "safety.barrier_gain"),
-        (Safety { magnitude_limit: 0.0, ..base }, "safety.magnitude_limit"),
+        (
+            Safety {
+                safety_radius: 0.0,
+                ..base
+            },
+            "safety.safety_radius",
+        ),
+        (
+            Safety {
+                safety_radius: -1.0,
+                ..base
+            },
+            "safety.safety_radius",
+        ),
+        (
+            Safety {
+                safety_radius: 1.2,
+                ..base
+            },
+            "safety.safety_radius",
+        ),
+        (
+            Safety {
+                gain: f64::NAN,
+                ..base
+            },
+            "safety.barrier_gain",
+        ),
+        (
+            Safety {
+                magnitude_limit: 0.0,
+                ..base
+            },
+            "safety.magnitude_limit",
+        ),
         (
             Safety {
                 barrier: Barrier::Local {

@@ -4,7 +4,12 @@
 //! the target (black square) and its whole path (dashed), the desired
 //! formation as a ghost around the target (hollow rings, laid over the
 //! agents with the best-fitting rotation, see [`RunData::ghost_rotation`]),
-//! and a time stamp. Frames are SVG documents rasterised by resvg, as the
+//! and a time stamp. Unicycles ([`RunData::robots`]) are triangles
+//! pointing along their headings, centred on their controlled points (the
+//! agents' positions, which the trails and every metric are of); a barrier
+//! certificate ([`RunData::safety`]) adds a dashed circle of radius half
+//! the safety distance around every agent, so that two circles touch when
+//! their pair is exactly at it. A legend then says both. Frames are SVG documents rasterised by resvg, as the
 //! figures are: the static part (grid, ticks, the target's path) once,
 //! then every frame's moving part over it.
 //!
@@ -31,7 +36,8 @@ use resvg::usvg;
 
 use crate::plot::axes::{Axes, draw_axes, draw_frame, nice_step};
 use crate::plot::common::{
-    Bounds, Mapper, PALETTE, PixelRect, colour, dash_pattern, equal_aspect, font, scaled,
+    Bounds, LegendEntry, Mapper, PALETTE, PixelRect, Swatch, colour, dash_pattern, draw_legend,
+    equal_aspect, font, scaled,
 };
 use crate::plot::shapes::Painter;
 use crate::plot::{PlotError, SvgDraw, render_svg_with, write_atomically};
@@ -189,6 +195,13 @@ fn layout(run: &RunData, settings: &AnimationSettings) -> Result<Layout, Animati
     if b.is_empty() {
         return Err(RunDataError("no finite position".into()).into());
     }
+    // The safety circles fit in the arena.
+    if let Some(safety) = &run.safety {
+        let r = safety.circle_radius();
+        let (lo, hi) = ((b.xmin - r, b.ymin - r), (b.xmax + r, b.ymax + r));
+        b.include(lo);
+        b.include(hi);
+    }
     // The ghost lies around the target, at most max |q_i| from it.
     let reach = run
         .formation
@@ -309,12 +322,50 @@ fn draw_background<DB: DrawingBackend>(
     let w = scaled(1.5, s);
     paint.polyline(&path, RGBColor(150, 150, 150), w, Some(dash_pattern(w)))?;
     draw_frame(&paint, plot)?;
+    draw_robot_legend(run, lay, &paint, plot, &map, s)?;
     paint.text(
         run.title,
         (plot.x0, (15.0 * s) as i32),
         &font(scaled(15.0, s)),
         (HPos::Left, VPos::Center),
     )
+}
+
+/// The legend of what unicycles and a barrier add (nothing otherwise), in
+/// the corner of the arena the agents visit least.
+fn draw_robot_legend<DB: DrawingBackend>(
+    run: &RunData,
+    lay: &Layout,
+    paint: &Painter<'_, DB>,
+    plot: PixelRect,
+    map: &Mapper,
+    s: f64,
+) -> Result<(), PlotError> {
+    let mut entries = Vec::new();
+    if run.robots.is_some() {
+        entries.push(LegendEntry::new(
+            "robot's heading, at its controlled point",
+            Swatch::Robot(BLACK),
+        ));
+    }
+    if let Some(safety) = &run.safety {
+        entries.push(LegendEntry::new(safety.label(), Swatch::DashedRing(BLACK)));
+    }
+    if entries.is_empty() {
+        return Ok(());
+    }
+    // Where the shown agents go, at up to 4000 records.
+    let every = run.len().div_ceil(4000).max(1);
+    let occupied: Vec<(i32, i32)> = (0..run.len())
+        .step_by(every)
+        .flat_map(|r| lay.shown.iter().map(move |&i| run.position(r, i)))
+        .filter(|p| finite(*p))
+        .map(|p| {
+            let (x, y) = map.map((p.x, p.y));
+            (x as i32, y as i32)
+        })
+        .collect();
+    draw_legend(paint, plot, &entries, &occupied, scaled(12.0, s))
 }
 
 /// The moving part of the frame showing record `r`, on a transparent surface.
@@ -372,7 +423,19 @@ fn draw_frame_overlay<DB: DrawingBackend>(
             }
         }
     }
-    // The target and the agents.
+    // Safety circles, under the agents.
+    if let Some(safety) = &run.safety {
+        let w = scaled(1.2, s);
+        for &i in &lay.shown {
+            let p = run.position(r, i);
+            if finite(p) {
+                let at = map.map((p.x, p.y));
+                let radius = map.x(p.x + safety.circle_radius()) - at.0;
+                paint.dashed_circle(at, radius, colour(i).mix(0.8), w)?;
+            }
+        }
+    }
+    // The target and the agents (robots: oriented triangles).
     if finite(p0) {
         paint.square(map.map((p0.x, p0.y)), 5.0 * s, BLACK, None)?;
     }
@@ -380,7 +443,11 @@ fn draw_frame_overlay<DB: DrawingBackend>(
         let p = run.position(r, i);
         if finite(p) {
             let edge = (!many).then_some((BLACK, s.max(1.0)));
-            paint.disc(map.map((p.x, p.y)), disc_r, colour(i), edge)?;
+            let at = map.map((p.x, p.y));
+            match run.heading(r, i).filter(|th| th.is_finite()) {
+                Some(th) => paint.robot(at, th, disc_r, colour(i), edge)?,
+                None => paint.disc(at, disc_r, colour(i), edge)?,
+            }
         }
     }
     // Time stamp (and what is left out), top right.

@@ -18,4 +18,4 @@ pub mod run;
 pub mod sweep;
 pub mod viewer;
 
-pub use run::{RunData, RunDataError};
+pub use run::{Robots, RunData, RunDataError, SafetyRadius};

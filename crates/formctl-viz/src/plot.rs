@@ -91,6 +91,10 @@ pub struct TrajectoryFigure<'a> {
     /// (absolute coordinates), one per agent (index k is agent k+1); drawn as
     /// hollow markers so the reader sees where agents should be. May be empty.
     pub desired_final: &'a [(f64, f64)],
+    /// A barrier certificate's safety distance: a dashed circle of radius
+    /// half of it around each agent's final point (two circles touch when
+    /// the pair is exactly at the distance); `None` without a barrier.
+    pub safety: Option<crate::SafetyRadius>,
 }
 
 /// What a trajectory figure adds for unicycles: the axles' paths (drawn

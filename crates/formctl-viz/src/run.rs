@@ -1,7 +1,101 @@
 //! A recorded run as the animation and the viewer take it: plain slices,
-//! record-major, in the global frame.
+//! record-major, in the global frame; and what a run adds for unicycles
+//! ([`Robots`]) and barrier certificates ([`SafetyRadius`]).
+
+use std::f64::consts::{PI, TAU};
 
 use formctl_core::Vec2;
+
+/// Unicycles: each agent's position is its robot's controlled point (the
+/// point the law steers and every metric is of), `projection` ahead of
+/// its wheel axle along its heading.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Robots<'a> {
+    /// Headings `theta` (rad), `headings[r * agents + i]` for record r,
+    /// robot i, as the positions.
+    pub headings: &'a [f64],
+    /// `l`: the controlled point's distance ahead of the axle (length).
+    pub projection: f64,
+}
+
+/// A barrier certificate's safety distance, drawn as a circle of radius
+/// `distance / 2` around every agent's point: two circles touch exactly
+/// when their pair is at the distance the certificate keeps, and overlap
+/// when it is closer.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SafetyRadius {
+    /// The distance the certificate keeps between two agents' points
+    /// (length): `D_s`, plus the projection for unicycles, whose
+    /// certificate acts on the controlled points.
+    pub distance: f64,
+    /// `D_s` as the scenario gives it (`safety.safety_radius`, length).
+    pub safety_radius: f64,
+    /// Unicycles: the projection `l` that `distance` adds to `D_s`.
+    pub projection: Option<f64>,
+}
+
+impl SafetyRadius {
+    /// The circles' radius in world units: half the distance kept.
+    pub fn circle_radius(&self) -> f64 {
+        0.5 * self.distance
+    }
+
+    /// A legend's short label: `safety radius D_s = 0.3 (○ radius D_s/2)`, or
+    /// for unicycles `safety radius D_s + l = 0.185 (○ radius half)`.
+    pub fn label(&self) -> String {
+        match self.projection {
+            None => format!(
+                "safety radius D_s = {} (○ radius D_s/2)",
+                short_number(self.distance)
+            ),
+            Some(_) => format!(
+                "safety radius D_s + l = {} (○ radius half)",
+                short_number(self.distance)
+            ),
+        }
+    }
+
+    /// The whole statement, for the viewer's legend.
+    pub fn description(&self) -> String {
+        let what = match self.projection {
+            None => format!("safety radius D_s = {}", short_number(self.distance)),
+            Some(l) => format!(
+                "safety radius D_s + l = {} + {} = {} between controlled points",
+                short_number(self.safety_radius),
+                short_number(l),
+                short_number(self.distance)
+            ),
+        };
+        format!(
+            "{what}: a circle of radius {} around each point, so two circles touch when a pair is exactly at the safety distance and overlap when it is closer",
+            short_number(self.circle_radius())
+        )
+    }
+}
+
+/// `x` with at most four significant digits, trailing zeros dropped
+/// (`0.18500000000000003` is `0.185`), for labels.
+pub fn short_number(x: f64) -> String {
+    if !x.is_finite() || x == 0.0 {
+        return format!("{x}");
+    }
+    let digits = (3 - x.abs().log10().floor() as i32).clamp(0, 12) as usize;
+    let s = format!("{x:.digits$}");
+    if s.contains('.') {
+        s.trim_end_matches('0').trim_end_matches('.').to_string()
+    } else {
+        s
+    }
+}
+
+/// `theta` wrapped to `[-pi, pi]` (unchanged when already there).
+pub fn wrap_angle(theta: f64) -> f64 {
+    if (-PI..=PI).contains(&theta) {
+        theta
+    } else {
+        (theta + PI).rem_euclid(TAU) - PI
+    }
+}
 
 /// A recorded run: times, the target's path and every agent's positions.
 #[derive(Debug, Clone, Copy)]
@@ -20,6 +114,12 @@ pub struct RunData<'a> {
     /// The desired formation as offsets `q_i` from the target (agent i + 1
     /// at index i), drawn as a ghost around the target; may be empty.
     pub formation: &'a [Vec2],
+    /// Unicycles' headings, drawn as oriented robots instead of dots;
+    /// `None` for single integrators.
+    pub robots: Option<Robots<'a>>,
+    /// A barrier certificate's safety distance, drawn around every agent;
+    /// `None` without a barrier.
+    pub safety: Option<SafetyRadius>,
 }
 
 /// Why run data cannot be shown.
@@ -41,6 +141,11 @@ impl RunData<'_> {
     /// Agent i's position in record r.
     pub fn position(&self, r: usize, i: usize) -> Vec2 {
         self.positions[r * self.agents + i]
+    }
+
+    /// Robot i's heading in record r (`None` for single integrators).
+    pub fn heading(&self, r: usize, i: usize) -> Option<f64> {
+        self.robots.map(|rb| rb.headings[r * self.agents + i])
     }
 
     /// Checks that the slices agree with each other.
@@ -70,6 +175,29 @@ impl RunData<'_> {
                 "{} formation offsets for {} agents",
                 self.formation.len(),
                 self.agents
+            )));
+        }
+        if let Some(rb) = &self.robots {
+            if rb.headings.len() != n * self.agents {
+                return Err(RunDataError(format!(
+                    "{} headings for {n} records of {} robots",
+                    rb.headings.len(),
+                    self.agents
+                )));
+            }
+            if !(rb.projection.is_finite() && rb.projection > 0.0) {
+                return Err(RunDataError(format!(
+                    "the projection must be finite and > 0, got {}",
+                    rb.projection
+                )));
+            }
+        }
+        if let Some(s) = &self.safety
+            && !(s.distance.is_finite() && s.distance > 0.0)
+        {
+            return Err(RunDataError(format!(
+                "the safety distance must be finite and > 0, got {}",
+                s.distance
             )));
         }
         if self

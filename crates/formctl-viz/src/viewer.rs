@@ -24,6 +24,17 @@
 //! `toClient(x, y)` (a world point in CSS pixels of the viewport) and
 //! `decimated`.
 //!
+//! Unicycles ([`RunData::robots`]) are drawn as triangles pointing along
+//! their headings, centred on their controlled points (the positions, which
+//! every metric is of); their headings travel as float32 (wrapped to
+//! `[-pi, pi]`, so the error is below 2e-7 rad), decimated as the positions,
+//! and `window.formctl.headings(frame)` returns them (`null` without
+//! robots), `robotGlyph` the triangle's length and width in CSS pixels. A
+//! barrier certificate ([`RunData::safety`]) adds a dashed circle of radius
+//! half the safety distance around every agent, with a toggle;
+//! `window.formctl.safetyRadius` is that distance (`null` without a
+//! barrier). A legend below the controls then says what both are.
+//!
 //! [`sweep_html`] writes the page of a sweep directory: notes, figures and
 //! sortable tables (the summary per grid point, the runs), each run's row
 //! opening that run's viewer or, when the run's directory is not there,
@@ -33,7 +44,8 @@ use base64::Engine as _;
 use serde_json::{Value, json};
 
 use crate::plot::PALETTE;
-use crate::run::{RunData, RunDataError};
+use crate::plot::shapes::{ROBOT_LENGTH, ROBOT_WIDTH};
+use crate::run::{RunData, RunDataError, short_number, wrap_angle};
 
 /// At most this many agents are kept in a page (every k-th beyond).
 pub const MAX_VIEW_AGENTS: usize = 1000;
@@ -268,7 +280,7 @@ pub fn viewer_html(data: &ViewerData) -> Result<String, ViewerError> {
             e
         ));
     }
-    let payload = json!({
+    let mut payload = json!({
         "title": run.title,
         "agents": n,
         "agentNumbers": dec.agents.iter().map(|i| i + 1).collect::<Vec<_>>(),
@@ -286,6 +298,30 @@ pub fn viewer_html(data: &ViewerData) -> Result<String, ViewerError> {
         "note": note.join("; "),
         "decimated": dec.is_decimated(),
     });
+    // Unicycles and barriers only: a page without either keeps its bytes.
+    if let Some(rb) = &run.robots {
+        let headings = recs.iter().flat_map(|&r| {
+            dec.agents
+                .iter()
+                .map(move |&i| wrap_angle(rb.headings[r * n + i]))
+        });
+        payload["headings"] = json!(b64_f32(headings));
+        payload["projection"] = json!(rb.projection);
+        payload["robotGlyph"] = json!({"length": ROBOT_LENGTH, "width": ROBOT_WIDTH});
+    }
+    if let Some(safety) = &run.safety {
+        payload["safety"] = json!({
+            "distance": safety.distance,
+            "safetyRadius": safety.safety_radius,
+            "projection": safety.projection,
+        });
+    }
+    let legend = legend_html(run);
+    let safety_toggle = if run.safety.is_some() {
+        "\n<label><input id=\"show-safety\" type=\"checkbox\" checked> safety radius</label>"
+    } else {
+        ""
+    };
     let metrics = data
         .metrics
         .map(|m| serde_json::to_string_pretty(m).unwrap_or_default())
@@ -323,8 +359,8 @@ pub fn viewer_html(data: &ViewerData) -> Result<String, ViewerError> {
 <label>speed <select id="speed"><option>0.25</option><option>0.5</option><option>1</option><option>2</option><option selected>4</option><option>8</option><option>16</option></select>×</label>
 <label><input id="show-trails" type="checkbox" checked> trails</label>
 <label><input id="show-ghost" type="checkbox" checked> formation</label>
-<label><input id="show-edges" type="checkbox"> edges</label>
-</div>
+<label><input id="show-edges" type="checkbox"> edges</label>{safety_toggle}
+</div>{legend}
 <p class="help">Space plays and pauses, ← → step one record (with Shift ten), Home and End jump to the ends. Hover an agent for its errors. The ghost is the desired formation, turned to fit the agents best.</p>
 </section>
 <section class="plots"><canvas id="plots" aria-label="radial errors, spacing errors and pairwise distances against time"></canvas></section>
@@ -347,6 +383,34 @@ pub fn viewer_html(data: &ViewerData) -> Result<String, ViewerError> {
         )),
         data = script_json(&payload),
     ))
+}
+
+/// The legend of what unicycles and a barrier add to the arena (empty for
+/// a run with neither).
+fn legend_html(run: &RunData) -> String {
+    let mut items = Vec::new();
+    if let Some(rb) = &run.robots {
+        items.push(format!(
+            "<span class=\"key\">▲</span> robot: pointing along its heading θ, centred on its controlled point, {} ahead of the wheel axle (the point the law steers; every metric and the tooltip are of it)",
+            escape_html(&short_number(rb.projection))
+        ));
+    }
+    if let Some(safety) = &run.safety {
+        items.push(format!(
+            "<span class=\"key ring\"></span> {}",
+            escape_html(&safety.description())
+        ));
+    }
+    if items.is_empty() {
+        return String::new();
+    }
+    format!(
+        "\n<ul class=\"legend\" id=\"legend\">{}</ul>",
+        items
+            .iter()
+            .map(|i| format!("<li>{i}</li>"))
+            .collect::<String>()
+    )
 }
 
 /// One row of a table of a sweep's page.

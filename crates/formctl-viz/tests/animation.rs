@@ -2,9 +2,9 @@
 //! where they are, settings refused by key, large runs bounded.
 
 use formctl_core::Vec2;
-use formctl_viz::RunData;
 use formctl_viz::animation::{AnimationError, AnimationSettings, MAX_ANIMATED_AGENTS, render_gif};
 use formctl_viz::plot::PALETTE;
+use formctl_viz::{Robots, RunData, SafetyRadius};
 
 /// Agent 1 runs along y = 0 from x = -4 to x = 4; agent 2 sits at (0, 3);
 /// the target stays at the origin. `records` records over 10 s.
@@ -41,6 +41,8 @@ impl Moving {
             positions: &self.positions,
             agents: 2,
             formation: &self.formation,
+            robots: None,
+            safety: None,
         }
     }
 }
@@ -260,6 +262,8 @@ fn large_runs_draw_a_bounded_number_of_agents() {
         positions: &positions,
         agents: n,
         formation: &[],
+        robots: None,
+        safety: None,
     };
     let started = std::time::Instant::now();
     let (_, stats) = render_gif(
@@ -277,4 +281,171 @@ fn large_runs_draw_a_bounded_number_of_agents() {
         "took {:?}",
         started.elapsed()
     );
+}
+
+/// Three robots standing still (so no trail hides a pixel) at (0.3, 0.2),
+/// (4.3, 0.2) and (0.3, 4.2) (off the grid lines), headings `theta`, the
+/// target at (2, 2); with or without a barrier keeping them `distance` apart.
+struct Standing {
+    t: Vec<f64>,
+    target: Vec<Vec2>,
+    positions: Vec<Vec2>,
+    headings: Vec<f64>,
+}
+
+const STANDING: [(f64, f64); 3] = [(0.3, 0.2), (4.3, 0.2), (0.3, 4.2)];
+
+fn standing(theta: [f64; 3]) -> Standing {
+    let records = 5;
+    Standing {
+        t: (0..records).map(|k| k as f64).collect(),
+        target: vec![Vec2::new(2.0, 2.0); records],
+        positions: (0..records)
+            .flat_map(|_| STANDING.map(|(x, y)| Vec2::new(x, y)))
+            .collect(),
+        headings: (0..records).flat_map(|_| theta).collect(),
+    }
+}
+
+impl Standing {
+    fn run(&self, robots: bool, distance: Option<f64>) -> RunData<'_> {
+        RunData {
+            title: "standing",
+            t: &self.t,
+            target: &self.target,
+            positions: &self.positions,
+            agents: 3,
+            formation: &[],
+            robots: robots.then_some(Robots {
+                headings: &self.headings,
+                projection: 0.05,
+            }),
+            safety: distance.map(|d| SafetyRadius {
+                distance: d,
+                safety_radius: d - 0.05,
+                projection: Some(0.05),
+            }),
+        }
+    }
+}
+
+/// Whether an RGBA pixel is `c` blended over white with coverage at least
+/// `min` (each channel consistent with the same coverage).
+fn tint_of(p: &[u8], c: (u8, u8, u8), min: f64) -> bool {
+    let target = [c.0, c.1, c.2].map(f64::from);
+    let k = (0..3)
+        .max_by(|&a, &b| (255.0 - target[a]).total_cmp(&(255.0 - target[b])))
+        .unwrap();
+    let cov = (255.0 - f64::from(p[k])) / (255.0 - target[k]);
+    cov >= min
+        && (0..3).all(|i| (f64::from(p[i]) - (255.0 - cov * (255.0 - target[i]))).abs() <= 12.0)
+}
+
+#[test]
+fn robots_point_along_their_headings_and_safety_circles_are_half_the_distance() {
+    let theta = [0.3, 2.0, -2.5];
+    let s = standing(theta);
+    let settings = AnimationSettings {
+        fps: 2,
+        seconds: 1.0,
+        size: 640,
+    };
+    let (bytes, _) = render_gif(&s.run(true, Some(1.5)), &settings).unwrap();
+    let (w, h, fr) = frames(&bytes);
+    let img = &fr.last().unwrap().1;
+    if let Some(path) = std::env::var_os("FORMCTL_KEEP_FRAME") {
+        std::fs::write(path, &bytes).unwrap();
+    }
+    let within = |x: f64, y: f64| -> Option<&[u8]> {
+        let (x, y) = (x.round() as i64, y.round() as i64);
+        let k = ((y * i64::from(w) + x) * 4) as usize;
+        (x >= 0 && y >= 0 && x < i64::from(w) && y < i64::from(h)).then(|| &img[k..k + 4])
+    };
+    let at = |x: f64, y: f64| within(x, y).expect("a pixel in the frame");
+    let colour = |k: usize| {
+        let (r, g, b) = PALETTE[k];
+        (r, g, b)
+    };
+    let exact = |p: &[u8], k: usize| (p[0], p[1], p[2]) == colour(k);
+    // The fill of a triangle has its centroid on the point: robots 1 and 2,
+    // four units apart along x, give the pixels per unit.
+    let c0 = centroid(img, w, colour(0)).expect("robot 1 drawn");
+    let c1 = centroid(img, w, colour(1)).expect("robot 2 drawn");
+    assert!((c0.1 - c1.1).abs() < 1.0, "{c0:?} {c1:?}");
+    let scale = (c1.0 - c0.0) / 4.0;
+    assert!(scale > 20.0, "{scale} px per unit");
+    for (k, &(x, y)) in STANDING.iter().enumerate() {
+        let c = (c0.0 + scale * (x - 0.3), c0.1 - scale * (y - 0.2));
+        // The farthest pixel of the robot's colour is its tip, which
+        // points along theta (screen y down).
+        let (mut tip, mut far) = ((0.0, 0.0), 0.0);
+        for (q, p) in img.chunks_exact(4).enumerate() {
+            let (px, py) = ((q as u32 % w) as f64, (q as u32 / w) as f64);
+            let d = (px - c.0).hypot(py - c.1);
+            if exact(p, k) && d < 30.0 && d > far {
+                (tip, far) = ((px - c.0, py - c.1), d);
+            }
+        }
+        let (dx, dy) = (theta[k].cos(), -theta[k].sin());
+        let off = (tip.0 * dy - tip.1 * dx).atan2(tip.0 * dx + tip.1 * dy);
+        assert!(
+            off.abs() < 12f64.to_radians() && far > 6.0,
+            "robot {}: tip at {tip:?} ({far:.1} px), {:.1} degrees off its heading",
+            k + 1,
+            off.to_degrees()
+        );
+        // Inside ahead of the point, nothing behind it at the same distance.
+        assert!(
+            exact(at(c.0 + 0.4 * far * dx, c.1 + 0.4 * far * dy), k),
+            "robot {}",
+            k + 1
+        );
+        let behind = at(c.0 - 1.1 * far * dx, c.1 - 1.1 * far * dy);
+        assert!(
+            behind[..3] == [255, 255, 255],
+            "robot {}: {behind:?} behind",
+            k + 1
+        );
+        // The safety circle: tinted pixels on rays from the point, beyond
+        // the triangle, all at half the distance (0.75 units).
+        let mut radii = Vec::new();
+        for a in 0..72 {
+            let a = f64::from(a) * 5f64.to_radians();
+            let hit = (0..(3.0 * scale) as usize)
+                .map(|r| r as f64)
+                .filter(|&r| r > far + 3.0)
+                .find(|&r| {
+                    within(c.0 + r * a.cos(), c.1 + r * a.sin())
+                        .is_some_and(|p| tint_of(p, colour(k), 0.3))
+                });
+            radii.extend(hit);
+        }
+        assert!(
+            radii.len() > 72 / 3,
+            "robot {}: the circle on {} rays",
+            k + 1,
+            radii.len()
+        );
+        for r in &radii {
+            assert!(
+                (r - 0.75 * scale).abs() <= 2.0,
+                "robot {}: circle pixel at {r:.1} px, expected {:.1}",
+                k + 1,
+                0.75 * scale
+            );
+        }
+    }
+    // Without a barrier no circle, without robots dots: no pixel of robot
+    // 1's colour beyond its dot's radius.
+    let (bytes, _) = render_gif(&s.run(false, None), &settings).unwrap();
+    let (_, _, fr) = frames(&bytes);
+    let plain = &fr.last().unwrap().1;
+    let c0 = centroid(plain, w, colour(0)).expect("agent 1 drawn");
+    let spread = plain
+        .chunks_exact(4)
+        .enumerate()
+        .filter(|(_, p)| tint_of(p, colour(0), 0.3))
+        .map(|(q, _)| ((q as u32 % w) as f64 - c0.0).hypot((q as u32 / w) as f64 - c0.1))
+        .fold(0.0, f64::max);
+    assert!(spread < 8.0, "a dot reaches {spread:.1} px");
 }

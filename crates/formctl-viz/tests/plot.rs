@@ -116,6 +116,7 @@ impl Synthetic {
             agents: &self.agents,
             target: &self.target,
             desired_final: &self.desired,
+            safety: None,
         }
     }
     fn errors(&self) -> ErrorFigure<'_> {
@@ -360,6 +361,7 @@ fn trajectory_axes_have_equal_scale() {
         agents: &agents,
         target: &target,
         desired_final: &[],
+        safety: None,
     };
     for (w, h) in [(800, 500), (500, 800)] {
         let rgb = render_trajectories_rgb(&fig, w, h).unwrap();
@@ -511,6 +513,7 @@ fn empty_input_is_an_error() {
         agents: &none,
         target: &[],
         desired_final: &[],
+        safety: None,
     };
     let e = render_trajectories_rgb(&fig, 300, 300).unwrap_err();
     assert!(
@@ -678,6 +681,7 @@ fn non_finite_data_do_not_panic() {
         agents: &agents,
         target: &[(f64::INFINITY, 1.0)],
         desired_final: &[(0.0, 0.0)],
+        safety: None,
     };
     assert!(matches!(
         render_trajectories_rgb(&fig, 300, 300),
@@ -711,6 +715,7 @@ fn non_finite_data_do_not_panic() {
         agents: &agents,
         target: &[(0.0, 0.0)],
         desired_final: &[],
+        safety: None,
     };
     render_trajectories_rgb(&fig, 300, 300).unwrap();
     let one = vec![("a".to_string(), vec![3.0])];
@@ -782,6 +787,7 @@ fn large_data_and_many_series() {
         agents: &agents,
         target: &[],
         desired_final: &[],
+        safety: None,
     };
     let svg = render_trajectories_svg(&traj, 900, 900).unwrap();
     assert!(svg.contains("60 agents"), "compact legend for many agents");
@@ -968,4 +974,155 @@ fn svg_names_the_embedded_font_and_the_png_text_has_its_metrics() {
     );
     let centre = 0.5 * (x0 + x1) as f64;
     assert!((centre - 450.0).abs() < 4.0, "title centred at {centre}");
+}
+
+/// `(attributes, points)` of every `<polyline>` of an SVG, points in the
+/// SVG's own (oversampled) coordinates.
+fn polylines(svg: &str) -> Vec<(String, Vec<(f64, f64)>)> {
+    svg.split("<polyline")
+        .skip(1)
+        .map(|el| {
+            let el = &el[..el.find("/>").unwrap()];
+            let at = el.find("points=\"").unwrap() + 8;
+            let end = at + el[at..].find('"').unwrap();
+            let pts = el[at..end]
+                .split_whitespace()
+                .map(|p| {
+                    let (x, y) = p.split_once(',').unwrap();
+                    (x.parse().unwrap(), y.parse().unwrap())
+                })
+                .collect();
+            (el[..at].to_string(), pts)
+        })
+        .collect()
+}
+
+/// Centres of the `<rect>`s filled with `fill` (`#RRGGBB`), in the SVG's
+/// coordinates.
+fn rect_centres(svg: &str, fill: &str) -> Vec<(f64, f64)> {
+    svg.split("<rect")
+        .skip(1)
+        .filter(|el| el[..el.find("/>").unwrap()].contains(&format!("fill=\"{fill}\"")))
+        .map(|el| {
+            let attr = |name: &str| -> f64 {
+                let at = el.find(&format!(" {name}=\"")).unwrap() + name.len() + 3;
+                el[at..at + el[at..].find('"').unwrap()].parse().unwrap()
+            };
+            (
+                attr("x") + attr("width") / 2.0,
+                attr("y") + attr("height") / 2.0,
+            )
+        })
+        .collect()
+}
+
+#[test]
+fn safety_circles_are_around_the_final_points_at_half_the_distance() {
+    // Two agents that come down to (0, 0) and (6, 0); a barrier keeping 2.
+    let agents = vec![vec![(-1.0, 3.0), (0.0, 0.0)], vec![(7.0, 3.0), (6.0, 0.0)]];
+    let safety = formctl_viz::SafetyRadius {
+        distance: 2.0,
+        safety_radius: 2.0,
+        projection: None,
+    };
+    let fig = TrajectoryFigure {
+        title: "safety",
+        agents: &agents,
+        target: &[],
+        desired_final: &[],
+        safety: Some(safety),
+    };
+    let plain = TrajectoryFigure {
+        safety: None,
+        ..fig
+    };
+    let (w, h) = (900, 900);
+    let svg = render_trajectories_svg(&fig, w, h).unwrap();
+    let hex = |k: usize| {
+        let (r, g, b) = PALETTE[k];
+        format!("#{r:02X}{g:02X}{b:02X}")
+    };
+    // The final markers (squares in the agents' colours), 6 units apart,
+    // give the scale; the SVG is drawn 4x oversampled.
+    let ends: Vec<(f64, f64)> = (0..2)
+        .map(|k| {
+            let c = rect_centres(&svg, &hex(k));
+            assert_eq!(c.len(), 1, "agent {}: {c:?}", k + 1);
+            c[0]
+        })
+        .collect();
+    assert!((ends[0].1 - ends[1].1).abs() < 1.0, "{ends:?}");
+    let per_unit = (ends[1].0 - ends[0].0) / 6.0;
+    // Every dash of an agent's circle (thin polylines of its colour, the
+    // path being thicker) lies at radius 1, half the distance, of its final
+    // point, and the dashes go round it.
+    for (k, &c) in ends.iter().enumerate() {
+        let dashes: Vec<Vec<(f64, f64)>> = polylines(&svg)
+            .into_iter()
+            .filter(|(a, _)| a.contains(&format!("stroke=\"{}\" stroke-width=\"5\"", hex(k))))
+            .map(|(_, p)| p)
+            .collect();
+        assert!(
+            dashes.len() >= 8,
+            "agent {}: {} dashes",
+            k + 1,
+            dashes.len()
+        );
+        let mut turned = [false; 8];
+        for p in dashes.iter().flatten() {
+            let r = (p.0 - c.0).hypot(p.1 - c.1);
+            assert!(
+                (r / per_unit - 1.0).abs() < 0.01,
+                "agent {}: a dash at radius {}",
+                k + 1,
+                r / per_unit
+            );
+            let a = (p.1 - c.1).atan2(p.0 - c.0).rem_euclid(TAU);
+            turned[((a / TAU * 8.0) as usize).min(7)] = true;
+        }
+        assert!(turned.iter().all(|&t| t), "agent {}: {turned:?}", k + 1);
+    }
+    // The PNG is that SVG: the circle's pixels are there at that radius
+    // (most of 36 rays meet a pixel of the agent's colour within 2 px of
+    // it), and not without the barrier (only the path crosses).
+    let rays = |rgb: &[u8], k: usize, c: (f64, f64)| {
+        let tint = tinted_pixels(rgb, PALETTE[k]);
+        let r = per_unit / 4.0;
+        (0..36)
+            .filter(|&a| {
+                let a = f64::from(a) * 10f64.to_radians();
+                (-8..=8).any(|d| {
+                    let rr = r + f64::from(d) * 0.25;
+                    let (x, y) = (c.0 / 4.0 + rr * a.cos(), c.1 / 4.0 + rr * a.sin());
+                    tint[(y.round() as u32 * w + x.round() as u32) as usize]
+                })
+            })
+            .count()
+    };
+    let with = render_trajectories_rgb(&fig, w, h).unwrap();
+    let without = render_trajectories_rgb(&plain, w, h).unwrap();
+    let plain_svg = render_trajectories_svg(&plain, w, h).unwrap();
+    for (k, &end) in ends.iter().enumerate() {
+        let (on, off) = (
+            rays(&with, k, end),
+            rays(&without, k, rect_centres(&plain_svg, &hex(k))[0]),
+        );
+        assert!(
+            on >= 18 && off <= 2,
+            "agent {}: {on} rays, {off} without the barrier",
+            k + 1
+        );
+    }
+    assert!(
+        svg_texts(&svg)
+            .iter()
+            .any(|t| t == "safety radius D_s = 2 (○ radius D_s/2)"),
+        "{:?}",
+        svg_texts(&svg)
+    );
+    assert!(
+        !svg_texts(&plain_svg)
+            .iter()
+            .any(|t| t.contains("safety radius"))
+    );
 }

@@ -2,13 +2,15 @@
 //! here independently of any browser), decimated with a stated limit,
 //! text escaped; the sweep page links runs or shows their command.
 
+use std::f64::consts::PI;
+
 use base64::Engine as _;
 use formctl_core::Vec2;
-use formctl_viz::RunData;
 use formctl_viz::viewer::{
     MAX_VIEW_AGENTS, MAX_VIEW_SAMPLES, SweepPage, SweepRow, SweepTable, ViewerData, ViewerError,
     sweep_html, viewer_html,
 };
+use formctl_viz::{Robots, RunData, SafetyRadius};
 use serde_json::{Value, json};
 
 struct Run {
@@ -67,6 +69,8 @@ impl Run {
                 positions: &self.positions,
                 agents: self.agents,
                 formation: &self.formation,
+                robots: None,
+                safety: None,
             },
             radii: &self.radii,
             edges: &self.edges,
@@ -346,4 +350,124 @@ fn sweep_page_links_kept_runs_and_shows_the_command_of_the_others() {
         "two headers and three rows"
     );
     assert!(!html.contains("http"), "offline");
+}
+
+/// Headings that wind up past `pi` (a continuous run's unwrapped theta):
+/// robot i at record r turns at `0.3 + 0.1 i` rad per record.
+fn winding(n: usize, records: usize) -> Vec<f64> {
+    (0..records * n)
+        .map(|k| {
+            let (r, i) = ((k / n) as f64, (k % n) as f64);
+            -1.0 + (0.3 + 0.1 * i) * r
+        })
+        .collect()
+}
+
+fn robots_page(r: &Run, headings: &[f64], safety: Option<SafetyRadius>) -> String {
+    let m = json!({});
+    let mut data = r.data("robots", "", &m);
+    data.run.robots = Some(Robots {
+        headings,
+        projection: 0.05,
+    });
+    data.run.safety = safety;
+    viewer_html(&data).unwrap()
+}
+
+#[test]
+fn robots_headings_and_the_safety_distance_are_in_the_page() {
+    let r = run(7, 300);
+    let headings = winding(7, 300);
+    let safety = SafetyRadius {
+        distance: 0.185,
+        safety_radius: 0.135,
+        projection: Some(0.05),
+    };
+    let html = robots_page(&r, &headings, Some(safety));
+    let d = payload(&html);
+    // float32 of the heading wrapped to [-pi, pi]: the same direction to
+    // float32's precision, whatever the turns.
+    let got = f32s(&d["headings"]);
+    assert_eq!(got.len(), headings.len());
+    for (k, (&g, &th)) in got.iter().zip(&headings).enumerate() {
+        assert!(
+            (-PI..=PI).contains(&g),
+            "record {}, robot {}: {g}",
+            k / 7,
+            k % 7 + 1
+        );
+        let off = (th - g).sin().abs() + ((th - g).cos() - 1.0).abs();
+        assert!(
+            off < 4e-7,
+            "record {}, robot {}: {g} for {th}",
+            k / 7,
+            k % 7 + 1
+        );
+    }
+    assert_eq!(d["projection"], json!(0.05));
+    assert_eq!(d["safety"]["distance"], json!(0.185));
+    assert_eq!(d["safety"]["safetyRadius"], json!(0.135));
+    assert!(d["robotGlyph"]["length"].as_f64().unwrap() > 0.0);
+    // The toggle and the legend, saying what the shapes are.
+    assert!(html.contains("<input id=\"show-safety\" type=\"checkbox\" checked> safety radius"));
+    assert!(html.contains("centred on its controlled point, 0.05 ahead of the wheel axle"));
+    assert!(html.contains(
+        "safety radius D_s + l = 0.135 + 0.05 = 0.185 between controlled points: a circle of radius 0.0925 around each point"
+    ));
+    // Robots without a barrier: no toggle, no safety.
+    let html = robots_page(&r, &headings, None);
+    let d = payload(&html);
+    assert!(d.get("safety").is_none() && !html.contains("id=\"show-safety\""));
+    assert!(html.contains("id=\"legend\""));
+    // Neither: the page is as it was, no legend, no new key.
+    let m = json!({});
+    let html = viewer_html(&r.data("plain", "", &m)).unwrap();
+    let d = payload(&html);
+    for key in ["headings", "projection", "robotGlyph", "safety"] {
+        assert!(
+            d.get(key).is_none(),
+            "{key} in a page without robots or barrier"
+        );
+    }
+    assert!(!html.contains("id=\"legend\"") && !html.contains("id=\"show-safety\""));
+    // A page's headings must match its records and robots.
+    let mut data = r.data("bad", "", &m);
+    data.run.robots = Some(Robots {
+        headings: &headings[1..],
+        projection: 0.05,
+    });
+    assert!(matches!(viewer_html(&data), Err(ViewerError::Data(_))));
+}
+
+#[test]
+fn a_decimated_page_keeps_the_headings_of_its_kept_robots_and_records() {
+    let (n, records) = (5000, 600);
+    let r = run(n, records);
+    let headings = winding(n, records);
+    let html = robots_page(&r, &headings, None);
+    let d = payload(&html);
+    let agents: Vec<usize> = d["agentNumbers"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|a| a.as_u64().unwrap() as usize - 1)
+        .collect();
+    // The kept records: their times are the run's.
+    let kept: Vec<usize> = f64s(&d["t"])
+        .iter()
+        .map(|t| r.t.iter().position(|x| x == t).unwrap())
+        .collect();
+    assert!(kept.len() < records && agents.len() == MAX_VIEW_AGENTS);
+    let got = f32s(&d["headings"]);
+    assert_eq!(got.len(), kept.len() * agents.len());
+    for (q, &rec) in kept.iter().enumerate() {
+        for (k, &i) in agents.iter().enumerate() {
+            let (g, th) = (got[q * agents.len() + k], headings[rec * n + i]);
+            assert!(
+                (th - g).sin().abs() < 4e-7 && (th - g).cos() > 0.0,
+                "record {rec}, robot {}: {g} for {th}",
+                i + 1
+            );
+        }
+    }
 }

@@ -11,9 +11,7 @@
 use formctl_core::barrier::Arena;
 use formctl_core::testbed::{Profile, Testbed};
 use formctl_core::{Pose, Vec2, controlled_point};
-use formctl_sim::variants::{
-    Barrier, Headings, RobotModel, Safety, Stepping, TestbedRobots,
-};
+use formctl_sim::variants::{Barrier, Headings, RobotModel, Safety, Stepping, TestbedRobots};
 
 use super::ScenarioError;
 use super::raw::{RawRobot, RawSafety};
@@ -61,7 +59,11 @@ pub(super) fn robots(
         ("robot.max_angular", r.max_angular, &mut tb.max_angular),
         ("robot.wheel_radius", r.wheel_radius, &mut tb.wheel_radius),
         ("robot.axle_length", r.axle_length, &mut tb.axle_length),
-        ("robot.max_wheel_speed", r.max_wheel_speed, &mut tb.max_wheel_speed),
+        (
+            "robot.max_wheel_speed",
+            r.max_wheel_speed,
+            &mut tb.max_wheel_speed,
+        ),
     ] {
         if let Some(v) = value {
             match e.positive(key, v) {
@@ -133,7 +135,9 @@ pub(super) fn safety(
     let empty = RawSafety::default();
     let s = raw.unwrap_or(&empty);
     let (testbed, projection) = match model {
-        RobotModel::Unicycle { robot, testbed, .. } => (testbed.map(|t| t.testbed), robot.projection()),
+        RobotModel::Unicycle { robot, testbed, .. } => {
+            (testbed.map(|t| t.testbed), robot.projection())
+        }
         RobotModel::SingleIntegrator => (None, 0.0),
     };
     let barrier = match s.barrier.as_deref() {
@@ -234,7 +238,11 @@ fn arena(e: &mut Errs, a: &[f64]) -> Option<Arena> {
 /// The points the law and the barrier act on at the start: the positions
 /// themselves, or for unicycles the controlled points of the axles at
 /// their initial headings.
-pub(super) fn start_points(model: &RobotModel, positions: &[Vec2], target_start: Vec2) -> Vec<Vec2> {
+pub(super) fn start_points(
+    model: &RobotModel,
+    positions: &[Vec2],
+    target_start: Vec2,
+) -> Vec<Vec2> {
     match model {
         RobotModel::SingleIntegrator => positions.to_vec(),
         RobotModel::Unicycle {
@@ -252,7 +260,10 @@ pub(super) fn start_points(model: &RobotModel, positions: &[Vec2], target_start:
 
 /// The first start (as [`start_points`] gives them) outside the barrier's
 /// arena, as the error naming `safety.arena`.
-pub(super) fn arena_holds_starts(safety: Option<&Safety>, points: &[Vec2]) -> Option<ScenarioError> {
+pub(super) fn arena_holds_starts(
+    safety: Option<&Safety>,
+    points: &[Vec2],
+) -> Option<ScenarioError> {
     let arena = safety?.arena?;
     let k = points.iter().position(|&p| arena.is_outside(p))?;
     Some(ScenarioError::new(

@@ -1518,7 +1518,11 @@ struct SimOut {
 
 /// `[simulation]`; a testbed's `profile` makes the mode sampled at its
 /// time step and the stepping Euler unless given.
-fn simulation(e: &mut Errs, raw: Option<&RawSimulation>, profile: Option<Profile>) -> Option<SimOut> {
+fn simulation(
+    e: &mut Errs,
+    raw: Option<&RawSimulation>,
+    profile: Option<Profile>,
+) -> Option<SimOut> {
     let Some(s) = raw else {
         e.push(
             "simulation",

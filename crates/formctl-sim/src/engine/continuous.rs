@@ -266,7 +266,9 @@ impl Reporter<'_> {
         unfiltered.rhs(t, y, &mut dy);
         let p0 = self.sim.target().position(t);
         let mut f = filter.borrow_mut();
-        let outcome = self.system.filtered(&y[..n], &y[n..2 * n], p0, &mut dy, &mut f);
+        let outcome = self
+            .system
+            .filtered(&y[..n], &y[n..2 * n], p0, &mut dy, &mut f);
         let points: Vec<Vec2> = (0..n).map(|i| Vec2::new(y[i], y[n + i])).collect();
         f.count(t, &points, outcome);
     }

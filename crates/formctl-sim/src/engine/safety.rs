@@ -37,9 +37,7 @@
 
 use crate::variants::{Barrier, Safety};
 use clarabel::algebra::CscMatrix;
-use clarabel::solver::{
-    DefaultSettings, DefaultSolver, IPSolver, NonnegativeConeT, SolverStatus,
-};
+use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, NonnegativeConeT, SolverStatus};
 use formctl_core::barrier::{self, Constraint, clip_magnitude};
 use formctl_core::{LocalFrame, Unicycle, Vec2};
 
@@ -192,7 +190,12 @@ impl SafetyFilter {
         self.report
     }
 
-    fn centralized(&mut self, points: &[Vec2], limits: &Limits<'_>, u: &mut [Vec2]) -> FilterOutcome {
+    fn centralized(
+        &mut self,
+        points: &[Vec2],
+        limits: &Limits<'_>,
+        u: &mut [Vec2],
+    ) -> FilterOutcome {
         let mut rows = centralized_rows(&self.spec, self.radius, points);
         limits.append_all(&mut rows);
         let violated = rows.iter().any(|r| r.violation(&self.uhat) > 0.0);
@@ -302,11 +305,7 @@ pub struct Row {
 impl Row {
     /// `lhs(u) - bound`: positive where `u` violates the row.
     pub fn violation(&self, u: &[Vec2]) -> f64 {
-        self.entries
-            .iter()
-            .map(|&(a, c)| c.dot(u[a]))
-            .sum::<f64>()
-            - self.bound
+        self.entries.iter().map(|&(a, c)| c.dot(u[a])).sum::<f64>() - self.bound
     }
 }
 
@@ -385,7 +384,12 @@ fn prune(rows: &mut Vec<Row>, uhat: &[Vec2]) {
     }
     let reach = 2.0 * uhat.iter().map(|u| u.norm_squared()).sum::<f64>().sqrt();
     rows.retain(|r| {
-        let a = r.entries.iter().map(|(_, c)| c.norm_squared()).sum::<f64>().sqrt();
+        let a = r
+            .entries
+            .iter()
+            .map(|(_, c)| c.norm_squared())
+            .sum::<f64>()
+            .sqrt();
         // A little slack over the bound, so that rounding in `reach` never
         // drops a row that could just touch.
         a * reach * (1.0 + 1e-9) >= r.bound
@@ -421,9 +425,8 @@ pub fn solve(uhat: &[Vec2], rows: &[Row]) -> (Vec<Vec2>, bool) {
     };
     solver.solve();
     let sol = &solver.solution;
-    let as_velocities = |x: &[f64]| -> Vec<Vec2> {
-        x.chunks_exact(2).map(|c| Vec2::new(c[0], c[1])).collect()
-    };
+    let as_velocities =
+        |x: &[f64]| -> Vec<Vec2> { x.chunks_exact(2).map(|c| Vec2::new(c[0], c[1])).collect() };
     let finite = sol.x.iter().all(|v| v.is_finite());
     match sol.status {
         SolverStatus::Solved | SolverStatus::AlmostSolved if finite => {

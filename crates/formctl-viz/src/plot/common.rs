@@ -353,6 +353,10 @@ pub(crate) enum Swatch {
     Palette,
     /// An arrow pointing right.
     Arrow(RGBColor),
+    /// A dashed circle (the safety radius).
+    DashedRing(RGBColor),
+    /// A robot's triangle pointing right.
+    Robot(RGBColor),
 }
 
 /// One legend row.
@@ -408,6 +412,11 @@ fn draw_swatch<DB: DrawingBackend>(
             let base = p.arrowhead((x1, y), (1.0, 0.0), 2.2 * h, h, c)?;
             p.polyline(&[(x0, y), base], c, 0.4 * h, None)
         }
+        Swatch::DashedRing(c) => {
+            let r = (0.5 * (x1 - x0)).min(1.4 * marker_r);
+            p.dashed_circle((0.5 * (x0 + x1), y), r, c, p.hair())
+        }
+        Swatch::Robot(c) => p.robot((0.5 * (x0 + x1), y), 0.0, 1.2 * marker_r, c, None),
     }
 }
 

@@ -149,6 +149,53 @@ impl<'r, DB: DrawingBackend> Painter<'r, DB> {
             .map_err(self.err())
     }
 
+    /// A dashed circle of radius `r` (centre of the stroke), as a polygon
+    /// of segments about 2 px long, dashed as [`super::common::dash_pattern`] says.
+    pub(crate) fn dashed_circle(
+        &self,
+        c: Px,
+        r: f64,
+        colour: impl Color,
+        width: f64,
+    ) -> Result<(), PlotError> {
+        if !(r.is_finite() && r > 0.0) {
+            return Ok(());
+        }
+        let n = ((std::f64::consts::TAU * r / 2.0).ceil() as usize).clamp(24, 2048);
+        let pts: Vec<Px> = (0..=n)
+            .map(|k| {
+                let a = std::f64::consts::TAU * k as f64 / n as f64;
+                (c.0 + r * a.cos(), c.1 + r * a.sin())
+            })
+            .collect();
+        self.polyline(
+            &pts,
+            colour,
+            width,
+            Some(super::common::dash_pattern(width)),
+        )
+    }
+
+    /// A robot: an isosceles triangle pointing along `heading` (rad,
+    /// counter-clockwise from +x in the world, so screen y is flipped),
+    /// [`ROBOT_LENGTH`] `size` long and [`ROBOT_WIDTH`] `size` wide, its
+    /// centroid at `c`; with an optional hairline edge.
+    pub(crate) fn robot(
+        &self,
+        c: Px,
+        heading: f64,
+        size: f64,
+        fill: RGBColor,
+        edge: Option<(RGBColor, f64)>,
+    ) -> Result<(), PlotError> {
+        let pts = robot_triangle(c, heading, size);
+        self.convex(&pts, fill)?;
+        if let Some((ec, w)) = edge {
+            self.polyline(&[pts[0], pts[1], pts[2], pts[0]], ec, w, None)?;
+        }
+        Ok(())
+    }
+
     /// An axis-aligned filled square of half-size `h`, with an optional
     /// hairline edge.
     pub(crate) fn square(
@@ -211,6 +258,29 @@ impl<'r, DB: DrawingBackend> Painter<'r, DB> {
         self.convex(&pts, colour)?;
         Ok(base)
     }
+}
+
+/// A robot triangle's length along its heading, in units of its size
+/// (the old dot's radius): the triangle of the same area as the dot.
+pub const ROBOT_LENGTH: f64 = 2.9;
+/// A robot triangle's base width, in units of its size.
+pub const ROBOT_WIDTH: f64 = 2.2;
+
+/// The vertices (tip, then the base's left and right corners) of a robot
+/// triangle of `size` pointing along `heading` with its centroid at `c`:
+/// the tip `2/3` of the length ahead of `c`, the base `1/3` behind.
+pub(crate) fn robot_triangle(c: Px, heading: f64, size: f64) -> [Px; 3] {
+    let (len, half) = (ROBOT_LENGTH * size, 0.5 * ROBOT_WIDTH * size);
+    let (sn, cs) = heading.sin_cos();
+    // Screen y points down.
+    let (dx, dy) = (cs, -sn);
+    let (nx, ny) = (-dy, dx);
+    let base = (c.0 - len / 3.0 * dx, c.1 - len / 3.0 * dy);
+    [
+        (c.0 + 2.0 * len / 3.0 * dx, c.1 + 2.0 * len / 3.0 * dy),
+        (base.0 + half * nx, base.1 + half * ny),
+        (base.0 - half * nx, base.1 - half * ny),
+    ]
 }
 
 /// Drops points closer than `tol` pixels to the previously kept one (the

@@ -50,6 +50,23 @@ pub(super) fn draw_with<DB: DrawingBackend>(
     if let Some(r) = robots {
         r.axles.iter().flatten().for_each(|&p| bounds.include(p));
     }
+    // The safety circles around the final points fit in the plot.
+    let finals: Vec<(usize, (f64, f64))> = fig
+        .agents
+        .iter()
+        .enumerate()
+        .filter_map(|(k, a)| {
+            let last = a.iter().rev().find(|p| p.0.is_finite() && p.1.is_finite());
+            last.map(|&p| (k, p))
+        })
+        .collect();
+    if let Some(safety) = &fig.safety {
+        let r = safety.circle_radius();
+        for &(_, (x, y)) in &finals {
+            bounds.include((x - r, y - r));
+            bounds.include((x + r, y + r));
+        }
+    }
 
     let agent_runs: Vec<_> = fig
         .agents
@@ -130,6 +147,17 @@ pub(super) fn draw_with<DB: DrawingBackend>(
                 let right = (px + half * dy, py - half * dx);
                 paint.convex(&[tip, left, right], colour(k))?;
             }
+        }
+    }
+
+    // Safety circles: dashed, of radius half the distance kept, around
+    // each agent's final point, in the agent's colour.
+    if let Some(safety) = &fig.safety {
+        let thin = (1.2 * s).max(1.0);
+        for &(k, (x, y)) in &finals {
+            let at = map.map((x, y));
+            let r = map.x(x + safety.circle_radius()) - at.0;
+            paint.dashed_circle(at, r, colour(k), thin)?;
         }
     }
 
@@ -221,6 +249,9 @@ pub(super) fn draw_with<DB: DrawingBackend>(
                 dashed: true,
             },
         ));
+    }
+    if let Some(safety) = &fig.safety {
+        entries.push(LegendEntry::new(safety.label(), Swatch::DashedRing(BLACK)));
     }
     draw_legend(&paint, plot, &entries, &occupied, scaled(17.0, s))
 }

@@ -15,7 +15,10 @@
   const REL = new Float32Array(bytes(D.rel)); // agent offsets from the target
   const SP = D.spacing ? new Float32Array(bytes(D.spacing)) : null;
   const MP = D.minPair ? new Float64Array(bytes(D.minPair)) : null;
+  const HD = D.headings ? new Float32Array(bytes(D.headings)) : null; // unicycles' headings
+  const SAFE = D.safety ? D.safety.distance / 2 : 0; // the safety circles' radius
   const R = T.length, S = D.agentNumbers.length, E = D.edges.length;
+  const RAD = S > 50 ? 3 : 6; // an agent's dot radius (CSS px); a robot's triangle has its area
   const dur = T[R - 1] - T[0];
   const colour = (k) => D.palette[(D.agentNumbers[k] - 1) % D.palette.length];
   const px = (r, k) => TG[2 * r] + REL[2 * (r * S + k)];
@@ -34,10 +37,11 @@
   for (const q of D.formation) reach = Math.max(reach, Math.hypot(q[0], q[1]));
   let xmin = Infinity, xmax = -Infinity, ymin = Infinity, ymax = -Infinity;
   const grow = (x, y) => { if (fin(x) && fin(y)) { xmin = Math.min(xmin, x); xmax = Math.max(xmax, x); ymin = Math.min(ymin, y); ymax = Math.max(ymax, y); } };
+  const grown = (x, y) => { grow(x - SAFE, y - SAFE); grow(x + SAFE, y + SAFE); }; // with its safety circle
   for (let r = 0; r < R; r++) {
     const x0 = TG[2 * r], y0 = TG[2 * r + 1];
     grow(x0 - reach, y0 - reach); grow(x0 + reach, y0 + reach);
-    for (let k = 0; k < S; k++) grow(px(r, k), py(r, k));
+    for (let k = 0; k < S; k++) grown(px(r, k), py(r, k));
   }
   if (!(xmax >= xmin)) { xmin = -1; xmax = 1; ymin = -1; ymax = 1; }
   if (xmax - xmin < 1e-9) { xmin -= 1; xmax += 1; }
@@ -85,6 +89,7 @@
     trails: document.getElementById("show-trails"),
     ghost: document.getElementById("show-ghost"),
     edges: document.getElementById("show-edges"),
+    safety: document.getElementById("show-safety"), // null without a barrier
     tip: document.getElementById("tip"),
   };
   ui.slider.max = String(R - 1);
@@ -137,7 +142,7 @@
       pen = true;
     }
     ctx.stroke(); ctx.setLineDash([]);
-    const rad = S > 50 ? 3 : 6;
+    const rad = RAD;
     const x0 = TG[2 * r], y0 = TG[2 * r + 1];
     // The ghost: the desired formation around the target, best rotation.
     if (ui.ghost.checked && D.formation.length === S && fin(x0) && fin(y0)) {
@@ -191,15 +196,41 @@
       }
       ctx.globalAlpha = 1;
     }
-    // The target, then the agents on top.
+    // Safety circles (radius half the distance kept), under the agents.
+    if (ui.safety && ui.safety.checked) {
+      ctx.lineWidth = 1.25; ctx.setLineDash([5, 3]); ctx.globalAlpha = 0.8;
+      for (let k = 0; k < S; k++) {
+        const x = px(r, k), y = py(r, k);
+        if (!fin(x) || !fin(y)) continue;
+        ctx.strokeStyle = colour(k);
+        ctx.beginPath(); ctx.arc(sx(x), sy(y), SAFE * view.scale, 0, 2 * Math.PI); ctx.stroke();
+      }
+      ctx.setLineDash([]); ctx.globalAlpha = 1;
+    }
+    // The target, then the agents on top (robots: triangles along their headings).
     if (fin(x0) && fin(y0)) { ctx.fillStyle = "#000"; ctx.fillRect(sx(x0) - 5, sy(y0) - 5, 10, 10); }
     for (let k = 0; k < S; k++) {
       const x = px(r, k), y = py(r, k);
       if (!fin(x) || !fin(y)) continue;
       ctx.fillStyle = colour(k);
-      ctx.beginPath(); ctx.arc(sx(x), sy(y), rad, 0, 2 * Math.PI); ctx.fill();
+      ctx.beginPath();
+      const th = HD ? HD[r * S + k] : NaN;
+      if (fin(th)) robotPath(ctx, sx(x), sy(y), th, rad); else ctx.arc(sx(x), sy(y), rad, 0, 2 * Math.PI);
+      ctx.fill();
       if (S <= 50) { ctx.strokeStyle = k === state.hover ? "#000" : "rgba(0,0,0,0.8)"; ctx.lineWidth = k === state.hover ? 2.5 : 1; ctx.stroke(); }
     }
+  }
+
+  // A robot: the triangle formctl-viz draws in the GIF (shapes.rs,
+  // robot_triangle), its centroid at (cx, cy) in CSS px, pointing along th.
+  function robotPath(ctx, cx, cy, th, size) {
+    const len = D.robotGlyph.length * size, half = D.robotGlyph.width * size / 2;
+    const dx = Math.cos(th), dy = -Math.sin(th); // screen y points down
+    const bx = cx - len / 3 * dx, by = cy - len / 3 * dy;
+    ctx.moveTo(cx + 2 * len / 3 * dx, cy + 2 * len / 3 * dy);
+    ctx.lineTo(bx - half * dy, by + half * dx);
+    ctx.lineTo(bx + half * dy, by - half * dx);
+    ctx.closePath();
   }
 
   // ---- the error panels, drawn once; a cursor marks the current time
@@ -352,7 +383,7 @@
   ui.back.addEventListener("click", () => step(-1));
   ui.fwd.addEventListener("click", () => step(1));
   ui.slider.addEventListener("input", () => { pause(); state.frame = Number(ui.slider.value); state.t = T[state.frame]; show(); });
-  for (const box of [ui.trails, ui.ghost, ui.edges]) box.addEventListener("change", show);
+  for (const box of [ui.trails, ui.ghost, ui.edges, ui.safety]) if (box) box.addEventListener("change", show);
   document.addEventListener("keydown", (ev) => {
     const tag = ev.target && ev.target.tagName;
     if (tag === "SELECT" || (tag === "INPUT" && ev.target.type !== "range" && ev.target.type !== "checkbox")) return;
@@ -379,7 +410,8 @@
     const k = state.hover, r = state.frame;
     if (k < 0) { ui.tip.hidden = true; if (prev >= 0) drawArena(); return; }
     const rho = Math.hypot(REL[2 * (r * S + k)], REL[2 * (r * S + k) + 1]);
-    const lines = ["agent " + D.agentNumbers[k], "ρ = " + fmt(rho) + "   (R = " + fmt(D.radii[k]) + ")", "ρ − R = " + fmt(rho - D.radii[k])];
+    const lines = [(HD ? "robot " + D.agentNumbers[k] + " (its controlled point)" : "agent " + D.agentNumbers[k]), "ρ = " + fmt(rho) + "   (R = " + fmt(D.radii[k]) + ")", "ρ − R = " + fmt(rho - D.radii[k])];
+    if (HD) lines.push("θ = " + fmt(HD[r * S + k]) + " rad");
     if (SP) D.edges.forEach((e, q) => { if (e[0] === k) lines.push("α̂ − d, " + e[2] + "→" + e[3] + ": " + fmt(SP[r * E + q]) + " rad"); });
     ui.tip.textContent = lines.join("\n");
     ui.tip.hidden = false;
@@ -419,6 +451,16 @@
       return out;
     },
     target(frame) { const r = Math.min(R - 1, Math.max(0, frame | 0)); return [TG[2 * r], TG[2 * r + 1]]; },
+    // Unicycles' headings (rad, wrapped to [-π, π]) of the kept robots, or null.
+    headings(frame) {
+      if (!HD) return null;
+      const r = Math.min(R - 1, Math.max(0, frame | 0));
+      return Array.from(HD.subarray(r * S, (r + 1) * S));
+    },
+    // The safety distance the barrier keeps between points (circles of half of it), or null.
+    safetyRadius: D.safety ? D.safety.distance : null,
+    // The robots' triangle in CSS px (centroid on the point), or null.
+    robotGlyph: HD ? { length: D.robotGlyph.length * RAD, width: D.robotGlyph.width * RAD } : null,
     seek: seek,
     play: play,
     pause: pause,
