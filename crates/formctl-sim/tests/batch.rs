@@ -58,6 +58,8 @@ fn a_cancelled_batch_skips_what_had_not_finished() {
         threads: Some(1),
         cancel: Some(&cancel),
         on_finished: Some(&on_finished),
+        // One run at a time (an ensemble batch finishes its runs together).
+        ensemble: false,
     };
     let runs = run_batch(10, &opts, |k| {
         Ok(paper::simulation_from(

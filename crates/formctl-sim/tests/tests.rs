@@ -3,6 +3,7 @@
 mod batch;
 mod claims;
 mod engines;
+mod ensemble;
 mod fast;
 mod math;
 mod model;

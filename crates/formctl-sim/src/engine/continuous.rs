@@ -479,6 +479,17 @@ impl Diverges for Reporter<'_> {
     }
 }
 
+/// What a run reports when its integrator gave up at `at` (the step
+/// budget, the smallest step; `reason` says which), its last record at
+/// `last_t`.
+pub(crate) fn integrator_gave_up(at: f64, reason: &str, last_t: f64) -> Divergence {
+    Divergence {
+        t: at.max(last_t),
+        agent: None,
+        reason: format!("the integrator gave up: {reason}"),
+    }
+}
+
 /// Integrates piecewise between the target's velocity jumps, so no step
 /// straddles a discontinuity of the right-hand side; an integrator failure
 /// (step budget, smallest step) ends the run as a divergence at the time it
@@ -528,11 +539,7 @@ pub(crate) fn integrate_piecewise<S: StepSink + Diverges>(
                     stats.rejected += w.rejected;
                     stats.rhs_evaluations += w.evaluations;
                 }
-                sink.diverge(Divergence {
-                    t: at.max(sink.last_t()),
-                    agent: None,
-                    reason: format!("the integrator gave up: {reason}"),
-                });
+                sink.diverge(integrator_gave_up(at, &reason, sink.last_t()));
                 break;
             }
             Err(other) => return Err(other),

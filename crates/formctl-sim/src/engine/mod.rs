@@ -23,6 +23,7 @@
 //! [`RunReport`] with the metrics; they do no I/O.
 
 pub(crate) mod closed_loop;
+pub mod ensemble;
 pub mod continuous;
 pub mod dopri5;
 pub mod fast;
@@ -393,36 +394,25 @@ impl Simulation {
         let problem = problem.into();
         let initial = initial.into();
         config.validate()?;
-        if initial.len() != problem.agents() {
-            return Err(SimError::LengthMismatch {
-                field: "initial.positions".into(),
-                expected: problem.agents(),
-                found: initial.len(),
-            });
-        }
-        let p0 = target.position(0.0);
-        for (k, p) in initial.iter().enumerate() {
-            if !p.is_finite() {
-                return Err(SimError::InvalidValue {
-                    field: format!("initial.positions[{k}]"),
-                    value: if p.x.is_finite() { p.y } else { p.x },
-                    reason: "must be finite".into(),
-                });
-            }
-            let d = (*p - p0).norm();
-            if d == 0.0 {
-                return Err(SimError::AgentOnTarget {
-                    agent: k + 1,
-                    distance: d,
-                });
-            }
-        }
+        check_initial(&problem, &target, &initial)?;
         Ok(Simulation {
             problem,
             target,
             initial,
             config,
             variants: Variants::default(),
+        })
+    }
+
+    /// The same simulation from other initial positions, checked as
+    /// [`Simulation::new`] checks them (one per agent, finite, none on the
+    /// target's start): what a sweep's runs of one grid point differ by.
+    pub fn with_initial(&self, initial: impl Into<Arc<Vec<Vec2>>>) -> Result<Self, SimError> {
+        let initial = initial.into();
+        check_initial(&self.problem, &self.target, &initial)?;
+        Ok(Simulation {
+            initial,
+            ..self.clone()
         })
     }
 
@@ -588,6 +578,36 @@ impl Simulation {
             }),
         }
     }
+}
+
+/// Initial positions for `problem` around `target`: one per agent, finite,
+/// none on the target's start.
+fn check_initial(problem: &Problem, target: &Target, initial: &[Vec2]) -> Result<(), SimError> {
+    if initial.len() != problem.agents() {
+        return Err(SimError::LengthMismatch {
+            field: "initial.positions".into(),
+            expected: problem.agents(),
+            found: initial.len(),
+        });
+    }
+    let p0 = target.position(0.0);
+    for (k, p) in initial.iter().enumerate() {
+        if !p.is_finite() {
+            return Err(SimError::InvalidValue {
+                field: format!("initial.positions[{k}]"),
+                value: if p.x.is_finite() { p.y } else { p.x },
+                reason: "must be finite".into(),
+            });
+        }
+        let d = (*p - p0).norm();
+        if d == 0.0 {
+            return Err(SimError::AgentOnTarget {
+                agent: k + 1,
+                distance: d,
+            });
+        }
+    }
+    Ok(())
 }
 
 /// The output instants `0, dt, 2 dt, ...` up to `duration`, always ending

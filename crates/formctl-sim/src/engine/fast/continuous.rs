@@ -23,6 +23,7 @@
 //! `u_i = r_i' + v_0` is clipped and `theta_i' = (r_i x (u_i - v_0)) /
 //! |r_i|^2`. Positions are `p_0(t) + r_i` at the recorded instants.
 
+use super::lanes::relative_rates;
 use super::{
     PARALLEL_MIN, SoaLaw, chunks, edge_terms, first_readings, gather, load, neighbours,
     on_team_from_parallel_min, runaway_limit2, split_agents, split_edges, store,
@@ -81,16 +82,7 @@ impl<const PADDED: bool> Rates<'_, PADDED> {
         let rx: Lanes = load(self.rx, a, whole);
         let ry: Lanes = load(self.ry, a, whole);
         let r2: Lanes = load(&law.r2, a, whole);
-        let lm = law.lambda * law.mu;
-        let (mut vx, mut vy, mut vt) = ([0.0; LANES], [0.0; LANES], [0.0; LANES]);
-        for l in 0..LANES {
-            let rho2 = rx[l] * rx[l] + ry[l] * ry[l];
-            let s = law.lambda * f[l];
-            let radial = law.gamma * (r2[l] - rho2);
-            vx[l] = s * (radial * rx[l] - law.mu * ry[l]);
-            vy[l] = s * (radial * ry[l] + law.mu * rx[l]);
-            vt[l] = lm * f[l];
-        }
+        let (mut vx, mut vy, mut vt) = relative_rates(&law.gains(), &r2, &rx, &ry, f);
         if law.max_speed.is_finite() {
             let vmax2 = law.max_speed * law.max_speed;
             for l in 0..LANES {

@@ -2,7 +2,7 @@
 //! structure-of-arrays state, vectorised across agents and edges.
 //!
 //! The law is evaluated in two passes of branch-free kernels over blocks of
-//! [`LANES`] (see [`super::simd`]; the sampled engine uses wider blocks):
+//! [`LANES`](super::simd::LANES) (see [`super::simd`]; the sampled engine uses wider blocks):
 //!
 //! 1. **edges**: the spacing error `e_k` of every edge `k` ("agent i
 //!    measures agent j") and its term `a_k tanh(e_k)`;
@@ -35,11 +35,11 @@
 //! [`uncovered`] says why.
 
 pub mod continuous;
+pub(crate) mod lanes;
 pub mod sampled;
 
 use super::Simulation;
-use super::math;
-use super::simd::{Block, LANES, Lanes, MAX_BLOCK};
+use super::simd::{Block, Lanes, MAX_BLOCK};
 use crate::variants::AngleError;
 use formctl_core::{LocalFrame, TWO_PI, Vec2, alphahat};
 use std::f64::consts::PI;
@@ -172,6 +172,18 @@ impl<'a> SoaLaw<'a> {
         self.src.len()
     }
 
+    /// The gains and the speed limit, the same in every lane.
+    #[inline(always)]
+    pub fn gains(&self) -> lanes::LawGains<f64> {
+        lanes::LawGains {
+            lambda: self.lambda,
+            gamma: self.gamma,
+            mu: self.mu,
+            max_speed: self.max_speed,
+            limited: self.max_speed.is_finite(),
+        }
+    }
+
     /// `f_i` for the agents `a0..a0 + B` (lanes past `n` are padding),
     /// from the edge terms `terms[k] = a_k tanh(e_k)` (indexed from edge
     /// `k0`, the first edge of agent `a0`).
@@ -196,25 +208,16 @@ impl<'a> SoaLaw<'a> {
     }
 
     /// `f_i` of a block of agents that measure one agent each, from their
-    /// one edge term `t` (the sum `0 + t`, as the reference sums from
-    /// zero: a `-0` term gives `+0`).
+    /// one edge term `t` ([`lanes::one_edge_factors`]).
     #[inline(always)]
     pub fn one_edge_factors<const B: usize>(&self, t: &Block<B>) -> Block<B> {
-        let mut sum = [0.0; B];
-        for l in 0..B {
-            sum[l] = 0.0 + t[l];
-        }
-        self.factors(&sum)
+        lanes::one_edge_factors(self.c, self.mu, t)
     }
 
-    /// `f = c + mu sum` over a block.
+    /// `f = c + mu sum` over a block ([`lanes::factors`]).
     #[inline(always)]
     pub fn factors<const B: usize>(&self, sum: &Block<B>) -> Block<B> {
-        let mut f = [0.0; B];
-        for l in 0..B {
-            f[l] = self.c + self.mu * sum[l];
-        }
-        f
+        lanes::factors(self.c, self.mu, sum)
     }
 }
 
@@ -281,17 +284,11 @@ pub(crate) fn store<const B: usize>(v: &mut [f64], start: usize, width: usize, b
 /// (`1 * x = x` exactly).
 #[inline(always)]
 pub(crate) fn edge_terms(law: &SoaLaw<'_>, k: usize, width: usize, e: &Lanes) -> Lanes {
-    let mut t = [0.0; LANES];
-    for l in 0..LANES {
-        t[l] = math::tanh(e[l]);
+    if law.unit_weights {
+        return lanes::tanh_terms(e, None);
     }
-    if !law.unit_weights {
-        let w: Lanes = load(&law.weight, k, width);
-        for l in 0..LANES {
-            t[l] *= w[l];
-        }
-    }
-    t
+    let w: Lanes = load(&law.weight, k, width);
+    lanes::tanh_terms(e, Some(&w))
 }
 
 /// `x` in `[0, 2pi)` exactly as `formctl_core::wrap_to_two_pi` does for the

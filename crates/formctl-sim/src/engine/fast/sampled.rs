@@ -10,12 +10,11 @@
 //! `u_i = lambda f_i (gamma (R_i^2 - |r_i|^2) r_i + mu r_i^perp) + v_0`,
 //! saturated if asked.
 
+use super::lanes::{any_live, command_lanes, edge_lanes, hold_lanes, keep_unless_live, readings_lanes};
 use super::{
-    AGENT_CHUNK, PARALLEL_MIN, SoaLaw, chunks, gather, load, mode_errors,
-    on_team_from_parallel_min, runaway_limit2, store, track, wrap_atan2_to_two_pi,
-    wrap_to_pi_block,
+    AGENT_CHUNK, PARALLEL_MIN, SoaLaw, chunks, gather, load, on_team_from_parallel_min,
+    runaway_limit2, store,
 };
-use crate::engine::math;
 use crate::engine::metrics::MetricsTracker;
 use crate::engine::simd::{Block, Kernel, LANES, Lanes, MAX_BLOCK, SimdLevel};
 use crate::engine::team;
@@ -147,169 +146,6 @@ impl Flags {
     }
 }
 
-/// The edge lanes of a sample, the arithmetic every sampled kernel shares
-/// (so that they give the same bits): from the local readings `(cross,
-/// dot)` the reading `raw = atan2(cross, dot)` in `[0, 2pi)`, the tracked
-/// continuous `alphahat` `cont` (`raw` itself at the first sample, `prev`
-/// `None`; from the last reading `last` when the run keeps it, else by the
-/// reference's wrap of `raw - prev`), and the term `a tanh(e)` of the
-/// mode's error against `d` (`w` the weights, `None` for unit ones).
-/// Returns `(raw, cont, term)`.
-#[inline(always)]
-fn edge_lanes<const B: usize>(
-    law: &SoaLaw<'_>,
-    cross: &Block<B>,
-    dot: &Block<B>,
-    prev: Option<&Block<B>>,
-    last: Option<&Block<B>>,
-    d: &Block<B>,
-    w: Option<&Block<B>>,
-) -> (Block<B>, Block<B>, Block<B>) {
-    let mut raw: Block<B> = [0.0; B];
-    for l in 0..B {
-        raw[l] = wrap_atan2_to_two_pi(math::atan2(cross[l], dot[l]));
-    }
-    let mut cont: Block<B> = raw;
-    match (prev, last) {
-        (None, _) => {}
-        (Some(prev), None) => {
-            // The reference's `prev + wrap_to_pi(raw - prev)`, the wrap
-            // skipped when the whole block is in range.
-            let mut step = [0.0; B];
-            for l in 0..B {
-                step[l] = raw[l] - prev[l];
-            }
-            let step = wrap_to_pi_block(&step);
-            for l in 0..B {
-                cont[l] = prev[l] + step[l];
-            }
-        }
-        (Some(prev), Some(last)) => {
-            for l in 0..B {
-                cont[l] = track(prev[l], last[l], raw[l]);
-            }
-        }
-    }
-    let err = mode_errors(law.mode, &raw, &cont, d);
-    let mut t = [0.0; B];
-    for l in 0..B {
-        t[l] = math::tanh(err[l]);
-    }
-    if let Some(w) = w {
-        for l in 0..B {
-            t[l] *= w[l];
-        }
-    }
-    (raw, cont, t)
-}
-
-/// The local readings of a block of edges from the measuring agents'
-/// positions `(xi, yi)` and the measured ones' `(xj, yj)`, the target at
-/// `p0`: `r_i = p_i - p_0`, and `(r_i x r_j, r_i . r_j)`, whose `atan2` is
-/// `alphahat`. Returns `(rx_i, ry_i, cross, dot)`.
-#[inline(always)]
-fn readings_lanes<const B: usize>(
-    p0: Vec2,
-    xi: &Block<B>,
-    yi: &Block<B>,
-    xj: &Block<B>,
-    yj: &Block<B>,
-) -> (Block<B>, Block<B>, Block<B>, Block<B>) {
-    let (mut rx, mut ry, mut cross, mut dot) = ([0.0; B], [0.0; B], [0.0; B], [0.0; B]);
-    for l in 0..B {
-        rx[l] = xi[l] - p0.x;
-        ry[l] = yi[l] - p0.y;
-        let (rxj, ryj) = (xj[l] - p0.x, yj[l] - p0.y);
-        cross[l] = rx[l] * ryj - ry[l] * rxj;
-        dot[l] = rx[l] * rxj + ry[l] * ryj;
-    }
-    (rx, ry, cross, dot)
-}
-
-/// The held commands of a block of agents at `r = (rx, ry)` from the
-/// target, with `r2` their `R_i^2` and `f` their `f_i`:
-/// `u = lambda f (gamma (R^2 - |r|^2) r + mu r^perp) + v_0`, clipped to
-/// the speed limit if there is one; and whether one of the `live` agents
-/// (not padding) is on the target (`|r| = 0`).
-#[inline(always)]
-fn command_lanes<const B: usize>(
-    law: &SoaLaw<'_>,
-    r2: &Block<B>,
-    rx: &Block<B>,
-    ry: &Block<B>,
-    f: &Block<B>,
-    v0: Vec2,
-    live: &[bool; B],
-) -> (Block<B>, Block<B>, bool) {
-    let (mut ux, mut uy) = ([0.0; B], [0.0; B]);
-    let mut zero = [false; B];
-    for l in 0..B {
-        let rho2 = rx[l] * rx[l] + ry[l] * ry[l];
-        let s = law.lambda * f[l];
-        let radial = law.gamma * (r2[l] - rho2);
-        ux[l] = s * (radial * rx[l] - law.mu * ry[l]) + v0.x;
-        uy[l] = s * (radial * ry[l] + law.mu * rx[l]) + v0.y;
-        zero[l] = rho2 == 0.0;
-    }
-    // The clip only when there is a limit: its `sqrt` and division sit
-    // on the step's critical path.
-    if law.max_speed.is_finite() {
-        let vmax2 = law.max_speed * law.max_speed;
-        for l in 0..B {
-            let (vx, vy) = (ux[l], uy[l]);
-            let n2 = vx * vx + vy * vy;
-            let clip = n2 > vmax2;
-            let scale = if clip { law.max_speed / n2.sqrt() } else { 1.0 };
-            ux[l] = if clip { scale * vx } else { vx };
-            uy[l] = if clip { scale * vy } else { vy };
-        }
-    }
-    let mut on_target = false;
-    for l in 0..B {
-        on_target |= zero[l] & live[l];
-    }
-    (ux, uy, on_target)
-}
-
-/// The hold of a block: `p + dt u`, and whether one of the `live` agents
-/// may have run away (see [`HoldTo`]); with `MASK`, the lanes not `live`
-/// (padding) keep their position.
-#[inline(always)]
-#[allow(clippy::too_many_arguments)]
-fn hold_lanes<const B: usize, const MASK: bool>(
-    dt: f64,
-    p_next: Vec2,
-    limit2: f64,
-    x: &Block<B>,
-    y: &Block<B>,
-    ux: &Block<B>,
-    uy: &Block<B>,
-    live: &[bool; B],
-) -> (Block<B>, Block<B>, bool) {
-    let (mut nx, mut ny) = ([0.0; B], [0.0; B]);
-    let mut far = [false; B];
-    for l in 0..B {
-        nx[l] = x[l] + dt * ux[l];
-        ny[l] = y[l] + dt * uy[l];
-        let (dx, dy) = (nx[l] - p_next.x, ny[l] - p_next.y);
-        // Not below the bound: also true for NaN (and infinity).
-        let d2 = dx * dx + dy * dy;
-        far[l] = d2 >= limit2 || d2.is_nan();
-    }
-    if MASK {
-        // Padding lanes keep their (finite) position.
-        for l in 0..B {
-            nx[l] = if live[l] { nx[l] } else { x[l] };
-            ny[l] = if live[l] { ny[l] } else { y[l] };
-        }
-    }
-    let mut bad = false;
-    for l in 0..B {
-        bad |= far[l] & live[l];
-    }
-    (nx, ny, bad)
-}
-
 impl<const B: usize> Step<'_, B> {
     /// The continuous `alphahat`, the error and `a tanh(e)` of the block of
     /// edges from `k` from their local readings `(cross, dot)`; stores
@@ -325,7 +161,7 @@ impl<const B: usize> Step<'_, B> {
         let w: Option<Block<B>> =
             (!self.law.unit_weights).then(|| load(&self.pad.weight, k, width));
         let (raw, cont, t) = edge_lanes(
-            self.law,
+            self.law.mode,
             cross,
             dot,
             prev.as_ref(),
@@ -378,16 +214,23 @@ impl<const B: usize> Step<'_, B> {
         }
         let law = self.law;
         let r2: Block<B> = load(&law.r2, a, B);
-        let (ux, uy, on_target) = command_lanes(law, &r2, rx, ry, f, self.v0, &live);
+        let v0 = (self.v0.x, self.v0.y);
+        let (ux, uy, zero) = command_lanes(&law.gains(), &r2, rx, ry, f, v0);
         let mut flags = Flags {
-            on_target,
+            on_target: any_live(&zero, &live),
             bad: false,
         };
         if let Some(h) = &mut self.hold {
             let (x, y): (Block<B>, Block<B>) = (load(self.xs, a, B), load(self.ys, a, B));
-            let (nx, ny, bad) =
-                hold_lanes::<B, MASK>(h.dt, h.p_next, h.limit2, &x, &y, &ux, &uy, &live);
-            flags.bad = bad;
+            let p_next = (h.p_next.x, h.p_next.y);
+            let (nx, ny, far) = hold_lanes(h.dt, p_next, h.limit2, &x, &y, &ux, &uy);
+            flags.bad = any_live(&far, &live);
+            // Padding lanes keep their (finite) position.
+            let (nx, ny) = if MASK {
+                (keep_unless_live(&nx, &x, &live), keep_unless_live(&ny, &y, &live))
+            } else {
+                (nx, ny)
+            };
             let at = a - self.a0;
             store(h.xs, at, B, &nx);
             store(h.ys, at, B, &ny);
@@ -419,7 +262,7 @@ impl<const B: usize> Kernel for Step<'_, B> {
                     };
                     (gather(self.xs, index, 0, B), gather(self.ys, index, 0, B))
                 };
-                let (rx, ry, cross, dot) = readings_lanes(self.p0, &xi, &yi, &xj, &yj);
+                let (rx, ry, cross, dot) = readings_lanes((self.p0.x, self.p0.y), &xi, &yi, &xj, &yj);
                 let t = self.edges(a, B, &cross, &dot);
                 let f = law.one_edge_factors(&t);
                 flags = flags.or(self.agents(a, width, &rx, &ry, &f));
@@ -445,7 +288,7 @@ impl<const B: usize> Kernel for Step<'_, B> {
                 gather(self.xs, &self.pad.dst, k, width),
                 gather(self.ys, &self.pad.dst, k, width),
             );
-            let (_, _, cross, dot) = readings_lanes(self.p0, &xi, &yi, &xj, &yj);
+            let (_, _, cross, dot) = readings_lanes((self.p0.x, self.p0.y), &xi, &yi, &xj, &yj);
             let t = self.edges(k, width, &cross, &dot);
             store(self.terms, k - k0, width, &t);
             k += width;
@@ -469,15 +312,29 @@ impl<const B: usize> Kernel for Step<'_, B> {
 
 /// The sample instants: `t_k = k h`, the last one (`last_k`) the end of
 /// the run (so the last interval may be shorter).
-#[derive(Debug, Clone, Copy)]
-struct Clock {
-    h: f64,
-    duration: f64,
-    last_k: u64,
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Clock {
+    pub h: f64,
+    pub duration: f64,
+    /// The last sample's index.
+    pub last_k: u64,
 }
 
 impl Clock {
-    fn time(self, k: u64) -> f64 {
+    /// The samples of a run of `duration` with period `h`.
+    pub fn new(h: f64, duration: f64) -> Self {
+        let full = (duration / h * (1.0 + 1e-12)).floor() as u64;
+        let partial = duration - full as f64 * h > 1e-9 * h;
+        let last_k = if partial { full + 1 } else { full };
+        Clock {
+            h,
+            duration,
+            last_k,
+        }
+    }
+
+    /// The time of sample `k`.
+    pub fn time(self, k: u64) -> f64 {
         if k >= self.last_k {
             self.duration
         } else {
@@ -490,7 +347,7 @@ impl Clock {
     /// `sin` or two per evaluation), its velocity, and the hold that
     /// follows (`(dt, where it is at the end)`, none after the last).
     #[inline(always)]
-    fn sample(
+    pub fn sample(
         self,
         sim: &Simulation,
         k: u64,
@@ -587,10 +444,10 @@ impl Kernel for SmallRing<'_> {
                 r
             };
             let (xj, yj) = (rotate(&xs), rotate(&ys));
-            let (rx, ry, cross, dot) = readings_lanes(p0, &xs, &ys, &xj, &yj);
+            let (rx, ry, cross, dot) = readings_lanes((p0.x, p0.y), &xs, &ys, &xj, &yj);
             let first = k == 0;
             let (raw, cont, term) = edge_lanes(
-                law,
+                law.mode,
                 &cross,
                 &dot,
                 (!first).then_some(&ahat),
@@ -599,12 +456,17 @@ impl Kernel for SmallRing<'_> {
                 self.w.as_ref(),
             );
             let f = law.one_edge_factors(&term);
-            let (ux, uy, on_target) = command_lanes(law, &self.r2, &rx, &ry, &f, v0, &live);
+            let (ux, uy, zero) = command_lanes(&law.gains(), &self.r2, &rx, &ry, &f, (v0.x, v0.y));
+            let on_target = any_live(&zero, &live);
             // The masked hold: with every lane live (eight agents) it is
             // the unmasked one's arithmetic.
             let (nx, ny, bad) = match hold {
                 Some((dt, p_next)) => {
-                    hold_lanes::<LANES, true>(dt, p_next, self.limit2, &xs, &ys, &ux, &uy, &live)
+                    let (nx, ny, far) =
+                        hold_lanes(dt, (p_next.x, p_next.y), self.limit2, &xs, &ys, &ux, &uy);
+                    let nx = keep_unless_live(&nx, &xs, &live);
+                    let ny = keep_unless_live(&ny, &ys, &live);
+                    (nx, ny, any_live(&far, &live))
                 }
                 None => (xs, ys, false),
             };
@@ -641,7 +503,7 @@ impl Kernel for SmallRing<'_> {
 /// random start; 11% of the seven-agent run), while for a swarm the block
 /// is nearly always in range, the wrap is skipped, and the extra array
 /// would only add memory traffic (3.5% at 10^5 agents).
-const TRACK_BY_LAST_MAX: usize = 4096;
+pub(crate) const TRACK_BY_LAST_MAX: usize = 4096;
 
 /// `v` cut at the chunks' starts (`start(c)` of each chunk after the
 /// first), the last part taking the rest (the padding).
@@ -750,14 +612,8 @@ fn run_blocks<const B: usize>(
     let cfg = sim.config();
     let record_every = cfg.record_every();
     let duration = cfg.duration;
-    let full = (duration / h * (1.0 + 1e-12)).floor() as u64;
-    let partial = duration - full as f64 * h > 1e-9 * h;
-    let last_k = if partial { full + 1 } else { full };
-    let clock = Clock {
-        h,
-        duration,
-        last_k,
-    };
+    let clock = Clock::new(h, duration);
+    let last_k = clock.last_k;
 
     let padded = Padded::<B>::new(&law);
     let n_pad = padded.n_pad;

@@ -1,0 +1,229 @@
+//! The metrics of an ensemble's runs, one run per lane: what
+//! [`MetricsTracker`](crate::engine::metrics::MetricsTracker) computes of
+//! each recorded state, with the same operations in the same order, for
+//! the lanes that record at once (a mask), so that every lane's
+//! [`Metrics`] are the single run's bits (the tests compare them).
+
+use crate::engine::Metrics;
+use crate::engine::metrics::MinPairDistance;
+use crate::engine::simd::Block;
+use crate::variants::AngleError;
+
+/// One recorded state of the lanes: positions, the continuous `alphahat`
+/// of every edge, the target, all per lane.
+pub(super) struct LaneState<'a, const L: usize> {
+    pub t: &'a Block<L>,
+    pub p0x: &'a Block<L>,
+    pub p0y: &'a Block<L>,
+    pub xs: &'a [Block<L>],
+    pub ys: &'a [Block<L>],
+    pub alphahat: &'a [Block<L>],
+}
+
+/// What each lane's run needs to measure its states: the formation's
+/// radii `R_i` (per agent) and spacings `d_k` (per edge), the tolerance,
+/// the angle-error mode.
+pub(super) struct Measures<'a, const L: usize> {
+    pub radii: &'a [Block<L>],
+    pub spacing: &'a [Block<L>],
+    pub tolerance: &'a Block<L>,
+    pub mode: AngleError,
+}
+
+/// The metrics so far of every lane's run.
+pub(super) struct LaneMetrics<const L: usize> {
+    records: [u64; L],
+    final_t: Block<L>,
+    /// The start of the current streak below the tolerance, where `streak`.
+    streak_start: Block<L>,
+    streak: [bool; L],
+    /// The closest pair so far, where `paired`: distance, time, agents.
+    pair: Block<L>,
+    pair_t: Block<L>,
+    pair_i: [usize; L],
+    pair_j: [usize; L],
+    paired: [bool; L],
+    radius: Vec<Block<L>>,
+    radial_error: Vec<Block<L>>,
+    spacing_error: Vec<Block<L>>,
+    radial_max: Block<L>,
+    spacing_max: Block<L>,
+}
+
+/// `new` where `on`, `old` elsewhere.
+#[inline(always)]
+fn select<const L: usize>(on: &[bool; L], new: &Block<L>, old: &Block<L>) -> Block<L> {
+    let mut out = [0.0; L];
+    for l in 0..L {
+        out[l] = if on[l] { new[l] } else { old[l] };
+    }
+    out
+}
+
+impl<const L: usize> LaneMetrics<L> {
+    /// Nothing recorded yet, `n` agents and `e` edges.
+    pub fn new(n: usize, e: usize) -> Self {
+        LaneMetrics {
+            records: [0; L],
+            final_t: [0.0; L],
+            streak_start: [0.0; L],
+            streak: [false; L],
+            pair: [0.0; L],
+            pair_t: [0.0; L],
+            pair_i: [0; L],
+            pair_j: [0; L],
+            paired: [false; L],
+            radius: vec![[0.0; L]; n],
+            radial_error: vec![[0.0; L]; n],
+            spacing_error: vec![[0.0; L]; e],
+            radial_max: [f64::NAN; L],
+            spacing_max: [f64::NAN; L],
+        }
+    }
+
+    /// Lane `l` back to nothing recorded (a new run in it).
+    pub fn reset(&mut self, l: usize) {
+        self.records[l] = 0;
+        self.final_t[l] = 0.0;
+        self.streak[l] = false;
+        self.paired[l] = false;
+        self.radial_max[l] = f64::NAN;
+        self.spacing_max[l] = f64::NAN;
+    }
+
+    /// Takes the state `s` in the lanes `rec`.
+    #[inline(always)]
+    pub fn update(&mut self, rec: &[bool; L], s: &LaneState<'_, L>, m: &Measures<'_, L>) {
+        for l in 0..L {
+            self.records[l] += u64::from(rec[l]);
+        }
+        self.final_t = select(rec, s.t, &self.final_t);
+        let radial_max = self.radial(rec, s, m);
+        let spacing_max = self.spacing(rec, s, m);
+        self.radial_max = select(rec, &radial_max, &self.radial_max);
+        self.spacing_max = select(rec, &spacing_max, &self.spacing_max);
+        for l in 0..L {
+            let within = radial_max[l] < m.tolerance[l] && spacing_max[l] < m.tolerance[l];
+            let starts = within && !self.streak[l];
+            let start = if starts { s.t[l] } else { self.streak_start[l] };
+            self.streak_start[l] = if rec[l] { start } else { self.streak_start[l] };
+            self.streak[l] = if rec[l] { within } else { self.streak[l] };
+        }
+        self.closest_pair(rec, s);
+    }
+
+    /// `rho_i = |p_i - p_0|` and `rho_i - R_i` into the lanes `rec`; the
+    /// largest `|rho_i - R_i|` of each lane (as `f64::max` folds it from 0).
+    #[inline(always)]
+    fn radial(&mut self, rec: &[bool; L], s: &LaneState<'_, L>, m: &Measures<'_, L>) -> Block<L> {
+        let mut max = [0.0f64; L];
+        for a in 0..s.xs.len() {
+            let (mut rho, mut err) = ([0.0; L], [0.0; L]);
+            for l in 0..L {
+                let (dx, dy) = (s.xs[a][l] - s.p0x[l], s.ys[a][l] - s.p0y[l]);
+                rho[l] = (dx * dx + dy * dy).sqrt();
+                err[l] = rho[l] - m.radii[a][l];
+                max[l] = max[l].max(err[l].abs());
+            }
+            self.radius[a] = select(rec, &rho, &self.radius[a]);
+            self.radial_error[a] = select(rec, &err, &self.radial_error[a]);
+        }
+        max
+    }
+
+    /// The mode's spacing error of every edge into the lanes `rec`; the
+    /// largest `|error|` of each lane.
+    #[inline(always)]
+    fn spacing(&mut self, rec: &[bool; L], s: &LaneState<'_, L>, m: &Measures<'_, L>) -> Block<L> {
+        let mut max = [0.0f64; L];
+        for k in 0..s.alphahat.len() {
+            let (ahat, d) = (&s.alphahat[k], &m.spacing[k]);
+            let mut err = [0.0; L];
+            match m.mode {
+                AngleError::Continuous => {
+                    for l in 0..L {
+                        err[l] = ahat[l] - d[l];
+                    }
+                }
+                mode => {
+                    for l in 0..L {
+                        err[l] = mode.error(ahat[l], d[l]);
+                    }
+                }
+            }
+            for l in 0..L {
+                max[l] = max[l].max(err[l].abs());
+            }
+            self.spacing_error[k] = select(rec, &err, &self.spacing_error[k]);
+        }
+        max
+    }
+
+    /// The closest pair of the state (every pair `i < j` in order, the
+    /// first smallest squared distance, pairs not a number passed over),
+    /// and the closest so far where it is nearer.
+    #[inline(always)]
+    fn closest_pair(&mut self, rec: &[bool; L], s: &LaneState<'_, L>) {
+        let n = s.xs.len();
+        if n < 2 {
+            return;
+        }
+        let mut best = [f64::INFINITY; L];
+        let mut found = [false; L];
+        let (mut bi, mut bj) = ([0usize; L], [0usize; L]);
+        for i in 0..n {
+            for j in i + 1..n {
+                for l in 0..L {
+                    let (dx, dy) = (s.xs[j][l] - s.xs[i][l], s.ys[j][l] - s.ys[i][l]);
+                    let d2 = dx * dx + dy * dy;
+                    let take = !d2.is_nan() && (!found[l] || d2 < best[l]);
+                    best[l] = if take { d2 } else { best[l] };
+                    bi[l] = if take { i } else { bi[l] };
+                    bj[l] = if take { j } else { bj[l] };
+                    found[l] |= take;
+                }
+            }
+        }
+        for l in 0..L {
+            let d = best[l].sqrt();
+            if rec[l] && found[l] && (!self.paired[l] || d < self.pair[l]) {
+                self.pair[l] = d;
+                self.pair_t[l] = s.t[l];
+                self.pair_i[l] = bi[l];
+                self.pair_j[l] = bj[l];
+                self.paired[l] = true;
+            }
+        }
+    }
+
+    /// Lane `l`'s metrics, as [`MetricsTracker::finish`] gives them
+    /// (`tolerance` its run's).
+    ///
+    /// [`MetricsTracker::finish`]: crate::engine::metrics::MetricsTracker::finish
+    pub fn finish(&self, l: usize, tolerance: f64) -> Metrics {
+        let recorded = self.records[l] > 0;
+        let lane = |v: &[Block<L>]| -> Vec<f64> {
+            if recorded {
+                v.iter().map(|b| b[l]).collect()
+            } else {
+                Vec::new()
+            }
+        };
+        Metrics {
+            final_t: self.final_t[l],
+            final_radius: lane(&self.radius),
+            final_radial_error: lane(&self.radial_error),
+            final_spacing_error: lane(&self.spacing_error),
+            radial_error_max: self.radial_max[l],
+            spacing_error_max: self.spacing_max[l],
+            min_pair_distance: self.paired[l].then(|| MinPairDistance {
+                value: self.pair[l],
+                t: self.pair_t[l],
+                agents: (self.pair_i[l] + 1, self.pair_j[l] + 1),
+            }),
+            convergence_time: self.streak[l].then_some(self.streak_start[l]),
+            tolerance,
+            records: self.records[l],
+        }
+    }
+}
