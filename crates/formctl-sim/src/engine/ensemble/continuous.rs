@@ -17,7 +17,7 @@
 //! component; Hairer's step control; the dense output), so every lane
 //! takes the single run's steps and gives its bits.
 
-use super::cancelled;
+use super::{blend, cancelled, mask, per_block};
 use super::metrics::{LaneMetrics, LaneState, Measures};
 use crate::engine::continuous::integrator_gave_up;
 use crate::engine::dopri5::*;
@@ -75,19 +75,6 @@ struct Shape<const L: usize> {
     offset: Vec<Block<L>>,
     shift: Vec<Block<L>>,
     weight: Option<Vec<Block<L>>>,
-}
-
-impl<const L: usize> Shape<L> {
-    #[inline(always)]
-    fn gains(&self) -> LawGains<&Block<L>> {
-        LawGains {
-            lambda: &self.lambda,
-            gamma: &self.gamma,
-            mu: &self.mu,
-            max_speed: &self.mu,
-            limited: false,
-        }
-    }
 }
 
 /// One lane's integration: the single-run integrator's scalars.
@@ -160,8 +147,27 @@ struct State<const L: usize> {
     alphahat: Vec<Block<L>>,
 }
 
+/// Edge `k`'s term `a_k tanh(theta_j - theta_i + shift_k)` (`i` measures
+/// `j`) from the angles `th`, the shifts and the weights (`None`: all 1).
+#[inline(always)]
+fn edge_term<const L: usize>(
+    (th, shift, weight): (&[Block<L>], &[Block<L>], Option<&[Block<L>]>),
+    i: usize,
+    j: usize,
+    k: usize,
+) -> Block<L> {
+    let (tj, ti, sh): (Block<L>, Block<L>, Block<L>) = (th[j], th[i], shift[k]);
+    let mut e = [0.0; L];
+    for l in 0..L {
+        e[l] = (tj[l] - ti[l]) + sh[l];
+    }
+    tanh_terms(&e, weight.map(|w| &w[k]))
+}
+
 /// `out = base + h sum_j coef_j v_j` per lane (the sum left to right, as
-/// the integrator's `combine`).
+/// the integrator's `combine`). The slices are arguments (so LLVM knows
+/// `out` apart from the others), each block loaded whole and the result
+/// stored whole.
 #[inline(always)]
 fn combine<const L: usize, const K: usize>(
     out: &mut [Block<L>],
@@ -171,13 +177,57 @@ fn combine<const L: usize, const K: usize>(
     v: [&[Block<L>]; K],
 ) {
     for c in 0..out.len() {
+        per_block();
+        let first: Block<L> = v[0][c];
+        let mut acc = [0.0; L];
         for l in 0..L {
-            let mut acc = coef[0] * v[0][c][l];
-            for j in 1..K {
-                acc += coef[j] * v[j][c][l];
-            }
-            out[c][l] = base[c][l] + h[l] * acc;
+            acc[l] = coef[0] * first[l];
         }
+        for j in 1..K {
+            let vj: Block<L> = v[j][c];
+            for l in 0..L {
+                acc[l] += coef[j] * vj[l];
+            }
+        }
+        let b: Block<L> = base[c];
+        let mut r = [0.0; L];
+        for l in 0..L {
+            r[l] = b[l] + h[l] * acc[l];
+        }
+        out[c] = r;
+    }
+}
+
+/// Stage `s` (1 to 6) of a step into `out`: `y + h sum_j a_sj k_j` over
+/// the stages before it (Dormand and Prince's tableau, as the
+/// integrator's `stages`); stage 6 is the 5th-order solution.
+#[inline(always)]
+fn stage<const L: usize>(
+    s: usize,
+    out: &mut [Block<L>],
+    y: &[Block<L>],
+    h: &Block<L>,
+    k: &[Vec<Block<L>>],
+) {
+    match s {
+        1 => combine(out, y, h, [A21], [&k[0]]),
+        2 => combine(out, y, h, [A31, A32], [&k[0], &k[1]]),
+        3 => combine(out, y, h, [A41, A42, A43], [&k[0], &k[1], &k[2]]),
+        4 => combine(out, y, h, [A51, A52, A53, A54], [&k[0], &k[1], &k[2], &k[3]]),
+        5 => combine(
+            out,
+            y,
+            h,
+            [A61, A62, A63, A64, A65],
+            [&k[0], &k[1], &k[2], &k[3], &k[4]],
+        ),
+        _ => combine(
+            out,
+            y,
+            h,
+            [A71, A73, A74, A75, A76],
+            [&k[0], &k[2], &k[3], &k[4], &k[5]],
+        ),
     }
 }
 
@@ -203,42 +253,44 @@ impl<const L: usize> Shape<L> {
         let n = self.n;
         let (rx, rest) = y.split_at(n);
         let (ry, th) = rest.split_at(n);
-        let g = self.gains();
-        let w = |k: usize| self.weight.as_ref().map(|w| &w[k]);
-        let mut store = |a: usize, (vx, vy, vt): (Block<L>, Block<L>, Block<L>)| {
-            out[a] = vx;
-            out[n + a] = vy;
-            out[2 * n + a] = vt;
+        let (out_x, rest) = out.split_at_mut(n);
+        let (out_y, out_t) = rest.split_at_mut(n);
+        // Everything the loops read in locals (slices, gains): a loop
+        // iteration's fence (`per_block`) reloads what lives in memory.
+        let (lambda, gamma, mu, c) = (self.lambda, self.gamma, self.mu, self.c);
+        let g = LawGains {
+            lambda: &lambda,
+            gamma: &gamma,
+            mu: &mu,
+            max_speed: &mu,
+            limited: false,
         };
+        let (shift, r2, src, dst) = (&self.shift[..], &self.r2[..], &self.src[..], &self.dst[..]);
+        let weight = self.weight.as_deref();
+        let edge = (th, shift, weight);
         if self.one_edge_each {
             for a in 0..n {
-                let j = self.dst[a];
-                let mut e = [0.0; L];
-                for l in 0..L {
-                    e[l] = (th[j][l] - th[a][l]) + self.shift[a][l];
-                }
-                let f = one_edge_factors(&self.c, &self.mu, &tanh_terms(&e, w(a)));
-                store(a, relative_rates(&g, &self.r2[a], &rx[a], &ry[a], &f));
+                per_block();
+                let f = one_edge_factors(&c, &mu, &edge_term(edge, a, dst[a], a));
+                (out_x[a], out_y[a], out_t[a]) = relative_rates(&g, &r2[a], &rx[a], &ry[a], &f);
             }
             return;
         }
-        for k in 0..self.src.len() {
-            let (i, j) = (self.src[k], self.dst[k]);
-            let mut e = [0.0; L];
-            for l in 0..L {
-                e[l] = (th[j][l] - th[i][l]) + self.shift[k][l];
-            }
-            terms[k] = tanh_terms(&e, w(k));
+        for k in 0..src.len() {
+            per_block();
+            terms[k] = edge_term(edge, src[k], dst[k], k);
         }
+        let offsets = &self.offsets[..];
         for a in 0..n {
+            per_block();
             let mut sum = [0.0; L];
-            for t in &terms[self.offsets[a]..self.offsets[a + 1]] {
+            for t in &terms[offsets[a]..offsets[a + 1]] {
                 for l in 0..L {
                     sum[l] += t[l];
                 }
             }
-            let f = factors(&self.c, &self.mu, &sum);
-            store(a, relative_rates(&g, &self.r2[a], &rx[a], &ry[a], &f));
+            let f = factors(&c, &mu, &sum);
+            (out_x[a], out_y[a], out_t[a]) = relative_rates(&g, &r2[a], &rx[a], &ry[a], &f);
         }
     }
 
@@ -248,6 +300,7 @@ impl<const L: usize> Shape<L> {
     fn norm(&self, v: &[Block<L>], a: &[Block<L>], b: &[Block<L>]) -> Block<L> {
         let mut acc = [[0.0; L]; NORM_LANES];
         for c in 0..v.len() {
+            per_block();
             let m = (c % self.n) % NORM_LANES;
             for l in 0..L {
                 let sk = self.atol[l] + self.rtol[l] * a[c][l].abs().max(b[c][l].abs());
@@ -264,15 +317,20 @@ impl<const L: usize> Shape<L> {
     #[inline(always)]
     fn scan(&self, y: &[Block<L>]) -> [bool; L] {
         let n = self.n;
-        let mut bad = [false; L];
+        // Counted in `f64`, the conditions or-ed bitwise: the loop then
+        // stays in the level's vectors.
+        let mut bad = [0.0f64; L];
         for a in 0..n {
+            per_block();
+            let (xb, yb, tb): (Block<L>, Block<L>, Block<L>) = (y[a], y[n + a], y[2 * n + a]);
             for l in 0..L {
-                let (x, yy, th) = (y[a][l], y[n + a][l], y[2 * n + a][l]);
+                let (x, yy, th) = (xb[l], yb[l], tb[l]);
                 let d2 = x * x + yy * yy;
-                bad[l] |= d2 >= self.limit2[l] || d2.is_nan() || !th.is_finite() || d2 == 0.0;
+                let flag = (d2 >= self.limit2[l]) | d2.is_nan() | !th.is_finite() | (d2 == 0.0);
+                bad[l] += if flag { 1.0 } else { 0.0 };
             }
         }
-        bad
+        bad.map(|b| b > 0.0)
     }
 
     /// Lane `l`'s verdict on its state `y` at `t` (the single-run engine's
@@ -404,10 +462,10 @@ fn shape<const L: usize>(sims: &[&Simulation]) -> Shape<L> {
 /// `new` where `on`, `old` elsewhere, block by block.
 #[inline(always)]
 fn select_into<const L: usize>(on: &[bool; L], new: &[Block<L>], old: &mut [Block<L>]) {
+    let m = mask(on);
     for (o, v) in old.iter_mut().zip(new) {
-        for l in 0..L {
-            o[l] = if on[l] { v[l] } else { o[l] };
-        }
+        per_block();
+        *o = blend(&m, v, o);
     }
 }
 
@@ -555,12 +613,14 @@ impl<const L: usize> Lanes<'_, L> {
             h[l] = h0.min(span);
         }
         for c in 0..st.y.len() {
+            per_block();
             for l in 0..L {
                 st.y_stage[c][l] = st.y[c][l] + h[l] * st.k[0][c][l];
             }
         }
         sh.rhs(&st.y_stage, &mut st.k[1], &mut st.terms);
         for c in 0..st.y.len() {
+            per_block();
             for l in 0..L {
                 st.scratch[c][l] = st.k[1][c][l] - st.k[0][c][l];
             }
@@ -630,12 +690,14 @@ impl<const L: usize> Lanes<'_, L> {
         let p0x: Block<L> = std::array::from_fn(|l| sh.p0[index[l]].0);
         let p0y: Block<L> = std::array::from_fn(|l| sh.p0[index[l]].1);
         for a in 0..n {
+            per_block();
             for l in 0..L {
                 st.xs[a][l] = p0x[l] + y[a][l];
                 st.ys[a][l] = p0y[l] + y[n + a][l];
             }
         }
         for k in 0..sh.src.len() {
+            per_block();
             let (i, j) = (2 * n + sh.src[k], 2 * n + sh.dst[k]);
             for l in 0..L {
                 st.alphahat[k][l] = y[j][l] - y[i][l] + sh.offset[k][l];
@@ -698,14 +760,35 @@ impl<const L: usize> Lanes<'_, L> {
             }
         }
         self.records(&accepted, &h);
-        let taken: [bool; L] = std::array::from_fn(|l| accepted[l] && !self.lanes[l].stop);
-        let st = &mut self.state;
-        select_into(&taken, &st.y_new, &mut st.y);
-        let (k0, rest) = st.k.split_at_mut(1);
-        select_into(&taken, &rest[5], &mut k0[0]);
+        self.take_steps(&running, &accepted);
         for l in 0..L {
             if accepted[l] {
                 self.lanes[l].take();
+            }
+        }
+    }
+
+    /// The accepted steps taken into the state: `y_new` becomes `y` and
+    /// `f(y_new)` the next step's first stage. When every running lane
+    /// accepted (nearly always), by swapping the buffers (what the others
+    /// hold is then never read); else lane by lane.
+    #[inline(always)]
+    fn take_steps(&mut self, running: &[bool; L], accepted: &[bool; L]) {
+        let st = &mut self.state;
+        if (0..L).all(|l| !running[l] || accepted[l]) {
+            std::mem::swap(&mut st.y, &mut st.y_new);
+            st.k.swap(0, 6);
+            return;
+        }
+        for l in 0..L {
+            if accepted[l] && !self.lanes[l].stop {
+                for (y, new) in st.y.iter_mut().zip(&st.y_new) {
+                    y[l] = new[l];
+                }
+                let (k0, rest) = st.k.split_at_mut(1);
+                for (k, new) in k0[0].iter_mut().zip(&rest[5]) {
+                    k[l] = new[l];
+                }
             }
         }
     }
@@ -767,22 +850,16 @@ impl<const L: usize> Lanes<'_, L> {
             k,
             y_stage,
             y_new,
-            terms,
+            terms: terms_buf,
             ..
         } = st;
-        let [k0, k1, k2, k3, k4, k5, k6] = k;
-        combine(y_stage, y, h, [A21], [k0]);
-        sh.rhs(y_stage, k1, terms);
-        combine(y_stage, y, h, [A31, A32], [k0, k1]);
-        sh.rhs(y_stage, k2, terms);
-        combine(y_stage, y, h, [A41, A42, A43], [k0, k1, k2]);
-        sh.rhs(y_stage, k3, terms);
-        combine(y_stage, y, h, [A51, A52, A53, A54], [k0, k1, k2, k3]);
-        sh.rhs(y_stage, k4, terms);
-        combine(y_stage, y, h, [A61, A62, A63, A64, A65], [k0, k1, k2, k3, k4]);
-        sh.rhs(y_stage, k5, terms);
-        combine(y_new, y, h, [A71, A73, A74, A75, A76], [k0, k2, k3, k4, k5]);
-        sh.rhs(y_new, k6, terms);
+        // One loop over the stages (the right-hand side inlined once).
+        for s in 1..=6 {
+            let (done, next) = k.split_at_mut(s);
+            let out = if s < 6 { &mut *y_stage } else { &mut *y_new };
+            stage(s, out, y, h, done);
+            sh.rhs(out, &mut next[0], terms_buf);
+        }
     }
 
     /// Each lane's error norm of the step just staged: `h sum_j e_j k_j`
@@ -791,21 +868,30 @@ impl<const L: usize> Lanes<'_, L> {
     #[inline(always)]
     fn error_norm(&self, h: &Block<L>) -> Block<L> {
         let (sh, st) = (&self.shape, &self.state);
+        // Slices and parameters in locals (see `Shape::rhs`).
         let [k0, _, k2, k3, k4, k5, k6] = &st.k;
+        let (k0, k2, k3, k4, k5, k6) = (&k0[..], &k2[..], &k3[..], &k4[..], &k5[..], &k6[..]);
+        let (ys, yns) = (&st.y[..], &st.y_new[..]);
+        let (atol, rtol, n) = (sh.atol, sh.rtol, sh.n);
         let mut acc = [[0.0; L]; NORM_LANES];
-        for c in 0..st.y.len() {
-            let m = (c % sh.n) % NORM_LANES;
+        for c in 0..ys.len() {
+            per_block();
+            let m = (c % n) % NORM_LANES;
+            let (y, yn): (Block<L>, Block<L>) = (ys[c], yns[c]);
+            let (k0, k2, k3, k4, k5, k6) = (k0[c], k2[c], k3[c], k4[c], k5[c], k6[c]);
+            let mut sum = acc[m];
             for l in 0..L {
-                let mut e = E1 * k0[c][l];
-                e += E3 * k2[c][l];
-                e += E4 * k3[c][l];
-                e += E5 * k4[c][l];
-                e += E6 * k5[c][l];
-                e += E7 * k6[c][l];
-                let sk = sh.atol[l] + sh.rtol[l] * st.y[c][l].abs().max(st.y_new[c][l].abs());
+                let mut e = E1 * k0[l];
+                e += E3 * k2[l];
+                e += E4 * k3[l];
+                e += E5 * k4[l];
+                e += E6 * k5[l];
+                e += E7 * k6[l];
+                let sk = atol[l] + rtol[l] * y[l].abs().max(yn[l].abs());
                 let q = h[l] * e / sk;
-                acc[m][l] += q * q;
+                sum[l] += q * q;
             }
+            acc[m] = sum;
         }
         norm_of(&acc, (3 * sh.n) as f64)
     }
@@ -864,24 +950,54 @@ impl<const L: usize> Lanes<'_, L> {
         }
         let st = &mut self.state;
         let [k0, _, k2, k3, k4, k5, k6] = &st.k;
-        for c in 0..st.y.len() {
-            for l in 0..L {
-                let (y, yn) = (st.y[c][l], st.y_new[c][l]);
-                let ydiff = yn - y;
-                let bspl = h[l] * k0[c][l] - ydiff;
-                let c3 = ydiff - h[l] * k6[c][l] - bspl;
-                let mut d = D1 * k0[c][l];
-                d += D3 * k2[c][l];
-                d += D4 * k3[c][l];
-                d += D5 * k4[c][l];
-                d += D6 * k5[c][l];
-                d += D7 * k6[c][l];
-                let c4 = h[l] * d;
-                let (s, s1) = (theta[l], 1.0 - theta[l]);
-                let dense = y + s * (ydiff + s1 * (bspl + s * (c3 + s1 * c4)));
-                st.scratch[c][l] = if at_end[l] { yn } else { dense };
+        dense(&mut st.scratch, &st.y, &st.y_new, [k0, k2, k3, k4, k5, k6], h, &theta);
+        // The step's end itself where the record is there (rare but for
+        // the last record: a branch per lane, kept out of the loop above).
+        for l in 0..L {
+            if due[l] && at_end[l] {
+                for (out, end) in st.scratch.iter_mut().zip(&st.y_new) {
+                    out[l] = end[l];
+                }
             }
         }
+    }
+}
+
+/// The dense output at `theta` (per lane) of the step from `y` to `y_new`
+/// of size `h` with the stages `k = [k0, k2, k3, k4, k5, k6]` into `out`:
+/// Shampine's, as the integrator's `CONTD5` coefficients and their
+/// evaluation. The slices are arguments (so LLVM knows `out` apart), each
+/// block loaded whole and the result stored whole.
+#[inline(always)]
+fn dense<const L: usize>(
+    out: &mut [Block<L>],
+    y: &[Block<L>],
+    y_new: &[Block<L>],
+    k: [&[Block<L>]; 6],
+    h: &Block<L>,
+    theta: &Block<L>,
+) {
+    let [k0, k2, k3, k4, k5, k6] = k;
+    for c in 0..out.len() {
+        per_block();
+        let (y, yn): (Block<L>, Block<L>) = (y[c], y_new[c]);
+        let (k0, k2, k3, k4, k5, k6) = (k0[c], k2[c], k3[c], k4[c], k5[c], k6[c]);
+        let mut r = [0.0; L];
+        for l in 0..L {
+            let ydiff = yn[l] - y[l];
+            let bspl = h[l] * k0[l] - ydiff;
+            let c3 = ydiff - h[l] * k6[l] - bspl;
+            let mut d = D1 * k0[l];
+            d += D3 * k2[l];
+            d += D4 * k3[l];
+            d += D5 * k4[l];
+            d += D6 * k5[l];
+            d += D7 * k6[l];
+            let c4 = h[l] * d;
+            let (s, s1) = (theta[l], 1.0 - theta[l]);
+            r[l] = y[l] + s * (ydiff + s1 * (bspl + s * (c3 + s1 * c4)));
+        }
+        out[c] = r;
     }
 }
 

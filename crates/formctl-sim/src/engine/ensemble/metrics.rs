@@ -4,6 +4,7 @@
 //! the lanes that record at once (a mask), so that every lane's
 //! [`Metrics`] are the single run's bits (the tests compare them).
 
+use super::{blend, mask, per_block};
 use crate::engine::Metrics;
 use crate::engine::metrics::MinPairDistance;
 use crate::engine::simd::Block;
@@ -53,11 +54,7 @@ pub(super) struct LaneMetrics<const L: usize> {
 /// `new` where `on`, `old` elsewhere.
 #[inline(always)]
 fn select<const L: usize>(on: &[bool; L], new: &Block<L>, old: &Block<L>) -> Block<L> {
-    let mut out = [0.0; L];
-    for l in 0..L {
-        out[l] = if on[l] { new[l] } else { old[l] };
-    }
-    out
+    blend(&mask(on), new, old)
 }
 
 impl<const L: usize> LaneMetrics<L> {
@@ -118,6 +115,7 @@ impl<const L: usize> LaneMetrics<L> {
     fn radial(&mut self, rec: &[bool; L], s: &LaneState<'_, L>, m: &Measures<'_, L>) -> Block<L> {
         let mut max = [0.0f64; L];
         for a in 0..s.xs.len() {
+            per_block();
             let (mut rho, mut err) = ([0.0; L], [0.0; L]);
             for l in 0..L {
                 let (dx, dy) = (s.xs[a][l] - s.p0x[l], s.ys[a][l] - s.p0y[l]);
@@ -137,6 +135,7 @@ impl<const L: usize> LaneMetrics<L> {
     fn spacing(&mut self, rec: &[bool; L], s: &LaneState<'_, L>, m: &Measures<'_, L>) -> Block<L> {
         let mut max = [0.0f64; L];
         for k in 0..s.alphahat.len() {
+            per_block();
             let (ahat, d) = (&s.alphahat[k], &m.spacing[k]);
             let mut err = [0.0; L];
             match m.mode {
@@ -168,25 +167,35 @@ impl<const L: usize> LaneMetrics<L> {
         if n < 2 {
             return;
         }
+        // Branch-free and in `f64` alone (selects of mixed types kept the
+        // loop scalar): `found` is 0 or 1, the pair `i n + j` a whole
+        // number.
         let mut best = [f64::INFINITY; L];
-        let mut found = [false; L];
-        let (mut bi, mut bj) = ([0usize; L], [0usize; L]);
+        let mut found = [0.0f64; L];
+        let mut pair = [0.0f64; L];
         for i in 0..n {
             for j in i + 1..n {
+                per_block();
+                let index = (i * n + j) as f64;
                 for l in 0..L {
                     let (dx, dy) = (s.xs[j][l] - s.xs[i][l], s.ys[j][l] - s.ys[i][l]);
                     let d2 = dx * dx + dy * dy;
-                    let take = !d2.is_nan() && (!found[l] || d2 < best[l]);
+                    // `!found || d2 < best`, and never NaN.
+                    let take = (d2 < best[l]) | ((found[l] == 0.0) & !d2.is_nan());
                     best[l] = if take { d2 } else { best[l] };
-                    bi[l] = if take { i } else { bi[l] };
-                    bj[l] = if take { j } else { bj[l] };
-                    found[l] |= take;
+                    pair[l] = if take { index } else { pair[l] };
+                    found[l] = if take { 1.0 } else { found[l] };
                 }
             }
         }
+        let (mut bi, mut bj) = ([0usize; L], [0usize; L]);
+        for l in 0..L {
+            let p = pair[l] as usize;
+            (bi[l], bj[l]) = (p / n, p % n);
+        }
         for l in 0..L {
             let d = best[l].sqrt();
-            if rec[l] && found[l] && (!self.paired[l] || d < self.pair[l]) {
+            if rec[l] && found[l] == 1.0 && (!self.paired[l] || d < self.pair[l]) {
                 self.pair[l] = d;
                 self.pair_t[l] = s.t[l];
                 self.pair_i[l] = bi[l];

@@ -39,7 +39,7 @@ mod metrics;
 mod sampled;
 
 use super::fast;
-use super::simd::{Kernel, SimdLevel};
+use super::simd::{Block, Kernel, SimdLevel};
 use super::{RunReport, Simulation};
 use crate::config::{EngineChoice, Method, Mode};
 use crate::error::SimError;
@@ -173,6 +173,37 @@ pub fn run(
             }),
         Mode::Continuous { .. } => level.run(continuous::Batch::<RUNS>::new(sims, cancel)),
     }
+}
+
+/// Marks one iteration of a loop over agents, edges or state components
+/// whose body works on whole blocks of lanes. Without it LLVM, having
+/// unrolled the body's loop over the lanes, vectorises the outer loop
+/// instead, across components with strided loads and inserts (seen in the
+/// continuous ensemble's combinations and dense output: a third of its
+/// time in scalar loads); a compiler fence (no instruction: it only keeps
+/// the compiler from merging iterations) leaves each iteration's block
+/// operations as the level's vectors.
+#[inline(always)]
+fn per_block() {
+    std::sync::atomic::compiler_fence(std::sync::atomic::Ordering::SeqCst);
+}
+
+/// A lane mask as bits: all ones in the lanes `on`, zeros elsewhere.
+#[inline(always)]
+fn mask<const L: usize>(on: &[bool; L]) -> [u64; L] {
+    std::array::from_fn(|l| u64::from(on[l]).wrapping_neg())
+}
+
+/// `new` in the lanes of `mask`, `old` in the others, by their bits: a
+/// blend of the level's vectors (a select on a `bool` per lane stayed
+/// scalar).
+#[inline(always)]
+fn blend<const L: usize>(mask: &[u64; L], new: &Block<L>, old: &Block<L>) -> Block<L> {
+    let mut out = [0.0; L];
+    for l in 0..L {
+        out[l] = f64::from_bits((new[l].to_bits() & mask[l]) | (old[l].to_bits() & !mask[l]));
+    }
+    out
 }
 
 /// Whether the batch was cancelled (checked every few steps).

@@ -9,7 +9,7 @@
 //! computing (its positions are no longer moved, its flags are ignored)
 //! until every lane has stopped.
 
-use super::cancelled;
+use super::{cancelled, per_block};
 use super::metrics::{LaneMetrics, LaneState, Measures};
 use crate::engine::fast::lanes::{
     LawGains, command_lanes, edge_lanes, factors, hold_lanes, keep_unless_live, one_edge_factors,
@@ -102,6 +102,9 @@ struct Lane<'a> {
     cached: Option<(u64, Vec2)>,
     /// Set instead of a report when the run could not start.
     refused: Option<SimError>,
+    /// Whether the lane before has the same target and clock (its samples
+    /// are then this lane's too).
+    as_before: bool,
 }
 
 /// The lanes' state: positions at the sample and after the hold, and per
@@ -277,9 +280,15 @@ fn setup<'a, const L: usize>(sims: &[&'a Simulation]) -> (Shape<L>, Vec<Lane<'a>
                 divergence: None,
                 cached: None,
                 refused,
+                as_before: false,
             }
         })
-        .collect();
+        .collect::<Vec<_>>();
+    let mut lanes = lanes;
+    for l in 1..L {
+        let (a, b) = (&lanes[l - 1], &lanes[l]);
+        lanes[l].as_before = a.clock == b.clock && a.sim.target() == b.sim.target();
+    }
     (shape, lanes)
 }
 
@@ -299,20 +308,16 @@ fn sample_lanes<const L: usize>(lanes: &mut [Lane<'_>], k: u64) -> Sample<L> {
         pny: [0.0; L],
         hold: [false; L],
     };
-    let mut prev: Option<(usize, Option<(f64, Vec2)>)> = None;
+    let mut prev_hold: Option<(f64, Vec2)> = None;
     for l in 0..L {
         let lane = &lanes[l];
         let kl = k.min(lane.clock.last_k);
-        let shared = prev.is_some_and(|(m, _)| {
-            let other = &lanes[m];
-            other.clock == lane.clock && other.sim.target() == lane.sim.target()
-        });
-        let (t, p0, v0, hold) = match prev {
-            Some((m, hold)) if shared => {
-                let (t, p0, v0) = (s.t[m], (s.p0x[m], s.p0y[m]), (s.v0x[m], s.v0y[m]));
-                (t, Vec2::new(p0.0, p0.1), Vec2::new(v0.0, v0.1), hold)
-            }
-            _ => lane.clock.sample(lane.sim, kl, lane.cached),
+        let (t, p0, v0, hold) = if lane.as_before {
+            let m = l - 1;
+            let (p0, v0) = (Vec2::new(s.p0x[m], s.p0y[m]), Vec2::new(s.v0x[m], s.v0y[m]));
+            (s.t[m], p0, v0, prev_hold)
+        } else {
+            lane.clock.sample(lane.sim, kl, lane.cached)
         };
         (s.t[l], s.p0x[l], s.p0y[l], s.v0x[l], s.v0y[l]) = (t, p0.x, p0.y, v0.x, v0.y);
         if let Some((dt, p_next)) = hold {
@@ -320,7 +325,7 @@ fn sample_lanes<const L: usize>(lanes: &mut [Lane<'_>], k: u64) -> Sample<L> {
         }
         s.hold[l] = lane.live && k < lane.clock.last_k && hold.is_some();
         lanes[l].cached = hold.map(|(dt, p)| ((t + dt).to_bits(), p));
-        prev = Some((l, hold));
+        prev_hold = hold;
     }
     s
 }
@@ -342,6 +347,7 @@ impl<const L: usize> State<L> {
         let p0 = (&s.p0x, &s.p0y);
         if shape.one_edge_each {
             for a in 0..shape.n {
+                per_block();
                 let j = shape.dst[a];
                 let (rx, ry, cross, dot) =
                     readings_lanes(p0, &self.xs[a], &self.ys[a], &self.xs[j], &self.ys[j]);
@@ -352,12 +358,14 @@ impl<const L: usize> State<L> {
             return (on_target, far);
         }
         for k in 0..shape.src.len() {
+            per_block();
             let (i, j) = (shape.src[k], shape.dst[k]);
             let (_, _, cross, dot) =
                 readings_lanes(p0, &self.xs[i], &self.ys[i], &self.xs[j], &self.ys[j]);
             self.terms[k] = self.edge(shape, k, first, &cross, &dot);
         }
         for a in 0..shape.n {
+            per_block();
             let mut sum = [0.0; L];
             for t in &self.terms[shape.offsets[a]..shape.offsets[a + 1]] {
                 for l in 0..L {
