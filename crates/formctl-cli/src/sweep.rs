@@ -60,6 +60,9 @@ pub struct SweepCmd {
     /// Do not draw the figures.
     #[arg(long)]
     no_plots: bool,
+    /// Run every run alone instead of several per SIMD lane on the ensemble engine (the same numbers; for comparison).
+    #[arg(long)]
+    no_ensemble: bool,
     /// No progress bar and no summary.
     #[arg(long)]
     quiet: bool,
@@ -116,6 +119,11 @@ pub fn sweep(cmd: SweepCmd) -> ExitCode {
             Ok(m) => {
                 if !quiet {
                     let conv = m.rows.iter().filter(|r| r.converged).count();
+                    let tally = formctl_io::sweep::Tally::from_rows(&m.plan, &m.rows);
+                    println!(
+                        "engines: {}",
+                        formctl_io::sweep::summary::engines_line(&m.plan, &tally)
+                    );
                     println!(
                         "merged {} shards: {} runs, {} converged; wrote {} files to {}",
                         m.shards,
@@ -221,6 +229,8 @@ pub fn sweep(cmd: SweepCmd) -> ExitCode {
             plots: !cmd.no_plots,
             shard,
             threads: cmd.threads,
+            ensemble: !cmd.no_ensemble,
+            keep_rows: false,
         },
         Some(&CANCEL),
         Some(&tick),
@@ -237,9 +247,12 @@ pub fn sweep(cmd: SweepCmd) -> ExitCode {
     }
     let interrupted = CANCEL.load(Ordering::SeqCst) && !outcome.complete;
     if !cmd.quiet || interrupted {
-        let n = outcome.rows.len();
-        let conv = outcome.rows.iter().filter(|r| r.converged).count();
-        let div = outcome.rows.iter().filter(|r| r.diverged.is_some()).count();
+        let t = &outcome.tally;
+        let (n, conv, div) = (t.rows as usize, t.converged as usize, t.diverged as usize);
+        println!(
+            "engines: {}",
+            formctl_io::sweep::summary::engines_line(&plan, t)
+        );
         println!(
             "sweep {name}{}: {n} of {} runs{}, {} converged, {} diverged; {:.2} s wall ({:.1} runs/s); wrote {}",
             shard

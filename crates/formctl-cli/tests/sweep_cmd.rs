@@ -229,10 +229,17 @@ fn every_row_equals_formctl_run_with_its_overrides() {
             "diverged_t",
             "winding_ok",
             "steps",
+            "engine",
             "wall_time_s"
         ]
     );
     assert_eq!(csv.rows.len(), 6);
+    // All six on the ensemble engine (one batch, lanes of two periods).
+    assert!(
+        csv.rows
+            .iter()
+            .all(|r| r[csv.column("engine")] == "ensemble")
+    );
     let mut diverged = 0;
     for r in 0..6 {
         let (h, seed) = (["0.1", "0.25"][r / 3], 5 + (r % 3) as u64);
@@ -1001,5 +1008,121 @@ fn view_html_commands_regenerate_their_rows() {
             Some(csv.rows[r][csv.column("controller.angle_error")].as_str()),
             "run {r}"
         );
+    }
+}
+
+/// runs.csv without its `engine` and `wall_time_s` columns (the last
+/// two, checked), and the engines the rows name.
+fn runs_without_engine(path: &Path) -> (String, Vec<String>) {
+    let mut out = String::new();
+    let mut engines = Vec::new();
+    for (k, line) in runs_without_wall_time(path).lines().enumerate() {
+        let (rest, engine) = line.rsplit_once(',').expect("a row with commas");
+        if k == 0 {
+            assert_eq!(engine, "engine", "the engine column of {}", path.display());
+        } else {
+            engines.push(engine.to_string());
+        }
+        out.push_str(rest);
+        out.push('\n');
+    }
+    (out, engines)
+}
+
+/// `formctl sweep` with `FORMCTL_SIMD` set to `level`.
+#[track_caller]
+fn sweep_at(level: &str, file: &Path, out: &Path, extra: &[&str]) {
+    let o = std::process::Command::new(bin())
+        .arg("sweep")
+        .arg(file)
+        .arg("--out")
+        .arg(out)
+        .arg("--quiet")
+        .args(extra)
+        .env("FORMCTL_SIMD", level)
+        .output()
+        .expect("cannot start formctl");
+    assert!(
+        o.status.success(),
+        "{level} {extra:?}: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+}
+
+/// The ensemble engine (several runs at once, one per SIMD lane) changes
+/// no number: `runs.csv` is the same bytes as every run alone on the fast
+/// engine (`--no-ensemble`) but for its `engine` and `wall_time_s`
+/// columns, at every SIMD level, on 1 and 2 threads and merged from
+/// shards; `summary.md` the same bytes across levels, threads and shards.
+/// Both laws: sampled runs of two periods (lanes of two clocks in a
+/// batch), continuous runs more than a batch's lanes.
+#[test]
+fn the_bytes_do_not_depend_on_the_engine_level_threads_or_shards() {
+    let s = Scratch::new("sweep-ensemble");
+    let file = shipped("paper-sampled");
+    let cases: [&[&str]; 2] = [
+        &[
+            "--no-plots",
+            "--set",
+            "simulation.duration=12",
+            "--vary",
+            "simulation.period=0.08,0.16",
+            "--seeds",
+            "0..13",
+        ],
+        &[
+            "--no-plots",
+            "--mode",
+            "continuous",
+            "--set",
+            "simulation.duration=4",
+            "--seeds",
+            "0..11",
+        ],
+    ];
+    for (c, common) in cases.iter().enumerate() {
+        let alone = s.path(&format!("alone{c}"));
+        let mut a = common.to_vec();
+        a.extend(["--no-ensemble", "--threads", "1"]);
+        sweep_at("avx2", &file, &alone, &a);
+        let (want, engines) = runs_without_engine(&alone.join("runs.csv"));
+        assert!(engines.iter().all(|e| e == "fast"), "{engines:?}");
+        let mut summary: Option<Vec<u8>> = None;
+        for level in ["portable", "avx2", "avx512"] {
+            for threads in ["1", "2"] {
+                let d = s.path(&format!("c{c}-{level}-{threads}"));
+                let mut a = common.to_vec();
+                a.extend(["--threads", threads]);
+                sweep_at(level, &file, &d, &a);
+                let (got, engines) = runs_without_engine(&d.join("runs.csv"));
+                assert_eq!(got, want, "case {c}, {level}, {threads} thread(s)");
+                assert!(engines.iter().all(|e| e == "ensemble"), "{engines:?}");
+                let sm = bytes(&d.join("summary.md"));
+                assert!(
+                    summary.get_or_insert_with(|| sm.clone()) == &sm,
+                    "{level} {threads}"
+                );
+            }
+        }
+        let sharded = s.path(&format!("sharded{c}"));
+        for k in 0..3 {
+            let shard = format!("{k}/3");
+            let mut a = common.to_vec();
+            a.extend(["--shard", &shard]);
+            sweep_at("portable", &file, &sharded, &a);
+        }
+        formctl(&args(&[
+            &"sweep",
+            &"merge",
+            &sharded,
+            &"--quiet",
+            &"--no-plots",
+        ]))
+        .expect_code(0);
+        let (got, _) = runs_without_engine(&sharded.join("runs.csv"));
+        assert_eq!(got, want, "case {c}, merged shards");
+        assert!(summary.as_ref() == Some(&bytes(&sharded.join("summary.md"))));
+        let text = String::from_utf8(summary.unwrap()).unwrap();
+        assert!(text.contains("## Engines"), "{text}");
     }
 }

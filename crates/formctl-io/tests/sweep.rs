@@ -235,6 +235,7 @@ fn sample_rows() -> Vec<RunRow> {
             diverged_t: None,
             winding_ok: true,
             steps: 600,
+            engine: "ensemble".into(),
             wall_time_s: 0.001,
         },
         RunRow {
@@ -251,6 +252,7 @@ fn sample_rows() -> Vec<RunRow> {
             diverged_t: Some(7.25),
             winding_ok: false,
             steps: 72,
+            engine: "reference".into(),
             wall_time_s: 0.5,
         },
     ]
@@ -271,6 +273,7 @@ fn same(a: &RunRow, b: &RunRow) -> bool {
         && o(a.diverged_t, b.diverged_t)
         && a.winding_ok == b.winding_ok
         && a.steps == b.steps
+        && a.engine == b.engine
         && f(a.wall_time_s, b.wall_time_s)
 }
 
@@ -447,7 +450,7 @@ fn rows_in_memory_are_each_runs_own_metrics() {
             .unwrap()
             .run(&mut formctl_sim::engine::NoObserver)
             .unwrap();
-        let want = RunRow::new(
+        let mut want = RunRow::new(
             row.run,
             row.values.clone(),
             sc.seed(),
@@ -455,9 +458,89 @@ fn rows_in_memory_are_each_runs_own_metrics() {
             &report,
             row.wall_time_s,
         );
+        // The batch ran them together on the ensemble engine (the three
+        // in one batch, their periods 0.05 and 3 in their own lanes), the
+        // run alone on the fast engine: the same numbers.
+        assert_eq!((row.engine.as_str(), report.engine), ("ensemble", "fast"));
+        want.engine = row.engine.clone();
         assert_eq!(*row, want);
         assert_eq!(row.seed, Some(2 + row.run % 2));
     }
     // Period 3 diverges, 0.05 does not.
     assert!(out.rows[0].diverged.is_none() && out.rows[1].diverged.is_some());
+}
+
+/// A run's simulation, built from its grid point's by the run's own
+/// start (`Plan::simulation`), is the one its scenario gives validated in
+/// full: on every shipped scenario with a random start, over seeds and a
+/// varied key, compared field by field (their `Debug` text, every number
+/// in shortest round-trip form).
+#[test]
+fn the_cheap_run_simulation_is_the_validated_one() {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios");
+    let mut checked = 0;
+    for entry in std::fs::read_dir(&dir).unwrap() {
+        let path = entry.unwrap().path();
+        if path.extension().is_none_or(|e| e != "toml") {
+            continue;
+        }
+        let text = std::fs::read_to_string(&path).unwrap();
+        let args = SweepArgs {
+            sets: vec!["simulation.duration=2".into()],
+            vary: vec!["controller.c=1.5,2".into()],
+            seeds: Some("3..6".into()),
+            ..SweepArgs::default()
+        };
+        let Ok(plan) = SweepDefinition::parse(&text, &args).and_then(|d| Plan::new(d, false))
+        else {
+            // Explicit initial positions: no seeds to vary.
+            continue;
+        };
+        for k in 0..plan.runs() {
+            let cheap = plan.simulation(k).unwrap();
+            let full = plan.simulation_validated(k).unwrap();
+            assert_eq!(
+                format!("{cheap:?}"),
+                format!("{full:?}"),
+                "{}, run {k}",
+                path.display()
+            );
+        }
+        checked += 1;
+    }
+    assert!(checked >= 5, "{checked} scenarios checked");
+}
+
+/// A sweep's warnings count runs: 16 periods x 50 seeds are 800 runs,
+/// and a period warning raised twice by one grid point (beyond `h_max`
+/// and beyond `h*`) counts its 50 runs once (the count was 1100).
+#[test]
+fn warnings_count_runs_not_warnings() {
+    let args = SweepArgs {
+        vary: vec!["simulation.period=0.05:0.2:16".into()],
+        seeds: Some("0..50".into()),
+        ..SweepArgs::default()
+    };
+    let plan = Plan::new(SweepDefinition::parse(PAPER_SAMPLED, &args).unwrap(), false).unwrap();
+    let period = plan
+        .warnings
+        .iter()
+        .find(|w| w.kind == "simulation.period")
+        .expect("a period warning");
+    // Every point warns about the period (all are above h_max).
+    let warned = plan
+        .points
+        .iter()
+        .filter(|p| {
+            formctl_io::check::check_scenario(&p.scenario, false)
+                .warnings
+                .iter()
+                .any(|w| w.starts_with("simulation.period:"))
+        })
+        .count() as u64;
+    assert_eq!(period.runs, 50 * warned);
+    assert!(period.runs <= plan.runs());
+    for w in &plan.warnings {
+        assert!(w.runs <= plan.runs(), "{w:?}");
+    }
 }

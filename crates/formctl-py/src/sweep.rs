@@ -143,12 +143,12 @@ fn read_seeds(seeds: Option<&Bound<'_, PyAny>>) -> PyResult<Result<Option<Seeds>
         .map_err(python_field))
 }
 
-/// _sweep(scenario, vary=None, seeds=None, threads=None, mode=None) -> dict
+/// _sweep(scenario, vary=None, seeds=None, threads=None, mode=None, ensemble=True) -> dict
 ///
 /// The columns of formctl.sweep's table, in order, as NumPy arrays or
 /// lists; see formctl.sweep.
 #[pyfunction]
-#[pyo3(name = "_sweep", signature = (scenario, vary = None, seeds = None, threads = None, mode = None))]
+#[pyo3(name = "_sweep", signature = (scenario, vary = None, seeds = None, threads = None, mode = None, ensemble = true))]
 pub fn sweep_columns<'py>(
     py: Python<'py>,
     scenario: &Bound<'py, PyScenario>,
@@ -156,6 +156,7 @@ pub fn sweep_columns<'py>(
     seeds: Option<&Bound<'py, PyAny>>,
     threads: Option<usize>,
     mode: Option<&str>,
+    ensemble: bool,
 ) -> PyResult<Bound<'py, PyDict>> {
     let serr = |e: ScenarioErrors| scenario_error(py, &e);
     let mut base = scenario.get().document().clone();
@@ -179,6 +180,7 @@ pub fn sweep_columns<'py>(
             &shard_runs(plan.runs(), None),
             &BatchOptions {
                 threads,
+                ensemble,
                 ..BatchOptions::default()
             },
         )
@@ -265,6 +267,10 @@ fn columns<'py>(py: Python<'py>, plan: &Plan, rows: &[RunRow]) -> PyResult<Bound
     out.set_item(
         "steps",
         Array1::from_iter(rows.iter().map(|r| r.steps as i64)).into_pyarray(py),
+    )?;
+    out.set_item(
+        "engine",
+        PyList::new(py, rows.iter().map(|r| r.engine.clone()))?,
     )?;
     out.set_item("wall_time_s", f(&|r| r.wall_time_s))?;
     Ok(out)

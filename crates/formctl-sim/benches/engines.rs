@@ -13,7 +13,14 @@
 //!   start and the end only, as the baseline keeps nothing. `-1t` cases run
 //!   on a pool of one thread.
 //! * `montecarlo/*`: the paper's scenario over seeds 0..K through the batch
-//!   API on all cores (every run computes its metrics at every record).
+//!   API on all cores (every run computes its metrics at every record), on
+//!   the ensemble engine (the default) and every run alone (`-alone`).
+//! * `ensemble/*`: one batch of the ensemble engine on one thread, the
+//!   paper's scenario from 8 (sampled) or 32 (continuous) seeds, with its
+//!   records (`-records`, every 0.05 s with their metrics) and without
+//!   (records at the start and the end only): agent-steps per second, to
+//!   set beside `roofline/*` (the kernel's limit) and beside one run
+//!   alone (`single-*`, the same runs one by one).
 //! * `roofline/*`: the sampled law's arithmetic (one atan2, one tanh, one
 //!   sqrt per agent with the update) on arrays in L1 (4096 agents) and out of
 //!   cache (2^21 agents), repeated in place: the compute limit the engines
@@ -204,6 +211,64 @@ fn baseline(c: &mut Criterion) {
     }
 }
 
+/// `ensemble/*`: a batch of the ensemble against the same runs alone, on
+/// one thread; throughput in agent-steps (holds x N, or right-hand-side
+/// evaluations x N).
+fn ensemble(c: &mut Criterion) {
+    use formctl_sim::engine::ensemble;
+    let mut g = c.benchmark_group("ensemble");
+    g.sample_size(20)
+        .warm_up_time(Duration::from_millis(500))
+        .measurement_time(Duration::from_secs(3));
+    let cont = Mode::Continuous {
+        rtol: 1e-9,
+        atol: 1e-12,
+    };
+    let samp = Mode::Sampled { period: 0.1 };
+    for (label, mode, runs) in [("sampled", samp, ensemble::RUNS), ("continuous", cont, 32)] {
+        for records in [true, false] {
+            let sims: Vec<Simulation> = (0..runs as u64)
+                .map(|seed| {
+                    let sim = formctl_sim::paper::simulation_from(
+                        mode,
+                        formctl_sim::paper::initial(seed),
+                    );
+                    if records {
+                        sim
+                    } else {
+                        let mut cfg = *sim.config();
+                        cfg.output_interval = cfg.duration;
+                        sim.with_config(cfg).unwrap()
+                    }
+                })
+                .collect();
+            let refs: Vec<&Simulation> = sims.iter().collect();
+            let reports = ensemble::run(&refs, None).unwrap();
+            let evals: u64 = reports
+                .iter()
+                .map(|r| agent_evals(r.as_ref().unwrap(), 7))
+                .sum();
+            let suffix = if records { "-records" } else { "" };
+            eprintln!(
+                "probe ensemble/{label}{suffix}: runs={runs} simd={} agent_steps={evals}",
+                SimdLevel::current().name()
+            );
+            g.throughput(Throughput::Elements(evals));
+            g.bench_function(format!("{label}{suffix}"), |b| {
+                b.iter(|| ensemble::run(black_box(&refs), None).unwrap())
+            });
+            g.bench_function(format!("single-{label}{suffix}"), |b| {
+                b.iter(|| {
+                    for s in &sims {
+                        black_box(s.run_on(EngineKind::Fast, &mut NoObserver).unwrap());
+                    }
+                })
+            });
+        }
+    }
+    g.finish();
+}
+
 fn montecarlo(c: &mut Criterion) {
     let mut g = c.benchmark_group("montecarlo");
     g.sample_size(10)
@@ -221,15 +286,23 @@ fn montecarlo(c: &mut Criterion) {
             },
         ),
     ] {
-        let batch = || {
-            run_batch(runs, &BatchOptions::default(), |k| {
-                Ok(formctl_sim::paper::simulation_from(
-                    mode,
-                    formctl_sim::paper::initial(k as u64),
-                ))
-            })
+        let batch_with = |ensemble: bool| {
+            run_batch(
+                runs,
+                &BatchOptions {
+                    ensemble,
+                    ..BatchOptions::default()
+                },
+                |k| {
+                    Ok(formctl_sim::paper::simulation_from(
+                        mode,
+                        formctl_sim::paper::initial(k as u64),
+                    ))
+                },
+            )
             .unwrap()
         };
+        let batch = || batch_with(true);
         let t0 = Instant::now();
         let out = batch();
         let diverged = out
@@ -246,6 +319,7 @@ fn montecarlo(c: &mut Criterion) {
         );
         g.throughput(Throughput::Elements(runs as u64));
         g.bench_function(name, |b| b.iter(batch));
+        g.bench_function(format!("{name}-alone"), |b| b.iter(|| batch_with(false)));
     }
     g.finish();
 }
@@ -325,5 +399,5 @@ fn roofline(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, paper, baseline, montecarlo, roofline);
+criterion_group!(benches, paper, baseline, montecarlo, ensemble, roofline);
 criterion_main!(benches);

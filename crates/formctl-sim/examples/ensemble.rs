@@ -44,7 +44,12 @@ fn main() {
     };
     time("single", &mut || {
         sims.iter()
-            .map(|s| s.run_on(EngineKind::Fast, &mut NoObserver).unwrap().solver.steps)
+            .map(|s| {
+                s.run_on(EngineKind::Fast, &mut NoObserver)
+                    .unwrap()
+                    .solver
+                    .steps
+            })
             .sum()
     });
     time("ensemble", &mut || {

@@ -244,8 +244,10 @@ where
                 vec![run.map(finish)]
             }
             Job::Together(r) => {
-                let batch: Vec<&Simulation> =
-                    sims[r.clone()].iter().filter_map(|s| s.as_ref().ok()).collect();
+                let batch: Vec<&Simulation> = sims[r.clone()]
+                    .iter()
+                    .filter_map(|s| s.as_ref().ok())
+                    .collect();
                 together(start + r.start, &batch, opts)
                     .into_iter()
                     .map(|run| run.map(finish))
@@ -271,10 +273,16 @@ where
     F: Fn(usize) -> Result<Simulation, SimError> + Sync,
 {
     let mut all = Vec::with_capacity(count);
-    run_batch_streaming(count, opts, make, |run| run, |part| {
-        all.extend(part);
-        ControlFlow::Continue(())
-    })?;
+    run_batch_streaming(
+        count,
+        opts,
+        make,
+        |run| run,
+        |part| {
+            all.extend(part);
+            ControlFlow::Continue(())
+        },
+    )?;
     Ok(all)
 }
 

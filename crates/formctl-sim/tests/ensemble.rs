@@ -63,8 +63,12 @@ fn lane(topology: &Topology, seed: u64, mode: Mode, duration: f64, output: f64) 
     let radii: Vec<f64> = (0..n).map(|_| rng.random_range(0.8..3.0)).collect();
     let mut angles: Vec<f64> = (0..n).map(|_| rng.random_range(0.0..TWO_PI)).collect();
     angles.sort_by(f64::total_cmp);
-    let problem =
-        Problem::new(gains, topology.clone(), &FormationSpec::Polar { radii, angles }).unwrap();
+    let problem = Problem::new(
+        gains,
+        topology.clone(),
+        &FormationSpec::Polar { radii, angles },
+    )
+    .unwrap();
     let target = Target::new(TargetMotion::Sine {
         start: Vec2::new(0.1, -0.2),
         speed: 0.2,
@@ -133,19 +137,36 @@ fn compare(sims: &[Simulation], what: &str) -> Vec<RunReport> {
 #[test]
 fn sampled_lanes_are_the_single_runs_bits() {
     let mut diverged = 0;
-    for (case, (n, kind)) in [(7, 0), (2, 0), (9, 3), (5, 1), (12, 2), (MAX_AGENTS, 0), (20, 3)]
-        .into_iter()
-        .enumerate()
+    for (case, (n, kind)) in [
+        (7, 0),
+        (2, 0),
+        (9, 3),
+        (5, 1),
+        (12, 2),
+        (MAX_AGENTS, 0),
+        (20, 3),
+    ]
+    .into_iter()
+    .enumerate()
     {
         let topology = graph(n, kind, case as u64);
         let runs = if case % 2 == 0 { RUNS } else { 5 };
         let output = if case % 3 == 0 { 0.1 } else { 0.5 };
         let sims: Vec<Simulation> = (0..runs)
             .map(|r| {
-                let sim = lane(&topology, 100 * case as u64 + r as u64, sampled(0.1), 8.0, output);
+                let sim = lane(
+                    &topology,
+                    100 * case as u64 + r as u64,
+                    sampled(0.1),
+                    8.0,
+                    output,
+                );
                 let law = LawVariant {
-                    angle_error: [AngleError::Continuous, AngleError::Wrapped, AngleError::Shortest]
-                        [case % 3],
+                    angle_error: [
+                        AngleError::Continuous,
+                        AngleError::Wrapped,
+                        AngleError::Shortest,
+                    ][case % 3],
                     compensate_hold: case == 4,
                     max_speed: (case % 2 == 1 && r % 2 == 0).then_some(0.8),
                 };
@@ -158,7 +179,10 @@ fn sampled_lanes_are_the_single_runs_bits() {
             .collect();
         let reports = compare(&sims, &format!("case {case}, n {n}, graph {kind}"));
         diverged += reports.iter().filter(|r| r.divergence.is_some()).count();
-        assert!(reports.iter().any(|r| r.metrics.records > 10), "case {case}");
+        assert!(
+            reports.iter().any(|r| r.metrics.records > 10),
+            "case {case}"
+        );
     }
     // The random gains leave most runs stable: the comparison is of whole
     // runs, not of early stops.
@@ -240,7 +264,10 @@ fn continuous_lanes_are_the_single_runs_bits() {
             .collect();
         let reports = compare(&sims, &format!("continuous case {case}"));
         assert!(reports.iter().all(|r| r.solver.steps > 5), "case {case}");
-        assert!(reports.iter().all(|r| r.divergence.is_none()), "case {case}");
+        assert!(
+            reports.iter().all(|r| r.divergence.is_none()),
+            "case {case}"
+        );
         rejected += reports.iter().map(|r| r.solver.rejected).sum::<u64>();
     }
     // Some steps are rejected, so rejection is compared too.
@@ -262,7 +289,12 @@ fn continuous_lanes_that_give_up_are_replaced() {
     let reports = compare(&sims, "a step budget");
     let d = reports[2].divergence.as_ref().expect("run 2 gives up");
     assert!(d.reason.contains("step budget"), "{d:?}");
-    assert!(reports.iter().enumerate().all(|(k, r)| k == 2 || r.divergence.is_none()));
+    assert!(
+        reports
+            .iter()
+            .enumerate()
+            .all(|(k, r)| k == 2 || r.divergence.is_none())
+    );
 }
 
 /// What the ensemble does not take, and why; what it takes of mixed
@@ -307,7 +339,11 @@ fn the_ensemble_names_what_it_does_not_take() {
             ..Variants::default()
         })
         .unwrap();
-    assert!(ensemble::uncovered(&wrapped).unwrap().contains("angle_error"));
+    assert!(
+        ensemble::uncovered(&wrapped)
+            .unwrap()
+            .contains("angle_error")
+    );
     // Runs of two shapes in one batch: every run refused, none run.
     let star = lane(&graph(7, 1, 0), 1, sampled(0.1), 5.0, 0.5);
     assert!(!ensemble::fits(&base, &star));

@@ -8,7 +8,7 @@ use crate::output::{DataFormat, OutputError};
 use crate::runner::RunError;
 use crate::scenario::{PAPER_CONTINUOUS, PAPER_SAMPLED};
 use crate::sweep::stats::{Z95, quantile, sorted_finite, wilson};
-use crate::sweep::summary::{PointStats, bound, pct, point_stats};
+use crate::sweep::summary::{PointStats, bound, pct};
 use crate::sweep::{
     Plan, RunRow, SweepArgs, SweepDefinition, SweepError, SweepOptions, run_sweep, spec,
 };
@@ -164,6 +164,8 @@ pub fn run_studies(out: &Path, plots: bool, which: Studies) -> Result<Vec<Study>
                 plots,
                 shard: None,
                 threads: None,
+                ensemble: true,
+                keep_rows: true,
             },
             None,
             None,
@@ -173,12 +175,12 @@ pub fn run_studies(out: &Path, plots: bool, which: Studies) -> Result<Vec<Study>
             return Err(RunError::Output(OutputError::Unsupported(format!(
                 "study {}: {} of {} runs finished: {}",
                 spec.dir,
-                outcome.rows.len(),
+                outcome.tally.rows,
                 outcome.planned,
                 outcome.failures.join("; ")
             ))));
         }
-        let stats = point_stats(&plan, &outcome.rows);
+        let stats = outcome.tally.point_stats();
         studies.push(Study {
             spec,
             plan,

@@ -14,7 +14,7 @@
 
 use super::plan::Plan;
 use super::spec::{Spacing, as_number, display};
-use super::summary::{PointStats, point_stats};
+use super::summary::{PointStats, Tally};
 use super::table::RunRow;
 use crate::output::OutputError;
 use formctl_viz::plot::{Figure, ImageFormat};
@@ -85,17 +85,22 @@ pub fn write_figures(
     rows: &[RunRow],
     dir: &Path,
 ) -> Result<Vec<PathBuf>, OutputError> {
+    figures_of_tally(plan, &Tally::from_rows(plan, rows), dir)
+}
+
+/// [`write_figures`] from a [`Tally`] of the rows.
+pub fn figures_of_tally(
+    plan: &Plan,
+    tally: &Tally,
+    dir: &Path,
+) -> Result<Vec<PathBuf>, OutputError> {
     let def = &plan.definition;
     let name = def.name().unwrap_or("sweep");
-    let stats = point_stats(plan, rows);
+    let stats = tally.point_stats();
     match def.vary.as_slice() {
         [] => {
-            let times: Vec<f64> = rows.iter().filter_map(|r| r.convergence_time).collect();
-            let closest: Vec<f64> = rows
-                .iter()
-                .filter_map(|r| r.min_pair_distance)
-                .filter(|d| d.is_finite())
-                .collect();
+            let (times, closest) = tally.samples();
+            let closest: Vec<f64> = closest.into_iter().filter(|d| d.is_finite()).collect();
             let r_min = plan.points[0].r_min();
             let marks: Vec<Mark> = [0.01, 0.05, 0.1]
                 .iter()
@@ -104,7 +109,7 @@ pub fn write_figures(
                     x: f * r_min,
                 })
                 .collect();
-            let title = format!("{name}: {} runs", rows.len());
+            let title = format!("{name}: {} runs", tally.rows);
             let fig = render_histograms(&HistogramFigure {
                 title: &title,
                 convergence_time: &times,

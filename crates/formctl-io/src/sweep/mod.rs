@@ -41,12 +41,14 @@ pub mod table;
 pub use definition::{SweepArgs, SweepDefinition, SweepStatus};
 pub use plan::{Plan, Point, Prediction, WarningCount};
 pub use spec::{Seeds, Shard, Spacing, Vary, parse_seeds, parse_shard, parse_vary};
+pub use summary::Tally;
 pub use table::RunRow;
 
 use crate::output::{DataFormat, OutputError, prepare_directory};
 use crate::scenario::ScenarioErrors;
 use formctl_sim::SimError;
-use formctl_sim::batch::{BatchOptions, run_batch};
+use formctl_sim::batch::{BatchOptions, BatchRun, run_batch_streaming};
+use std::ops::ControlFlow;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicBool;
 use std::time::Instant;
@@ -88,13 +90,25 @@ pub struct SweepOptions {
     pub shard: Option<Shard>,
     /// Worker threads (`None`: all cores).
     pub threads: Option<usize>,
+    /// Whether the runs the ensemble engine takes run on it, one per SIMD
+    /// lane (`--no-ensemble` turns it off: every run alone, the same
+    /// numbers; only the rows' `engine` and `wall_time_s` differ).
+    pub ensemble: bool,
+    /// Whether [`SweepOutcome::rows`] keeps every row (the rows are
+    /// streamed to the runs table either way; a study that reads them back
+    /// in memory asks for them).
+    pub keep_rows: bool,
 }
 
 /// A finished (or interrupted) sweep.
 #[derive(Debug, Clone)]
 pub struct SweepOutcome {
-    /// The rows of the runs that finished, in run order.
+    /// The rows of the runs that finished, in run order, when
+    /// [`SweepOptions::keep_rows`] asked for them (else empty).
     pub rows: Vec<RunRow>,
+    /// What the summary needs of every row (counts, the quantiles'
+    /// samples, the engines).
+    pub tally: Tally,
     /// Runs this invocation was to run (all, or the shard's).
     pub planned: u64,
     /// Whether every planned run finished.
@@ -166,10 +180,12 @@ fn keys(plan: &Plan) -> Vec<String> {
 /// Runs the plan (or its shard) in parallel and writes everything.
 ///
 /// The definition file is written first, marked incomplete, then the
-/// batch runs; when `cancel` is set the batch stops cleanly and what
-/// finished is written, marked incomplete (`complete = false` in the
-/// definition file, a banner in `summary.md`). `on_finished` is called
-/// after each run (a progress bar).
+/// batch runs; its rows go to `runs.csv` wave by wave as they finish, in
+/// run order (a Parquet table is written at the end, from the rows kept
+/// in memory), and into a [`Tally`] for the summary. When `cancel` is set
+/// the batch stops cleanly and what finished is written, marked
+/// incomplete (`complete = false` in the definition file, a banner in
+/// `summary.md`). `on_finished` is called after each run (a progress bar).
 pub fn run_sweep(
     plan: &Plan,
     opts: &SweepOptions,
@@ -188,43 +204,109 @@ pub fn run_sweep(
             runs_done: 0,
         }),
     )?;
-    let RunRows {
-        rows,
-        failures,
-        wall_time_s,
-    } = run_rows(
-        plan,
-        &runs,
-        &BatchOptions {
-            threads: opts.threads,
-            cancel,
-            on_finished,
+    let data = opts.out.join(runs_file(opts.shard, opts.format));
+    let mut csv = match opts.format {
+        DataFormat::Csv => Some(table::RowWriter::create(&data, &keys(plan))?),
+        DataFormat::Parquet => None,
+    };
+    let keep = opts.keep_rows || opts.format == DataFormat::Parquet;
+    let format_fields = csv.is_some();
+    let mut rows = Vec::new();
+    let mut tally = Tally::new(plan);
+    let mut failures = Vec::new();
+    let mut written: Result<(), OutputError> = Ok(());
+    let started = Instant::now();
+    let batch = BatchOptions {
+        threads: opts.threads,
+        cancel,
+        on_finished,
+        ensemble: opts.ensemble,
+    };
+    run_batch_streaming(
+        runs.len(),
+        &batch,
+        |j| plan.simulation(runs[j]),
+        |b| finished_row(plan, runs[b.index], &b, format_fields),
+        |wave| {
+            for done in wave.into_iter().flatten() {
+                match done {
+                    Ok((row, fields)) => {
+                        if let (Some(w), Some(fields)) = (&mut csv, &fields) {
+                            written = w.write(fields);
+                        }
+                        tally.add(&row);
+                        if keep {
+                            rows.push(row);
+                        }
+                    }
+                    Err(f) => failures.push(f),
+                }
+                if written.is_err() {
+                    return ControlFlow::Break(());
+                }
+            }
+            ControlFlow::Continue(())
         },
     )?;
-    let complete = rows.len() == runs.len();
+    let wall_time_s = started.elapsed().as_secs_f64();
+    written?;
+    let complete = tally.rows == runs.len() as u64;
     let mut files = vec![def_path.clone()];
-    let data = opts.out.join(runs_file(opts.shard, opts.format));
-    write_rows(&data, opts.format, plan, &rows)?;
+    match csv {
+        Some(w) => w.finish()?,
+        None => write_rows(&data, opts.format, plan, &rows)?,
+    }
     files.push(data);
     if opts.shard.is_none() {
-        files.extend(write_report(plan, &rows, complete, &opts.out, opts.plots)?);
+        files.extend(write_report(plan, &tally, complete, &opts.out, opts.plots)?);
     }
     write_text(
         &def_path,
         &def.to_toml(&SweepStatus {
             shard: opts.shard,
             complete,
-            runs_done: rows.len() as u64,
+            runs_done: tally.rows,
         }),
     )?;
+    if !opts.keep_rows {
+        rows = Vec::new();
+    }
     Ok(SweepOutcome {
         planned: runs.len() as u64,
         rows,
+        tally,
         complete,
         failures,
         files,
         wall_time_s,
     })
+}
+
+/// Run `k`'s row from its finished batch run (with its `runs.csv`
+/// fields, formatted here, on the thread that ran it, when `fields`), or
+/// why the engine refused it.
+fn finished_row(
+    plan: &Plan,
+    k: u64,
+    b: &BatchRun,
+    fields: bool,
+) -> Result<(RunRow, Option<Vec<String>>), String> {
+    let (p, seed) = plan.definition.run_point(k);
+    match &b.result {
+        Ok(report) => {
+            let row = RunRow::new(
+                k,
+                run_values(plan, k),
+                seed.or_else(|| plan.points[p as usize].scenario.seed()),
+                plan.winding_ok[k as usize],
+                report,
+                b.wall_time_s,
+            );
+            let f = fields.then(|| row.fields());
+            Ok((row, f))
+        }
+        Err(e) => Err(format!("run {k}: {e}")),
+    }
 }
 
 /// The rows of some runs of a plan, computed in memory.
@@ -245,32 +327,28 @@ pub struct RunRows {
 /// skipped by `opts.cancel` have no row; runs the engine refuses are listed
 /// in `failures`.
 pub fn run_rows(plan: &Plan, runs: &[u64], opts: &BatchOptions<'_>) -> Result<RunRows, SweepError> {
-    let def = &plan.definition;
     let started = Instant::now();
-    let batch = run_batch(runs.len(), opts, |j| plan.simulation(runs[j]))?;
-    let wall_time_s = started.elapsed().as_secs_f64();
-    let mut rows = Vec::with_capacity(batch.len());
+    let mut rows = Vec::with_capacity(runs.len());
     let mut failures = Vec::new();
-    for (j, b) in batch.iter().enumerate() {
-        let Some(b) = b else { continue };
-        let k = runs[j];
-        let (p, seed) = def.run_point(k);
-        match &b.result {
-            Ok(report) => rows.push(RunRow::new(
-                k,
-                run_values(plan, k),
-                seed.or_else(|| plan.points[p as usize].scenario.seed()),
-                plan.winding_ok[k as usize],
-                report,
-                b.wall_time_s,
-            )),
-            Err(e) => failures.push(format!("run {k}: {e}")),
-        }
-    }
+    run_batch_streaming(
+        runs.len(),
+        opts,
+        |j| plan.simulation(runs[j]),
+        |b| finished_row(plan, runs[b.index], &b, false),
+        |wave| {
+            for done in wave.into_iter().flatten() {
+                match done {
+                    Ok((row, _)) => rows.push(row),
+                    Err(f) => failures.push(f),
+                }
+            }
+            ControlFlow::Continue(())
+        },
+    )?;
     Ok(RunRows {
         rows,
         failures,
-        wall_time_s,
+        wall_time_s: started.elapsed().as_secs_f64(),
     })
 }
 
@@ -296,10 +374,10 @@ fn write_rows(
 }
 
 /// `base.toml`, `summary.md` and, with `plots`, the figures and
-/// `view.html`.
+/// `view.html`, from the tally of the rows.
 fn write_report(
     plan: &Plan,
-    rows: &[RunRow],
+    tally: &Tally,
     complete: bool,
     out: &Path,
     plots: bool,
@@ -309,7 +387,7 @@ fn write_report(
     let mut files = vec![p];
     let mut shown = Vec::new();
     if plots {
-        for f in figures::write_figures(plan, rows, out)? {
+        for f in figures::figures_of_tally(plan, tally, out)? {
             if f.extension().is_some_and(|e| e == "png")
                 && let Some(name) = f.file_name()
             {
@@ -319,11 +397,15 @@ fn write_report(
         }
     }
     let p = out.join("summary.md");
-    write_text(&p, &summary::summary_markdown(plan, rows, complete, &shown))?;
+    write_text(
+        &p,
+        &summary::summary_of_tally(plan, tally, complete, &shown),
+    )?;
     files.push(p);
     if plots {
         let p = out.join("view.html");
-        let html = formctl_viz::viewer::sweep_html(&page::sweep_page(plan, rows, complete, &shown));
+        let html =
+            formctl_viz::viewer::sweep_html(&page::page_of_tally(plan, tally, complete, &shown));
         write_text(&p, &html)?;
         files.push(p);
     }
@@ -520,7 +602,13 @@ pub fn merge(dir: &Path, plots: bool) -> Result<MergeOutcome, SweepError> {
     let p = dir.join(runs_file(None, format));
     write_rows(&p, format, &plan, &rows)?;
     files.push(p);
-    files.extend(write_report(&plan, &rows, true, dir, plots)?);
+    files.extend(write_report(
+        &plan,
+        &Tally::from_rows(&plan, &rows),
+        true,
+        dir,
+        plots,
+    )?);
     let p = dir.join(sweep_file(None));
     write_text(
         &p,

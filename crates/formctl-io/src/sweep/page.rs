@@ -4,7 +4,7 @@
 //! [`formctl_viz::viewer::sweep_html`].
 
 use super::plan::Plan;
-use super::summary::{description, measured_table, point_stats, predicted_table};
+use super::summary::{Tally, description, engines_line, measured_table, predicted_table};
 use super::table::{RunRow, header};
 use formctl_viz::viewer::{SweepPage, SweepRow, SweepTable};
 
@@ -65,13 +65,21 @@ fn table((columns, cells): (Vec<String>, Vec<Vec<String>>), title: &str) -> Swee
 /// with the columns of `runs.csv` but `wall_time_s` (so the page is the
 /// same bytes for the same sweep, sharded or not) and each run's command.
 pub fn sweep_page(plan: &Plan, rows: &[RunRow], complete: bool, figures: &[String]) -> SweepPage {
+    page_of_tally(plan, &Tally::from_rows(plan, rows), complete, figures)
+}
+
+/// [`sweep_page`] from a [`Tally`] of the rows (which keeps the first
+/// [`MAX_PAGE_RUNS`]).
+pub fn page_of_tally(plan: &Plan, tally: &Tally, complete: bool, figures: &[String]) -> SweepPage {
     let def = &plan.definition;
-    let stats = point_stats(plan, rows);
+    let stats = tally.point_stats();
+    let rows = &tally.first;
+    let total = tally.rows as usize;
     let mut notes = Vec::new();
     if !complete {
         notes.push(format!(
             "INCOMPLETE: {} of {} runs finished (the sweep was interrupted); every number below is over the finished runs only.",
-            rows.len(),
+            total,
             plan.runs()
         ));
     }
@@ -83,10 +91,11 @@ pub fn sweep_page(plan: &Plan, rows: &[RunRow], complete: bool, figures: &[Strin
     let mut columns = header(&keys);
     columns.pop(); // wall_time_s, the one machine-dependent column
     let listed = rows.len().min(MAX_PAGE_RUNS);
+    notes.push(format!("Engines: {}.", engines_line(plan, tally)));
     notes.push(format!(
         "Runs keep no directories: each run's command, run in this directory, regenerates it with every output of formctl run (trajectory, errors, metrics, figures, animation and viewer); {BASE_FILE} is the sweep's base scenario, and the run measures what its row says, bit for bit. runs.csv has every column of every run, wall_time_s included.{}",
-        if listed < rows.len() {
-            format!(" The first {listed} of {} runs are listed here.", rows.len())
+        if listed < total {
+            format!(" The first {listed} of {total} runs are listed here.")
         } else {
             String::new()
         }

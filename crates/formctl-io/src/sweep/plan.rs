@@ -51,6 +51,10 @@ pub struct Point {
     /// The point's scenario, validated (with the first seed under
     /// `--seeds`).
     pub scenario: Scenario,
+    /// Its simulation, built once: run `k`'s is this one from the run's
+    /// own start when the seed changes nothing else (see
+    /// [`Plan::simulation`]).
+    pub simulation: Simulation,
     /// What the theorems say here.
     pub prediction: Prediction,
 }
@@ -197,7 +201,10 @@ impl Plan {
             };
             let report = check_scenario_with(&scenario, false, false);
             // Every warning but the winding applies to all runs of the
-            // point; the winding depends on the seed and is counted below.
+            // point, counted once per kind however many warnings of the
+            // kind the point raises (a count of runs, not of warnings); the
+            // winding depends on the seed and is counted below.
+            let mut kinds: Vec<&str> = Vec::new();
             for w in &report.warnings {
                 if w.starts_with("initial: ")
                     && report.winding.as_ref().is_some_and(|r| !r.consistent)
@@ -205,35 +212,44 @@ impl Plan {
                     continue;
                 }
                 let kind = w.split(':').next().unwrap_or("warning");
-                warn(kind, &format!("{w}{at}"), seeds_per_point);
+                if !kinds.contains(&kind) {
+                    kinds.push(kind);
+                    warn(kind, &format!("{w}{at}"), seeds_per_point);
+                }
             }
             let start = scenario.target().position(0.0);
             let n = scenario.agents();
             let mut seed_errors = 0u64;
             match (def.seeds, scenario.initial_spec()) {
                 (Some(seeds), InitialSpec::Random { region, stream, .. }) => {
-                    for seed in seeds.start..seeds.end {
-                        let spec = InitialSpec::Random {
-                            region: *region,
-                            seed,
-                            stream: *stream,
-                        };
-                        match initial_positions(&spec, n, start) {
-                            Ok(init) => {
-                                let w = analysis::winding(scenario.problem(), &init, start, 1);
-                                if !w.consistent {
-                                    let place = if desc.is_empty() {
-                                        format!("seed {seed}")
-                                    } else {
-                                        format!("seed {seed}, at {desc}")
-                                    };
-                                    warn(
-                                        "initial",
-                                        &format!("initial: {} ({place})", w.explain()),
-                                        1,
-                                    );
+                    // Every seed's start drawn and its winding checked in
+                    // parallel (a million seeds took seconds serially),
+                    // the verdicts in seed order; the first unreachable
+                    // start's explanation is written once.
+                    let spec = |seed| InitialSpec::Random {
+                        region: *region,
+                        seed,
+                        stream: *stream,
+                    };
+                    let winding = |seed| -> Result<analysis::WindingReport, SimError> {
+                        let init = initial_positions(&spec(seed), n, start)?;
+                        Ok(analysis::winding(scenario.problem(), &init, start, 1))
+                    };
+                    use rayon::prelude::*;
+                    let verdicts: Vec<Result<bool, SimError>> = (0..seeds.count() as usize)
+                        .into_par_iter()
+                        .with_min_len(1024)
+                        .map(|i| winding(seeds.start + i as u64).map(|w| w.consistent))
+                        .collect();
+                    let mut unreachable: Option<(u64, u64)> = None;
+                    for (seed, verdict) in (seeds.start..seeds.end).zip(verdicts) {
+                        match verdict {
+                            Ok(consistent) => {
+                                if !consistent {
+                                    let u = unreachable.get_or_insert((seed, 0));
+                                    u.1 += 1;
                                 }
-                                winding_ok.push(w.consistent);
+                                winding_ok.push(consistent);
                             }
                             Err(e) => {
                                 seed_errors += 1;
@@ -249,6 +265,20 @@ impl Plan {
                                 winding_ok.push(false);
                             }
                         }
+                    }
+                    if let Some((seed, count)) = unreachable
+                        && let Ok(w) = winding(seed)
+                    {
+                        let place = if desc.is_empty() {
+                            format!("seed {seed}")
+                        } else {
+                            format!("seed {seed}, at {desc}")
+                        };
+                        warn(
+                            "initial",
+                            &format!("initial: {} ({place})", w.explain()),
+                            count,
+                        );
                     }
                 }
                 _ => {
@@ -276,11 +306,19 @@ impl Plan {
                     .as_ref()
                     .map(|e| e.radial_offset.iter().cloned().fold(0.0, f64::max)),
             };
+            let simulation = match crate::runner::simulation(&scenario) {
+                Ok(sim) => sim,
+                Err(e) => {
+                    errors.push(ScenarioError::new("simulation", format!("{e}{at}")));
+                    continue;
+                }
+            };
             out.push(Point {
                 index: p,
                 indices,
                 doc,
                 scenario,
+                simulation,
                 prediction,
             });
         }
@@ -348,8 +386,39 @@ impl Plan {
         }
     }
 
-    /// Run `k`'s simulation (see [`Plan::scenario`]).
+    /// Run `k`'s simulation: what [`Plan::scenario`] gives, built cheaply.
+    ///
+    /// A seed changes only the random start (`initial.random.seed`; single
+    /// integrators, whose headings it does not draw), and [`Plan::new`]
+    /// has checked every seed's start as the scenario check does (no agent
+    /// on the target), so run `k`'s simulation is its point's, validated
+    /// once, from the run's own start: the verdict of validating the
+    /// run's whole scenario again, without the parse and the checks (they
+    /// were most of a small run's set-up; a test compares the two routes
+    /// on every shipped scenario). Otherwise the run's scenario is built
+    /// and validated in full.
     pub fn simulation(&self, k: u64) -> Result<Simulation, SimError> {
+        let (p, seed) = self.definition.run_point(k);
+        let point = &self.points[p as usize];
+        let single = point.scenario.variants().robot.unicycle().is_none();
+        if let (Some(seed), true, InitialSpec::Random { region, stream, .. }) =
+            (seed, single, point.scenario.initial_spec())
+        {
+            let spec = InitialSpec::Random {
+                region: *region,
+                seed,
+                stream: *stream,
+            };
+            let start = point.scenario.target().position(0.0);
+            let initial = initial_positions(&spec, point.scenario.agents(), start)?;
+            return point.simulation.with_initial(initial);
+        }
+        self.simulation_validated(k)
+    }
+
+    /// Run `k`'s simulation from its scenario validated in full (what
+    /// [`Plan::simulation`] gives, by the long route).
+    pub fn simulation_validated(&self, k: u64) -> Result<Simulation, SimError> {
         let s = self.scenario(k).map_err(|e| SimError::InvalidValue {
             field: e.iter().next().map(|e| e.field.clone()).unwrap_or_default(),
             value: f64::NAN,

@@ -43,37 +43,191 @@ impl PointStats {
 /// The quantile levels of the summary.
 pub const LEVELS: [f64; 3] = [0.05, 0.5, 0.95];
 
-/// The statistics of every grid point from the finished rows.
-pub fn point_stats(plan: &Plan, rows: &[RunRow]) -> Vec<PointStats> {
-    let s = plan.definition.seeds_per_point();
-    let mut groups: Vec<Vec<&RunRow>> = vec![Vec::new(); plan.points.len()];
-    for r in rows {
-        if let Some(g) = groups.get_mut((r.run / s) as usize) {
-            g.push(r);
+/// What a grid point's rows come to, row by row (see [`Tally`]).
+#[derive(Debug, Clone, Default)]
+struct PointTally {
+    runs: u64,
+    converged: u64,
+    diverged: u64,
+    winding_unreachable: u64,
+    converged_reachable: u64,
+    /// Rows per engine: ensemble, fast, reference.
+    engines: [u64; 3],
+    /// Convergence times and closest approaches, in row order.
+    times: Vec<f64>,
+    closest: Vec<f64>,
+}
+
+/// The engines a row can name, in [`Tally`]'s order.
+pub const ENGINES: [&str; 3] = ["ensemble", "fast", "reference"];
+
+/// What the summary, the figures and the page need of a sweep's rows,
+/// gathered row by row: per grid point the counts and the samples of the
+/// quantiles, the rows per engine, and the first [`MAX_PAGE_RUNS`] rows
+/// (the page lists them). A sweep streams its rows to `runs.csv` and keeps
+/// this (about 16 bytes a run), so a million runs need no table in memory.
+///
+/// [`MAX_PAGE_RUNS`]: super::page::MAX_PAGE_RUNS
+#[derive(Debug, Clone)]
+pub struct Tally {
+    seeds_per_point: u64,
+    points: Vec<PointTally>,
+    /// Rows taken.
+    pub rows: u64,
+    /// Rows that converged.
+    pub converged: u64,
+    /// Rows that diverged.
+    pub diverged: u64,
+    /// The first [`MAX_PAGE_RUNS`](super::page::MAX_PAGE_RUNS) rows, in
+    /// the order they were taken (run order).
+    pub first: Vec<RunRow>,
+}
+
+impl Tally {
+    /// Nothing taken yet, for the grid points of `plan`.
+    pub fn new(plan: &Plan) -> Tally {
+        Tally {
+            seeds_per_point: plan.definition.seeds_per_point(),
+            points: vec![PointTally::default(); plan.points.len()],
+            rows: 0,
+            converged: 0,
+            diverged: 0,
+            first: Vec::new(),
         }
     }
-    groups
-        .iter()
-        .enumerate()
-        .map(|(p, g)| {
-            let runs = g.len() as u64;
-            let converged = g.iter().filter(|r| r.converged).count() as u64;
-            let times = sorted_finite(g.iter().filter_map(|r| r.convergence_time));
-            let closest = sorted_finite(g.iter().filter_map(|r| r.min_pair_distance));
-            PointStats {
-                point: p as u64,
-                runs,
-                converged,
-                converged_ci: wilson(converged, runs, Z95),
-                diverged: g.iter().filter(|r| r.diverged.is_some()).count() as u64,
-                winding_unreachable: g.iter().filter(|r| !r.winding_ok).count() as u64,
-                converged_reachable: g.iter().filter(|r| r.winding_ok && r.converged).count()
-                    as u64,
-                convergence_time: LEVELS.map(|q| quantile(&times, q)),
-                closest_approach: LEVELS.map(|q| quantile(&closest, q)),
+
+    /// The tally of `rows`.
+    pub fn from_rows(plan: &Plan, rows: &[RunRow]) -> Tally {
+        let mut t = Tally::new(plan);
+        for r in rows {
+            t.add(r);
+        }
+        t
+    }
+
+    /// Takes one row.
+    pub fn add(&mut self, r: &RunRow) {
+        self.rows += 1;
+        self.converged += u64::from(r.converged);
+        self.diverged += u64::from(r.diverged.is_some());
+        if self.first.len() < super::page::MAX_PAGE_RUNS {
+            self.first.push(r.clone());
+        }
+        let Some(p) = self.points.get_mut((r.run / self.seeds_per_point) as usize) else {
+            return;
+        };
+        p.runs += 1;
+        p.converged += u64::from(r.converged);
+        p.diverged += u64::from(r.diverged.is_some());
+        p.winding_unreachable += u64::from(!r.winding_ok);
+        p.converged_reachable += u64::from(r.winding_ok && r.converged);
+        if let Some(e) = ENGINES.iter().position(|&e| e == r.engine) {
+            p.engines[e] += 1;
+        }
+        p.times.extend(r.convergence_time);
+        p.closest.extend(r.min_pair_distance);
+    }
+
+    /// Rows per engine ([`ENGINES`]' order), over every grid point.
+    pub fn engines(&self) -> [u64; 3] {
+        let mut all = [0; 3];
+        for p in &self.points {
+            for (a, e) in all.iter_mut().zip(p.engines) {
+                *a += e;
             }
-        })
-        .collect()
+        }
+        all
+    }
+
+    /// Rows not on the ensemble engine, per reason (in order of the first
+    /// grid point that gives it): the point's, as
+    /// `formctl_sim::engine::ensemble::uncovered` says it, or, for a point
+    /// it covers, that the ensemble was turned off.
+    pub fn fallbacks(&self, plan: &Plan) -> Vec<(String, u64)> {
+        let mut out: Vec<(String, u64)> = Vec::new();
+        for (p, t) in plan.points.iter().zip(&self.points) {
+            let n = t.engines[1] + t.engines[2];
+            if n == 0 {
+                continue;
+            }
+            let why = formctl_sim::engine::ensemble::uncovered(&p.simulation)
+                .unwrap_or_else(|| "the ensemble engine was turned off (--no-ensemble)".into());
+            match out.iter_mut().find(|(w, _)| *w == why) {
+                Some((_, k)) => *k += n,
+                None => out.push((why, n)),
+            }
+        }
+        out
+    }
+
+    /// Every convergence time and closest approach taken, in row order
+    /// within each grid point, points in order.
+    pub fn samples(&self) -> (Vec<f64>, Vec<f64>) {
+        let times = self
+            .points
+            .iter()
+            .flat_map(|p| p.times.iter().copied())
+            .collect();
+        let closest = self
+            .points
+            .iter()
+            .flat_map(|p| p.closest.iter().copied())
+            .collect();
+        (times, closest)
+    }
+
+    /// The statistics of every grid point.
+    pub fn point_stats(&self) -> Vec<PointStats> {
+        self.points
+            .iter()
+            .enumerate()
+            .map(|(p, g)| {
+                let times = sorted_finite(g.times.iter().copied());
+                let closest = sorted_finite(g.closest.iter().copied());
+                PointStats {
+                    point: p as u64,
+                    runs: g.runs,
+                    converged: g.converged,
+                    converged_ci: wilson(g.converged, g.runs, Z95),
+                    diverged: g.diverged,
+                    winding_unreachable: g.winding_unreachable,
+                    converged_reachable: g.converged_reachable,
+                    convergence_time: LEVELS.map(|q| quantile(&times, q)),
+                    closest_approach: LEVELS.map(|q| quantile(&closest, q)),
+                }
+            })
+            .collect()
+    }
+}
+
+/// The statistics of every grid point from the finished rows.
+pub fn point_stats(plan: &Plan, rows: &[RunRow]) -> Vec<PointStats> {
+    Tally::from_rows(plan, rows).point_stats()
+}
+
+/// What the sweep's runs ran on, in one line: the runs per engine, and
+/// why those not on the ensemble were not.
+pub fn engines_line(plan: &Plan, tally: &Tally) -> String {
+    let [ensemble, fast, reference] = tally.engines();
+    let mut parts = vec![format!(
+        "{ensemble} run(s) on the ensemble engine (one run per SIMD lane; the fast engine's numbers, bit for bit)"
+    )];
+    if fast > 0 {
+        parts.push(format!("{fast} on the fast engine"));
+    }
+    if reference > 0 {
+        parts.push(format!("{reference} on the reference engine"));
+    }
+    let mut line = parts.join(", ");
+    let why: Vec<String> = tally
+        .fallbacks(plan)
+        .into_iter()
+        .map(|(w, n)| format!("{n} because of {w}"))
+        .collect();
+    if !why.is_empty() {
+        line.push_str(&format!("; not on the ensemble: {}", why.join("; ")));
+    }
+    line
 }
 
 /// `k` of `n` in percent, one decimal (`–` for `n = 0`).
@@ -327,8 +481,13 @@ pub fn summary_markdown(
     complete: bool,
     figures: &[String],
 ) -> String {
+    summary_of_tally(plan, &Tally::from_rows(plan, rows), complete, figures)
+}
+
+/// [`summary_markdown`] of a [`Tally`].
+pub fn summary_of_tally(plan: &Plan, tally: &Tally, complete: bool, figures: &[String]) -> String {
     let def = &plan.definition;
-    let stats = point_stats(plan, rows);
+    let stats = tally.point_stats();
     let name = def.name().unwrap_or("sweep");
     let mut s = String::new();
     let _ = writeln!(s, "# Sweep `{name}`\n");
@@ -336,7 +495,7 @@ pub fn summary_markdown(
         let _ = writeln!(
             s,
             "**INCOMPLETE: {} of {} runs finished** (the sweep was interrupted); every number below is over the finished runs only.\n",
-            rows.len(),
+            tally.rows,
             plan.runs()
         );
     }
@@ -419,6 +578,8 @@ pub fn summary_markdown(
             plan.points.len()
         );
     }
+    let _ = writeln!(s, "\n## Engines\n");
+    let _ = writeln!(s, "{}.", engines_line(plan, tally));
     if !plan.warnings.is_empty() {
         let _ = writeln!(s, "\n## Warnings\n");
         for w in &plan.warnings {

@@ -6,7 +6,7 @@ use formctl_sim::RunReport;
 use std::path::Path;
 
 /// The fixed columns after `run` and the varied keys' columns.
-pub const COLUMNS: [&str; 12] = [
+pub const COLUMNS: [&str; 13] = [
     "seed",
     "converged",
     "convergence_time",
@@ -18,6 +18,7 @@ pub const COLUMNS: [&str; 12] = [
     "diverged_t",
     "winding_ok",
     "steps",
+    "engine",
     "wall_time_s",
 ];
 
@@ -61,6 +62,10 @@ pub struct RunRow {
     pub winding_ok: bool,
     /// Solver steps (continuous) or holds (sampled).
     pub steps: u64,
+    /// The engine that ran it: `ensemble` (one run per SIMD lane, see
+    /// `formctl_sim::engine::ensemble`), `fast` or `reference`. The
+    /// ensemble gives the fast engine's numbers bit for bit.
+    pub engine: String,
     /// Wall-clock time of the run (s): the one machine-dependent column.
     pub wall_time_s: f64,
 }
@@ -99,6 +104,7 @@ impl RunRow {
             diverged_t: d.map(|d| d.t),
             winding_ok,
             steps: report.solver.steps,
+            engine: report.engine.to_string(),
             wall_time_s,
         }
     }
@@ -120,6 +126,7 @@ impl RunRow {
             opt(self.diverged_t),
             self.winding_ok.to_string(),
             self.steps.to_string(),
+            self.engine.clone(),
             self.wall_time_s.to_string(),
         ]);
         f
@@ -130,6 +137,35 @@ fn io(path: &Path, e: impl std::fmt::Display) -> OutputError {
     OutputError::Io {
         path: path.to_path_buf(),
         message: e.to_string(),
+    }
+}
+
+/// `runs.csv` written as rows come: the header of [`header`], then each
+/// row's fields (formatted by the caller, [`RunRow::fields`]).
+pub struct RowWriter {
+    path: std::path::PathBuf,
+    w: csv::Writer<std::fs::File>,
+}
+
+impl RowWriter {
+    /// Creates the file and writes the header for `keys`.
+    pub fn create(path: &Path, keys: &[String]) -> Result<RowWriter, OutputError> {
+        let mut w = csv::Writer::from_path(path).map_err(|e| io(path, e))?;
+        w.write_record(header(keys)).map_err(|e| io(path, e))?;
+        Ok(RowWriter {
+            path: path.to_path_buf(),
+            w,
+        })
+    }
+
+    /// Writes one row's fields.
+    pub fn write(&mut self, fields: &[String]) -> Result<(), OutputError> {
+        self.w.write_record(fields).map_err(|e| io(&self.path, e))
+    }
+
+    /// Flushes what is buffered.
+    pub fn finish(mut self) -> Result<(), OutputError> {
+        self.w.flush().map_err(|e| io(&self.path, e))
     }
 }
 
@@ -160,6 +196,15 @@ fn parse_bool(s: &str) -> Result<bool, String> {
         "true" => Ok(true),
         "false" => Ok(false),
         _ => Err(format!("`{s}` is not true or false")),
+    }
+}
+
+fn parse_engine(s: &str) -> Result<String, String> {
+    match s {
+        "ensemble" | "fast" | "reference" => Ok(s.to_string()),
+        _ => Err(format!(
+            "`{s}` is not an engine (ensemble, fast or reference)"
+        )),
     }
 }
 
@@ -221,7 +266,8 @@ pub fn read_csv(path: &Path, keys: &[String]) -> Result<Vec<RunRow>, String> {
             diverged_t: parse_opt(f(k + 9)).map_err(|e| at(k + 9, e))?,
             winding_ok: parse_bool(f(k + 10)).map_err(|e| at(k + 10, e))?,
             steps: parse_u64(f(k + 11)).map_err(|e| at(k + 11, e))?,
-            wall_time_s: parse_f64(f(k + 12)).map_err(|e| at(k + 12, e))?,
+            engine: parse_engine(f(k + 12)).map_err(|e| at(k + 12, e))?,
+            wall_time_s: parse_f64(f(k + 13)).map_err(|e| at(k + 13, e))?,
         });
     }
     Ok(rows)
@@ -299,13 +345,17 @@ pub fn write_parquet(
             "steps".into(),
             ColumnData::Long(rows.iter().map(|r| Some(r.steps as i64)).collect()),
         ),
+        (
+            "engine".into(),
+            ColumnData::Text(rows.iter().map(|r| Some(r.engine.clone())).collect()),
+        ),
         ("wall_time_s".into(), d(|r| Some(r.wall_time_s))),
     ]);
     // Columns that are never empty are REQUIRED, the others OPTIONAL.
     let required = |name: &str| {
         matches!(
             name,
-            "run" | "converged" | "winding_ok" | "steps" | "wall_time_s"
+            "run" | "converged" | "winding_ok" | "steps" | "engine" | "wall_time_s"
         )
     };
     let mut fields = Vec::new();
@@ -480,7 +530,11 @@ pub fn read_parquet(path: &Path, keys: &[String]) -> Result<Vec<RunRow>, String>
             steps: long(f[k + 11])
                 .map_err(|m| at(k + 11, m))?
                 .ok_or_else(|| at(k + 11, "is empty".into()))?,
-            wall_time_s: need(k + 12, num(f[k + 12]).map_err(|m| at(k + 12, m))?)?,
+            engine: match f[k + 12] {
+                Field::Str(s) => parse_engine(s).map_err(|m| at(k + 12, m))?,
+                other => return Err(at(k + 12, format!("{other} is not text"))),
+            },
+            wall_time_s: need(k + 13, num(f[k + 13]).map_err(|m| at(k + 13, m))?)?,
         });
     }
     Ok(rows)

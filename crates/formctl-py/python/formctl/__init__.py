@@ -66,6 +66,7 @@ SWEEP_COLUMNS = (
     "diverged_t",
     "winding_ok",
     "steps",
+    "engine",
     "wall_time_s",
 )
 
@@ -77,6 +78,7 @@ def sweep(
     threads: Optional[int] = None,
     mode: Optional[str] = None,
     as_pandas: Optional[bool] = None,
+    ensemble: bool = True,
 ) -> Union["pandas.DataFrame", Dict[str, np.ndarray]]:  # noqa: F821
     """Runs a parameter sweep or a Monte Carlo study; one row per run.
 
@@ -100,14 +102,20 @@ def sweep(
     value is a number, else the values as strings), ``seed``, ``converged``,
     ``convergence_time``, ``final_radial_error_max``,
     ``final_spacing_error_max``, ``min_pair_distance``, ``min_pair_t``,
-    ``diverged``, ``diverged_t``, ``winding_ok``, ``steps``, ``wall_time_s``.
-    Times that do not apply are NaN, ``diverged`` is None or the reason.
+    ``diverged``, ``diverged_t``, ``winding_ok``, ``steps``, ``engine``,
+    ``wall_time_s``. Times that do not apply are NaN, ``diverged`` is None
+    or the reason. ``engine`` says which engine ran the row: ``ensemble``
+    (several runs at once, one per SIMD lane, the default for the runs it
+    takes), ``fast`` or ``reference``; the ensemble gives the fast engine's
+    numbers bit for bit, and ``ensemble=False`` runs every run alone.
 
     Returns a pandas DataFrame when pandas is installed (or
     ``as_pandas=True``), else a dict of NumPy arrays (``as_pandas=False``
     forces the dict). The GIL is released while the runs execute.
     """
-    columns = _sweep(scenario, vary=vary, seeds=seeds, threads=threads, mode=mode)
+    columns = _sweep(
+        scenario, vary=vary, seeds=seeds, threads=threads, mode=mode, ensemble=ensemble
+    )
     if as_pandas is None or as_pandas:
         try:
             import pandas

@@ -94,4 +94,5 @@ def _sweep(
     seeds: Optional[Iterable[int]] = None,
     threads: Optional[int] = None,
     mode: Optional[str] = None,
+    ensemble: bool = True,
 ) -> Dict[str, Any]: ...

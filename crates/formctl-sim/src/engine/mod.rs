@@ -23,9 +23,9 @@
 //! [`RunReport`] with the metrics; they do no I/O.
 
 pub(crate) mod closed_loop;
-pub mod ensemble;
 pub mod continuous;
 pub mod dopri5;
+pub mod ensemble;
 pub mod fast;
 pub mod integrator;
 pub mod math;

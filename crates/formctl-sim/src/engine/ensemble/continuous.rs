@@ -17,8 +17,8 @@
 //! component; Hairer's step control; the dense output), so every lane
 //! takes the single run's steps and gives its bits.
 
-use super::{blend, cancelled, mask, per_block};
 use super::metrics::{LaneMetrics, LaneState, Measures};
+use super::{blend, cancelled, mask, per_block};
 use crate::engine::continuous::integrator_gave_up;
 use crate::engine::dopri5::*;
 use crate::engine::fast::lanes::{LawGains, factors, one_edge_factors, relative_rates, tanh_terms};
@@ -213,7 +213,13 @@ fn stage<const L: usize>(
         1 => combine(out, y, h, [A21], [&k[0]]),
         2 => combine(out, y, h, [A31, A32], [&k[0], &k[1]]),
         3 => combine(out, y, h, [A41, A42, A43], [&k[0], &k[1], &k[2]]),
-        4 => combine(out, y, h, [A51, A52, A53, A54], [&k[0], &k[1], &k[2], &k[3]]),
+        4 => combine(
+            out,
+            y,
+            h,
+            [A51, A52, A53, A54],
+            [&k[0], &k[1], &k[2], &k[3]],
+        ),
         5 => combine(
             out,
             y,
@@ -349,7 +355,6 @@ impl<const L: usize> Shape<L> {
     }
 }
 
-
 /// Every lane's run and its results, with the batch's queue of runs.
 struct Lanes<'a, const L: usize> {
     sims: &'a [&'a Simulation],
@@ -409,7 +414,12 @@ impl<'a, const L: usize> Batch<'a, L> {
                 }
             }
         }
-        Some(all.results.into_iter().map(|r| r.expect("every run ran")).collect())
+        Some(
+            all.results
+                .into_iter()
+                .map(|r| r.expect("every run ran"))
+                .collect(),
+        )
     }
 }
 
@@ -429,9 +439,13 @@ fn shape<const L: usize>(sims: &[&Simulation]) -> Shape<L> {
             (p.x, p.y)
         })
         .collect();
-    let unit = sims
-        .iter()
-        .all(|s| s.problem().topology().edges().iter().all(|e| e.weight == 1.0));
+    let unit = sims.iter().all(|s| {
+        s.problem()
+            .topology()
+            .edges()
+            .iter()
+            .all(|e| e.weight == 1.0)
+    });
     let zeros = |m: usize| vec![[0.0; L]; m];
     Shape {
         n,
@@ -570,7 +584,10 @@ impl<const L: usize> Lanes<'_, L> {
         let lane = std::mem::replace(&mut self.lanes[l], Lane::empty());
         let Some(r) = lane.run else { return };
         let sim = self.sims[r];
-        let t_end = lane.divergence.as_ref().map_or(sim.config().duration, |d| d.t);
+        let t_end = lane
+            .divergence
+            .as_ref()
+            .map_or(sim.config().duration, |d| d.t);
         self.results[r] = Some(Ok(RunReport {
             robot: None,
             mode: "continuous",
@@ -752,7 +769,9 @@ impl<const L: usize> Lanes<'_, L> {
         for l in 0..L {
             if accepted[l] && flagged[l] {
                 let lane = &mut self.lanes[l];
-                if let Some(d) = self.shape.verdict(&self.state.y_new, l, lane.t_new, lane.runaway)
+                if let Some(d) = self
+                    .shape
+                    .verdict(&self.state.y_new, l, lane.t_new, lane.runaway)
                 {
                     lane.divergence = Some(d);
                     lane.stop = true;
@@ -950,7 +969,14 @@ impl<const L: usize> Lanes<'_, L> {
         }
         let st = &mut self.state;
         let [k0, _, k2, k3, k4, k5, k6] = &st.k;
-        dense(&mut st.scratch, &st.y, &st.y_new, [k0, k2, k3, k4, k5, k6], h, &theta);
+        dense(
+            &mut st.scratch,
+            &st.y,
+            &st.y_new,
+            [k0, k2, k3, k4, k5, k6],
+            h,
+            &theta,
+        );
         // The step's end itself where the record is there (rare but for
         // the last record: a branch per lane, kept out of the loop above).
         for l in 0..L {

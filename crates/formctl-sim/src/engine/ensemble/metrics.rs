@@ -6,9 +6,10 @@
 
 use super::{blend, mask, per_block};
 use crate::engine::Metrics;
-use crate::engine::metrics::MinPairDistance;
+use crate::engine::metrics::{MinPairDistance, closest_active_pair_pairwise};
 use crate::engine::simd::Block;
 use crate::variants::AngleError;
+use formctl_core::Vec2;
 
 /// One recorded state of the lanes: positions, the continuous `alphahat`
 /// of every edge, the target, all per lane.
@@ -168,23 +169,42 @@ impl<const L: usize> LaneMetrics<L> {
             return;
         }
         // Branch-free and in `f64` alone (selects of mixed types kept the
-        // loop scalar): `found` is 0 or 1, the pair `i n + j` a whole
-        // number.
+        // loop scalar), the pair `i n + j` a whole number: the first pair
+        // of the smallest finite squared distance. A lane with none (every
+        // pair infinite or NaN: positions beyond 1e154, which no recorded
+        // state of a run that has not run away holds) is searched again
+        // by the pairwise rule itself below.
+        let (xs, ys) = (s.xs, s.ys);
         let mut best = [f64::INFINITY; L];
-        let mut found = [0.0f64; L];
         let mut pair = [0.0f64; L];
         for i in 0..n {
+            let (xi, yi): (Block<L>, Block<L>) = (xs[i], ys[i]);
             for j in i + 1..n {
                 per_block();
+                let (xj, yj): (Block<L>, Block<L>) = (xs[j], ys[j]);
                 let index = (i * n + j) as f64;
                 for l in 0..L {
-                    let (dx, dy) = (s.xs[j][l] - s.xs[i][l], s.ys[j][l] - s.ys[i][l]);
+                    let (dx, dy) = (xj[l] - xi[l], yj[l] - yi[l]);
                     let d2 = dx * dx + dy * dy;
-                    // `!found || d2 < best`, and never NaN.
-                    let take = (d2 < best[l]) | ((found[l] == 0.0) & !d2.is_nan());
+                    let take = d2 < best[l];
                     best[l] = if take { d2 } else { best[l] };
                     pair[l] = if take { index } else { pair[l] };
-                    found[l] = if take { 1.0 } else { found[l] };
+                }
+            }
+        }
+        let mut found = [true; L];
+        let mut dist = [0.0; L];
+        for l in 0..L {
+            dist[l] = best[l].sqrt();
+        }
+        for l in 0..L {
+            if best[l] == f64::INFINITY && rec[l] {
+                let pos = |k: usize| Vec2::new(xs[k][l], ys[k][l]);
+                let exact = closest_active_pair_pairwise(n, pos, |_| true);
+                found[l] = exact.is_some();
+                if let Some((d, i, j)) = exact {
+                    dist[l] = d;
+                    pair[l] = (i * n + j) as f64;
                 }
             }
         }
@@ -194,8 +214,8 @@ impl<const L: usize> LaneMetrics<L> {
             (bi[l], bj[l]) = (p / n, p % n);
         }
         for l in 0..L {
-            let d = best[l].sqrt();
-            if rec[l] && found[l] == 1.0 && (!self.paired[l] || d < self.pair[l]) {
+            let d = dist[l];
+            if rec[l] && found[l] && (!self.paired[l] || d < self.pair[l]) {
                 self.pair[l] = d;
                 self.pair_t[l] = s.t[l];
                 self.pair_i[l] = bi[l];

@@ -110,7 +110,10 @@ pub fn uncovered(sim: &Simulation) -> Option<String> {
 pub fn fits(a: &Simulation, b: &Simulation) -> bool {
     let (ca, cb) = (a.config(), b.config());
     let same_graph = {
-        let (ea, eb) = (a.problem().topology().edges(), b.problem().topology().edges());
+        let (ea, eb) = (
+            a.problem().topology().edges(),
+            b.problem().topology().edges(),
+        );
         a.problem().agents() == b.problem().agents()
             && ea.len() == eb.len()
             && ea.iter().zip(eb).all(|(x, y)| (x.i, x.j) == (y.i, y.j))

@@ -9,8 +9,8 @@
 //! computing (its positions are no longer moved, its flags are ignored)
 //! until every lane has stopped.
 
-use super::{cancelled, per_block};
 use super::metrics::{LaneMetrics, LaneState, Measures};
+use super::{cancelled, per_block};
 use crate::engine::fast::lanes::{
     LawGains, command_lanes, edge_lanes, factors, hold_lanes, keep_unless_live, one_edge_factors,
     readings_lanes,
@@ -92,6 +92,9 @@ struct Lane<'a> {
     sim: &'a Simulation,
     clock: Clock,
     record_every: u64,
+    /// Samples until the next record (0: this one), counted down rather
+    /// than a division per lane and sample.
+    until_record: u64,
     runaway: f64,
     /// Still running.
     live: bool,
@@ -229,12 +232,20 @@ fn setup<'a, const L: usize>(sims: &[&'a Simulation]) -> (Shape<L>, Vec<Lane<'a>
     let edges = t.edges();
     let r2s: Vec<Result<Vec<f64>, SimError>> = sims
         .iter()
-        .map(|s| s.variants().law.radii_squared(s.problem(), &s.config().mode))
+        .map(|s| {
+            s.variants()
+                .law
+                .radii_squared(s.problem(), &s.config().mode)
+        })
         .collect();
     let r2_of = |l: usize, i: usize| r2s[l].as_ref().map_or(1.0, |r| r[i]);
-    let unit = sims
-        .iter()
-        .all(|s| s.problem().topology().edges().iter().all(|e| e.weight == 1.0));
+    let unit = sims.iter().all(|s| {
+        s.problem()
+            .topology()
+            .edges()
+            .iter()
+            .all(|e| e.weight == 1.0)
+    });
     let law = |s: &Simulation| s.variants().law;
     let shape = Shape {
         n,
@@ -253,7 +264,9 @@ fn setup<'a, const L: usize>(sims: &[&'a Simulation]) -> (Shape<L>, Vec<Lane<'a>
             .map(|i| std::array::from_fn(|l| r2_of(l.min(sims.len() - 1), i)))
             .collect(),
         radii: blocks(sims, n, |s, i| s.problem().formation().radii()[i]),
-        spacing: blocks(sims, edges.len(), |s, k| s.problem().formation().spacing()[k]),
+        spacing: blocks(sims, edges.len(), |s, k| {
+            s.problem().formation().spacing()[k]
+        }),
         weight: (!unit).then(|| {
             blocks(sims, edges.len(), |s, k| {
                 s.problem().topology().edges()[k].weight
@@ -273,6 +286,7 @@ fn setup<'a, const L: usize>(sims: &[&'a Simulation]) -> (Shape<L>, Vec<Lane<'a>
                 sim,
                 clock: Clock::new(h, cfg.duration),
                 record_every: cfg.record_every(),
+                until_record: 0,
                 runaway: sim.runaway_distance(),
                 live: l < sims.len() && refused.is_none(),
                 t_end: 0.0,
@@ -297,6 +311,9 @@ fn setup<'a, const L: usize>(sims: &[&'a Simulation]) -> (Shape<L>, Vec<Lane<'a>
 /// for the lanes that share a run's target and clock (the previous lane's
 /// sample is copied).
 fn sample_lanes<const L: usize>(lanes: &mut [Lane<'_>], k: u64) -> Sample<L> {
+    if lanes[1..].iter().all(|l| l.as_before) {
+        return sample_shared(lanes, k);
+    }
     let mut s = Sample {
         t: [0.0; L],
         p0x: [0.0; L],
@@ -330,18 +347,37 @@ fn sample_lanes<const L: usize>(lanes: &mut [Lane<'_>], k: u64) -> Sample<L> {
     s
 }
 
+/// [`sample_lanes`] when every lane has the first one's target and
+/// clock (a grid point's seeds): the target evaluated once.
+fn sample_shared<const L: usize>(lanes: &mut [Lane<'_>], k: u64) -> Sample<L> {
+    let lane = &lanes[0];
+    let (t, p0, v0, hold) = lane
+        .clock
+        .sample(lane.sim, k.min(lane.clock.last_k), lane.cached);
+    let (dt, p_next) = hold.unwrap_or((0.0, Vec2::ZERO));
+    let takes = hold.is_some() && k < lane.clock.last_k;
+    let hold_mask = std::array::from_fn(|l| takes && lanes[l].live);
+    lanes[0].cached = hold.map(|(dt, p)| ((t + dt).to_bits(), p));
+    Sample {
+        t: [t; L],
+        p0x: [p0.x; L],
+        p0y: [p0.y; L],
+        v0x: [v0.x; L],
+        v0y: [v0.y; L],
+        dt: [dt; L],
+        pnx: [p_next.x; L],
+        pny: [p_next.y; L],
+        hold: hold_mask,
+    }
+}
+
 impl<const L: usize> State<L> {
     /// Sample `sample` of every lane: the edges' readings and terms, the
     /// held commands and the hold into the next positions (for the lanes
     /// that take one). Returns per lane whether an agent is on the target
     /// and whether one may have run away.
     #[inline(always)]
-    fn step(
-        &mut self,
-        shape: &Shape<L>,
-        first: bool,
-        s: &Sample<L>,
-    ) -> ([bool; L], [bool; L]) {
+    fn step(&mut self, shape: &Shape<L>, first: bool, s: &Sample<L>) -> ([bool; L], [bool; L]) {
         let mut on_target = [false; L];
         let mut far = [false; L];
         let p0 = (&s.p0x, &s.p0y);
@@ -424,7 +460,8 @@ impl<const L: usize> State<L> {
         on_target: &mut [bool; L],
         far: &mut [bool; L],
     ) {
-        let (ux, uy, zero) = command_lanes(&shape.gains(), &shape.r2[a], rx, ry, f, (&s.v0x, &s.v0y));
+        let (ux, uy, zero) =
+            command_lanes(&shape.gains(), &shape.r2[a], rx, ry, f, (&s.v0x, &s.v0y));
         let (x, y) = (&self.xs[a], &self.ys[a]);
         let (nx, ny, away) = hold_lanes(&s.dt, (&s.pnx, &s.pny), &shape.limit2, x, y, &ux, &uy);
         self.xs_next[a] = keep_unless_live(&nx, x, &s.hold);
@@ -466,7 +503,14 @@ impl Lane<'_> {
             return false;
         }
         self.stats.rhs_evaluations += 1;
-        k % self.record_every == 0 || k == self.clock.last_k
+        // `k % record_every == 0`, counted down.
+        let every = self.until_record == 0;
+        self.until_record = if every {
+            self.record_every - 1
+        } else {
+            self.until_record - 1
+        };
+        every || k == self.clock.last_k
     }
 
     /// After the hold (the state holds the new positions): the run ends at
@@ -497,7 +541,11 @@ impl Lane<'_> {
         }
     }
 
-    fn report<const L: usize>(self, metrics: &LaneMetrics<L>, l: usize) -> Result<RunReport, SimError> {
+    fn report<const L: usize>(
+        self,
+        metrics: &LaneMetrics<L>,
+        l: usize,
+    ) -> Result<RunReport, SimError> {
         if let Some(e) = self.refused {
             return Err(e);
         }

@@ -10,7 +10,9 @@
 //! `u_i = lambda f_i (gamma (R_i^2 - |r_i|^2) r_i + mu r_i^perp) + v_0`,
 //! saturated if asked.
 
-use super::lanes::{any_live, command_lanes, edge_lanes, hold_lanes, keep_unless_live, readings_lanes};
+use super::lanes::{
+    any_live, command_lanes, edge_lanes, hold_lanes, keep_unless_live, readings_lanes,
+};
 use super::{
     AGENT_CHUNK, PARALLEL_MIN, SoaLaw, chunks, gather, load, on_team_from_parallel_min,
     runaway_limit2, store,
@@ -227,7 +229,10 @@ impl<const B: usize> Step<'_, B> {
             flags.bad = any_live(&far, &live);
             // Padding lanes keep their (finite) position.
             let (nx, ny) = if MASK {
-                (keep_unless_live(&nx, &x, &live), keep_unless_live(&ny, &y, &live))
+                (
+                    keep_unless_live(&nx, &x, &live),
+                    keep_unless_live(&ny, &y, &live),
+                )
             } else {
                 (nx, ny)
             };
@@ -262,7 +267,8 @@ impl<const B: usize> Kernel for Step<'_, B> {
                     };
                     (gather(self.xs, index, 0, B), gather(self.ys, index, 0, B))
                 };
-                let (rx, ry, cross, dot) = readings_lanes((self.p0.x, self.p0.y), &xi, &yi, &xj, &yj);
+                let (rx, ry, cross, dot) =
+                    readings_lanes((self.p0.x, self.p0.y), &xi, &yi, &xj, &yj);
                 let t = self.edges(a, B, &cross, &dot);
                 let f = law.one_edge_factors(&t);
                 flags = flags.or(self.agents(a, width, &rx, &ry, &f));
