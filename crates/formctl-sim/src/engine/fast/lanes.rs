@@ -226,8 +226,7 @@ pub(crate) fn hold_lanes<const B: usize, P: PerLane>(
 }
 
 /// `next` in the `live` lanes, `now` in the others (which keep their
-/// state): a blend of the bits, which vectorises where a select on a
-/// `bool` per lane may stay scalar (the ensemble's masks vary by lane).
+/// state).
 #[inline(always)]
 pub(crate) fn keep_unless_live<const B: usize>(
     next: &Block<B>,
@@ -236,8 +235,7 @@ pub(crate) fn keep_unless_live<const B: usize>(
 ) -> Block<B> {
     let mut out = [0.0; B];
     for l in 0..B {
-        let m = u64::from(live[l]).wrapping_neg();
-        out[l] = f64::from_bits((next[l].to_bits() & m) | (now[l].to_bits() & !m));
+        out[l] = if live[l] { next[l] } else { now[l] };
     }
     out
 }
