@@ -1070,3 +1070,60 @@ impl Lane {
         self.last_rejected = false;
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::engine::fast::continuous::bad_agent;
+    use crate::engine::fast::sampled::tests::problem;
+    use rand::{RngExt, SeedableRng};
+
+    /// The lanes' check of a state against the single-run engine's
+    /// (`bad_agent`): the same verdict per lane (the first bad agent, the
+    /// same reason) for states with agents beyond the runaway distance, a
+    /// hair within it, on the target, non-finite positions or angles, and
+    /// none; the scan flags every lane the verdict finds bad.
+    #[test]
+    fn the_lanes_check_is_the_single_runs() {
+        const L: usize = 8;
+        let sims: Vec<Simulation> = (0..L as u64).map(|s| problem(6, false, 0.5, s)).collect();
+        let refs: Vec<&Simulation> = sims.iter().collect();
+        let mut sh = shape::<L>(&refs);
+        let n = sh.n;
+        let runaway = 10.0;
+        sh.limit2 = [runaway_limit2(runaway); L];
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(4);
+        let mut bad = 0;
+        for _ in 0..400 {
+            let mut y = vec![[0.0; L]; 3 * n];
+            for c in y.iter_mut() {
+                for v in c.iter_mut() {
+                    *v = rng.random_range(-5.0..5.0);
+                }
+            }
+            for l in 0..L {
+                let i = rng.random_range(0..n);
+                match rng.random_range(0..7) {
+                    0 => y[i][l] = 20.0,
+                    1 => (y[i][l], y[n + i][l]) = (runaway, 0.0),
+                    2 => (y[i][l], y[n + i][l]) = (0.0, 0.0),
+                    3 => y[n + i][l] = f64::NAN,
+                    4 => y[2 * n + i][l] = f64::INFINITY,
+                    5 => y[i][l] = runaway * (1.0 - 1e-15),
+                    _ => {}
+                }
+            }
+            let flagged = sh.scan(&y);
+            for l in 0..L {
+                // The lane's state in the single-run layout, unpadded.
+                let flat: Vec<f64> = y.iter().map(|b| b[l]).collect();
+                let want = bad_agent(0.5, &flat, n, n, runaway, None);
+                let got = sh.verdict(&y, l, 0.5, runaway);
+                assert_eq!(got, want, "lane {l}");
+                assert!(want.is_none() || flagged[l], "lane {l} not flagged");
+                bad += usize::from(want.is_some());
+            }
+        }
+        assert!(bad > 1000, "{bad} bad states");
+    }
+}

@@ -256,3 +256,123 @@ impl<const L: usize> LaneMetrics<L> {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::engine::StateView;
+    use crate::engine::metrics::MetricsTracker;
+    use crate::engine::simd::LANES;
+    use crate::{FormationSpec, Problem, Topology, TopologyPreset};
+    use formctl_core::{Gains, TWO_PI};
+    use rand::{RngExt, SeedableRng};
+
+    /// The lanes' metrics against [`MetricsTracker`] fed each lane's
+    /// states one by one: random states (coincident pairs, exact ties,
+    /// NaN and infinite coordinates, agents exactly at `R_i`, errors exactly
+    /// at the tolerance), random record masks, every angle-error mode;
+    /// every field of every lane's [`Metrics`] bit for bit.
+    #[test]
+    fn the_lanes_metrics_are_the_trackers() {
+        const L: usize = LANES;
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+        for (case, n) in [2usize, 3, 7, 12].into_iter().enumerate() {
+            let gains = Gains::new(0.5, 1.0, -1.0, 1.5).unwrap();
+            let topology = Topology::preset(TopologyPreset::Ring, n).unwrap();
+            let radii: Vec<f64> = (0..n).map(|_| rng.random_range(1.0..3.0)).collect();
+            let mut angles: Vec<f64> = (0..n).map(|_| rng.random_range(0.0..TWO_PI)).collect();
+            angles.sort_by(f64::total_cmp);
+            let spec = FormationSpec::Polar {
+                radii: radii.clone(),
+                angles,
+            };
+            let problem = Problem::new(gains, topology, &spec).unwrap();
+            let e = problem.topology().edges().len();
+            let tol = 0.25;
+            let rb: Vec<Block<L>> = radii.iter().map(|&r| [r; L]).collect();
+            let db: Vec<Block<L>> = problem.formation().spacing().iter().map(|&d| [d; L]).collect();
+            for mode in [AngleError::Continuous, AngleError::Wrapped, AngleError::Shortest] {
+                let measures = Measures {
+                    radii: &rb,
+                    spacing: &db,
+                    tolerance: &[tol; L],
+                    mode,
+                };
+                let mut lanes = LaneMetrics::<L>::new(n, e);
+                let mut trackers: Vec<MetricsTracker> =
+                    (0..L).map(|_| MetricsTracker::new(tol)).collect();
+                for step in 0..40 {
+                    let t = [0.1 * step as f64; L];
+                    let p0 = (rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0));
+                    let mut xs = vec![[0.0; L]; n];
+                    let mut ys = vec![[0.0; L]; n];
+                    let mut ah = vec![[0.0; L]; e];
+                    for l in 0..L {
+                        for i in 0..n {
+                            // Near R_i (sometimes exactly there), around p0.
+                            let a = rng.random_range(0.0..TWO_PI);
+                            let r = if rng.random_range(0..4) == 0 {
+                                radii[i]
+                            } else {
+                                radii[i] + rng.random_range(-0.3..0.3)
+                            };
+                            xs[i][l] = p0.0 + r * a.cos();
+                            ys[i][l] = p0.1 + r * a.sin();
+                        }
+                        match rng.random_range(0..8) {
+                            // Two agents on one point; a tie of two pairs.
+                            0 => (xs[1][l], ys[1][l]) = (xs[0][l], ys[0][l]),
+                            1 if n >= 4 => {
+                                (xs[1][l], ys[1][l]) = (xs[0][l] + 0.5, ys[0][l]);
+                                (xs[3][l], ys[3][l]) = (xs[2][l] + 0.5, ys[2][l]);
+                            }
+                            2 => xs[n - 1][l] = f64::NAN,
+                            3 => ys[0][l] = f64::INFINITY,
+                            4 => {
+                                for i in 0..n {
+                                    xs[i][l] = f64::NAN;
+                                }
+                            }
+                            _ => {}
+                        }
+                        for k in 0..e {
+                            let d = problem.formation().spacing()[k];
+                            ah[k][l] = d + rng.random_range(-0.3..0.3) + TWO_PI * rng.random_range(-2..3) as f64;
+                        }
+                    }
+                    let rec: [bool; L] = std::array::from_fn(|_| rng.random_range(0..5) != 0);
+                    let view = LaneState {
+                        t: &t,
+                        p0x: &[p0.0; L],
+                        p0y: &[p0.1; L],
+                        xs: &xs,
+                        ys: &ys,
+                        alphahat: &ah,
+                    };
+                    lanes.update(&rec, &view, &measures);
+                    for l in (0..L).filter(|&l| rec[l]) {
+                        let lx: Vec<f64> = xs.iter().map(|b| b[l]).collect();
+                        let ly: Vec<f64> = ys.iter().map(|b| b[l]).collect();
+                        let la: Vec<f64> = ah.iter().map(|b| b[l]).collect();
+                        trackers[l].update(&StateView {
+                            t: t[l],
+                            target: Vec2::new(p0.0, p0.1),
+                            xs: &lx,
+                            ys: &ly,
+                            alphahat: &la,
+                            problem: &problem,
+                            angle_error: mode,
+                            active: None,
+                            robot: None,
+                        });
+                    }
+                }
+                for (l, tracker) in trackers.into_iter().enumerate() {
+                    let want = format!("{:?}", tracker.finish());
+                    let got = format!("{:?}", lanes.finish(l, tol));
+                    assert_eq!(got, want, "case {case}, {mode:?}, lane {l}");
+                }
+            }
+        }
+    }
+}

@@ -108,6 +108,9 @@ struct Lane<'a> {
     /// Whether the lane before has the same target and clock (its samples
     /// are then this lane's too).
     as_before: bool,
+    /// Whether the lane holds one of the batch's runs (not a copy of the
+    /// last one, filling the lanes).
+    real: bool,
 }
 
 /// The lanes' state: positions at the sample and after the hold, and per
@@ -156,11 +159,17 @@ impl<'a, const L: usize> Batch<'a, L> {
     /// Runs every lane to its end (`None` when cancelled).
     #[inline(always)]
     pub fn run_all(self) -> Option<Vec<Result<RunReport, SimError>>> {
-        let sims = self.sims;
-        let (shape, mut lanes) = setup::<L>(sims);
-        let n = shape.n;
-        let e = shape.src.len();
-        let mut state = State::<L> {
+        let (shape, lanes) = setup::<L>(self.sims);
+        let state = State::start(&shape, self.sims);
+        run_lanes(&shape, lanes, state, self.cancel)
+    }
+}
+
+impl<const L: usize> State<L> {
+    /// The lanes' initial positions, the rest zero.
+    fn start(shape: &Shape<L>, sims: &[&Simulation]) -> Self {
+        let (n, e) = (shape.n, shape.src.len());
+        State {
             xs: blocks(sims, n, |s, i| s.initial()[i].x),
             ys: blocks(sims, n, |s, i| s.initial()[i].y),
             xs_next: vec![[0.0; L]; n],
@@ -172,54 +181,66 @@ impl<'a, const L: usize> Batch<'a, L> {
             } else {
                 vec![[0.0; L]; e]
             },
-        };
-        let mut metrics = LaneMetrics::<L>::new(n, e);
-        let mut k = 0u64;
-        while lanes.iter().any(|l| l.live) {
-            if k % CANCEL_EVERY == 0 && cancelled(self.cancel) {
-                return None;
-            }
-            let sample = sample_lanes(&mut lanes, k);
-            let (on_target, far) = state.step(&shape, k == 0, &sample);
-            let mut rec = [false; L];
-            for (l, lane) in lanes.iter_mut().enumerate() {
-                rec[l] = lane.live && lane.after_step(k, on_target[l], &state, &sample, l);
-            }
-            if rec.iter().any(|&r| r) {
-                let view = LaneState {
-                    t: &sample.t,
-                    p0x: &sample.p0x,
-                    p0y: &sample.p0y,
-                    xs: &state.xs,
-                    ys: &state.ys,
-                    alphahat: &state.ahat,
-                };
-                let measures = Measures {
-                    radii: &shape.radii,
-                    spacing: &shape.spacing,
-                    tolerance: &shape.tolerance,
-                    mode: shape.mode,
-                };
-                metrics.update(&rec, &view, &measures);
-            }
-            std::mem::swap(&mut state.xs, &mut state.xs_next);
-            std::mem::swap(&mut state.ys, &mut state.ys_next);
-            for (l, lane) in lanes.iter_mut().enumerate() {
-                if lane.live {
-                    lane.after_hold(k, far[l], &state, &sample, l);
-                }
-            }
-            k += 1;
         }
-        Some(
-            lanes
-                .into_iter()
-                .take(sims.len())
-                .enumerate()
-                .map(|(l, lane)| lane.report(&metrics, l))
-                .collect(),
-        )
     }
+}
+
+/// Every lane from `state` to its end (`None` when cancelled): the
+/// single-run loop, lane by lane in lockstep.
+#[inline(always)]
+fn run_lanes<const L: usize>(
+    shape: &Shape<L>,
+    mut lanes: Vec<Lane<'_>>,
+    mut state: State<L>,
+    cancel: Option<&AtomicBool>,
+) -> Option<Vec<Result<RunReport, SimError>>> {
+    let runs = lanes.iter().filter(|l| l.real).count();
+    let mut metrics = LaneMetrics::<L>::new(shape.n, shape.src.len());
+    let mut k = 0u64;
+    while lanes.iter().any(|l| l.live) {
+        if k % CANCEL_EVERY == 0 && cancelled(cancel) {
+            return None;
+        }
+        let sample = sample_lanes(&mut lanes, k);
+        let (on_target, far) = state.step(shape, k == 0, &sample);
+        let mut rec = [false; L];
+        for (l, lane) in lanes.iter_mut().enumerate() {
+            rec[l] = lane.live && lane.after_step(k, on_target[l], &state, &sample, l);
+        }
+        if rec.iter().any(|&r| r) {
+            let view = LaneState {
+                t: &sample.t,
+                p0x: &sample.p0x,
+                p0y: &sample.p0y,
+                xs: &state.xs,
+                ys: &state.ys,
+                alphahat: &state.ahat,
+            };
+            let measures = Measures {
+                radii: &shape.radii,
+                spacing: &shape.spacing,
+                tolerance: &shape.tolerance,
+                mode: shape.mode,
+            };
+            metrics.update(&rec, &view, &measures);
+        }
+        std::mem::swap(&mut state.xs, &mut state.xs_next);
+        std::mem::swap(&mut state.ys, &mut state.ys_next);
+        for (l, lane) in lanes.iter_mut().enumerate() {
+            if lane.live {
+                lane.after_hold(k, far[l], &state, &sample, l);
+            }
+        }
+        k += 1;
+    }
+    Some(
+        lanes
+            .into_iter()
+            .take(runs)
+            .enumerate()
+            .map(|(l, lane)| lane.report(&metrics, l))
+            .collect(),
+    )
 }
 
 /// The shape and each lane's run, as the single-run engine sets them up
@@ -295,6 +316,7 @@ fn setup<'a, const L: usize>(sims: &[&'a Simulation]) -> (Shape<L>, Vec<Lane<'a>
                 cached: None,
                 refused,
                 as_before: false,
+                real: l < sims.len(),
             }
         })
         .collect::<Vec<_>>();
@@ -561,5 +583,44 @@ impl Lane<'_> {
             chattering: None,
             events: Vec::new(),
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::engine::fast::sampled::tests::problem;
+    use crate::engine::{EngineKind, NoObserver};
+
+    /// A lane with an agent on the target at its sample stops there, as
+    /// the single-run loop stops: "landed on the target", that agent, that
+    /// time, the sample neither counted nor recorded; the lanes beside it
+    /// run on to the single runs' bits.
+    #[test]
+    fn a_lane_on_the_target_stops_alone() {
+        let sims: Vec<Simulation> = (0..3).map(|s| problem(5, false, 0.3, 20 + s)).collect();
+        let refs: Vec<&Simulation> = sims.iter().collect();
+        let (shape, lanes) = setup::<8>(&refs);
+        let mut state = State::start(&shape, &refs);
+        // Lane 1's agent 3 put on the target's start (no simulation can
+        // start so: this is the state a run could reach).
+        let p0 = sims[1].target().position(0.0);
+        (state.xs[2][1], state.ys[2][1]) = (p0.x, p0.y);
+        let reports = run_lanes(&shape, lanes, state, None).unwrap();
+        let stopped = reports[1].as_ref().unwrap();
+        let d = stopped.divergence.as_ref().expect("stopped");
+        assert_eq!((d.t, d.agent), (0.0, Some(3)));
+        assert_eq!(d.reason, "landed on the target (its local frame is undefined)");
+        assert_eq!((stopped.t_end, stopped.metrics.records), (0.0, 0));
+        assert_eq!(stopped.solver, SolverStats::default());
+        for l in [0, 2] {
+            let mut alone = sims[l].run_on(EngineKind::Fast, &mut NoObserver).unwrap();
+            alone.engine = "ensemble";
+            assert_eq!(
+                format!("{:?}", reports[l].as_ref().unwrap()),
+                format!("{alone:?}"),
+                "lane {l}"
+            );
+        }
     }
 }

@@ -366,7 +366,7 @@ impl Reporter<'_> {
 /// squared distance first (it vectorises; in the agent ranges `parts` on
 /// the team for a swarm), against [`runaway_limit2`], which is also true for
 /// NaN; the exact distance, and so the verdict, only once one may be bad.
-fn bad_agent(
+pub(crate) fn bad_agent(
     t: f64,
     y: &[f64],
     n: usize,
