@@ -112,6 +112,222 @@ fn has_random_initial(doc: &Table) -> bool {
         .is_some_and(|t| t.contains_key("random"))
 }
 
+/// What checking one grid point found: its errors when it does not
+/// validate (`invalid`), else the point, the errors of its seeds, its
+/// warnings (`(kind, first text, runs)`) and each run's winding.
+struct PointCheck {
+    invalid: Option<Vec<ScenarioError>>,
+    point: Option<Point>,
+    errors: Vec<ScenarioError>,
+    warnings: Vec<(String, String, u64)>,
+    winding_ok: Vec<bool>,
+}
+
+/// Grid point `p` of `def` validated like `formctl run` (with the first
+/// seed under `--seeds`), checked as `formctl check` checks it, and every
+/// seed's random start drawn and checked.
+fn check_point(def: &SweepDefinition, p: u64) -> PointCheck {
+    let indices = def.point_indices(p);
+    let desc = describe(def, &indices);
+    let at = if desc.is_empty() {
+        String::new()
+    } else {
+        format!(" (at {desc})")
+    };
+    let mut check = PointCheck {
+        invalid: None,
+        point: None,
+        errors: Vec::new(),
+        warnings: Vec::new(),
+        winding_ok: Vec::new(),
+    };
+    let (doc, scenario) = match point_scenario(def, &indices, &at) {
+        Ok(found) => found,
+        Err(invalid) => {
+            check.invalid = Some(invalid);
+            return check;
+        }
+    };
+    let report = check_scenario_with(&scenario, false, false);
+    // Every warning but the winding applies to all runs of the point,
+    // counted once per kind however many warnings of the kind the point
+    // raises (a count of runs, not of warnings); the winding depends on
+    // the seed and is counted below.
+    let mut warn = |kind: &str, text: String, n: u64| {
+        if !check.warnings.iter().any(|w| w.0 == kind) {
+            check.warnings.push((kind.to_string(), text, n));
+        }
+    };
+    for w in &report.warnings {
+        if w.starts_with("initial: ") && report.winding.as_ref().is_some_and(|r| !r.consistent) {
+            continue;
+        }
+        let kind = w.split(':').next().unwrap_or("warning");
+        warn(kind, format!("{w}{at}"), def.seeds_per_point());
+    }
+    match (def.seeds, scenario.initial_spec()) {
+        (Some(seeds), InitialSpec::Random { region, stream, .. }) => {
+            let spec = |seed| InitialSpec::Random {
+                region: *region,
+                seed,
+                stream: *stream,
+            };
+            let (ok, unreachable, errors) = check_seeds(&scenario, seeds, spec, &at);
+            check.winding_ok = ok;
+            check.errors = errors;
+            if let Some((seed, count, why)) = unreachable {
+                let place = if desc.is_empty() {
+                    format!("seed {seed}")
+                } else {
+                    format!("seed {seed}, at {desc}")
+                };
+                warn("initial", format!("initial: {why} ({place})"), count);
+            }
+        }
+        _ => {
+            let ok = report.winding.as_ref().is_none_or(|r| r.consistent);
+            if !ok && let Some(r) = &report.winding {
+                warn("initial", format!("initial: {}{at}", r.explain()), 1);
+            }
+            check.winding_ok.push(ok);
+        }
+    }
+    let prediction = prediction(&scenario, &report);
+    match crate::runner::simulation(&scenario) {
+        Ok(simulation) => {
+            check.point = Some(Point {
+                index: p,
+                indices,
+                doc,
+                scenario,
+                simulation,
+                prediction,
+            })
+        }
+        Err(e) => check
+            .errors
+            .push(ScenarioError::new("simulation", format!("{e}{at}"))),
+    }
+    check
+}
+
+/// Grid point `indices`' document (the base with the point's values and
+/// the first seed set) and its scenario, validated; or its errors, each
+/// naming the point's values (`at`).
+fn point_scenario(
+    def: &SweepDefinition,
+    indices: &[usize],
+    at: &str,
+) -> Result<(Table, Scenario), Vec<ScenarioError>> {
+    let mut doc = def.base.clone();
+    let mut errors = Vec::new();
+    for (v, &i) in def.vary.iter().zip(indices) {
+        if let Err(e) = apply_override(&mut doc, &v.assignment(i)) {
+            errors.push(e);
+        }
+    }
+    if let Some(seeds) = def.seeds {
+        if !has_random_initial(&doc) {
+            errors.push(ScenarioError::new(
+                "--seeds",
+                format!("the scenario{at} has explicit initial positions (initial.positions), so there is no initial.random.seed to vary: give [initial] random = {{ region, half_width or radius, seed }}"),
+            ));
+        } else if let Err(e) =
+            apply_override(&mut doc, &format!("initial.random.seed={}", seeds.start))
+        {
+            errors.push(e);
+        }
+    }
+    if errors.is_empty() {
+        match scenario_from_table(&doc) {
+            Ok(s) => return Ok((doc, s)),
+            Err(es) => errors.extend(es),
+        }
+    }
+    Err(errors
+        .into_iter()
+        .map(|e| ScenarioError::new(e.field, format!("{}{at}", e.message)))
+        .collect())
+}
+
+/// Every seed's start drawn by `spec(seed)` and its winding checked, in
+/// parallel (a million seeds took seconds serially), the verdicts in seed
+/// order; the first unreachable start (`(seed, how many, why)`, its
+/// explanation written once) and the errors of the first seeds whose
+/// start is refused.
+#[allow(clippy::type_complexity)]
+fn check_seeds(
+    scenario: &Scenario,
+    seeds: super::spec::Seeds,
+    spec: impl Fn(u64) -> InitialSpec + Sync,
+    at: &str,
+) -> (Vec<bool>, Option<(u64, u64, String)>, Vec<ScenarioError>) {
+    use rayon::prelude::*;
+    let start = scenario.target().position(0.0);
+    let n = scenario.agents();
+    let winding = |seed| -> Result<analysis::WindingReport, SimError> {
+        let init = initial_positions(&spec(seed), n, start)?;
+        Ok(analysis::winding(scenario.problem(), &init, start, 1))
+    };
+    let verdicts: Vec<Result<bool, SimError>> = (0..seeds.count() as usize)
+        .into_par_iter()
+        .with_min_len(1024)
+        .map(|i| winding(seeds.start + i as u64).map(|w| w.consistent))
+        .collect();
+    let mut ok = Vec::with_capacity(verdicts.len());
+    let mut unreachable: Option<(u64, u64)> = None;
+    let mut errors = Vec::new();
+    let mut refused = 0;
+    for (seed, verdict) in (seeds.start..seeds.end).zip(verdicts) {
+        match verdict {
+            Ok(consistent) => {
+                if !consistent {
+                    unreachable.get_or_insert((seed, 0)).1 += 1;
+                }
+                ok.push(consistent);
+            }
+            Err(e) => {
+                refused += 1;
+                if refused <= REPORTED_POINTS {
+                    let message = match e {
+                        SimError::AgentOnTarget { agent, .. } => format!(
+                            "agent {agent}'s random position falls exactly on the target's start with seed {seed}{at}, where its local frame is undefined: leave that seed out"
+                        ),
+                        other => format!("seed {seed}{at}: {other}"),
+                    };
+                    errors.push(ScenarioError::new("initial.random", message));
+                }
+                ok.push(false);
+            }
+        }
+    }
+    let unreachable = unreachable
+        .and_then(|(seed, count)| winding(seed).ok().map(|w| (seed, count, w.explain())));
+    (ok, unreachable, errors)
+}
+
+/// What the theorems and the analysis predict at a point from its
+/// scenario and its check.
+fn prediction(scenario: &Scenario, report: &crate::check::CheckReport) -> Prediction {
+    let b = scenario.problem().bounds();
+    let period = scenario.simulation().mode.period();
+    let h_star = report.stability_boundary;
+    Prediction {
+        c: b.c,
+        c_min: b.c_min,
+        theorem1: b.c_satisfied,
+        period,
+        h_max: b.h_max,
+        theorem2: period.map(|h| b.period_within_h_max(h)),
+        h_star,
+        within_h_star: period.zip(h_star).map(|(h, hs)| h < hs),
+        settled_offset: report
+            .equilibrium
+            .as_ref()
+            .map(|e| e.radial_offset.iter().cloned().fold(0.0, f64::max)),
+    }
+}
+
 impl Plan {
     /// Validates every grid point like `formctl run` (with the first seed
     /// under `--seeds`) and every run's random start (each seed's draw,
@@ -137,190 +353,40 @@ impl Plan {
             )
             .into());
         }
+        // The grid points checked in parallel (each runs the scenario
+        // check, whose stability analysis is tens of milliseconds), their
+        // findings taken in point order.
+        use rayon::prelude::*;
+        let checks: Vec<PointCheck> = (0..points as usize)
+            .into_par_iter()
+            .map(|p| check_point(def, p as u64))
+            .collect();
         let mut errors: Vec<ScenarioError> = Vec::new();
         let mut bad_points = 0usize;
         let mut out = Vec::with_capacity(points as usize);
         let mut warnings: Vec<WarningCount> = Vec::new();
-        let mut warn =
-            |kind: &str, text: &str, n: u64| match warnings.iter_mut().find(|w| w.kind == kind) {
-                Some(w) => w.runs += n,
-                None => warnings.push(WarningCount {
-                    kind: kind.to_string(),
-                    runs: n,
-                    first: text.to_string(),
-                }),
-            };
         let mut winding_ok = Vec::with_capacity(runs as usize);
-        let seeds_per_point = def.seeds_per_point();
-        for p in 0..points {
-            let indices = def.point_indices(p);
-            let desc = describe(def, &indices);
-            let at = if desc.is_empty() {
-                String::new()
-            } else {
-                format!(" (at {desc})")
-            };
-            let mut doc = def.base.clone();
-            let mut point_errors = Vec::new();
-            for (v, &i) in def.vary.iter().zip(&indices) {
-                if let Err(e) = apply_override(&mut doc, &v.assignment(i)) {
-                    point_errors.push(e);
-                }
-            }
-            if let Some(seeds) = def.seeds {
-                if !has_random_initial(&doc) {
-                    point_errors.push(ScenarioError::new(
-                        "--seeds",
-                        format!("the scenario{at} has explicit initial positions (initial.positions), so there is no initial.random.seed to vary: give [initial] random = {{ region, half_width or radius, seed }}"),
-                    ));
-                } else if let Err(e) =
-                    apply_override(&mut doc, &format!("initial.random.seed={}", seeds.start))
-                {
-                    point_errors.push(e);
-                }
-            }
-            let scenario = if point_errors.is_empty() {
-                match scenario_from_table(&doc) {
-                    Ok(s) => Some(s),
-                    Err(es) => {
-                        point_errors.extend(es);
-                        None
-                    }
-                }
-            } else {
-                None
-            };
-            let Some(scenario) = scenario else {
+        for check in checks {
+            if let Some(invalid) = check.invalid {
                 bad_points += 1;
                 if bad_points <= REPORTED_POINTS {
-                    for e in point_errors {
-                        errors.push(ScenarioError::new(e.field, format!("{}{at}", e.message)));
-                    }
+                    errors.extend(invalid);
                 }
                 continue;
-            };
-            let report = check_scenario_with(&scenario, false, false);
-            // Every warning but the winding applies to all runs of the
-            // point, counted once per kind however many warnings of the
-            // kind the point raises (a count of runs, not of warnings); the
-            // winding depends on the seed and is counted below.
-            let mut kinds: Vec<&str> = Vec::new();
-            for w in &report.warnings {
-                if w.starts_with("initial: ")
-                    && report.winding.as_ref().is_some_and(|r| !r.consistent)
-                {
-                    continue;
-                }
-                let kind = w.split(':').next().unwrap_or("warning");
-                if !kinds.contains(&kind) {
-                    kinds.push(kind);
-                    warn(kind, &format!("{w}{at}"), seeds_per_point);
+            }
+            errors.extend(check.errors);
+            for (kind, text, n) in check.warnings {
+                match warnings.iter_mut().find(|w| w.kind == kind) {
+                    Some(w) => w.runs += n,
+                    None => warnings.push(WarningCount {
+                        kind,
+                        runs: n,
+                        first: text,
+                    }),
                 }
             }
-            let start = scenario.target().position(0.0);
-            let n = scenario.agents();
-            let mut seed_errors = 0u64;
-            match (def.seeds, scenario.initial_spec()) {
-                (Some(seeds), InitialSpec::Random { region, stream, .. }) => {
-                    // Every seed's start drawn and its winding checked in
-                    // parallel (a million seeds took seconds serially),
-                    // the verdicts in seed order; the first unreachable
-                    // start's explanation is written once.
-                    let spec = |seed| InitialSpec::Random {
-                        region: *region,
-                        seed,
-                        stream: *stream,
-                    };
-                    let winding = |seed| -> Result<analysis::WindingReport, SimError> {
-                        let init = initial_positions(&spec(seed), n, start)?;
-                        Ok(analysis::winding(scenario.problem(), &init, start, 1))
-                    };
-                    use rayon::prelude::*;
-                    let verdicts: Vec<Result<bool, SimError>> = (0..seeds.count() as usize)
-                        .into_par_iter()
-                        .with_min_len(1024)
-                        .map(|i| winding(seeds.start + i as u64).map(|w| w.consistent))
-                        .collect();
-                    let mut unreachable: Option<(u64, u64)> = None;
-                    for (seed, verdict) in (seeds.start..seeds.end).zip(verdicts) {
-                        match verdict {
-                            Ok(consistent) => {
-                                if !consistent {
-                                    let u = unreachable.get_or_insert((seed, 0));
-                                    u.1 += 1;
-                                }
-                                winding_ok.push(consistent);
-                            }
-                            Err(e) => {
-                                seed_errors += 1;
-                                if seed_errors <= REPORTED_POINTS as u64 {
-                                    let message = match e {
-                                        SimError::AgentOnTarget { agent, .. } => format!(
-                                            "agent {agent}'s random position falls exactly on the target's start with seed {seed}{at}, where its local frame is undefined: leave that seed out"
-                                        ),
-                                        other => format!("seed {seed}{at}: {other}"),
-                                    };
-                                    errors.push(ScenarioError::new("initial.random", message));
-                                }
-                                winding_ok.push(false);
-                            }
-                        }
-                    }
-                    if let Some((seed, count)) = unreachable
-                        && let Ok(w) = winding(seed)
-                    {
-                        let place = if desc.is_empty() {
-                            format!("seed {seed}")
-                        } else {
-                            format!("seed {seed}, at {desc}")
-                        };
-                        warn(
-                            "initial",
-                            &format!("initial: {} ({place})", w.explain()),
-                            count,
-                        );
-                    }
-                }
-                _ => {
-                    let ok = report.winding.as_ref().is_none_or(|r| r.consistent);
-                    if !ok && let Some(r) = &report.winding {
-                        warn("initial", &format!("initial: {}{at}", r.explain()), 1);
-                    }
-                    winding_ok.push(ok);
-                }
-            }
-            let b = scenario.problem().bounds();
-            let period = scenario.simulation().mode.period();
-            let h_star = report.stability_boundary;
-            let prediction = Prediction {
-                c: b.c,
-                c_min: b.c_min,
-                theorem1: b.c_satisfied,
-                period,
-                h_max: b.h_max,
-                theorem2: period.map(|h| b.period_within_h_max(h)),
-                h_star,
-                within_h_star: period.zip(h_star).map(|(h, hs)| h < hs),
-                settled_offset: report
-                    .equilibrium
-                    .as_ref()
-                    .map(|e| e.radial_offset.iter().cloned().fold(0.0, f64::max)),
-            };
-            let simulation = match crate::runner::simulation(&scenario) {
-                Ok(sim) => sim,
-                Err(e) => {
-                    errors.push(ScenarioError::new("simulation", format!("{e}{at}")));
-                    continue;
-                }
-            };
-            out.push(Point {
-                index: p,
-                indices,
-                doc,
-                scenario,
-                simulation,
-                prediction,
-            });
+            winding_ok.extend(check.winding_ok);
+            out.extend(check.point);
         }
         if bad_points > REPORTED_POINTS {
             errors.push(ScenarioError::new(
