@@ -17,6 +17,9 @@
 //! component; Hairer's step control; the dense output), so every lane
 //! takes the single run's steps and gives its bits.
 
+// The lane loops index several blocks at once; index loops read like the
+// formulas.
+#![allow(clippy::needless_range_loop)]
 use super::metrics::{LaneMetrics, LaneState, Measures};
 use super::{blend, cancelled, mask, per_block};
 use crate::engine::continuous::integrator_gave_up;
@@ -402,7 +405,7 @@ impl<'a, const L: usize> Batch<'a, L> {
             if all.lanes.iter().all(|l| l.run.is_none()) {
                 break;
             }
-            if round % CANCEL_EVERY == 0 && cancelled(self.cancel) {
+            if round.is_multiple_of(CANCEL_EVERY) && cancelled(self.cancel) {
                 return None;
             }
             round += 1;

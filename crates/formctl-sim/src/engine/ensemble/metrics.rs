@@ -4,6 +4,9 @@
 //! the lanes that record at once (a mask), so that every lane's
 //! [`Metrics`] are the single run's bits (the tests compare them).
 
+// The lane loops index several blocks at once; index loops read like the
+// formulas.
+#![allow(clippy::needless_range_loop)]
 use super::{blend, mask, per_block};
 use crate::engine::Metrics;
 use crate::engine::metrics::{MinPairDistance, closest_active_pair_pairwise};
@@ -290,8 +293,17 @@ mod tests {
             let e = problem.topology().edges().len();
             let tol = 0.25;
             let rb: Vec<Block<L>> = radii.iter().map(|&r| [r; L]).collect();
-            let db: Vec<Block<L>> = problem.formation().spacing().iter().map(|&d| [d; L]).collect();
-            for mode in [AngleError::Continuous, AngleError::Wrapped, AngleError::Shortest] {
+            let db: Vec<Block<L>> = problem
+                .formation()
+                .spacing()
+                .iter()
+                .map(|&d| [d; L])
+                .collect();
+            for mode in [
+                AngleError::Continuous,
+                AngleError::Wrapped,
+                AngleError::Shortest,
+            ] {
                 let measures = Measures {
                     radii: &rb,
                     spacing: &db,
@@ -337,7 +349,9 @@ mod tests {
                         }
                         for k in 0..e {
                             let d = problem.formation().spacing()[k];
-                            ah[k][l] = d + rng.random_range(-0.3..0.3) + TWO_PI * rng.random_range(-2..3) as f64;
+                            ah[k][l] = d
+                                + rng.random_range(-0.3..0.3)
+                                + TWO_PI * rng.random_range(-2..3) as f64;
                         }
                     }
                     let rec: [bool; L] = std::array::from_fn(|_| rng.random_range(0..5) != 0);

@@ -9,6 +9,9 @@
 //! computing (its positions are no longer moved, its flags are ignored)
 //! until every lane has stopped.
 
+// The lane loops index several blocks at once; index loops read like the
+// formulas.
+#![allow(clippy::needless_range_loop)]
 use super::metrics::{LaneMetrics, LaneState, Measures};
 use super::{cancelled, per_block};
 use crate::engine::fast::lanes::{
@@ -198,7 +201,7 @@ fn run_lanes<const L: usize>(
     let mut metrics = LaneMetrics::<L>::new(shape.n, shape.src.len());
     let mut k = 0u64;
     while lanes.iter().any(|l| l.live) {
-        if k % CANCEL_EVERY == 0 && cancelled(cancel) {
+        if k.is_multiple_of(CANCEL_EVERY) && cancelled(cancel) {
             return None;
         }
         let sample = sample_lanes(&mut lanes, k);
@@ -610,7 +613,10 @@ mod tests {
         let stopped = reports[1].as_ref().unwrap();
         let d = stopped.divergence.as_ref().expect("stopped");
         assert_eq!((d.t, d.agent), (0.0, Some(3)));
-        assert_eq!(d.reason, "landed on the target (its local frame is undefined)");
+        assert_eq!(
+            d.reason,
+            "landed on the target (its local frame is undefined)"
+        );
         assert_eq!((stopped.t_end, stopped.metrics.records), (0.0, 0));
         assert_eq!(stopped.solver, SolverStats::default());
         for l in [0, 2] {
