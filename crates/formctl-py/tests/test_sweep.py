@@ -171,7 +171,7 @@ def test_table_is_runs_csv(cli, tmp_path, paper, grid):
         "converged": lambda s: {"true": True, "false": False}[s],
         "winding_ok": lambda s: {"true": True, "false": False}[s],
         "diverged": lambda s: s or None,
-        "topology.preset": str,
+        "topology.preset": str, "engine": str,
         "run": int, "seed": int, "steps": int,
     }
     for k, row in enumerate(rows):
@@ -189,3 +189,20 @@ def test_table_is_runs_csv(cli, tmp_path, paper, grid):
             assert df[c].dtype == csv_df[c].dtype, (c, df[c].dtype, csv_df[c].dtype)
             if c != "wall_time_s":
                 pd.testing.assert_series_equal(df[c], csv_df[c], check_names=True)
+
+
+def test_the_ensemble_changes_no_number(paper):
+    """The runs the ensemble engine takes (several at once, one per SIMD
+    lane, the default) give the numbers of every run alone
+    (ensemble=False): every column but engine and wall_time_s."""
+    vary = {"simulation.period": [0.08, 0.16]}
+    together = formctl.sweep(paper.with_values({"simulation.duration": 10}), vary=vary,
+                             seeds=range(0, 9), as_pandas=False)
+    alone = formctl.sweep(paper.with_values({"simulation.duration": 10}), vary=vary,
+                          seeds=range(0, 9), as_pandas=False, ensemble=False)
+    assert set(together["engine"]) == {"ensemble"} and set(alone["engine"]) == {"fast"}
+    for c in together:
+        if c in ("engine", "wall_time_s"):
+            continue
+        for a, b in zip(together[c], alone[c]):
+            assert same(a, b), (c, a, b)

@@ -31,11 +31,16 @@ fn reports(threads: usize) -> Vec<RunReport> {
 #[test]
 fn batch_reports_do_not_depend_on_the_thread_count() {
     let one = reports(1);
-    // Each run equals the same simulation run on its own.
+    // Each run equals the same simulation run on its own (the batch runs
+    // them on the ensemble engine, one per SIMD lane, alone it is the fast
+    // engine: the same report but for the engine's name).
     for (k, r) in one.iter().enumerate() {
-        let alone = paper::simulation_from(Mode::Sampled { period: 0.1 }, paper::initial(k as u64))
-            .run(&mut formctl_sim::engine::NoObserver)
-            .unwrap();
+        let mut alone =
+            paper::simulation_from(Mode::Sampled { period: 0.1 }, paper::initial(k as u64))
+                .run(&mut formctl_sim::engine::NoObserver)
+                .unwrap();
+        assert_eq!((r.engine, alone.engine), ("ensemble", "fast"));
+        alone.engine = r.engine;
         assert_eq!(*r, alone, "run {k}");
     }
     // Different seeds give different runs (the check above is not vacuous).
