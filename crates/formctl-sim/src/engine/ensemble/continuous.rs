@@ -21,7 +21,7 @@
 // formulas.
 #![allow(clippy::needless_range_loop)]
 use super::metrics::{LaneMetrics, LaneState, Measures};
-use super::{blend, cancelled, mask, per_block};
+use super::{Graph, blend, cancelled, mask, per_block, unit_weights};
 use crate::engine::continuous::integrator_gave_up;
 use crate::engine::dopri5::*;
 use crate::engine::fast::lanes::{LawGains, factors, one_edge_factors, relative_rates, tanh_terms};
@@ -53,11 +53,7 @@ impl<'a, const L: usize> Batch<'a, L> {
 /// The graph, the record times (and the target there), and each lane's
 /// run's parameters as blocks (rewritten when a lane takes a new run).
 struct Shape<const L: usize> {
-    n: usize,
-    src: Vec<usize>,
-    dst: Vec<usize>,
-    offsets: Vec<usize>,
-    one_edge_each: bool,
+    graph: Graph,
     outputs: Vec<f64>,
     /// The target at each record time.
     p0: Vec<(f64, f64)>,
@@ -259,7 +255,7 @@ impl<const L: usize> Shape<L> {
     /// on time).
     #[inline(always)]
     fn rhs(&self, y: &[Block<L>], out: &mut [Block<L>], terms: &mut [Block<L>]) {
-        let n = self.n;
+        let n = self.graph.n;
         let (rx, rest) = y.split_at(n);
         let (ry, th) = rest.split_at(n);
         let (out_x, rest) = out.split_at_mut(n);
@@ -274,10 +270,15 @@ impl<const L: usize> Shape<L> {
             max_speed: &mu,
             limited: false,
         };
-        let (shift, r2, src, dst) = (&self.shift[..], &self.r2[..], &self.src[..], &self.dst[..]);
+        let (shift, r2, src, dst) = (
+            &self.shift[..],
+            &self.r2[..],
+            &self.graph.src[..],
+            &self.graph.dst[..],
+        );
         let weight = self.weight.as_deref();
         let edge = (th, shift, weight);
-        if self.one_edge_each {
+        if self.graph.one_edge_each {
             for a in 0..n {
                 per_block();
                 let f = one_edge_factors(&c, &mu, &edge_term(edge, a, dst[a], a));
@@ -289,7 +290,7 @@ impl<const L: usize> Shape<L> {
             per_block();
             terms[k] = edge_term(edge, src[k], dst[k], k);
         }
-        let offsets = &self.offsets[..];
+        let offsets = &self.graph.offsets[..];
         for a in 0..n {
             per_block();
             let mut sum = [0.0; L];
@@ -310,14 +311,14 @@ impl<const L: usize> Shape<L> {
         let mut acc = [[0.0; L]; NORM_LANES];
         for c in 0..v.len() {
             per_block();
-            let m = (c % self.n) % NORM_LANES;
+            let m = (c % self.graph.n) % NORM_LANES;
             for l in 0..L {
                 let sk = self.atol[l] + self.rtol[l] * a[c][l].abs().max(b[c][l].abs());
                 let q = v[c][l] / sk;
                 acc[m][l] += q * q;
             }
         }
-        norm_of(&acc, (3 * self.n) as f64)
+        norm_of(&acc, (3 * self.graph.n) as f64)
     }
 
     /// Whether each lane's state `y` may have an agent run away, non-finite
@@ -325,7 +326,7 @@ impl<const L: usize> Shape<L> {
     /// engine's).
     #[inline(always)]
     fn scan(&self, y: &[Block<L>]) -> [bool; L] {
-        let n = self.n;
+        let n = self.graph.n;
         // Counted in `f64`, the conditions or-ed bitwise: the loop then
         // stays in the level's vectors.
         let mut bad = [0.0f64; L];
@@ -345,7 +346,7 @@ impl<const L: usize> Shape<L> {
     /// Lane `l`'s verdict on its state `y` at `t` (the single-run engine's
     /// `bad_agent` after its scan).
     fn verdict(&self, y: &[Block<L>], l: usize, t: f64, runaway: f64) -> Option<Divergence> {
-        let n = self.n;
+        let n = self.graph.n;
         (0..n).find_map(|i| {
             let (x, yy, th) = (y[i][l], y[n + i][l], y[2 * n + i][l]);
             let d = (x * x + yy * yy).sqrt();
@@ -378,7 +379,7 @@ impl<'a, const L: usize> Batch<'a, L> {
             return Some(Vec::new());
         }
         let shape = shape::<L>(sims);
-        let (n, e) = (shape.n, shape.src.len());
+        let (n, e) = (shape.graph.n, shape.graph.src.len());
         let v = || vec![[0.0; L]; 3 * n];
         let mut all = Lanes {
             sims,
@@ -442,20 +443,10 @@ fn shape<const L: usize>(sims: &[&Simulation]) -> Shape<L> {
             (p.x, p.y)
         })
         .collect();
-    let unit = sims.iter().all(|s| {
-        s.problem()
-            .topology()
-            .edges()
-            .iter()
-            .all(|e| e.weight == 1.0)
-    });
+    let unit = unit_weights(sims);
     let zeros = |m: usize| vec![[0.0; L]; m];
     Shape {
-        n,
-        src: edges.iter().map(|e| e.i).collect(),
-        dst: edges.iter().map(|e| e.j).collect(),
-        offsets: t.offsets().to_vec(),
-        one_edge_each: edges.len() == n && edges.iter().enumerate().all(|(k, e)| e.i == k),
+        graph: Graph::of(first),
         outputs,
         p0,
         duration: cfg.duration,
@@ -540,7 +531,7 @@ impl<const L: usize> Lanes<'_, L> {
                 distance: 0.0,
             })?;
         let sh = &mut self.shape;
-        let n = sh.n;
+        let n = sh.graph.n;
         for (k, (&i, &j)) in law.src.iter().zip(&law.dst).enumerate() {
             let diff = theta[j as usize] - theta[i as usize];
             let offset = TWO_PI * ((raw[k] - diff) / TWO_PI).round();
@@ -706,7 +697,7 @@ impl<const L: usize> Lanes<'_, L> {
         if !rec.iter().any(|&r| r) {
             return stopped;
         }
-        let n = sh.n;
+        let n = sh.graph.n;
         let p0x: Block<L> = std::array::from_fn(|l| sh.p0[index[l]].0);
         let p0y: Block<L> = std::array::from_fn(|l| sh.p0[index[l]].1);
         for a in 0..n {
@@ -716,9 +707,9 @@ impl<const L: usize> Lanes<'_, L> {
                 st.ys[a][l] = p0y[l] + y[n + a][l];
             }
         }
-        for k in 0..sh.src.len() {
+        for k in 0..sh.graph.src.len() {
             per_block();
-            let (i, j) = (2 * n + sh.src[k], 2 * n + sh.dst[k]);
+            let (i, j) = (2 * n + sh.graph.src[k], 2 * n + sh.graph.dst[k]);
             for l in 0..L {
                 st.alphahat[k][l] = y[j][l] - y[i][l] + sh.offset[k][l];
             }
@@ -894,7 +885,7 @@ impl<const L: usize> Lanes<'_, L> {
         let [k0, _, k2, k3, k4, k5, k6] = &st.k;
         let (k0, k2, k3, k4, k5, k6) = (&k0[..], &k2[..], &k3[..], &k4[..], &k5[..], &k6[..]);
         let (ys, yns) = (&st.y[..], &st.y_new[..]);
-        let (atol, rtol, n) = (sh.atol, sh.rtol, sh.n);
+        let (atol, rtol, n) = (sh.atol, sh.rtol, sh.graph.n);
         let mut acc = [[0.0; L]; NORM_LANES];
         for c in 0..ys.len() {
             per_block();
@@ -915,7 +906,7 @@ impl<const L: usize> Lanes<'_, L> {
             }
             acc[m] = sum;
         }
-        norm_of(&acc, (3 * sh.n) as f64)
+        norm_of(&acc, (3 * sh.graph.n) as f64)
     }
 
     /// The records that fall in the accepted steps (`accepted`, sizes
@@ -1092,7 +1083,7 @@ mod tests {
         let sims: Vec<Simulation> = (0..L as u64).map(|s| problem(6, false, 0.5, s)).collect();
         let refs: Vec<&Simulation> = sims.iter().collect();
         let mut sh = shape::<L>(&refs);
-        let n = sh.n;
+        let n = sh.graph.n;
         let runaway = 10.0;
         sh.limit2 = [runaway_limit2(runaway); L];
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(4);

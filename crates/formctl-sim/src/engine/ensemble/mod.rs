@@ -209,6 +209,45 @@ fn blend<const L: usize>(mask: &[u64; L], new: &Block<L>, old: &Block<L>) -> Blo
     out
 }
 
+/// The graph every lane of a batch shares, as the lane loops read it:
+/// edge `k` is agent `src[k]` measuring agent `dst[k]`, agent `i`'s edges
+/// are `offsets[i]..offsets[i + 1]`, and `one_edge_each` when edge `k` is
+/// agent `k`'s only one (the paper's ring: the two passes fuse).
+struct Graph {
+    n: usize,
+    src: Vec<usize>,
+    dst: Vec<usize>,
+    offsets: Vec<usize>,
+    one_edge_each: bool,
+}
+
+impl Graph {
+    /// The graph of `sim` (every run of a batch has it, see [`fits`]).
+    fn of(sim: &Simulation) -> Graph {
+        let t = sim.problem().topology();
+        let (n, edges) = (t.agents(), t.edges());
+        Graph {
+            n,
+            src: edges.iter().map(|e| e.i).collect(),
+            dst: edges.iter().map(|e| e.j).collect(),
+            offsets: t.offsets().to_vec(),
+            one_edge_each: edges.len() == n && edges.iter().enumerate().all(|(k, e)| e.i == k),
+        }
+    }
+}
+
+/// Whether every weight of every run is 1 (the lanes then multiply by
+/// none).
+fn unit_weights(sims: &[&Simulation]) -> bool {
+    sims.iter().all(|s| {
+        s.problem()
+            .topology()
+            .edges()
+            .iter()
+            .all(|e| e.weight == 1.0)
+    })
+}
+
 /// Whether the batch was cancelled (checked every few steps).
 fn cancelled(cancel: Option<&AtomicBool>) -> bool {
     cancel.is_some_and(|c| c.load(Ordering::Relaxed))

@@ -13,7 +13,7 @@
 // formulas.
 #![allow(clippy::needless_range_loop)]
 use super::metrics::{LaneMetrics, LaneState, Measures};
-use super::{cancelled, per_block};
+use super::{Graph, cancelled, per_block, unit_weights};
 use crate::engine::fast::lanes::{
     LawGains, command_lanes, edge_lanes, factors, hold_lanes, keep_unless_live, one_edge_factors,
     readings_lanes,
@@ -54,12 +54,7 @@ impl<'a, const L: usize> Batch<'a, L> {
 
 /// What every lane shares, and each lane's parameters as blocks.
 struct Shape<const L: usize> {
-    n: usize,
-    src: Vec<usize>,
-    dst: Vec<usize>,
-    /// Agent i's edges are `offsets[i]..offsets[i + 1]`.
-    offsets: Vec<usize>,
-    one_edge_each: bool,
+    graph: Graph,
     mode: AngleError,
     lambda: Block<L>,
     gamma: Block<L>,
@@ -171,7 +166,7 @@ impl<'a, const L: usize> Batch<'a, L> {
 impl<const L: usize> State<L> {
     /// The lanes' initial positions, the rest zero.
     fn start(shape: &Shape<L>, sims: &[&Simulation]) -> Self {
-        let (n, e) = (shape.n, shape.src.len());
+        let (n, e) = (shape.graph.n, shape.graph.src.len());
         State {
             xs: blocks(sims, n, |s, i| s.initial()[i].x),
             ys: blocks(sims, n, |s, i| s.initial()[i].y),
@@ -179,7 +174,7 @@ impl<const L: usize> State<L> {
             ys_next: vec![[0.0; L]; n],
             ahat: vec![[0.0; L]; e],
             last: vec![[0.0; L]; e],
-            terms: if shape.one_edge_each {
+            terms: if shape.graph.one_edge_each {
                 Vec::new()
             } else {
                 vec![[0.0; L]; e]
@@ -198,7 +193,7 @@ fn run_lanes<const L: usize>(
     cancel: Option<&AtomicBool>,
 ) -> Option<Vec<Result<RunReport, SimError>>> {
     let runs = lanes.iter().filter(|l| l.real).count();
-    let mut metrics = LaneMetrics::<L>::new(shape.n, shape.src.len());
+    let mut metrics = LaneMetrics::<L>::new(shape.graph.n, shape.graph.src.len());
     let mut k = 0u64;
     while lanes.iter().any(|l| l.live) {
         if k.is_multiple_of(CANCEL_EVERY) && cancelled(cancel) {
@@ -263,20 +258,10 @@ fn setup<'a, const L: usize>(sims: &[&'a Simulation]) -> (Shape<L>, Vec<Lane<'a>
         })
         .collect();
     let r2_of = |l: usize, i: usize| r2s[l].as_ref().map_or(1.0, |r| r[i]);
-    let unit = sims.iter().all(|s| {
-        s.problem()
-            .topology()
-            .edges()
-            .iter()
-            .all(|e| e.weight == 1.0)
-    });
+    let unit = unit_weights(sims);
     let law = |s: &Simulation| s.variants().law;
     let shape = Shape {
-        n,
-        src: edges.iter().map(|e| e.i).collect(),
-        dst: edges.iter().map(|e| e.j).collect(),
-        offsets: t.offsets().to_vec(),
-        one_edge_each: edges.len() == n && edges.iter().enumerate().all(|(k, e)| e.i == k),
+        graph: Graph::of(first),
         mode: law(first).angle_error,
         lambda: block(sims, |s| s.problem().gains().lambda()),
         gamma: block(sims, |s| s.problem().gains().gamma()),
@@ -406,10 +391,10 @@ impl<const L: usize> State<L> {
         let mut on_target = [false; L];
         let mut far = [false; L];
         let p0 = (&s.p0x, &s.p0y);
-        if shape.one_edge_each {
-            for a in 0..shape.n {
+        if shape.graph.one_edge_each {
+            for a in 0..shape.graph.n {
                 per_block();
-                let j = shape.dst[a];
+                let j = shape.graph.dst[a];
                 let (rx, ry, cross, dot) =
                     readings_lanes(p0, &self.xs[a], &self.ys[a], &self.xs[j], &self.ys[j]);
                 let t = self.edge(shape, a, first, &cross, &dot);
@@ -418,17 +403,17 @@ impl<const L: usize> State<L> {
             }
             return (on_target, far);
         }
-        for k in 0..shape.src.len() {
+        for k in 0..shape.graph.src.len() {
             per_block();
-            let (i, j) = (shape.src[k], shape.dst[k]);
+            let (i, j) = (shape.graph.src[k], shape.graph.dst[k]);
             let (_, _, cross, dot) =
                 readings_lanes(p0, &self.xs[i], &self.ys[i], &self.xs[j], &self.ys[j]);
             self.terms[k] = self.edge(shape, k, first, &cross, &dot);
         }
-        for a in 0..shape.n {
+        for a in 0..shape.graph.n {
             per_block();
             let mut sum = [0.0; L];
-            for t in &self.terms[shape.offsets[a]..shape.offsets[a + 1]] {
+            for t in &self.terms[shape.graph.offsets[a]..shape.graph.offsets[a + 1]] {
                 for l in 0..L {
                     sum[l] += t[l];
                 }
