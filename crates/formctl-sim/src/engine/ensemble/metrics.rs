@@ -55,12 +55,6 @@ pub(super) struct LaneMetrics<const L: usize> {
     spacing_max: Block<L>,
 }
 
-/// `new` where `on`, `old` elsewhere.
-#[inline(always)]
-fn select<const L: usize>(on: &[bool; L], new: &Block<L>, old: &Block<L>) -> Block<L> {
-    blend(&mask(on), new, old)
-}
-
 impl<const L: usize> LaneMetrics<L> {
     /// Nothing recorded yet, `n` agents and `e` edges.
     pub fn new(n: usize, e: usize) -> Self {
@@ -98,11 +92,12 @@ impl<const L: usize> LaneMetrics<L> {
         for l in 0..L {
             self.records[l] += u64::from(rec[l]);
         }
-        self.final_t = select(rec, s.t, &self.final_t);
-        let radial_max = self.radial(rec, s, m);
-        let spacing_max = self.spacing(rec, s, m);
-        self.radial_max = select(rec, &radial_max, &self.radial_max);
-        self.spacing_max = select(rec, &spacing_max, &self.spacing_max);
+        let on = mask(rec);
+        self.final_t = blend(&on, s.t, &self.final_t);
+        let radial_max = self.radial(&on, s, m);
+        let spacing_max = self.spacing(&on, s, m);
+        self.radial_max = blend(&on, &radial_max, &self.radial_max);
+        self.spacing_max = blend(&on, &spacing_max, &self.spacing_max);
         for l in 0..L {
             let within = radial_max[l] < m.tolerance[l] && spacing_max[l] < m.tolerance[l];
             let starts = within && !self.streak[l];
@@ -113,10 +108,10 @@ impl<const L: usize> LaneMetrics<L> {
         self.closest_pair(rec, s);
     }
 
-    /// `rho_i = |p_i - p_0|` and `rho_i - R_i` into the lanes `rec`; the
+    /// `rho_i = |p_i - p_0|` and `rho_i - R_i` into the lanes of `on`; the
     /// largest `|rho_i - R_i|` of each lane (as `f64::max` folds it from 0).
     #[inline(always)]
-    fn radial(&mut self, rec: &[bool; L], s: &LaneState<'_, L>, m: &Measures<'_, L>) -> Block<L> {
+    fn radial(&mut self, on: &[u64; L], s: &LaneState<'_, L>, m: &Measures<'_, L>) -> Block<L> {
         let mut max = [0.0f64; L];
         for a in 0..s.xs.len() {
             per_block();
@@ -127,16 +122,16 @@ impl<const L: usize> LaneMetrics<L> {
                 err[l] = rho[l] - m.radii[a][l];
                 max[l] = max[l].max(err[l].abs());
             }
-            self.radius[a] = select(rec, &rho, &self.radius[a]);
-            self.radial_error[a] = select(rec, &err, &self.radial_error[a]);
+            self.radius[a] = blend(on, &rho, &self.radius[a]);
+            self.radial_error[a] = blend(on, &err, &self.radial_error[a]);
         }
         max
     }
 
-    /// The mode's spacing error of every edge into the lanes `rec`; the
+    /// The mode's spacing error of every edge into the lanes of `on`; the
     /// largest `|error|` of each lane.
     #[inline(always)]
-    fn spacing(&mut self, rec: &[bool; L], s: &LaneState<'_, L>, m: &Measures<'_, L>) -> Block<L> {
+    fn spacing(&mut self, on: &[u64; L], s: &LaneState<'_, L>, m: &Measures<'_, L>) -> Block<L> {
         let mut max = [0.0f64; L];
         for k in 0..s.alphahat.len() {
             per_block();
@@ -157,7 +152,7 @@ impl<const L: usize> LaneMetrics<L> {
             for l in 0..L {
                 max[l] = max[l].max(err[l].abs());
             }
-            self.spacing_error[k] = select(rec, &err, &self.spacing_error[k]);
+            self.spacing_error[k] = blend(on, &err, &self.spacing_error[k]);
         }
         max
     }

@@ -488,6 +488,7 @@ impl Lane<'_> {
     /// taken (the single-run loop's order): stopped when an agent is on
     /// the target, else the evaluation counted; returns whether the sample
     /// is recorded.
+    #[inline(always)]
     fn after_step<const L: usize>(
         &mut self,
         k: u64,
@@ -525,6 +526,7 @@ impl Lane<'_> {
 
     /// After the hold (the state holds the new positions): the run ends at
     /// its last sample, or when an agent ran away.
+    #[inline(always)]
     fn after_hold<const L: usize>(
         &mut self,
         k: u64,
