@@ -106,6 +106,11 @@ if [ "${MILLION:-1}" != 0 ]; then
 fi
 
 if [ "${CRITERION:-1}" != 0 ]; then
+  # The engines bench builds the NumPy baseline's instances before any
+  # filter applies: write the missing ones (NumPy's own draws).
+  for n in 7 1000 100000; do
+    [ -f "$root/target/baseline-instances/$n.bin" ] || "$PY" "$root/bench/baseline_instance.py" "$n" >&2
+  done
   wait_quiet
   l0=$(load)
   cargo bench -p formctl-sim --bench engines -- 'ensemble/|roofline/(portable|avx2|avx512)/4096' 2>&1 |
