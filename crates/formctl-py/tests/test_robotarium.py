@@ -258,11 +258,20 @@ def test_the_script_speaks_to_rps_version_2(cli, tmp_path):
 def test_without_a_margin_the_simulator_counts_the_readmes_actuator_steps(cli, tmp_path):
     """README: at limit_margin = 0 the PyPI simulator counts actuator steps
     on the gritsbot variant without a barrier (commands on the wheel limit,
-    crossing it by rounding); its number, recomputed."""
+    crossing it by rounding); its number, recomputed. The count depends on
+    the last bits of NumPy's sin and cos, which differ between its AVX2 and
+    AVX-512 paths: the README gives both machines' counts."""
     from conftest import REPO
 
     readme = " ".join((REPO / "README.md").read_text().split())
-    claimed = int(re.search(r"at 0 the PyPI simulator counted (\d+) actuator steps", readme).group(1))
-    script = export(cli, tmp_path, ["robot.profile=gritsbot", "safety.barrier=none", "robot.limit_margin=0"])
+    m = re.search(r"at 0 the PyPI simulator counted (\d+) actuator steps on the gritsbot variant "
+                  r"without a barrier on an AVX2 machine and (\d+) on an AVX-512 one, .*? "
+                  r"and formctl counted (\d+):", readme)
+    assert m, "the README's sentence on limit_margin = 0"
+    claimed = {int(m.group(1)), int(m.group(2))}
+    sets = ["robot.profile=gritsbot", "safety.barrier=none", "robot.limit_margin=0"]
+    script = export(cli, tmp_path, sets)
     stdout = run_script(script, tmp_path / "poses.csv")
-    assert simulator_counts(stdout)["actuator"] == claimed, stdout
+    assert simulator_counts(stdout)["actuator"] in claimed, stdout
+    # formctl's own count: libm and scalar code, the same on every machine.
+    assert run_formctl(cli, tmp_path, sets)["metrics"]["robotarium"]["actuator"] == int(m.group(3))

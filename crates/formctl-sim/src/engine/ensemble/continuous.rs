@@ -646,12 +646,12 @@ impl<const L: usize> Lanes<'_, L> {
             let h1 = if der <= 1e-15 {
                 (h[l] * 1e-3).max(1e-6)
             } else {
-                (0.01 / der).powf(0.2)
+                libm::pow(0.01 / der, 0.2)
             };
             let lane = &mut self.lanes[l];
             lane.h = (100.0 * h[l]).min(h1).min(span);
             lane.evaluations += 2;
-            lane.fac_old_pow = 1e-4f64.powf(0.04);
+            lane.fac_old_pow = libm::pow(1e-4, 0.04);
         }
     }
 }
@@ -1036,7 +1036,7 @@ impl Lane {
             self.h *= 0.2;
             return;
         }
-        let fac11 = err.powf(0.17);
+        let fac11 = libm::pow(err, 0.17);
         let fac = (fac11 / self.fac_old_pow / 0.9).clamp(0.1, 5.0);
         self.h_new = self.h / fac;
         if err > 1.0 {
@@ -1045,7 +1045,7 @@ impl Lane {
             self.h /= (fac11 / 0.9).min(5.0);
             return;
         }
-        self.fac_old_pow = err.max(1e-4).powf(0.04);
+        self.fac_old_pow = libm::pow(err.max(1e-4), 0.04);
         self.accepted += 1;
         self.accept = true;
         self.t_new = if self.last { t1 } else { self.t + self.h };
