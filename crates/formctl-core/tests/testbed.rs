@@ -205,3 +205,200 @@ fn the_profiles_and_their_controllers() {
     assert!(!g.collides(Vec2::ZERO, Vec2::new(0.1351, 0.0)));
     assert_eq!(Testbed::MAX_ROBOTS, 50);
 }
+
+/// The arena's verdicts at its walls, as the simulator tests a pose
+/// (strictly beyond a wall is outside), and its clearance to the nearest
+/// wall, each wall in turn the nearest; a row's violation in closed form.
+#[test]
+fn the_arena_at_its_walls_and_a_rows_violation() {
+    let a = Arena::ROBOTARIUM;
+    let beyond = |x: f64, outward: f64| x + outward * 1e-12;
+    for (p, out) in [
+        (
+            Vec2::new(a.x_min, 0.0),
+            Vec2::new(beyond(a.x_min, -1.0), 0.0),
+        ),
+        (
+            Vec2::new(a.x_max, 0.0),
+            Vec2::new(beyond(a.x_max, 1.0), 0.0),
+        ),
+        (
+            Vec2::new(0.0, a.y_min),
+            Vec2::new(0.0, beyond(a.y_min, -1.0)),
+        ),
+        (
+            Vec2::new(0.0, a.y_max),
+            Vec2::new(0.0, beyond(a.y_max, 1.0)),
+        ),
+    ] {
+        assert!(!a.is_outside(p), "on the wall is inside: {p:?}");
+        assert!(a.is_outside(out), "beyond the wall is outside: {out:?}");
+    }
+    assert!(!a.is_outside(Vec2::ZERO));
+    // Nearest wall: left, right, bottom, top in turn (x range 3.2, y range 2).
+    for (p, want) in [
+        (Vec2::new(-1.5, 0.0), 0.1),
+        (Vec2::new(1.3, 0.0), 0.3),
+        (Vec2::new(0.0, -0.75), 0.25),
+        (Vec2::new(0.0, 0.4), 0.6),
+        (Vec2::new(2.0, 0.0), -0.4),
+    ] {
+        assert!(
+            (a.clearance(p) - want).abs() < 1e-15,
+            "{p:?}: {}",
+            a.clearance(p)
+        );
+    }
+    let row = Constraint {
+        normal: Vec2::new(1.0, 2.0),
+        bound: 3.0,
+    };
+    assert_eq!(row.violation(Vec2::new(4.0, 5.0)), 11.0);
+    assert_eq!(row.violation(Vec2::new(1.0, 1.0)), 0.0);
+}
+
+/// The four wall rows in closed form: `n . u <= 0.4 gamma (w - D/2)^3`,
+/// top, bottom, right, left.
+#[test]
+fn the_wall_rows_in_closed_form() {
+    let a = Arena::ROBOTARIUM;
+    let (p, d, gain) = (Vec2::new(1.0, 0.5), 0.2, 100.0);
+    let rows = barrier::walls(p, &a, d, gain);
+    let g = WALL_GAIN_FACTOR * gain;
+    let want = [
+        (Vec2::new(0.0, 1.0), g * 0.4f64.powi(3)),
+        (Vec2::new(0.0, -1.0), g * 1.4f64.powi(3)),
+        (Vec2::new(1.0, 0.0), g * 0.5f64.powi(3)),
+        (Vec2::new(-1.0, 0.0), g * 2.5f64.powi(3)),
+    ];
+    for (k, (row, (normal, bound))) in rows.iter().zip(want).enumerate() {
+        assert_eq!(row.normal, normal, "row {k}");
+        assert!(
+            (row.bound - bound).abs() <= 1e-12 * bound,
+            "row {k}: {} vs {bound}",
+            row.bound
+        );
+    }
+}
+
+/// Which of a robot's limits become rows: with exact numbers (r = 0.25,
+/// w_max = 4, b = 0.5: the wheels imply |v| <= 1 and |omega| <= 4), a limit
+/// at least as loose as the wheels' is left out, a tighter one is a pair of
+/// rows; every bound is the limit shrunk by 1e-9, so it stays strictly
+/// inside the limiter.
+#[test]
+fn the_actuator_rows_that_are_kept() {
+    let wheels = Wheels {
+        wheel_radius: 0.25,
+        axle_length: 0.5,
+        max_wheel_speed: Some(4.0),
+    };
+    let rows_of = |v_max: f64, w_max: f64, wheels: Option<Wheels>| {
+        let mut robot = Unicycle::new(0.1, v_max, w_max).unwrap();
+        if let Some(w) = wheels {
+            robot = robot.with_wheels(w).unwrap();
+        }
+        let mut rows = [Constraint {
+            normal: Vec2::ZERO,
+            bound: 0.0,
+        }; ACTUATOR_ROWS];
+        let k = actuator_rows(0.3, &robot, &mut rows);
+        rows[..k].to_vec()
+    };
+    let bounds = |rows: &[Constraint]| rows.iter().map(|r| r.bound).collect::<Vec<_>>();
+    let keep = 1.0 - 1e-9;
+    // Both exactly the wheels' implied limits: the wheel rows alone.
+    assert_eq!(bounds(&rows_of(1.0, 4.0, Some(wheels))), vec![keep; 4]);
+    assert_eq!(rows_of(2.0, 9.0, Some(wheels)).len(), 4);
+    // A tighter |v|, a tighter |omega|, both.
+    assert_eq!(
+        bounds(&rows_of(0.5, 4.0, Some(wheels))),
+        vec![keep * 0.5, keep * 0.5, keep, keep, keep, keep]
+    );
+    assert_eq!(
+        bounds(&rows_of(1.0, 3.0, Some(wheels))),
+        vec![keep * 3.0, keep * 3.0, keep, keep, keep, keep]
+    );
+    assert_eq!(rows_of(0.5, 3.0, Some(wheels)).len(), 8);
+    // No wheel limit: the v and omega rows only.
+    let free = Wheels {
+        max_wheel_speed: None,
+        ..wheels
+    };
+    assert_eq!(
+        bounds(&rows_of(1.0, 4.0, Some(free))),
+        vec![keep, keep, keep * 4.0, keep * 4.0]
+    );
+    assert_eq!(rows_of(1.0, 4.0, None).len(), 4);
+    assert!(keep * 4.0 < 4.0);
+}
+
+/// A testbed with exact numbers: r = 0.25, b = 0.5, wheels at most 4 rad/s
+/// (so v = 1, omega = 0 puts both wheels exactly on the limit).
+fn exact_testbed() -> Testbed {
+    Testbed {
+        wheel_radius: 0.25,
+        axle_length: 0.5,
+        max_wheel_speed: 4.0,
+        max_linear: 2.0,
+        max_angular: 20.0,
+        clip_wheels: true,
+        ..Profile::Gternal.testbed()
+    }
+}
+
+/// On the wheel limit is not over it (the simulator counts `> max`), the
+/// next float above is; the clipping flag says the same, and a clipped
+/// command comes back on the limit.
+#[test]
+fn the_wheel_limit_is_strict() {
+    let tb = exact_testbed();
+    assert_eq!(tb.wheel_speeds(1.0, 0.0), (4.0, 4.0));
+    let above = f64::from_bits(1.0f64.to_bits() + 1);
+    assert!(!tb.over_wheel_limit(1.0, 0.0));
+    assert!(tb.over_wheel_limit(above, 0.0));
+    assert!(tb.over_wheel_limit(-above, 0.0));
+    // omega alone: l = -b omega / (2 r) = -omega, r = +omega.
+    assert!(!tb.over_wheel_limit(0.0, 4.0) && tb.over_wheel_limit(0.0, 4.5));
+    assert_eq!(tb.actuate(1.0, 0.0), (1.0, 0.0, false));
+    let (v, w, clipped) = tb.actuate(1.5, 0.0);
+    assert!(clipped);
+    assert_eq!((v, w), (1.0, 0.0));
+    let (v, w, clipped) = tb.actuate(-1.5, 0.0);
+    assert!(clipped && v == -1.0 && w == 0.0);
+    // One wheel over: the left at -6 clips to -4, the right at 2 stays.
+    let (v, w, clipped) = tb.actuate(-0.5, 4.0);
+    assert!(clipped);
+    assert_eq!((v, w), (0.125 * (-4.0 + 2.0), 0.5 * (2.0 + 4.0)));
+    // set_velocities: |v| and |omega| on their own, on the limit kept.
+    assert_eq!(tb.set_velocities(2.0, -20.0), (2.0, -20.0));
+    assert_eq!(tb.set_velocities(3.0, -25.0), (2.0, -20.0));
+}
+
+/// The collision point lies ahead along the heading (not behind), and the
+/// collision test measures the difference of two points anywhere.
+#[test]
+fn the_collision_point_is_ahead_and_the_test_is_a_difference() {
+    let g = Profile::Gternal.testbed();
+    let pose = Pose::new(0.3, -0.2, 1.0);
+    let ahead = g.collision_point(pose);
+    let off = g.collision_offset;
+    assert!((ahead.x - (0.3 + off * 1.0f64.cos())).abs() < 1e-15);
+    assert!((ahead.y - (-0.2 + off * 1.0f64.sin())).abs() < 1e-15);
+    let a = Vec2::new(1.0, 0.5);
+    assert!(g.collides(a, a + Vec2::new(0.0, 0.135)));
+    assert!(!g.collides(a, a + Vec2::new(0.0, 0.1351)));
+}
+
+/// A margin outside `[0, 1)` is refused, a negative one too; the turning
+/// rate is set by the wheels when they are the tighter limit.
+#[test]
+fn margins_and_the_wheels_turning_rate() {
+    let tb = exact_testbed();
+    for m in [-0.5, 1.0, 1.5, f64::NAN, f64::INFINITY] {
+        assert!(tb.controller(0.05, m).is_err(), "margin {m}");
+    }
+    // The wheels allow 4 x 0.25 = 1 m/s, below max_linear = 2.
+    let r = 0.75;
+    assert_eq!(tb.max_turn_rate(r), 1.0 / (r + 0.25));
+}
