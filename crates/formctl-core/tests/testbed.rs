@@ -281,20 +281,21 @@ fn the_wall_rows_in_closed_form() {
     }
 }
 
-/// Which of a robot's limits become rows: with exact numbers (r = 0.25,
-/// w_max = 4, b = 0.5: the wheels imply |v| <= 1 and |omega| <= 4), a limit
+/// Which of a robot's limits become rows: with exact numbers (r = 0.5,
+/// w_max = 4, b = 0.5: the wheels imply |v| <= 2 and |omega| <= 8), a limit
 /// at least as loose as the wheels' is left out, a tighter one is a pair of
 /// rows; every bound is the limit shrunk by 1e-9, so it stays strictly
-/// inside the limiter.
+/// inside the limiter; the wheel rows' normals are `+-(hd +- (b/2) n)`.
 #[test]
 fn the_actuator_rows_that_are_kept() {
     let wheels = Wheels {
-        wheel_radius: 0.25,
+        wheel_radius: 0.5,
         axle_length: 0.5,
         max_wheel_speed: Some(4.0),
     };
+    let (theta, projection) = (0.3f64, 0.1);
     let rows_of = |v_max: f64, w_max: f64, wheels: Option<Wheels>| {
-        let mut robot = Unicycle::new(0.1, v_max, w_max).unwrap();
+        let mut robot = Unicycle::new(projection, v_max, w_max).unwrap();
         if let Some(w) = wheels {
             robot = robot.with_wheels(w).unwrap();
         }
@@ -302,35 +303,50 @@ fn the_actuator_rows_that_are_kept() {
             normal: Vec2::ZERO,
             bound: 0.0,
         }; ACTUATOR_ROWS];
-        let k = actuator_rows(0.3, &robot, &mut rows);
+        let k = actuator_rows(theta, &robot, &mut rows);
         rows[..k].to_vec()
     };
     let bounds = |rows: &[Constraint]| rows.iter().map(|r| r.bound).collect::<Vec<_>>();
     let keep = 1.0 - 1e-9;
     // Both exactly the wheels' implied limits: the wheel rows alone.
-    assert_eq!(bounds(&rows_of(1.0, 4.0, Some(wheels))), vec![keep; 4]);
-    assert_eq!(rows_of(2.0, 9.0, Some(wheels)).len(), 4);
+    let rows = rows_of(2.0, 8.0, Some(wheels));
+    assert_eq!(bounds(&rows), vec![keep * 2.0; 4]);
+    let hd = Vec2::new(theta.cos(), theta.sin());
+    let n = (1.0 / projection) * Vec2::new(-theta.sin(), theta.cos());
+    for (row, want) in rows.iter().zip([
+        hd + 0.25 * n,
+        -(hd + 0.25 * n),
+        hd - 0.25 * n,
+        -(hd - 0.25 * n),
+    ]) {
+        assert!(
+            (row.normal - want).norm() < 1e-12,
+            "{:?} vs {want:?}",
+            row.normal
+        );
+    }
+    assert_eq!(rows_of(3.0, 9.0, Some(wheels)).len(), 4);
     // A tighter |v|, a tighter |omega|, both.
     assert_eq!(
-        bounds(&rows_of(0.5, 4.0, Some(wheels))),
-        vec![keep * 0.5, keep * 0.5, keep, keep, keep, keep]
+        bounds(&rows_of(1.0, 8.0, Some(wheels))),
+        [vec![keep; 2], vec![keep * 2.0; 4]].concat()
     );
     assert_eq!(
-        bounds(&rows_of(1.0, 3.0, Some(wheels))),
-        vec![keep * 3.0, keep * 3.0, keep, keep, keep, keep]
+        bounds(&rows_of(2.0, 6.0, Some(wheels))),
+        [vec![keep * 6.0; 2], vec![keep * 2.0; 4]].concat()
     );
-    assert_eq!(rows_of(0.5, 3.0, Some(wheels)).len(), 8);
+    assert_eq!(rows_of(1.0, 6.0, Some(wheels)).len(), 8);
     // No wheel limit: the v and omega rows only.
     let free = Wheels {
         max_wheel_speed: None,
         ..wheels
     };
     assert_eq!(
-        bounds(&rows_of(1.0, 4.0, Some(free))),
-        vec![keep, keep, keep * 4.0, keep * 4.0]
+        bounds(&rows_of(2.0, 8.0, Some(free))),
+        vec![keep * 2.0, keep * 2.0, keep * 8.0, keep * 8.0]
     );
-    assert_eq!(rows_of(1.0, 4.0, None).len(), 4);
-    assert!(keep * 4.0 < 4.0);
+    assert_eq!(rows_of(2.0, 8.0, None).len(), 4);
+    assert!(keep * 8.0 < 8.0);
 }
 
 /// A testbed with exact numbers: r = 0.25, b = 0.5, wheels at most 4 rad/s
