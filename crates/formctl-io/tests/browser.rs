@@ -300,31 +300,23 @@ fn assert_no_console_errors(s: &Session) {
     assert!(severe.is_empty(), "console errors: {severe:?}");
 }
 
-#[test]
-fn viewer_in_headless_chromium() {
-    let Some(browser) = browser_or_skip("viewer_in_headless_chromium") else {
-        return;
-    };
-    let started = Instant::now();
-    let dir = std::env::temp_dir().join(format!("formctl-browser-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    // The paper's continuous run, its animation cut to two small frames
-    // (the GIF is not what this test looks at).
-    let scenario = parse_scenario_with_overrides(
-        PAPER_CONTINUOUS,
-        &[
-            "output.fps=2".to_string(),
-            "output.animation_seconds=1".to_string(),
-            "output.animation_size=160".to_string(),
-        ],
-    )
-    .unwrap();
-    assert_eq!(
-        scenario.initial_positions(),
-        paper_scenario(false).initial_positions()
-    );
+/// `[output]` overrides that cut the animation to two small frames: the
+/// GIF is not what the browser tests look at.
+fn small_clip() -> Vec<String> {
+    [
+        "output.fps=2",
+        "output.animation_seconds=1",
+        "output.animation_size=160",
+    ]
+    .map(String::from)
+    .to_vec()
+}
+
+/// Runs `scenario` with its figures and viewer into `dir/run`; it must not
+/// diverge.
+fn run_for_the_page(scenario: &formctl_io::scenario::Scenario, dir: &Path) {
     let run = run_scenario(
-        &scenario,
+        scenario,
         &RunOptions {
             out: dir.join("run"),
             format: DataFormat::Csv,
@@ -334,6 +326,23 @@ fn viewer_in_headless_chromium() {
     )
     .unwrap();
     assert!(run.report.divergence.is_none());
+}
+
+#[test]
+fn viewer_in_headless_chromium() {
+    let Some(browser) = browser_or_skip("viewer_in_headless_chromium") else {
+        return;
+    };
+    let started = Instant::now();
+    let dir = std::env::temp_dir().join(format!("formctl-browser-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    // The paper's continuous run.
+    let scenario = parse_scenario_with_overrides(PAPER_CONTINUOUS, &small_clip()).unwrap();
+    assert_eq!(
+        scenario.initial_positions(),
+        paper_scenario(false).initial_positions()
+    );
+    run_for_the_page(&scenario, &dir);
     let page = dir.join("run/view.html");
     let records = read_trajectory(&dir.join("run/trajectory.csv"));
     let (_driver, s) = open_page(&browser, &dir.join("profile"), &page);
@@ -480,24 +489,10 @@ fn robots_and_safety_radius_in_headless_chromium() {
             env!("CARGO_MANIFEST_DIR"),
             "/../../scenarios/robotarium.toml"
         )),
-        &[
-            "output.fps=2".to_string(),
-            "output.animation_seconds=1".to_string(),
-            "output.animation_size=160".to_string(),
-        ],
+        &small_clip(),
     )
     .unwrap();
-    let run = run_scenario(
-        &scenario,
-        &RunOptions {
-            out: dir.join("run"),
-            format: DataFormat::Csv,
-            plots: true,
-        },
-        &mut NoObserver,
-    )
-    .unwrap();
-    assert!(run.report.divergence.is_none());
+    run_for_the_page(&scenario, &dir);
     let records = read_robots(&dir.join("run/trajectory.csv"));
     let metrics: Value =
         serde_json::from_str(&std::fs::read_to_string(dir.join("run/metrics.json")).unwrap())
