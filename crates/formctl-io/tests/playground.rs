@@ -137,6 +137,23 @@ fn ring_100() -> String {
         .replace("output_interval = 0.5", "output_interval = 0.1")
 }
 
+/// `formctl run` of `scenario` into `out`, its data as CSV, no figures.
+fn run_csv(
+    scenario: &formctl_io::scenario::Scenario,
+    out: &Path,
+) -> formctl_io::runner::RunOutcome {
+    run_scenario(
+        scenario,
+        &RunOptions {
+            out: out.to_path_buf(),
+            format: DataFormat::Csv,
+            plots: false,
+        },
+        &mut NoObserver,
+    )
+    .unwrap()
+}
+
 #[test]
 fn playground_in_headless_chromium() {
     let Some(page) = page() else { return };
@@ -160,16 +177,7 @@ fn playground_in_headless_chromium() {
         assert_eq!(load(&s, text)["ok"], json!(true), "{name}");
         let scenario = parse_scenario(text).unwrap();
         let out = dir.join(name);
-        let run = run_scenario(
-            &scenario,
-            &RunOptions {
-                out: out.clone(),
-                format: DataFormat::Csv,
-                plots: false,
-            },
-            &mut NoObserver,
-        )
-        .unwrap();
+        let run = run_csv(&scenario, &out);
         let records = read_trajectory(&out.join("trajectory.csv"));
         let summary = s.script("return window.formctl.summary();", json!([]));
         assert_eq!(
@@ -374,16 +382,7 @@ fn playground_in_headless_chromium() {
     // runs to the page's numbers.
     let downloaded = parse_scenario(before["toml"].as_str().unwrap()).unwrap();
     let out = dir.join("downloaded");
-    run_scenario(
-        &downloaded,
-        &RunOptions {
-            out: out.clone(),
-            format: DataFormat::Csv,
-            plots: false,
-        },
-        &mut NoObserver,
-    )
-    .unwrap();
+    run_csv(&downloaded, &out);
     let last = read_trajectory(&out.join("trajectory.csv")).pop().unwrap();
     let want: Vec<Value> = last.1[1..]
         .iter()
