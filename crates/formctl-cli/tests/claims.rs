@@ -1367,51 +1367,51 @@ fn readme_on_the_robotarium_numbers_are_the_measured_ones() {
             }
         }
     }
-    same(
-        number_after(&text, "the experiment is accepted for "),
-        accepted[0] as f64,
-        "accepted, none",
-    );
-    same(
-        number_after(&text, "accepted for 1 without a barrier, "),
-        accepted[1] as f64,
-        "accepted, centralized",
-    );
-    same(
-        number_after(&text, "the centralized certificate and "),
-        accepted[2] as f64,
-        "accepted, local",
-    );
-    same(
-        number_after(&text, "(`barrier_gain` 1e4); "),
-        refused_at_start as f64,
-        "refused at the start",
-    );
     assert_eq!(
         refused_at_start + within,
         20 - accepted[1],
         "every refusal with a barrier is the start's"
     );
-    same(
-        number_after(&text, "`check` says before any run, and the other "),
-        within as f64,
-        "within the radius at the start",
-    );
-    same(
-        number_after(&text, "reach the formation ("),
-        converged[0] as f64,
-        "converged, none",
-    );
-    same(
-        number_after(&text, "reach the formation (6, "),
-        converged[1] as f64,
-        "converged, centralized",
-    );
-    same(
-        number_after(&text, "reach the formation (6, 6 and "),
-        converged[2] as f64,
-        "converged, local",
-    );
+    for (phrase, count, what) in [
+        (
+            "the experiment is accepted for ",
+            accepted[0],
+            "accepted, none",
+        ),
+        (
+            "accepted for 1 without a barrier, ",
+            accepted[1],
+            "accepted, centralized",
+        ),
+        (
+            "the centralized certificate and ",
+            accepted[2],
+            "accepted, local",
+        ),
+        (
+            "(`barrier_gain` 1e4); ",
+            refused_at_start,
+            "refused at the start",
+        ),
+        (
+            "`check` says before any run, and the other ",
+            within,
+            "within the radius at the start",
+        ),
+        ("reach the formation (", converged[0], "converged, none"),
+        (
+            "reach the formation (6, ",
+            converged[1],
+            "converged, centralized",
+        ),
+        (
+            "reach the formation (6, 6 and ",
+            converged[2],
+            "converged, local",
+        ),
+    ] {
+        same(number_after(&text, phrase), count as f64, what);
+    }
     // Kept apart, not formed.
     let pc = load_scenario_with_overrides(
         &shipped("polygon-chain"),
