@@ -682,7 +682,9 @@ fn an_infeasible_barrier_is_said_by_check_and_counted_by_run() {
     out.expect_code(0);
     let w = out.json()["warnings"].to_string();
     assert!(
-        w.contains("safety.barrier: the barrier's program is infeasible at the start"),
+        w.contains("safety.barrier: the barrier's program is hard at the start (")
+            && w.contains("infeasible")
+            && w.contains("relaxed"),
         "{w}"
     );
     let s = Scratch::new("infeasible-barrier");
@@ -700,11 +702,21 @@ fn an_infeasible_barrier_is_said_by_check_and_counted_by_run() {
     let run = formctl(&args);
     run.expect_code(0);
     let m = read_json(&dir.join("metrics.json"));
-    let infeasible = m["safety"]["infeasible_steps"].as_u64().unwrap();
-    assert!(infeasible > 0, "{}", m["safety"]);
+    let safety = &m["safety"];
+    let infeasible = safety["infeasible_steps"].as_u64().unwrap();
+    assert!(infeasible > 0, "{safety}");
+    // Every infeasible step was relaxed (never the law's command), and the
+    // summary names both counts.
+    let relaxed = &safety["relaxed_steps"];
+    let total: u64 = ["actuator", "walls", "pairs"]
+        .iter()
+        .map(|k| relaxed[k].as_u64().unwrap())
+        .sum();
+    assert!(total >= infeasible, "{safety}");
     assert!(
-        run.stdout
-            .contains(&format!("WARNING: {infeasible} step(s) infeasible")),
+        run.stdout.contains(&format!(
+            "WARNING: {infeasible} step(s) infeasible; {total} relaxed ("
+        )),
         "{}",
         run.stdout
     );

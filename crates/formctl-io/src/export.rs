@@ -280,11 +280,12 @@ pub fn robotarium_script(scenario: &Scenario, source: &str) -> Result<String, Re
             );
             let _ = writeln!(
                 d,
-                "BARRIER = {{\"kind\": \"{}\", \"radius\": {}, \"gain\": {}, \"magnitude_limit\": {}, \"arena\": {arena}, \"sensing_radius\": {sensing}}}",
+                "BARRIER = {{\"kind\": \"{}\", \"radius\": {}, \"gain\": {}, \"magnitude_limit\": {}, \"arena\": {arena}, \"sensing_radius\": {sensing}, \"max_iterations\": {}}}",
                 s.barrier.name(),
                 py(radius),
                 py(s.gain),
-                py(s.magnitude_limit)
+                py(s.magnitude_limit),
+                s.max_iterations
             );
         }
     }

@@ -421,12 +421,18 @@ fn metrics_skeleton(scenario: &Scenario, report: &RunReport, wall_time_s: f64) -
 }
 
 /// `metrics.json`'s `safety`: what the barrier certificate did (null
-/// without one). `active_fraction`: the share of control steps (sampled)
-/// or accepted steps (continuous) at which it changed a command;
-/// `min_distance`: the closest two agents' points came at those steps and
-/// the records, against `radius`, the distance the rows keep;
-/// `infeasible_steps`: steps whose program was infeasible or failed (the
-/// step then used the clipped law command or the solver's last iterate).
+/// without one). Each count is of evaluations, `unit` says which: control
+/// steps (`"step"`, sampled) or right-hand-side evaluations (`"stage"`,
+/// continuous, rejected steps included). `active_fraction`: the share at
+/// which it changed a command; `min_distance`: the closest two agents'
+/// points came at the steps and the records, against `radius`, the
+/// distance the rows keep; `infeasible_steps`: a full program was
+/// infeasible (then relaxed, never the law's command); `polished_steps`: a
+/// solve stopped short and polishing recovered its exact solution;
+/// `failed_steps`: a solve failed otherwise (`last_failure` names the
+/// solver's status); `relaxed_steps`: solved only without the actuator
+/// rows, with soft walls, or with soft walls and pairs; `stopped_steps`:
+/// no program was usable, and every command was zero.
 pub fn safety_json(report: &RunReport) -> Value {
     let Some(s) = &report.safety else {
         return Value::Null;
@@ -435,12 +441,22 @@ pub fn safety_json(report: &RunReport) -> Value {
     json!({
         "barrier": s.barrier,
         "radius": num(s.radius),
+        "unit": s.unit,
         "steps": s.steps,
         "active_fraction": num(s.active_fraction()),
         "min_distance": if s.min_distance.is_finite() { json!(num(s.min_distance)) } else { Value::Null },
         "min_distance_t": num(s.min_distance_t),
         "min_distance_agents": [i + 1, j + 1],
         "infeasible_steps": s.infeasible_steps,
+        "polished_steps": s.polished_steps,
+        "failed_steps": s.failed_steps,
+        "last_failure": s.last_failure.map(|(status, t)| json!({"status": status, "t": num(t)})),
+        "relaxed_steps": {
+            "actuator": s.relaxed_steps.actuator,
+            "walls": s.relaxed_steps.walls,
+            "pairs": s.relaxed_steps.pairs,
+        },
+        "stopped_steps": s.stopped_steps,
     })
 }
 

@@ -179,19 +179,16 @@ fn safety_line(f: &formctl_sim::engine::safety::SafetyReport, dec: usize) -> Str
     } else {
         "one agent, no pair".to_string()
     };
-    let infeasible = if f.infeasible_steps == 0 {
-        "every program feasible".to_string()
-    } else {
-        format!(
-            "WARNING: {} step(s) infeasible or failed (those used the clipped law command or the solver's last iterate)",
-            f.infeasible_steps
-        )
+    let hard = match f.hard_programs() {
+        None => "every program solved".to_string(),
+        Some(what) => format!("WARNING: {what}"),
     };
     format!(
-        "  barrier ({}): changed the commands at {:.1}% of {} steps; {closest}; {infeasible}",
+        "  barrier ({}): changed the commands at {:.1}% of {} {}s; {closest}; {hard}",
         f.barrier,
         100.0 * f.active_fraction(),
-        f.steps
+        f.steps,
+        f.unit
     )
 }
 

@@ -127,6 +127,24 @@ CASES = {
 }
 
 
+def worst_pose_difference(ran: dict, sim) -> float:
+    """The largest difference between formctl's poses (every step) and the
+    simulator's recorded ones, over every step and robot; the step counts
+    must match."""
+    ours = formctl_poses(ran["dir"])
+    times = sorted(ours)
+    iterations = ran["metrics"]["robotarium"]["iterations"]
+    assert len(times) == iterations + 1
+    assert max(k for k, _ in sim) == iterations
+    worst = 0.0
+    for k, t in enumerate(times):
+        for robot, (x, y, th) in ours[t].items():
+            st, sx, sy, sth = sim[(k, robot)]
+            assert abs(st - t) < 1e-12
+            worst = max(worst, abs(x - sx), abs(y - sy), abs(np.remainder(th - sth + np.pi, 2 * np.pi) - np.pi))
+    return worst
+
+
 @pytest.mark.parametrize("case", sorted(CASES))
 def test_formctl_predicts_the_simulator_step_by_step(cli, tmp_path, case):
     sets = CASES[case]
@@ -135,18 +153,9 @@ def test_formctl_predicts_the_simulator_step_by_step(cli, tmp_path, case):
     sim = recorded_poses(tmp_path / "poses.csv")
     ran = run_formctl(cli, tmp_path, sets)
     m = ran["metrics"]
-    ours = formctl_poses(ran["dir"])
-    times = sorted(ours)
     verdict = m["robotarium"]
     assert verdict["profile"] == "gritsbot"
-    assert len(times) == verdict["iterations"] + 1
-    assert max(k for k, _ in sim) == verdict["iterations"]
-    worst = 0.0
-    for k, t in enumerate(times):
-        for robot, (x, y, th) in ours[t].items():
-            st, sx, sy, sth = sim[(k, robot)]
-            assert abs(st - t) < 1e-12
-            worst = max(worst, abs(x - sx), abs(y - sy), abs(np.remainder(th - sth + np.pi, 2 * np.pi) - np.pi))
+    worst = worst_pose_difference(ran, sim)
     assert worst < 1e-9, f"{case}: poses differ by {worst:.3e}"
     counts = simulator_counts(stdout)
     for key in ("outside", "too_close", "actuator"):
@@ -157,6 +166,66 @@ def test_formctl_predicts_the_simulator_step_by_step(cli, tmp_path, case):
         assert verdict["too_close"] > 0 and verdict["verdict"] == "refused"
     if case.endswith("barrier") and case != "no-barrier-clean":
         assert m["safety"] is not None and m["safety"]["infeasible_steps"] == 0
+        assert script_outcomes(stdout) == formctl_outcomes(m), stdout
+
+
+def script_outcomes(stdout: str) -> Dict[str, int]:
+    """The exported script's closing line on its barrier's programs."""
+    line = [ln for ln in stdout.splitlines() if ln.startswith("formctl: barrier ")]
+    assert len(line) == 1, stdout
+    return {k: int(v) for k, v in (kv.split("=") for kv in line[0].split()[2:])}
+
+
+def formctl_outcomes(metrics: dict) -> Dict[str, int]:
+    """metrics.json's `safety` counts in the script's terms (both count the
+    control steps whose commands are held)."""
+    s = metrics["safety"]
+    active = round(s["active_fraction"] * s["steps"])
+    return {
+        "steps": s["steps"],
+        "active": active,
+        "infeasible": s["infeasible_steps"],
+        "polished": s["polished_steps"],
+        "failed": s["failed_steps"],
+        "actuator": s["relaxed_steps"]["actuator"],
+        "walls": s["relaxed_steps"]["walls"],
+        "pairs": s["relaxed_steps"]["pairs"],
+        "stopped": s["stopped_steps"],
+    }
+
+
+# The three hard programs (issue 27): the script and formctl must take the
+# same decision at every step (poses to 1e-9, so the same commands) and
+# count the same outcomes.
+HARD = {
+    # Robots 1 and 2 start 0.08 m apart with a gain that asks them to part
+    # faster than their wheels allow: infeasible, the actuator rows dropped.
+    "infeasible": ["robot.profile=gritsbot", "safety.barrier_gain=10000", "simulation.duration=3",
+                   "initial.positions=[[0.3, 0.0], [0.38, 0.0], [-0.4, 0.3], [-0.4, -0.3], [0.0, 0.55], [0.0, -0.55], [0.55, 0.5]]"],
+    # A corridor 0.32 m wide for the barrier: robots 1 and 2 side by side
+    # in it, each beyond its wall's margin and too close to the other.
+    "walls": ["robot.profile=gritsbot", "safety.arena=[-0.16, 0.16, -1.0, 1.0]", "simulation.duration=2",
+              "initial.positions=[[-0.06, 0.6], [0.06, 0.6], [0.0, 0.2], [0.0, -0.2], [0.0, -0.6], [0.0, 0.9], [0.0, -0.9]]"],
+    # The shipped barrier with its solver cut to 3 iterations.
+    "stopped-short": ["robot.profile=gritsbot", "safety.max_iterations=3", "initial.random.seed=0",
+                      "simulation.duration=10"],
+}
+
+
+@pytest.mark.parametrize("case", sorted(HARD))
+def test_hard_programs_take_the_same_path_in_the_script(cli, tmp_path, case):
+    sets = HARD[case]
+    script = export(cli, tmp_path, sets)
+    stdout = run_script(script, tmp_path / "poses.csv")
+    ran = run_formctl(cli, tmp_path, sets)
+    worst = worst_pose_difference(ran, recorded_poses(tmp_path / "poses.csv"))
+    assert worst < 1e-9, f"{case}: poses differ by {worst:.3e}"
+    ours = formctl_outcomes(ran["metrics"])
+    assert script_outcomes(stdout) == ours, stdout
+    key = {"infeasible": "actuator", "walls": "walls", "stopped-short": "polished"}[case]
+    assert ours[key] > 0, ours
+    if case != "stopped-short":
+        assert ours["infeasible"] > 0, ours
 
 
 def test_the_shipped_scenario_is_accepted_by_the_simulator(cli, tmp_path):

@@ -397,8 +397,8 @@ pub fn check_scenario_opts(
 
 /// The barrier's program at the start: the run's first control step (a
 /// sampled run's first hold, a continuous run's first accepted step), run
-/// alone; a warning when its program is infeasible (or the solver failed),
-/// since the run then uses the clipped law command there.
+/// alone; a warning when a program there was hard (infeasible, relaxed,
+/// failed or stopped), naming what the run will do about it.
 fn barrier_infeasible_at_start(sim: &formctl_sim::Simulation) -> Option<String> {
     let mut cfg = *sim.config();
     let first = cfg.mode.period().unwrap_or(cfg.output_interval);
@@ -410,10 +410,10 @@ fn barrier_infeasible_at_start(sim: &formctl_sim::Simulation) -> Option<String> 
         .run(&mut formctl_sim::engine::NoObserver)
         .ok()?;
     let f = report.safety?;
-    (f.infeasible_steps > 0).then(|| {
-        "safety.barrier: the barrier's program is infeasible at the start (no command keeps every pair and wall row, e.g. agents already inside the radius with the robots' limits): the run counts such steps and uses the clipped law command there"
-            .to_string()
-    })
+    let hard = f.hard_programs()?;
+    Some(format!(
+        "safety.barrier: the barrier's program is hard at the start ({hard}; e.g. agents already inside the radius with the robots' limits): the run relaxes such programs, dropping the actuator rows, then softening the walls, then the pairs, and counts each kind"
+    ))
 }
 
 /// What a testbed's fit warns of: each names the key to change.

@@ -26,6 +26,7 @@
 mod located;
 mod overrides;
 pub mod raw;
+mod robot;
 pub mod testbed;
 mod validate;
 mod write;

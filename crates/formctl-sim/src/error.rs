@@ -129,6 +129,16 @@ pub enum SimError {
         /// it.
         work: Option<crate::engine::integrator::IntegrationStats>,
     },
+    /// The barrier's program could not be posed: a row with a NaN or
+    /// infinite coefficient or bound (the state it was built from was not
+    /// finite, or overflowed). The run ends here rather than drop the row.
+    #[error("the barrier's program at t = {t} has a non-finite row: {reason}")]
+    Barrier {
+        /// When (s).
+        t: f64,
+        /// Which row, and what in it.
+        reason: String,
+    },
 }
 
 /// Cycles and lists of agents longer than this are shortened in messages.

@@ -352,6 +352,10 @@ pub struct Safety {
     pub magnitude_limit: f64,
     /// Walls (`None`: none).
     pub arena: Option<formctl_core::barrier::Arena>,
+    /// The most interior-point iterations one program may take (Clarabel
+    /// here, cvxopt in the exported script). A solve that hits it is
+    /// polished, checked, or relaxed ([`crate::engine::safety`]).
+    pub max_iterations: u32,
 }
 
 impl Safety {
@@ -360,6 +364,9 @@ impl Safety {
     pub const ROBOTARIUM_GAIN: f64 = 100.0;
     /// The Robotarium's `magnitude_limit` (m/s).
     pub const ROBOTARIUM_MAGNITUDE_LIMIT: f64 = 0.2;
+    /// The default iteration limit: cvxopt's own default (`maxiters`);
+    /// Clarabel takes 10 to 30 iterations on these programs.
+    pub const DEFAULT_MAX_ITERATIONS: u32 = 100;
 
     /// The radius the rows use for points `projection` ahead of their
     /// axles (0 for single integrators): `safety_radius + projection`.
@@ -589,6 +596,13 @@ impl Variants {
                 "safety.magnitude_limit",
                 safety.magnitude_limit,
                 "a speed limit must be > 0".into(),
+            );
+        }
+        if safety.max_iterations == 0 {
+            return bad(
+                "safety.max_iterations",
+                0.0,
+                "the program solver needs at least one iteration".into(),
             );
         }
         let radius = self.barrier_radius().unwrap_or(safety.safety_radius);

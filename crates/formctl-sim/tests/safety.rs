@@ -12,13 +12,14 @@ use formctl_sim::{
 };
 use proptest::prelude::*;
 
-fn spec(barrier: Barrier, radius: f64, arena: Option<Arena>) -> Safety {
+pub(crate) fn spec(barrier: Barrier, radius: f64, arena: Option<Arena>) -> Safety {
     Safety {
         barrier,
         safety_radius: radius,
         gain: 100.0,
         magnitude_limit: 0.5,
         arena,
+        max_iterations: Safety::DEFAULT_MAX_ITERATIONS,
     }
 }
 
@@ -48,7 +49,7 @@ fn points_and_commands() -> impl Strategy<Value = (Vec<Vec2>, Vec<Vec2>)> {
 /// `min 1/2 |u - uhat|^2 s.t. A u <= b`, `u = uhat - A^T lambda`,
 /// `lambda >= 0`. An independent second solver (no interior point, no
 /// factorisation), run to a fixed point.
-fn hildreth(uhat: &[f64], rows: &[(Vec<f64>, f64)]) -> Vec<f64> {
+pub(crate) fn hildreth(uhat: &[f64], rows: &[(Vec<f64>, f64)]) -> Vec<f64> {
     let mut lambda = vec![0.0; rows.len()];
     let mut u = uhat.to_vec();
     for _ in 0..200_000 {
@@ -141,14 +142,14 @@ proptest! {
                 let frame = LocalFrame::of_agent(points[i], target).unwrap();
                 local_rows(&spec, 0.2, 1.0, &points, i, &frame)
                     .iter()
-                    .any(|r| r.violation(frame.to_local(clipped[i])) > 0.0)
+                    .any(|(r, _)| r.violation(frame.to_local(clipped[i])) > 0.0)
             })
         } else {
             centralized_rows(&spec, 0.2, &points).iter().any(|r| r.violation(&clipped) > 0.0)
         };
         let mut filter = SafetyFilter::new(&spec);
         let mut out = u.clone();
-        let outcome = filter.apply(&points, &[], target, &mut out);
+        let outcome = filter.apply(&points, &[], target, &mut out).unwrap();
         prop_assert_eq!(outcome.active, violated);
         if !violated {
             for (a, b) in out.iter().zip(&clipped) {
@@ -167,8 +168,8 @@ proptest! {
         let spec = spec(Barrier::Centralized, 0.2, Some(ARENA));
         let mut filter = SafetyFilter::new(&spec);
         let mut out = u.clone();
-        let outcome = filter.apply(&points, &[], Vec2::ZERO, &mut out);
-        prop_assume!(!outcome.infeasible);
+        let outcome = filter.apply(&points, &[], Vec2::ZERO, &mut out).unwrap();
+        prop_assume!(outcome.relaxed.is_none() && !outcome.stopped);
         for r in centralized_rows(&spec, 0.2, &points) {
             prop_assert!(r.violation(&out) <= 1e-7 * (1.0 + r.bound.abs()), "row violated by {}", r.violation(&out));
         }
@@ -193,11 +194,14 @@ proptest! {
         let target = Vec2::new(-0.03, 0.07);
         let mut filter = SafetyFilter::new(&spec);
         let mut out = u.clone();
-        let outcome = filter.apply(&points, &[], target, &mut out);
-        prop_assume!(!outcome.infeasible);
+        let outcome = filter.apply(&points, &[], target, &mut out).unwrap();
+        prop_assume!(outcome.relaxed.is_none() && !outcome.stopped);
         for i in 0..points.len() {
             let frame = LocalFrame::of_agent(points[i], target).unwrap();
-            let rows = local_rows(&spec, 0.2, sensing, &points, i, &frame);
+            let rows: Vec<_> = local_rows(&spec, 0.2, sensing, &points, i, &frame)
+                .into_iter()
+                .map(|(r, _)| r)
+                .collect();
             let own = frame.to_local(out[i]);
             for r in &rows {
                 prop_assert!(r.violation(own) <= 1e-7 * (1.0 + r.bound.abs()));
@@ -213,7 +217,7 @@ proptest! {
 /// The hexagon of `scenarios/polygon-chain.toml` (six agents settling on one
 /// circle of radius 2, overtaking one another on it: they pass within 1e-8
 /// without a barrier), continuous mode.
-fn polygon_chain(duration: f64, output_interval: f64) -> Simulation {
+pub(crate) fn polygon_chain(duration: f64, output_interval: f64) -> Simulation {
     let topology = Topology::preset(TopologyPreset::Chain, 6).unwrap();
     let gains = Gains::new(0.5, 1.0, 1.0, 1.1).unwrap();
     let formation = FormationSpec::Points(formctl_sim::presets::polygon(6, 2.0).unwrap());
@@ -233,7 +237,7 @@ fn polygon_chain(duration: f64, output_interval: f64) -> Simulation {
     Simulation::new(problem, target, initial, config).unwrap()
 }
 
-fn with_safety(sim: Simulation, safety: Safety) -> Result<Simulation, SimError> {
+pub(crate) fn with_safety(sim: Simulation, safety: Safety) -> Result<Simulation, SimError> {
     sim.with_variants(Variants {
         safety: Some(safety),
         ..Variants::default()

@@ -9,6 +9,7 @@ mod math;
 mod model;
 mod references;
 mod safety;
+mod safety_hard;
 mod unicycle;
 mod variants;
 mod winding;

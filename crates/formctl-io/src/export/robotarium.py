@@ -152,9 +152,9 @@ def law(points, p0, v0, tracked):
 
 
 def barrier_rows(points, headings):
-    """The centralized certificate's rows `a . u <= b` over the stacked
-    velocities (x then y per robot), as formctl poses them: every pair
-    `-2 e . u_i + 2 e . u_j <= gain h^3`, each robot's walls
+    """The centralized certificate's rows `(a, b, kind)`, `a . u <= b` over
+    the stacked velocities (x then y per robot), as formctl poses them:
+    every pair `-2 e . u_i + 2 e . u_j <= gain h^3`, each robot's walls
     `n . u <= 0.4 gain (w - D_s / 2)^3`, and each robot's own limits."""
     ds, gain, arena = BARRIER["radius"], BARRIER["gain"], BARRIER["arena"]
     rows = []
@@ -165,7 +165,7 @@ def barrier_rows(points, headings):
             a = np.zeros(2 * N)
             a[2 * i:2 * i + 2] = -2.0 * e
             a[2 * j:2 * j + 2] = 2.0 * e
-            rows.append((a, gain * (h * h * h)))
+            rows.append((a, gain * (h * h * h), "pair"))
     if arena is not None:
         g = 0.4 * gain
         for i in range(N):
@@ -175,12 +175,12 @@ def barrier_rows(points, headings):
                 a = np.zeros(2 * N)
                 a[2 * i:2 * i + 2] = n
                 m = w - ds / 2.0
-                rows.append((a, g * (m * m * m)))
+                rows.append((a, g * (m * m * m), "wall"))
     for i in range(N):
         for normal, bound in actuator_rows(headings[i]):
             a = np.zeros(2 * N)
             a[2 * i:2 * i + 2] = normal
-            rows.append((a, bound))
+            rows.append((a, bound, "actuator"))
     return rows
 
 
@@ -197,16 +197,16 @@ def local_rows(points, headings, p0, i):
         r = frame.to_local(points[j] - me)
         if np.sqrt(r[0] * r[0] + r[1] * r[1]) <= BARRIER["sensing_radius"]:
             h = (r[0] * r[0] + r[1] * r[1]) - ds * ds
-            rows.append((2.0 * r, 0.5 * gain * (h * h * h)))
+            rows.append((2.0 * r, 0.5 * gain * (h * h * h), "pair"))
     if arena is not None:
         g = 0.4 * gain
         x, y = me
         for n, w in (((0.0, 1.0), arena[3] - y), ((0.0, -1.0), y - arena[2]),
                      ((1.0, 0.0), arena[1] - x), ((-1.0, 0.0), x - arena[0])):
             m = w - ds / 2.0
-            rows.append((frame.to_local(np.array(n)), g * (m * m * m)))
+            rows.append((frame.to_local(np.array(n)), g * (m * m * m), "wall"))
     for normal, bound in actuator_rows(headings[i]):
-        rows.append((frame.to_local(normal), bound))
+        rows.append((frame.to_local(normal), bound, "actuator"))
     return frame, rows
 
 
@@ -239,102 +239,246 @@ def actuator_rows(theta):
 def prune(rows, uhat):
     """Drops rows that cannot be active: with every bound >= 0, u = 0 is
     feasible, so |u*| <= 2 |uhat| and a row with 2 |a| |uhat| < b holds."""
-    if any(b < 0.0 for _, b in rows):
+    if any(r[1] < 0.0 for r in rows):
         return rows
     reach = 2.0 * np.sqrt(float(np.dot(uhat, uhat)))
-    return [(a, b) for a, b in rows if np.sqrt(float(np.dot(a, a))) * reach * (1.0 + 1e-9) >= b]
+    return [r for r in rows if np.sqrt(float(np.dot(r[0], r[0]))) * reach * (1.0 + 1e-9) >= r[1]]
 
 
-def solve_qp(uhat, rows):
-    """min |u - uhat|^2 subject to the rows (cvxopt at its default
-    tolerances), refined on its active set to the exact solution of the
-    equality-constrained program when that is a KKT point of the whole one.
-    Returns (u, failed): failed when the program was infeasible or the
-    solver failed (u is then its last finite iterate, or uhat)."""
+# formctl's outcome policy (formctl-sim engine/safety/program.rs), step for
+# step: solved, polished (stopped short, recovered exactly), failed (its
+# iterate used once checked against every row), or unusable; an unusable
+# program is classified by a phase-1 test and relaxed: without the actuator
+# rows, then soft walls, then soft pairs (a slack per row, weight 1e6 on its
+# square); when nothing is usable, every robot stops.
+SLACK_SCALE = 1e-3
+CHECK_TOLERANCE = 1e-9
+PHASE1_TOLERANCE = 1e-6
+PHASE1_REGULARISATION = 1e-9
+LEVELS = (None, "actuator", "walls", "pairs")
+OUTCOME_KEYS = ("steps", "active", "infeasible", "polished", "failed", "actuator", "walls", "pairs", "stopped")
+
+
+class NonFiniteRow(Exception):
+    pass
+
+
+def soft(level, kind):
+    if level == "walls":
+        return kind == "wall"
+    if level == "pairs":
+        return kind != "actuator"
+    return False
+
+
+def dense(uhat, posed):
+    """The program over x = (u, t): a row per posed row, a slack column per
+    soft row (coefficient -SLACK_SCALE); x0 = (uhat, 0)."""
+    n = len(uhat)
+    slacks = sum(1 for _, _, s in posed if s)
+    a = np.zeros((len(posed), n + slacks))
+    col = n
+    for k, (row, bound, is_soft) in enumerate(posed):
+        a[k, :n] = row
+        if is_soft:
+            a[k, col] = -SLACK_SCALE
+            col += 1
+    b = np.array([p[1] for p in posed], dtype=float)
+    x0 = np.concatenate([uhat, np.zeros(slacks)])
+    return a, b, x0
+
+
+def sizes(a, b, x0):
+    scale = 1.0 + float(np.max(np.abs(x0)))
+    return np.sqrt((a * a).sum(axis=1)) * scale + np.abs(b)
+
+
+def solve_qp(uhat, posed):
+    """One program with cvxopt: ("solved", u), ("polished", u),
+    ("checked", u, status) or ("unusable", status)."""
     from cvxopt import matrix, solvers
 
-    rows = prune(rows, uhat)
+    a, b, x0 = dense(uhat, posed)
     n = len(uhat)
-    a = np.array([r[0] for r in rows], dtype=float).reshape(len(rows), n)
-    b = np.array([r[1] for r in rows], dtype=float)
     try:
-        sol = solvers.qp(matrix(np.eye(n)), matrix(-uhat), matrix(a), matrix(b),
-                         options={"show_progress": False})
+        sol = solvers.qp(matrix(np.eye(len(x0))), matrix(-x0), matrix(a), matrix(b),
+                         options={"show_progress": False, "maxiters": BARRIER["max_iterations"]})
     except (ValueError, ArithmeticError):
-        return uhat, True
-    if sol["x"] is None or sol["status"] == "primal infeasible":
-        return uhat, True
-    x = np.array(sol["x"]).reshape(n)
+        return ("unusable", "error")
+    if sol["x"] is None:
+        return ("unusable", sol["status"])
+    x = np.array(sol["x"]).reshape(len(x0))
     if not np.all(np.isfinite(x)):
-        return uhat, True
-    polished = polish(uhat, a, b, sol)
-    if polished is not None:
-        return polished, False
-    return x, sol["status"] != "optimal"
+        return ("unusable", sol["status"])
+    converged = sol["status"] == "optimal"
+    refined = polish(a, b, x0, sol)
+    if refined is not None:
+        return ("solved" if converged else "polished", refined[:n])
+    # Not refined: the solver's own point, used only once it is checked
+    # against every row.
+    if float(np.max((a @ x - b) / sizes(a, b, x0))) <= CHECK_TOLERANCE:
+        return ("solved", x[:n]) if converged else ("checked", x[:n], sol["status"])
+    return ("unusable", sol["status"])
 
 
-def polish(uhat, a, b, sol):
-    """The exact solution on cvxopt's active set (the rows whose multiplier
-    exceeds their slack): u = uhat - A^T lambda, (A A^T) lambda =
-    A uhat - b; then, a few times at most, the row with the most negative
-    multiplier leaves the set or the most violated row joins it, until every
-    lambda >= 0 and every row holds to 1e-12 of its scale (formctl's own
-    refinement, step for step). None when that does not happen."""
-    if sol["z"] is None or sol["s"] is None:
+def infeasible(n, hard):
+    """The phase-1 test: min t + (1e-9 / 2) |u|^2 subject to
+    a_k . u - |a_k| t <= b_k and t >= -1; infeasible when t* > 1e-6.
+    None when the program itself fails."""
+    from cvxopt import matrix, solvers
+
+    # A row without coefficients holds or fails whatever the velocities
+    # (two robots on one point): settled here, not by the program.
+    zero = [r for r in hard if not np.any(r[0])]
+    if any(r[1] < 0.0 for r in zero):
+        return True
+    hard = [r for r in hard if np.any(r[0])]
+    if not hard:
+        return False
+    m = len(hard)
+    g = np.zeros((m + 1, n + 1))
+    for k, (row, bound, _) in enumerate(hard):
+        g[k, :n] = row
+        g[k, n] = -np.sqrt(float(np.dot(row, row)))
+    g[m, n] = -1.0
+    h = np.array([r[1] for r in hard] + [1.0], dtype=float)
+    p = np.zeros((n + 1, n + 1))
+    p[:n, :n] = PHASE1_REGULARISATION * np.eye(n)
+    q = np.zeros(n + 1)
+    q[n] = 1.0
+    try:
+        sol = solvers.qp(matrix(p), matrix(q), matrix(g), matrix(h), options={"show_progress": False})
+    except (ValueError, ArithmeticError):
         return None
-    z = np.array(sol["z"]).reshape(len(b))
-    s = np.array(sol["s"]).reshape(len(b))
-    scale = 1.0 + float(np.max(np.abs(uhat)))
-    size = np.sqrt((a * a).sum(axis=1)) * scale + np.abs(b)
-    active = [k for k in range(len(b)) if z[k] > s[k]]
-    for _ in range(2 * min(len(b), 8) + 1):
-        aa = a[active].reshape(len(active), len(uhat))
+    if sol["status"] != "optimal":
+        return None
+    return float(sol["x"][n]) > PHASE1_TOLERANCE
+
+
+def program(uhat, rows):
+    """The cascade on rows violated by uhat: (u, outcome)."""
+    rows = prune(rows, uhat)
+    out = {"active": True, "infeasible": False, "polished": False, "failed": None, "relaxed": None, "stopped": False}
+    kinds = set(r[2] for r in rows)
+    for level in LEVELS:
+        if (level == "actuator" and "actuator" not in kinds) or (level == "walls" and "wall" not in kinds):
+            continue
+        posed = [(r[0], r[1], soft(level, r[2])) for r in rows if level is None or r[2] != "actuator"]
+        result = solve_qp(uhat, posed)
+        if result[0] != "unusable":
+            out["polished"] = out["polished"] or result[0] == "polished"
+            if result[0] == "checked" and out["failed"] is None:
+                out["failed"] = result[2]
+            out["relaxed"] = level
+            return result[1], out
+        verdict = infeasible(len(uhat), [p for p in posed if not p[2]])
+        if verdict is True:
+            out["infeasible"] = out["infeasible"] or level is None
+        elif out["failed"] is None:
+            out["failed"] = result[1]
+    out["stopped"] = True
+    return np.zeros(len(uhat)), out
+
+
+def polish(a, b, x0, sol):
+    """The solver's point refined to the rounding of its active set: from
+    the rows whose multiplier exceeds their slack, and when that does not
+    end at a KKT point, again from no active row with a larger budget
+    (formctl's own refinement, step for step). None when neither ends."""
+    rows = len(b)
+    z, s = sol["z"], sol["s"]
+    if z is not None and s is not None:
+        z = np.array(z).reshape(rows)
+        s = np.array(s).reshape(rows)
+        if np.all(np.isfinite(z)) and np.all(np.isfinite(s)):
+            x = refine(a, b, x0, [k for k in range(rows) if z[k] > s[k]], 2 * min(rows, 8) + 1)
+            if x is not None:
+                return x
+    return refine(a, b, x0, [], 4 * min(rows, 32) + 1)
+
+
+def refine(a, b, x0, active, budget):
+    """From the active set: x = x0 - A^T lambda, (A A^T) lambda = A x0 - b;
+    then, at most `budget` times, the row with the most negative multiplier
+    leaves the set or the most violated other row joins it, until every
+    lambda >= 0 and every other row holds to 1e-12 of its scale. None when
+    that does not happen."""
+    size = sizes(a, b, x0)
+    for _ in range(budget):
+        aa = a[active].reshape(len(active), len(x0))
         gram = aa @ aa.T
         try:
             np.linalg.cholesky(gram)
-            lam = np.linalg.solve(gram, aa @ uhat - b[active])
+            lam = np.linalg.solve(gram, aa @ x0 - b[active])
         except np.linalg.LinAlgError:
             return None
         negative = [k for k in range(len(active)) if not lam[k] >= 0.0]
         if negative:
             del active[min(negative, key=lambda k: lam[k])]
             continue
-        u = uhat - aa.T @ lam
-        viol = (a @ u - b) / size
+        x = x0 - aa.T @ lam
+        viol = (a @ x - b) / size
+        # The active rows hold with equality up to rounding: only the
+        # others can join.
+        viol[active] = -np.inf
         worst = int(np.argmax(viol))
+        if np.isnan(viol[worst]):
+            return None
         if not viol[worst] > 1e-12:
-            return u
+            # The equality solve is only as good as its conditioning: the
+            # point must hold every row, the active ones too.
+            held = float(np.max((a @ x - b) / size)) <= CHECK_TOLERANCE
+            return x if held else None
         active.append(worst)
     return None
+
+
+def merge(total, out):
+    total["active"] = total["active"] or out["active"]
+    total["infeasible"] = total["infeasible"] or out["infeasible"]
+    total["polished"] = total["polished"] or out["polished"]
+    total["failed"] = total["failed"] or out["failed"]
+    total["stopped"] = total["stopped"] or out["stopped"]
+    if out["relaxed"] is not None and (total["relaxed"] is None or LEVELS.index(out["relaxed"]) > LEVELS.index(total["relaxed"])):
+        total["relaxed"] = out["relaxed"]
+
+
+def check_rows(rows, agents):
+    for r in rows:
+        if not (np.all(np.isfinite(r[0])) and np.isfinite(r[1])):
+            raise NonFiniteRow("a %s row of agent(s) %s" % (r[2], agents(r)))
 
 
 def barrier(points, headings, p0, u):
     """The certificate: the law's commands clipped to the magnitude limit,
     then the closest ones that satisfy every row (unchanged when none is
-    violated)."""
+    violated), by the cascade when a program is hard. Returns (u, outcome)."""
     limit = BARRIER["magnitude_limit"]
     uhat = u.copy()
     for i in range(N):
         norm = np.sqrt(uhat[i, 0] * uhat[i, 0] + uhat[i, 1] * uhat[i, 1])
         if norm > limit:
             uhat[i] = (limit / norm) * uhat[i]
+    total = {"active": False, "infeasible": False, "polished": False, "failed": None, "relaxed": None, "stopped": False}
     if BARRIER["kind"] == "centralized":
         flat = uhat.reshape(2 * N)
         rows = barrier_rows(points, headings)
-        if all(float(np.dot(a, flat)) - b <= 0.0 for a, b in rows):
-            return uhat, False
-        x, failed = solve_qp(flat, rows)
-        return x.reshape(N, 2), failed
-    out, failed = uhat.copy(), False
+        check_rows(rows, lambda r: " and ".join(str(a) for a in sorted(set(int(k) // 2 + 1 for k in np.nonzero(r[0])[0]))))
+        if all(float(np.dot(r[0], flat)) - r[1] <= 0.0 for r in rows):
+            return uhat, total
+        x, out = program(flat, rows)
+        return x.reshape(N, 2), out
+    out_u = uhat.copy()
     for i in range(N):
         frame, rows = local_rows(points, headings, p0, i)
+        check_rows(rows, lambda r, i=i: str(i + 1))
         own = frame.to_local(uhat[i])
-        if all(float(np.dot(a, own)) - b <= 0.0 for a, b in rows):
+        if all(float(np.dot(r[0], own)) - r[1] <= 0.0 for r in rows):
             continue
-        x, f = solve_qp(own, rows)
-        out[i] = frame.to_global(x)
-        failed = failed or f
-    return out, failed
+        x, out = program(own, rows)
+        out_u[i] = frame.to_global(x)
+        merge(total, out)
+    return out_u, total
 
 
 def unicycle_command(theta, u):
@@ -357,6 +501,15 @@ def unicycle_command(theta, u):
     return v, omega
 
 
+def tally(counts, out):
+    counts["steps"] += 1
+    for key in ("active", "infeasible", "polished", "stopped"):
+        counts[key] += int(out[key])
+    counts["failed"] += int(out["failed"] is not None)
+    if out["relaxed"] is not None:
+        counts[out["relaxed"]] += 1
+
+
 def controlled_points(poses):
     return np.array([[poses[0, i] + PROJECTION * np.cos(poses[2, i]),
                       poses[1, i] + PROJECTION * np.sin(poses[2, i])] for i in range(N)])
@@ -374,7 +527,7 @@ def main(argv):
     rows = []
     poses = np.array(r.get_poses(), dtype=float)
     tracked = raw_readings(controlled_points(poses), target_state(0.0)[0])
-    failed_steps = 0
+    counts = dict.fromkeys(OUTCOME_KEYS, 0)
     for k in range(ITERATIONS):
         t = k * DT
         if record:
@@ -383,8 +536,11 @@ def main(argv):
         p0, v0 = target_state(t)
         u = law(points, p0, v0, tracked)
         if BARRIER is not None:
-            u, failed = barrier(points, poses[2], p0, u)
-            failed_steps += int(failed)
+            try:
+                u, out = barrier(points, poses[2], p0, u)
+            except NonFiniteRow as e:
+                sys.exit("formctl: the barrier's program at t = %r has a non-finite row: %s" % (t, e))
+            tally(counts, out)
         dxu = np.zeros((2, N))
         for i in range(N):
             dxu[0, i], dxu[1, i] = unicycle_command(poses[2, i], u[i])
@@ -398,8 +554,9 @@ def main(argv):
             out.write("step,t,robot,x,y,theta\n")
             for row in rows:
                 out.write("%d,%r,%d,%r,%r,%r\n" % (row[0], float(row[1]), row[2], float(row[3]), float(row[4]), float(row[5])))
-    if failed_steps:
-        print("formctl: %d step(s) whose barrier program was infeasible or failed" % failed_steps)
+    if BARRIER is not None:
+        # One line, in metrics.json's terms, that tests compare with it.
+        print("formctl: barrier " + " ".join("%s=%d" % (key, counts[key]) for key in OUTCOME_KEYS))
     if hasattr(r, "debug"):
         r.debug()
     else:

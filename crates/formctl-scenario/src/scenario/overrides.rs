@@ -127,6 +127,7 @@ pub const KNOWN_KEYS: [(&str, &[&str]); 13] = [
             "magnitude_limit",
             "arena",
             "sensing_radius",
+            "max_iterations",
         ],
     ),
 ];

@@ -55,6 +55,8 @@ pub struct RawSafety {
     pub arena: Option<Vec<f64>>,
     /// `sensing_radius` (length, `local` only).
     pub sensing_radius: Option<f64>,
+    /// `max_iterations`: the program solver's iteration limit.
+    pub max_iterations: Option<i64>,
 }
 
 /// `[robot]`: what the agents are.

@@ -52,30 +52,8 @@ pub(super) fn robots(
     headings: Headings,
     stepping: Option<Stepping>,
 ) -> Option<RobotModel> {
-    let mut tb = profile.testbed();
-    let mut ok = true;
-    for (key, value, slot) in [
-        ("robot.max_linear", r.max_linear, &mut tb.max_linear),
-        ("robot.max_angular", r.max_angular, &mut tb.max_angular),
-        ("robot.wheel_radius", r.wheel_radius, &mut tb.wheel_radius),
-        ("robot.axle_length", r.axle_length, &mut tb.axle_length),
-        (
-            "robot.max_wheel_speed",
-            r.max_wheel_speed,
-            &mut tb.max_wheel_speed,
-        ),
-    ] {
-        if let Some(v) = value {
-            match e.positive(key, v) {
-                Some(v) => *slot = v,
-                None => ok = false,
-            }
-        }
-    }
-    let projection = match r.projection {
-        None => Some(PROFILE_PROJECTION),
-        Some(l) => e.positive("robot.projection", l),
-    };
+    let base = profile.testbed();
+    let keys = super::robot::robot_keys(e, r, Some(&base));
     let margin = match r.limit_margin {
         None => Some(TestbedRobots::DEFAULT_MARGIN),
         Some(m) if m.is_finite() && (0.0..0.5).contains(&m) => Some(m),
@@ -90,11 +68,9 @@ pub(super) fn robots(
             None
         }
     };
-    let (projection, margin) = (projection?, margin?);
-    if !ok {
-        return None;
-    }
-    let robot = match tb.controller(projection, margin) {
+    let (keys, margin) = (keys?, margin?);
+    let tb = keys.over(base);
+    let robot = match tb.controller(keys.projection, margin) {
         Ok(robot) => robot,
         Err(err) => {
             e.push("robot", err.to_string());
@@ -202,6 +178,19 @@ pub(super) fn safety(
         (None, Some(_)) => Some(Safety::ROBOTARIUM_MAGNITUDE_LIMIT),
         (None, None) => Some(f64::INFINITY),
     };
+    let max_iterations = match s.max_iterations {
+        None => Some(Safety::DEFAULT_MAX_ITERATIONS),
+        Some(k) if (1..=MAX_ITERATIONS_CAP).contains(&k) => u32::try_from(k).ok(),
+        Some(k) => {
+            e.push(
+                "safety.max_iterations",
+                format!(
+                    "must be a whole number from 1 to {MAX_ITERATIONS_CAP} (the program solver's iteration limit), got {k}"
+                ),
+            );
+            None
+        }
+    };
     let arena = match (&s.arena, &testbed) {
         (Some(a), _) => arena(e, a).map(Some),
         (None, Some(tb)) => Some(Some(tb.arena)),
@@ -213,8 +202,13 @@ pub(super) fn safety(
         gain: gain?,
         magnitude_limit: magnitude_limit?,
         arena: arena?,
+        max_iterations: max_iterations?,
     }))
 }
+
+/// The largest `safety.max_iterations` accepted: far beyond what an
+/// interior-point method needs, small enough that a step cannot stall.
+const MAX_ITERATIONS_CAP: i64 = 100_000;
 
 fn arena(e: &mut Errs, a: &[f64]) -> Option<Arena> {
     if a.len() != 4 || a.iter().any(|v| !v.is_finite()) {
@@ -293,6 +287,7 @@ pub(super) fn ignored_keys(raw: Option<&RawSafety>) -> Vec<&'static str> {
         ("magnitude_limit", s.magnitude_limit.is_some()),
         ("arena", s.arena.is_some()),
         ("sensing_radius", s.sensing_radius.is_some()),
+        ("max_iterations", s.max_iterations.is_some()),
     ]
     .into_iter()
     .filter(|(_, given)| *given)

@@ -3,15 +3,15 @@
 
 use std::collections::HashMap;
 
-use formctl_core::{Gains, Profile, TWO_PI, Testbed, Unicycle, Vec2, Wheels};
+use formctl_core::{Gains, Profile, TWO_PI, Testbed, Vec2};
 use formctl_sim::config::{
     DEFAULT_ATOL, DEFAULT_CONVERGENCE_TOLERANCE, DEFAULT_MAX_STEPS, DEFAULT_RTOL,
     DEFAULT_RUNAWAY_FACTOR, EngineChoice, Method,
 };
 use formctl_sim::presets::{SHAPES, big_dipper, polygon};
 use formctl_sim::variants::{
-    AgentEvent, AngleError, EventKind, Headings, LawVariant, Noise, Phases, RobotModel, Sampling,
-    Stepping, Variants,
+    AgentEvent, AngleError, EventKind, LawVariant, Noise, Phases, RobotModel, Sampling, Stepping,
+    Variants,
 };
 use formctl_sim::{
     Edge, Formation, FormationSpec, InitialSpec, Mode, Problem, Region, SimError, SimulationConfig,
@@ -20,7 +20,7 @@ use formctl_sim::{
 
 use super::raw::{
     RawController, RawEvent, RawFormation, RawInitial, RawNoise, RawOutput, RawPhases, RawRandom,
-    RawRobot, RawScenario, RawSimulation, RawTarget, RawTopology,
+    RawScenario, RawSimulation, RawTarget, RawTopology,
 };
 use super::testbed;
 use super::{MAX_AGENTS, MAX_COMPLETE_AGENTS, RandomSpec, Scenario, ScenarioError, ScenarioErrors};
@@ -255,7 +255,7 @@ pub(super) fn from_raw(raw: RawScenario) -> Result<Scenario, ScenarioErrors> {
     let output = output(&mut e, raw.output.as_ref());
     let stepping = sim.as_ref().and_then(|s| s.stepping);
     let robot_model = profile.and_then(|profile| {
-        robot(
+        super::robot::robot(
             &mut e,
             raw.robot.as_ref(),
             raw.initial.as_ref(),
@@ -1729,213 +1729,4 @@ fn output(e: &mut Errs, raw: Option<&RawOutput>) -> Option<OutputSettings> {
         seconds: seconds?,
         size: size?,
     })
-}
-
-/// `[robot]` with the unicycles' initial headings (`initial.headings`,
-/// `initial.random.headings`). Every key that does not belong to the model
-/// is refused, naming it.
-fn robot(
-    e: &mut Errs,
-    raw: Option<&RawRobot>,
-    init: Option<&RawInitial>,
-    profile: Option<Profile>,
-    stepping: Option<Stepping>,
-) -> Option<RobotModel> {
-    let empty = RawRobot::default();
-    let r = raw.unwrap_or(&empty);
-    if profile.is_none() {
-        e.forbid(
-            "robot.limit_margin",
-            &r.limit_margin,
-            "only with robot.profile: it keeps the commands below a testbed's limits (without a profile, give the limits themselves)",
-        );
-    }
-    let given = init.and_then(|i| i.headings.as_ref());
-    let drawn = init
-        .and_then(|i| i.random.as_ref())
-        .and_then(|r| r.headings.as_deref());
-    if init
-        .and_then(|i| i.generated_from.as_ref())
-        .is_some_and(|g| g.headings.is_some())
-    {
-        e.push(
-            "initial.generated_from.headings",
-            "not used: generated_from records where the positions came from; give the headings as initial.headings",
-        );
-    }
-    match r.model.as_deref() {
-        Some("single-integrator") if profile.is_some() => {
-            e.push(
-                "robot.model",
-                "robot.profile names a testbed's differential-drive robots: leave robot.model out or set it to \"unicycle\"",
-            );
-            None
-        }
-        None | Some("unicycle") if profile.is_some() => {
-            let headings = headings_of(e, given, drawn, init)?;
-            testbed::robots(e, r, profile?, headings, stepping)
-        }
-        None | Some("single-integrator") => {
-            let why = "only for robot.model = \"unicycle\" (a single integrator has no heading, projection or wheels)";
-            e.forbid(
-                "simulation.stepping",
-                &stepping,
-                "applies to unicycles: a single integrator's hold is exact",
-            );
-            for (key, v) in [
-                ("robot.projection", r.projection),
-                ("robot.max_linear", r.max_linear),
-                ("robot.max_angular", r.max_angular),
-                ("robot.wheel_radius", r.wheel_radius),
-                ("robot.axle_length", r.axle_length),
-                ("robot.max_wheel_speed", r.max_wheel_speed),
-            ] {
-                e.forbid(key, &v, why);
-            }
-            e.forbid("initial.headings", &given, why);
-            e.forbid("initial.random.headings", &drawn, why);
-            Some(RobotModel::SingleIntegrator)
-        }
-        Some("unicycle") => {
-            let projection = e
-                .required(
-                    "robot.projection",
-                    r.projection,
-                    "a unicycle needs projection (> 0, length units): the distance of the controlled point ahead of the axle (the Robotarium uses 0.05 m)",
-                )
-                .and_then(|l| e.positive("robot.projection", l));
-            let limit = |e: &mut Errs, key: &str, v: Option<f64>| match v {
-                None => Some(f64::INFINITY),
-                Some(v) => e.positive(key, v),
-            };
-            let max_linear = limit(e, "robot.max_linear", r.max_linear);
-            let max_angular = limit(e, "robot.max_angular", r.max_angular);
-            let wheels = match (r.wheel_radius, r.axle_length) {
-                (None, None) => {
-                    e.forbid(
-                        "robot.max_wheel_speed",
-                        &r.max_wheel_speed,
-                        "a wheel speed limit needs the wheels: give wheel_radius and axle_length",
-                    );
-                    Some(None)
-                }
-                (Some(_), None) => {
-                    e.push(
-                        "robot.axle_length",
-                        "missing: wheel_radius is given, and wheel speeds need both wheel_radius and axle_length",
-                    );
-                    None
-                }
-                (None, Some(_)) => {
-                    e.push(
-                        "robot.wheel_radius",
-                        "missing: axle_length is given, and wheel speeds need both wheel_radius and axle_length",
-                    );
-                    None
-                }
-                (Some(rr), Some(b)) => {
-                    let rr = e.positive("robot.wheel_radius", rr);
-                    let b = e.positive("robot.axle_length", b);
-                    let m = match r.max_wheel_speed {
-                        None => Some(None),
-                        Some(m) => e.positive("robot.max_wheel_speed", m).map(Some),
-                    };
-                    match (rr, b, m) {
-                        (Some(wheel_radius), Some(axle_length), Some(max_wheel_speed)) => {
-                            Some(Some(Wheels {
-                                wheel_radius,
-                                axle_length,
-                                max_wheel_speed,
-                            }))
-                        }
-                        _ => None,
-                    }
-                }
-            };
-            let headings = headings_of(e, given, drawn, init);
-            let robot = match (projection, max_linear, max_angular) {
-                (Some(l), Some(v), Some(w)) => match Unicycle::new(l, v, w) {
-                    Ok(u) => Some(u),
-                    Err(err) => {
-                        e.push("robot", err.to_string());
-                        None
-                    }
-                },
-                _ => None,
-            };
-            let robot = match (robot, wheels?) {
-                (Some(u), None) => Some(u),
-                (Some(u), Some(w)) => match u.with_wheels(w) {
-                    Ok(u) => Some(u),
-                    Err(err) => {
-                        e.push("robot", err.to_string());
-                        None
-                    }
-                },
-                (None, _) => None,
-            };
-            Some(RobotModel::Unicycle {
-                robot: robot?,
-                headings: headings?,
-                stepping: stepping.unwrap_or_default(),
-                testbed: None,
-            })
-        }
-        Some(other) => {
-            e.push(
-                "robot.model",
-                format!("unknown model `{other}`: \"single-integrator\" (the default, the paper's) or \"unicycle\""),
-            );
-            None
-        }
-    }
-}
-
-/// Unicycles' initial headings: `initial.headings`, or
-/// `initial.random.headings` (`"facing-target"`, the default, or
-/// `"random"`, drawn from the positions' seed).
-fn headings_of(
-    e: &mut Errs,
-    given: Option<&Vec<f64>>,
-    drawn: Option<&str>,
-    init: Option<&RawInitial>,
-) -> Option<Headings> {
-    match (given, drawn) {
-        (Some(_), Some(_)) => {
-            e.push(
-                "initial.headings",
-                "give either initial.headings or initial.random.headings, not both",
-            );
-            None
-        }
-        (Some(list), None) => {
-            let mut ok = true;
-            for (k, &h) in list.iter().enumerate() {
-                ok &= e.finite(&format!("initial.headings[{k}]"), h).is_some();
-            }
-            ok.then(|| Headings::Given(list.clone()))
-        }
-        (None, None) | (None, Some("facing-target")) => Some(Headings::FacingTarget),
-        (None, Some("random")) => {
-            let rr = init.and_then(|i| i.random.as_ref());
-            let seed = rr.and_then(|r| r.seed).and_then(|s| u64::try_from(s).ok());
-            let stream = rr
-                .map(|r| r.stream.unwrap_or(0))
-                .and_then(|s| u64::try_from(s).ok());
-            // A bad seed or stream is reported by initial.random.
-            match (seed, stream) {
-                (Some(seed), Some(stream)) => Some(Headings::Random { seed, stream }),
-                _ => None,
-            }
-        }
-        (None, Some(other)) => {
-            e.push(
-                "initial.random.headings",
-                format!(
-                    "unknown headings `{other}`: \"facing-target\" (the default) or \"random\""
-                ),
-            );
-            None
-        }
-    }
 }

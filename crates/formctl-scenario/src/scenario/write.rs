@@ -363,6 +363,7 @@ pub(super) fn write_resolved_toml(s: &Scenario, w: &mut dyn std::io::Write) -> s
         if let Barrier::Local { sensing_radius } = safety.barrier {
             let _ = writeln!(o, "sensing_radius = {}", float(sensing_radius));
         }
+        let _ = writeln!(o, "max_iterations = {}", safety.max_iterations);
     }
 
     let out = s.output();

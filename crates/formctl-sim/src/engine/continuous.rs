@@ -46,6 +46,8 @@ struct System<'a> {
     dynamics: &'a RefCell<Dynamics>,
     /// The barrier certificate (`[safety]`), with its scratch.
     filter: Option<&'a RefCell<SafetyFilter>>,
+    /// The first barrier error an evaluation met; the run ends with it.
+    halted: &'a RefCell<Option<SimError>>,
 }
 
 /// What `[[events]]` changed so far.
@@ -135,8 +137,17 @@ impl OdeSystem for System<'_> {
         }
         if let Some(filter) = self.filter {
             // The filtered velocities, and the angles' rates they give
-            // (barrier runs have every agent moving: no events).
-            self.filtered(xs, ys, p0, dy, &mut filter.borrow_mut());
+            // (barrier runs have every agent moving: no events). Every
+            // stage's program is counted, rejected steps' too.
+            let mut filter = filter.borrow_mut();
+            match self.filtered(xs, ys, p0, dy, &mut filter) {
+                Ok(outcome) => filter.tally(t, outcome),
+                Err(row) => {
+                    self.halted.borrow_mut().get_or_insert_with(|| row.at(t));
+                    dy.iter_mut().for_each(|d| *d = 0.0);
+                    return;
+                }
+            }
             for i in 0..n {
                 let r = Vec2::new(xs[i], ys[i]) - p0;
                 if r.norm_squared() > 0.0 {
@@ -158,16 +169,16 @@ impl System<'_> {
         p0: Vec2,
         dy: &mut [f64],
         filter: &mut SafetyFilter,
-    ) -> super::safety::FilterOutcome {
+    ) -> Result<super::safety::FilterOutcome, super::safety::NonFiniteRow> {
         let n = xs.len();
         let points: Vec<Vec2> = (0..n).map(|i| Vec2::new(xs[i], ys[i])).collect();
         let mut u: Vec<Vec2> = (0..n).map(|i| Vec2::new(dy[i], dy[n + i])).collect();
-        let outcome = filter.apply(&points, &[], p0, &mut u);
+        let outcome = filter.apply(&points, &[], p0, &mut u)?;
         for (i, v) in u.iter().enumerate() {
             dy[i] = v.x;
             dy[n + i] = v.y;
         }
-        outcome
+        Ok(outcome)
     }
 }
 
@@ -212,6 +223,9 @@ pub(crate) fn state_check(
 
 impl Reporter<'_> {
     fn check(&mut self, t: f64, y: &[f64]) -> ControlFlow<()> {
+        if self.system.halted.borrow().is_some() {
+            return ControlFlow::Break(());
+        }
         let n = self.law.agents();
         let p0 = self.sim.target().position(t);
         match state_check(self.system.on_target, t, n, 3, p0, self.runaway, y) {
@@ -250,27 +264,14 @@ impl Reporter<'_> {
         self.tally.record(&view)
     }
 
-    /// Counts an accepted step ending at `(t, y)` in the barrier's report.
-    fn count_safety(&self, t: f64, y: &[f64]) {
-        let Some(filter) = self.system.filter else {
-            return;
-        };
-        let n = self.law.agents();
-        let mut dy = vec![0.0; 3 * n];
-        // The law's commands, then the filter on them, as the step's end
-        // state sees it.
-        let unfiltered = System {
-            filter: None,
-            ..*self.system
-        };
-        unfiltered.rhs(t, y, &mut dy);
-        let p0 = self.sim.target().position(t);
-        let mut f = filter.borrow_mut();
-        let outcome = self
-            .system
-            .filtered(&y[..n], &y[n..2 * n], p0, &mut dy, &mut f);
-        let points: Vec<Vec2> = (0..n).map(|i| Vec2::new(y[i], y[n + i])).collect();
-        f.count(t, &points, outcome);
+    /// Notes the closest pair at an accepted step's end `(t, y)` in the
+    /// barrier's report (its programs were counted stage by stage).
+    fn observe_safety(&self, t: f64, y: &[f64]) {
+        if let Some(filter) = self.system.filter {
+            let n = self.law.agents();
+            let points: Vec<Vec2> = (0..n).map(|i| Vec2::new(y[i], y[n + i])).collect();
+            filter.borrow_mut().observe(t, &points);
+        }
     }
 }
 
@@ -283,7 +284,7 @@ impl StepSink for Reporter<'_> {
         if self.check(t1, y1).is_break() {
             return StepVerdict::Stop;
         }
-        self.count_safety(t1, y1);
+        self.observe_safety(t1, y1);
         match self
             .switching
             .after_step(t0, t1, y1, dense, self.angles, self.system)
@@ -383,6 +384,7 @@ pub fn rates_at(sim: &Simulation, t: f64) -> Result<Vec<f64>, SimError> {
         sensors: None,
         dynamics: &dynamics,
         filter: filter.as_ref(),
+        halted: &RefCell::new(None),
     };
     let mut dy = vec![0.0; 3 * n];
     system.rhs(t, &y, &mut dy);
@@ -429,6 +431,7 @@ pub fn run(
     });
     let dynamics = RefCell::new(Dynamics::new(n, law.edges()));
     let filter = safety_filter(sim);
+    let halted = RefCell::new(None);
     let system = System {
         law: &law,
         target: sim.target(),
@@ -438,6 +441,7 @@ pub fn run(
         sensors: sensors.as_ref(),
         dynamics: &dynamics,
         filter: filter.as_ref(),
+        halted: &halted,
     };
     // The integrator stops at every noise draw and every agent event.
     let mut knots: Vec<f64> = variants.events.iter().map(|e| e.t).collect();
@@ -506,6 +510,9 @@ pub fn run(
         &knots,
         &mut on_knot,
     )?;
+    if let Some(e) = halted.take() {
+        return Err(e);
+    }
     let chattering = switching.chattering();
     let t_end = reporter.tally.t_end(t, cfg.duration);
     let solver = SolverStats {
@@ -524,7 +531,7 @@ pub fn run(
 fn safety_filter(sim: &Simulation) -> Option<RefCell<SafetyFilter>> {
     sim.variants()
         .safety
-        .map(|s| RefCell::new(SafetyFilter::new(&s)))
+        .map(|s| RefCell::new(SafetyFilter::new(&s).per_stage()))
 }
 
 /// What the continuous engines' reporters share: where divergence is noted.

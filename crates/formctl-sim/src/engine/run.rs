@@ -5,7 +5,9 @@
 
 use super::closed_loop::OnTarget;
 use super::metrics::MetricsTracker;
+use super::safety::NonFiniteRow;
 use super::{Divergence, Observer, RunReport, Simulation, SolverStats, StateView};
+use crate::error::SimError;
 use formctl_core::Vec2;
 use std::ops::ControlFlow;
 
@@ -142,11 +144,34 @@ pub(crate) fn first_bad_agent(
     })
 }
 
+/// Why a sample could not give commands.
+#[derive(Debug)]
+pub(crate) enum Halt {
+    /// An agent on the target: the run diverged there.
+    OnTarget(OnTarget),
+    /// The barrier's program had a non-finite row: the run's error.
+    Barrier(NonFiniteRow),
+}
+
+impl From<OnTarget> for Halt {
+    fn from(e: OnTarget) -> Self {
+        Halt::OnTarget(e)
+    }
+}
+
+impl From<NonFiniteRow> for Halt {
+    fn from(e: NonFiniteRow) -> Self {
+        Halt::Barrier(e)
+    }
+}
+
 /// One sampled closed loop as [`run_sampled`] drives it.
 pub(crate) trait Sampler {
     /// Samples at `t` (target at `p0`, moving with `v0`): every agent
-    /// measures and computes the command it holds.
-    fn sample(&mut self, t: f64, p0: Vec2, v0: Vec2) -> Result<(), OnTarget>;
+    /// measures and computes the command it holds. `held` is false for the
+    /// run's last sample, which only records (its barrier program is not
+    /// counted: no step follows it).
+    fn sample(&mut self, t: f64, p0: Vec2, v0: Vec2, held: bool) -> Result<(), Halt>;
     /// The sampled state as the observer sees it.
     fn view(&self, t: f64, p0: Vec2) -> StateView<'_>;
     /// Holds the commands over `[t, t + dt]`; the first bad agent at
@@ -163,7 +188,7 @@ pub(crate) fn run_sampled(
     schedule: Schedule,
     sampler: &mut dyn Sampler,
     observer: &mut dyn Observer,
-) -> RunReport {
+) -> Result<RunReport, SimError> {
     let cfg = sim.config();
     let record_every = cfg.record_every();
     let last = schedule.last();
@@ -173,13 +198,17 @@ pub(crate) fn run_sampled(
     for k in 0..=last {
         t = schedule.time_of(k);
         let p0 = sim.target().position(t);
-        if let Err(OnTarget { agent }) = sampler.sample(t, p0, sim.target().velocity(t)) {
-            let _ = tally.diverge(Divergence {
-                t,
-                agent: Some(agent + 1),
-                reason: "landed on the target (its local frame is undefined)".into(),
-            });
-            break;
+        match sampler.sample(t, p0, sim.target().velocity(t), k != last) {
+            Ok(()) => {}
+            Err(Halt::OnTarget(OnTarget { agent })) => {
+                let _ = tally.diverge(Divergence {
+                    t,
+                    agent: Some(agent + 1),
+                    reason: "landed on the target (its local frame is undefined)".into(),
+                });
+                break;
+            }
+            Err(Halt::Barrier(row)) => return Err(row.at(t)),
         }
         stats.rhs_evaluations += 1;
         if (k % record_every == 0 || k == last) && tally.record(&sampler.view(t, p0)).is_break() {
@@ -197,5 +226,5 @@ pub(crate) fn run_sampled(
         }
     }
     let t_end = tally.t_end(t, schedule.time_of(last));
-    tally.finish("sampled", t_end, stats)
+    Ok(tally.finish("sampled", t_end, stats))
 }

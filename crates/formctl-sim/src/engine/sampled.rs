@@ -14,7 +14,7 @@
 //! certificate ([`super::safety`]) before they are held.
 
 use super::closed_loop::{ClosedLoop, OnTarget};
-use super::run::{Sampler, Schedule, first_bad_agent, run_sampled};
+use super::run::{Halt, Sampler, Schedule, first_bad_agent, run_sampled};
 use super::safety::SafetyFilter;
 use super::{Divergence, Observer, RunReport, Simulation, StateView};
 use crate::error::SimError;
@@ -36,7 +36,7 @@ struct Integrators<'a> {
 }
 
 impl Sampler for Integrators<'_> {
-    fn sample(&mut self, t: f64, p0: Vec2, v0: Vec2) -> Result<(), OnTarget> {
+    fn sample(&mut self, t: f64, p0: Vec2, v0: Vec2, held: bool) -> Result<(), Halt> {
         let law = &self.law;
         for i in 0..law.agents() {
             let alphahat = &mut self.alphahat;
@@ -51,8 +51,12 @@ impl Sampler for Integrators<'_> {
             for (p, (&x, &y)) in self.points.iter_mut().zip(self.xs.iter().zip(&self.ys)) {
                 *p = Vec2::new(x, y);
             }
-            let outcome = filter.apply(&self.points, &[], p0, &mut self.u);
-            filter.count(t, &self.points, outcome);
+            let outcome = filter.apply(&self.points, &[], p0, &mut self.u)?;
+            if held {
+                filter.count(t, &self.points, outcome);
+            } else {
+                filter.observe(t, &self.points);
+            }
         }
         Ok(())
     }
@@ -120,7 +124,7 @@ pub fn run(sim: &Simulation, h: f64, observer: &mut dyn Observer) -> Result<RunR
         runaway: sim.runaway_distance(),
     };
     let schedule = Schedule::new(sim.config().duration, h, false);
-    let report = run_sampled(sim, schedule, &mut loop_, observer);
+    let report = run_sampled(sim, schedule, &mut loop_, observer)?;
     Ok(RunReport {
         safety: loop_.filter.map(|f| f.report()),
         ..report

@@ -37,7 +37,7 @@
 use super::closed_loop::{ClosedLoop, OnTarget};
 use super::continuous::{Diverges, edge_sources, integrate_piecewise, state_check};
 use super::integrator::{Dense, Integrator, OdeSystem, StepSink, StepVerdict};
-use super::run::{self, Sampler, Schedule, Tally, first_bad_agent};
+use super::run::{self, Halt, Sampler, Schedule, Tally, first_bad_agent};
 use super::safety::SafetyFilter;
 use super::{Divergence, Observer, RunReport, Simulation, SolverStats, StateView, output_times};
 use crate::error::SimError;
@@ -397,14 +397,17 @@ impl Commands {
         p0: Vec2,
         v0: Vec2,
         mut error: F,
-    ) -> Result<Option<super::safety::FilterOutcome>, OnTarget>
+    ) -> Result<Option<super::safety::FilterOutcome>, Halt>
     where
         F: FnMut(usize, usize, f64) -> f64,
     {
         for i in 0..law.agents() {
             self.u[i] = law.command(i, &self.px, &self.py, p0, v0, |k, raw| error(i, k, raw))?;
         }
-        let outcome = filter.map(|f| f.apply(&self.points, theta, p0, &mut self.u));
+        let outcome = match filter {
+            Some(f) => Some(f.apply(&self.points, theta, p0, &mut self.u)?),
+            None => None,
+        };
         self.over = false;
         for (i, &heading) in theta.iter().enumerate().take(law.agents()) {
             let cmd = robot.command(heading, self.u[i]);
@@ -447,6 +450,8 @@ struct System<'a> {
     branch: &'a [f64],
     on_target: &'a Cell<Option<(f64, usize)>>,
     filter: Option<&'a RefCell<SafetyFilter>>,
+    /// The first barrier error an evaluation met; the run ends with it.
+    halted: &'a RefCell<Option<SimError>>,
 }
 
 impl System<'_> {
@@ -456,7 +461,7 @@ impl System<'_> {
         t: f64,
         y: &[f64],
         c: &mut Commands,
-    ) -> Result<Option<super::safety::FilterOutcome>, OnTarget> {
+    ) -> Result<Option<super::safety::FilterOutcome>, Halt> {
         let n = self.law.agents();
         let (xs, rest) = y.split_at(n);
         let (ys, rest) = rest.split_at(n);
@@ -492,7 +497,11 @@ impl OdeSystem for System<'_> {
         let mut c = Commands::new(n);
         let l = self.robot.projection();
         match self.evaluate(t, y, &mut c) {
-            Ok(_) => {
+            Ok(outcome) => {
+                // Every stage's program is counted, rejected steps' too.
+                if let (Some(f), Some(o)) = (self.filter, outcome) {
+                    f.borrow_mut().tally(t, o);
+                }
                 let p0 = self.target.position(t);
                 let v0 = self.target.velocity(t);
                 for i in 0..n {
@@ -506,10 +515,14 @@ impl OdeSystem for System<'_> {
                     dy[3 * n + i] = c.omega[i];
                 }
             }
-            Err(OnTarget { agent }) => {
+            Err(Halt::OnTarget(OnTarget { agent })) => {
                 if self.on_target.get().is_none() {
                     self.on_target.set(Some((t, agent)));
                 }
+                dy.iter_mut().for_each(|d| *d = 0.0);
+            }
+            Err(Halt::Barrier(row)) => {
+                self.halted.borrow_mut().get_or_insert_with(|| row.at(t));
                 dy.iter_mut().for_each(|d| *d = 0.0);
             }
         }
@@ -530,6 +543,9 @@ struct Reporter<'a> {
 
 impl Reporter<'_> {
     fn check(&mut self, t: f64, y: &[f64]) -> ControlFlow<()> {
+        if self.system.halted.borrow().is_some() {
+            return ControlFlow::Break(());
+        }
         let n = self.system.law.agents();
         let p0 = self.sim.target().position(t);
         match state_check(self.system.on_target, t, n, 4, p0, self.runaway, y) {
@@ -541,8 +557,18 @@ impl Reporter<'_> {
     fn output(&mut self, t: f64, y: &[f64]) -> ControlFlow<()> {
         self.check(t, y)?;
         let n = self.system.law.agents();
-        if let Err(OnTarget { agent }) = self.system.evaluate(t, y, &mut self.commands) {
-            return self.tally.diverge(Divergence::reached_target(t, agent));
+        match self.system.evaluate(t, y, &mut self.commands) {
+            Ok(_) => {}
+            Err(Halt::OnTarget(OnTarget { agent })) => {
+                return self.tally.diverge(Divergence::reached_target(t, agent));
+            }
+            Err(Halt::Barrier(row)) => {
+                self.system
+                    .halted
+                    .borrow_mut()
+                    .get_or_insert_with(|| row.at(t));
+                return ControlFlow::Break(());
+            }
         }
         let p0 = self.sim.target().position(t);
         let law = self.system.law;
@@ -592,11 +618,15 @@ impl StepSink for Reporter<'_> {
         if self.check(t1, y1).is_break() {
             return StepVerdict::Stop;
         }
+        // The commands at the step's end credit the robots' limits; the
+        // barrier counted this evaluation's program as a stage already
+        // (the last stage of a step is at its end), so it is not counted
+        // again here.
         let mut c = Commands::new(self.system.law.agents());
-        if let Ok(outcome) = self.system.evaluate(t1, y1, &mut c) {
+        if self.system.evaluate(t1, y1, &mut c).is_ok() {
             self.report.credit(&c.limits, t1 - t0);
-            if let (Some(f), Some(o)) = (self.system.filter, outcome) {
-                f.borrow_mut().count(t1, &c.points, o);
+            if let Some(f) = self.system.filter {
+                f.borrow_mut().observe(t1, &c.points);
             }
         }
         StepVerdict::Continue
@@ -638,7 +668,8 @@ pub fn run_continuous(
     let filter = sim
         .variants()
         .safety
-        .map(|s| RefCell::new(SafetyFilter::for_unicycles(&s, &robot)));
+        .map(|s| RefCell::new(SafetyFilter::for_unicycles(&s, &robot).per_stage()));
+    let halted = RefCell::new(None);
     let system = System {
         law: &law,
         robot,
@@ -646,6 +677,7 @@ pub fn run_continuous(
         branch: &branch,
         on_target: &on_target,
         filter: filter.as_ref(),
+        halted: &halted,
     };
     let mut reporter = Reporter {
         sim,
@@ -673,6 +705,9 @@ pub fn run_continuous(
         &[],
         &mut |_, _| {},
     )?;
+    if let Some(e) = halted.take() {
+        return Err(e);
+    }
     let t_end = reporter.tally.t_end(t, cfg.duration);
     let robot_report = reporter.report;
     Ok(RunReport {
@@ -704,7 +739,7 @@ struct Robots<'a> {
 }
 
 impl Sampler for Robots<'_> {
-    fn sample(&mut self, t: f64, p0: Vec2, v0: Vec2) -> Result<(), OnTarget> {
+    fn sample(&mut self, t: f64, p0: Vec2, v0: Vec2, held: bool) -> Result<(), Halt> {
         self.c.points(&self.robot, &self.xs, &self.ys, &self.theta);
         let (law, mode, alphahat) = (&self.law, self.mode, &mut self.alphahat);
         let outcome = self.c.evaluate(
@@ -721,7 +756,11 @@ impl Sampler for Robots<'_> {
             },
         )?;
         if let (Some(f), Some(o)) = (&mut self.filter, outcome) {
-            f.count(t, &self.c.points, o);
+            if held {
+                f.count(t, &self.c.points, o);
+            } else {
+                f.observe(t, &self.c.points);
+            }
         }
         Ok(())
     }
@@ -823,7 +862,7 @@ pub fn run_sampled(
     };
     let whole = model.stepping == Stepping::Euler;
     let schedule = Schedule::new(sim.config().duration, h, whole);
-    let report = run::run_sampled(sim, schedule, &mut robots, observer);
+    let report = run::run_sampled(sim, schedule, &mut robots, observer)?;
     Ok(RunReport {
         robot: Some(robots.report),
         safety: robots.filter.map(|f| f.report()),

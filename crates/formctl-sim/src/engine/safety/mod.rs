@@ -31,42 +31,111 @@
 //! pairs, and a pair enters the program only once within `sensing_radius`
 //! (in continuous time still in time, as `h` is positive there).
 //!
-//! A program that is infeasible (or that the solver fails on) is counted;
-//! the step then uses the solver's last iterate when it failed for another
-//! reason with a finite one, else the clipped law command.
+//! Every program's outcome, and the relaxation when one is hard, are
+//! [`program`]'s: a hard program never hands back the law's command.
+//! A row with a NaN or infinite entry ends the run ([`NonFiniteRow`]).
+
+mod program;
+
+pub use program::{
+    CHECK_TOLERANCE, FilterOutcome, Relaxation, Row, RowKind, SLACK_SCALE, infeasible, prune,
+};
 
 use crate::variants::{Barrier, Safety};
-use clarabel::algebra::CscMatrix;
-use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, NonnegativeConeT, SolverStatus};
 use formctl_core::barrier::{self, Constraint, clip_magnitude};
 use formctl_core::{LocalFrame, Unicycle, Vec2};
 
-/// What one evaluation of the filter did.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub struct FilterOutcome {
-    /// Whether some row was violated by the clipped law command, so a
-    /// program was solved (the command changed).
-    pub active: bool,
-    /// Whether a program was infeasible or the solver failed.
-    pub infeasible: bool,
+/// A row that could not be posed: a NaN or infinite coefficient or bound.
+#[derive(Debug, Clone, PartialEq)]
+pub struct NonFiniteRow {
+    /// What the row keeps apart.
+    pub kind: RowKind,
+    /// The agents it acts on (0-based).
+    pub agents: Vec<usize>,
 }
 
-/// What the filter did over a run, at every control step (sampled) or
-/// accepted step (continuous).
+impl core::fmt::Display for NonFiniteRow {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        let agents: Vec<String> = self.agents.iter().map(|a| (a + 1).to_string()).collect();
+        write!(
+            f,
+            "a {} row of agent(s) {}",
+            self.kind.name(),
+            agents.join(" and ")
+        )
+    }
+}
+
+impl NonFiniteRow {
+    /// The run's error at time `t`.
+    pub fn at(&self, t: f64) -> crate::error::SimError {
+        crate::error::SimError::Barrier {
+            t,
+            reason: format!("{self} (the state is not finite, or overflowed)"),
+        }
+    }
+}
+
+/// The first row of `rows` that is not finite, as an error.
+fn first_non_finite(rows: &[Row]) -> Result<(), NonFiniteRow> {
+    match rows.iter().find(|r| !r.is_finite()) {
+        Some(r) => Err(NonFiniteRow {
+            kind: r.kind,
+            agents: r.entries.iter().map(|(a, _)| *a).collect(),
+        }),
+        None => Ok(()),
+    }
+}
+
+/// How many steps needed each relaxation.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct RelaxedSteps {
+    /// Solved without the actuator rows.
+    pub actuator: u64,
+    /// Solved with soft walls.
+    pub walls: u64,
+    /// Solved with soft walls and soft pairs.
+    pub pairs: u64,
+}
+
+impl RelaxedSteps {
+    /// All of them.
+    pub fn total(&self) -> u64 {
+        self.actuator + self.walls + self.pairs
+    }
+}
+
+/// What the filter did over a run. It counts every evaluation: each
+/// control step (sampled), each right-hand-side evaluation (continuous:
+/// every stage, rejected steps included). A step is counted under the
+/// deepest relaxation any of its programs needed.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SafetyReport {
     /// `"centralized"` or `"local"`.
     pub barrier: &'static str,
     /// The radius the rows keep between the points they act on (length).
     pub radius: f64,
-    /// Steps counted.
+    /// What a count counts: `"step"` (sampled) or `"stage"` (continuous).
+    pub unit: &'static str,
+    /// Evaluations counted.
     pub steps: u64,
-    /// Steps at which the filter changed some command.
+    /// Evaluations at which the filter changed some command.
     pub active_steps: u64,
-    /// Steps at which a program was infeasible or the solver failed.
+    /// Evaluations at which a full program was infeasible.
     pub infeasible_steps: u64,
-    /// The smallest distance between two agents' points at those steps and
-    /// the recorded states (length; infinite for one agent).
+    /// Evaluations at which a solve stopped short and polishing recovered it.
+    pub polished_steps: u64,
+    /// Evaluations at which a solve failed and was not recovered.
+    pub failed_steps: u64,
+    /// The last failed solve's status, and when (s).
+    pub last_failure: Option<(&'static str, f64)>,
+    /// Evaluations that needed a relaxation, by its kind.
+    pub relaxed_steps: RelaxedSteps,
+    /// Evaluations at which no program was usable (the robots stopped).
+    pub stopped_steps: u64,
+    /// The smallest distance between two agents' points at the counted
+    /// steps (sampled) or the accepted steps (continuous) and the recorded
+    /// states (length; infinite for one agent).
     pub min_distance: f64,
     /// When (s).
     pub min_distance_t: f64,
@@ -82,6 +151,49 @@ impl SafetyReport {
         } else {
             self.active_steps as f64 / self.steps as f64
         }
+    }
+
+    /// The hard programs in words (`None` when every program was solved):
+    /// how many evaluations were infeasible, relaxed (by kind), failed
+    /// (with the last status), polished or stopped.
+    pub fn hard_programs(&self) -> Option<String> {
+        let unit = self.unit;
+        let mut parts = Vec::new();
+        if self.infeasible_steps > 0 {
+            parts.push(format!("{} {unit}(s) infeasible", self.infeasible_steps));
+        }
+        let r = self.relaxed_steps;
+        if r.total() > 0 {
+            let kinds: Vec<String> = [
+                ("actuator rows dropped", r.actuator),
+                ("walls soft", r.walls),
+                ("pairs soft", r.pairs),
+            ]
+            .iter()
+            .filter(|(_, k)| *k > 0)
+            .map(|(what, k)| format!("{k} {what}"))
+            .collect();
+            parts.push(format!("{} relaxed ({})", r.total(), kinds.join(", ")));
+        }
+        if let Some((status, t)) = self.last_failure {
+            parts.push(format!(
+                "{} failed (last: {status} at t = {t} s)",
+                self.failed_steps
+            ));
+        }
+        if self.polished_steps > 0 {
+            parts.push(format!(
+                "{} stopped short and polished",
+                self.polished_steps
+            ));
+        }
+        if self.stopped_steps > 0 {
+            parts.push(format!(
+                "{} with no usable program: the robots were stopped",
+                self.stopped_steps
+            ));
+        }
+        (!parts.is_empty()).then(|| parts.join("; "))
     }
 }
 
@@ -118,14 +230,26 @@ impl SafetyFilter {
             report: SafetyReport {
                 barrier: spec.barrier.name(),
                 radius,
+                unit: "step",
                 steps: 0,
                 active_steps: 0,
                 infeasible_steps: 0,
+                polished_steps: 0,
+                failed_steps: 0,
+                last_failure: None,
+                relaxed_steps: RelaxedSteps::default(),
+                stopped_steps: 0,
                 min_distance: f64::INFINITY,
                 min_distance_t: 0.0,
                 min_distance_agents: (0, 0),
             },
         }
+    }
+
+    /// Counts stages rather than steps (the continuous engines).
+    pub fn per_stage(mut self) -> Self {
+        self.report.unit = "stage";
+        self
     }
 
     /// The radius the rows keep between points.
@@ -142,7 +266,7 @@ impl SafetyFilter {
         headings: &[f64],
         target: Vec2,
         u: &mut [Vec2],
-    ) -> FilterOutcome {
+    ) -> Result<FilterOutcome, NonFiniteRow> {
         debug_assert_eq!(points.len(), u.len());
         self.uhat.clear();
         self.uhat.extend(
@@ -162,12 +286,30 @@ impl SafetyFilter {
         }
     }
 
+    /// Counts one evaluation's outcome at time `t`.
+    pub fn tally(&mut self, t: f64, outcome: FilterOutcome) {
+        let r = &mut self.report;
+        r.steps += 1;
+        r.active_steps += u64::from(outcome.active);
+        r.infeasible_steps += u64::from(outcome.infeasible);
+        r.polished_steps += u64::from(outcome.polished);
+        r.stopped_steps += u64::from(outcome.stopped);
+        if let Some(status) = outcome.failed {
+            r.failed_steps += 1;
+            r.last_failure = Some((status, t));
+        }
+        match outcome.relaxed {
+            Some(Relaxation::Actuator) => r.relaxed_steps.actuator += 1,
+            Some(Relaxation::Walls) => r.relaxed_steps.walls += 1,
+            Some(Relaxation::Pairs) => r.relaxed_steps.pairs += 1,
+            None => {}
+        }
+    }
+
     /// Counts one step with its outcome and notes the closest pair of
     /// `points` at time `t`.
     pub fn count(&mut self, t: f64, points: &[Vec2], outcome: FilterOutcome) {
-        self.report.steps += 1;
-        self.report.active_steps += u64::from(outcome.active);
-        self.report.infeasible_steps += u64::from(outcome.infeasible);
+        self.tally(t, outcome);
         self.observe(t, points);
     }
 
@@ -195,21 +337,18 @@ impl SafetyFilter {
         points: &[Vec2],
         limits: &Limits<'_>,
         u: &mut [Vec2],
-    ) -> FilterOutcome {
+    ) -> Result<FilterOutcome, NonFiniteRow> {
         let mut rows = centralized_rows(&self.spec, self.radius, points);
         limits.append_all(&mut rows);
+        first_non_finite(&rows)?;
         let violated = rows.iter().any(|r| r.violation(&self.uhat) > 0.0);
         if !violated {
             u.copy_from_slice(&self.uhat);
-            return FilterOutcome::default();
+            return Ok(FilterOutcome::default());
         }
-        prune(&mut rows, &self.uhat);
-        let (solution, infeasible) = solve(&self.uhat, &rows);
+        let (solution, outcome) = program::filter(&self.uhat, rows, self.spec.max_iterations);
         u.copy_from_slice(&solution);
-        FilterOutcome {
-            active: true,
-            infeasible,
-        }
+        Ok(outcome)
     }
 
     fn local(
@@ -219,7 +358,7 @@ impl SafetyFilter {
         target: Vec2,
         sensing_radius: f64,
         u: &mut [Vec2],
-    ) -> FilterOutcome {
+    ) -> Result<FilterOutcome, NonFiniteRow> {
         let mut outcome = FilterOutcome::default();
         for i in 0..points.len() {
             let Ok(frame) = LocalFrame::of_agent(points[i], target) else {
@@ -229,25 +368,29 @@ impl SafetyFilter {
             };
             let mut rows = local_rows(&self.spec, self.radius, sensing_radius, points, i, &frame);
             limits.append_own(i, &frame, &mut rows);
+            // Agent i's own program: one velocity, "agent" 0.
+            let rows: Vec<Row> = rows
+                .into_iter()
+                .map(|(r, kind)| Row {
+                    entries: vec![(0, r.normal)],
+                    bound: r.bound,
+                    kind,
+                })
+                .collect();
+            first_non_finite(&rows).map_err(|mut e| {
+                e.agents = vec![i];
+                e
+            })?;
             let own = frame.to_local(self.uhat[i]);
-            if rows.iter().all(|r| r.violation(own) <= 0.0) {
+            if rows.iter().all(|r| r.violation(&[own]) <= 0.0) {
                 u[i] = self.uhat[i];
                 continue;
             }
-            let mut sparse: Vec<Row> = rows
-                .iter()
-                .map(|r| Row {
-                    entries: vec![(0, r.normal)],
-                    bound: r.bound,
-                })
-                .collect();
-            prune(&mut sparse, &[own]);
-            let (solution, infeasible) = solve(&[own], &sparse);
+            let (solution, o) = program::filter(&[own], rows, self.spec.max_iterations);
             u[i] = frame.to_global(solution[0]);
-            outcome.active = true;
-            outcome.infeasible |= infeasible;
+            outcome.merge(o);
         }
-        outcome
+        Ok(outcome)
     }
 }
 
@@ -277,35 +420,22 @@ impl Limits<'_> {
             rows.extend(self.of(i).map(|c| Row {
                 entries: vec![(i, c.normal)],
                 bound: c.bound,
+                kind: RowKind::Actuator,
             }));
         }
     }
 
     /// Robot i's limit rows in its local frame, appended to its program.
-    fn append_own(&self, i: usize, frame: &LocalFrame, rows: &mut Vec<Constraint>) {
+    fn append_own(&self, i: usize, frame: &LocalFrame, rows: &mut Vec<(Constraint, RowKind)>) {
         if i < self.headings.len() {
-            rows.extend(self.of(i).map(|c| Constraint {
-                normal: frame.to_local(c.normal),
-                bound: c.bound,
+            rows.extend(self.of(i).map(|c| {
+                let c = Constraint {
+                    normal: frame.to_local(c.normal),
+                    bound: c.bound,
+                };
+                (c, RowKind::Actuator)
             }));
         }
-    }
-}
-
-/// One row of a program: `sum over entries (agent, coefficients) . u_agent
-/// <= bound`.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Row {
-    /// `(agent, coefficients on its velocity)`.
-    pub entries: Vec<(usize, Vec2)>,
-    /// The right-hand side.
-    pub bound: f64,
-}
-
-impl Row {
-    /// `lhs(u) - bound`: positive where `u` violates the row.
-    pub fn violation(&self, u: &[Vec2]) -> f64 {
-        self.entries.iter().map(|&(a, c)| c.dot(u[a])).sum::<f64>() - self.bound
     }
 }
 
@@ -320,6 +450,7 @@ pub fn centralized_rows(spec: &Safety, radius: f64, points: &[Vec2]) -> Vec<Row>
             rows.push(Row {
                 entries: vec![(i, c.on_i), (j, c.on_j)],
                 bound: c.bound,
+                kind: RowKind::Pair,
             });
         }
     }
@@ -329,6 +460,7 @@ pub fn centralized_rows(spec: &Safety, radius: f64, points: &[Vec2]) -> Vec<Row>
                 rows.push(Row {
                     entries: vec![(i, w.normal)],
                     bound: w.bound,
+                    kind: RowKind::Wall,
                 });
             }
         }
@@ -346,7 +478,7 @@ pub fn local_rows(
     points: &[Vec2],
     i: usize,
     frame: &LocalFrame,
-) -> Vec<Constraint> {
+) -> Vec<(Constraint, RowKind)> {
     let mut rows = Vec::new();
     for (j, &p) in points.iter().enumerate() {
         if j == i {
@@ -354,182 +486,17 @@ pub fn local_rows(
         }
         let r = frame.measure_point(points[i], p);
         if r.norm() <= sensing_radius {
-            rows.push(barrier::half_pair(r, radius, spec.gain));
+            rows.push((barrier::half_pair(r, radius, spec.gain), RowKind::Pair));
         }
     }
     if let Some(arena) = &spec.arena {
         for w in barrier::walls(points[i], arena, radius, spec.gain) {
-            rows.push(Constraint {
+            let c = Constraint {
                 normal: frame.to_local(w.normal),
                 bound: w.bound,
-            });
+            };
+            rows.push((c, RowKind::Wall));
         }
     }
     rows
-}
-
-/// Drops the rows that cannot be active at the solution, which leaves the
-/// solution unchanged and the program well scaled (the cubic makes far
-/// pairs' bounds enormous beside the velocities).
-///
-/// When every bound is `>= 0`, `u = 0` is feasible, so the solution `u*`
-/// is no farther from `uhat` than 0 is: `|u* - uhat| <= |uhat|`, hence
-/// `|u*| <= 2 |uhat|` (norms over the whole stacked vector). A row
-/// `a . u <= b` with `2 |a| |uhat| < b` then holds strictly at every such
-/// `u`, so it is inactive and can be dropped. With a negative bound (a pair
-/// inside the radius, an agent beyond a wall's margin) no row is dropped.
-fn prune(rows: &mut Vec<Row>, uhat: &[Vec2]) {
-    if rows.iter().any(|r| r.bound < 0.0) {
-        return;
-    }
-    let reach = 2.0 * uhat.iter().map(|u| u.norm_squared()).sum::<f64>().sqrt();
-    rows.retain(|r| {
-        let a = r
-            .entries
-            .iter()
-            .map(|(_, c)| c.norm_squared())
-            .sum::<f64>()
-            .sqrt();
-        // A little slack over the bound, so that rounding in `reach` never
-        // drops a row that could just touch.
-        a * reach * (1.0 + 1e-9) >= r.bound
-    });
-}
-
-/// Clarabel's settings for the filter: quiet, one thread, no time limit (so
-/// the iterates do not depend on the machine's speed), its default
-/// tolerances (1e-8).
-fn settings() -> DefaultSettings<f64> {
-    DefaultSettings {
-        verbose: false,
-        max_threads: 1,
-        ..DefaultSettings::default()
-    }
-}
-
-/// Solves `min sum_a |u_a - uhat_a|^2` subject to `rows` (Clarabel, the
-/// objective as `1/2 x^T x - uhat^T x`). Returns the velocities and whether
-/// the program was infeasible or the solver failed (then the solver's
-/// finite last iterate when it failed for another reason than
-/// infeasibility, else `uhat`).
-pub fn solve(uhat: &[Vec2], rows: &[Row]) -> (Vec<Vec2>, bool) {
-    let n = 2 * uhat.len();
-    let p = CscMatrix::identity(n);
-    let q: Vec<f64> = uhat.iter().flat_map(|u| [-u.x, -u.y]).collect();
-    let a = row_matrix(n, rows);
-    let b: Vec<f64> = rows.iter().map(|r| r.bound).collect();
-    let cones = [NonnegativeConeT(rows.len())];
-    let fallback = || (uhat.to_vec(), true);
-    let Ok(mut solver) = DefaultSolver::new(&p, &q, &a, &b, &cones, settings()) else {
-        return fallback();
-    };
-    solver.solve();
-    let sol = &solver.solution;
-    let as_velocities =
-        |x: &[f64]| -> Vec<Vec2> { x.chunks_exact(2).map(|c| Vec2::new(c[0], c[1])).collect() };
-    let finite = sol.x.iter().all(|v| v.is_finite());
-    match sol.status {
-        SolverStatus::Solved | SolverStatus::AlmostSolved if finite => {
-            let x = polish(uhat, rows, &sol.z, &sol.s).unwrap_or_else(|| sol.x.clone());
-            (as_velocities(&x), false)
-        }
-        SolverStatus::PrimalInfeasible | SolverStatus::AlmostPrimalInfeasible => fallback(),
-        _ if finite => (as_velocities(&sol.x), true),
-        _ => fallback(),
-    }
-}
-
-/// The interior-point solution refined to the rounding of its active set.
-/// The rows whose multiplier `z` exceeds their slack `s` start as the
-/// active set; the equality-constrained program on it is solved exactly,
-/// `u = uhat - A^T lambda` with `(A A^T) lambda = A uhat - b` (Cholesky);
-/// then, a few times at most, the row with the most negative multiplier
-/// leaves the set, or else the most violated row joins it, until the point
-/// is a KKT point of the whole program (every `lambda >= 0`, every row
-/// satisfied to 1e-12 of its scale). `None` when that does not happen (a
-/// degenerate set, too many swaps), and the interior-point solution
-/// (accurate to ~1e-6 at Clarabel's default tolerances) stands. This makes
-/// the filtered command a piecewise smooth function of the state, which the
-/// continuous integrator needs, and agree with any other exact solver to
-/// the last digits.
-fn polish(uhat: &[Vec2], rows: &[Row], z: &[f64], s: &[f64]) -> Option<Vec<f64>> {
-    use nalgebra::{DMatrix, DVector};
-    let n = 2 * uhat.len();
-    let flat = DVector::from_iterator(n, uhat.iter().flat_map(|u| [u.x, u.y]));
-    let dense = |r: &Row| {
-        let mut a = vec![0.0; n];
-        for &(agent, c) in &r.entries {
-            a[2 * agent] += c.x;
-            a[2 * agent + 1] += c.y;
-        }
-        a
-    };
-    let scale = 1.0 + flat.iter().map(|v| v.abs()).fold(0.0, f64::max);
-    let size: Vec<f64> = rows
-        .iter()
-        .map(|r| {
-            let norm = r.entries.iter().map(|(_, c)| c.norm_squared()).sum::<f64>();
-            norm.sqrt() * scale + r.bound.abs()
-        })
-        .collect();
-    let mut active: Vec<usize> = (0..rows.len()).filter(|&k| z[k] > s[k]).collect();
-    for _ in 0..=2 * rows.len().min(8) {
-        let m = active.len();
-        let mut a = DMatrix::zeros(m, n);
-        for (k, &r) in active.iter().enumerate() {
-            for (j, v) in dense(&rows[r]).into_iter().enumerate() {
-                a[(k, j)] = v;
-            }
-        }
-        let rhs = &a * &flat - DVector::from_iterator(m, active.iter().map(|&k| rows[k].bound));
-        let lambda = (&a * a.transpose()).cholesky()?.solve(&rhs);
-        if let Some((worst, _)) = lambda
-            .iter()
-            .enumerate()
-            .filter(|(_, l)| l.is_nan() || **l < 0.0)
-            .min_by(|x, y| x.1.total_cmp(y.1))
-        {
-            active.remove(worst);
-            continue;
-        }
-        let u = &flat - a.transpose() * &lambda;
-        let velocities: Vec<Vec2> = u
-            .as_slice()
-            .chunks_exact(2)
-            .map(|c| Vec2::new(c[0], c[1]))
-            .collect();
-        let worst = (0..rows.len())
-            .map(|k| (k, rows[k].violation(&velocities) / size[k]))
-            .filter(|&(_, v)| v > 1e-12)
-            .max_by(|x, y| x.1.total_cmp(&y.1));
-        match worst {
-            None => return Some(u.as_slice().to_vec()),
-            Some((k, _)) => active.push(k),
-        }
-    }
-    None
-}
-
-/// The rows as a compressed-sparse-column matrix with `n` columns (two per
-/// agent: x then y).
-fn row_matrix(n: usize, rows: &[Row]) -> CscMatrix<f64> {
-    let mut columns: Vec<Vec<(usize, f64)>> = vec![Vec::new(); n];
-    for (r, row) in rows.iter().enumerate() {
-        for &(agent, c) in &row.entries {
-            columns[2 * agent].push((r, c.x));
-            columns[2 * agent + 1].push((r, c.y));
-        }
-    }
-    let mut colptr = Vec::with_capacity(n + 1);
-    let mut rowval = Vec::new();
-    let mut nzval = Vec::new();
-    colptr.push(0);
-    for col in &columns {
-        for &(r, v) in col {
-            rowval.push(r);
-            nzval.push(v);
-        }
-        colptr.push(rowval.len());
-    }
-    CscMatrix::new(rows.len(), n, colptr, rowval, nzval)
 }
