@@ -1169,10 +1169,14 @@ fn readme_robotarium_numbers_are_the_measured_ones() {
     );
 }
 
-/// The shipped Robotarium file run with `sets`; no divergence.
+/// The shipped Robotarium file run with `sets`, recording every step (so
+/// that every measure of the section is taken at every step); no
+/// divergence.
 fn robotarium_run(sets: &[String]) -> (Scenario, formctl_sim::RunReport) {
     use formctl_sim::engine::NoObserver;
-    let s = load_scenario_with_overrides(&shipped("robotarium"), sets).unwrap();
+    let mut sets = sets.to_vec();
+    sets.push("simulation.output_interval=0.033".into());
+    let s = load_scenario_with_overrides(&shipped("robotarium"), &sets).unwrap();
     let r = formctl_io::runner::simulation(&s)
         .unwrap()
         .run(&mut NoObserver)
@@ -1181,12 +1185,69 @@ fn robotarium_run(sets: &[String]) -> (Scenario, formctl_sim::RunReport) {
     (s, r)
 }
 
-/// "On the Robotarium", recomputed: the table's five runs (verdict and
-/// counts, convergence time or the spacing error left, the closest
-/// controlled points), the barrier's cost for both profiles, the walls'
-/// part in the Robotarium gain's failure, the study of 20 starts (and
-/// `check`'s verdict on the refused ones), and the polygon chain kept apart
-/// but not formed.
+/// The numbers of the README table row that starts with `| {first} |`,
+/// its first cell left out (the barrier's name has numbers of its own).
+fn table_row(first: &str) -> Vec<Token> {
+    let text =
+        std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("../../README.md"))
+            .unwrap();
+    let line = text
+        .lines()
+        .find(|l| l.starts_with(&format!("| {first} |")))
+        .unwrap_or_else(|| panic!("README has no table row {first:?}"));
+    let cells: Vec<&str> = line.split('|').collect();
+    numbers(&cells[2..].join("|"))
+}
+
+/// One row of the Robotarium table against its run: the verdict's counts,
+/// the convergence time or the error left, and the closest controlled
+/// points over every step with their agents and time.
+fn check_robotarium_row(first: &str, r: &formctl_sim::RunReport) {
+    let v = r.robot.as_ref().unwrap().testbed.unwrap();
+    assert_eq!(v.verdict().name(), "accepted", "{first}");
+    let row = table_row(first);
+    let (counts, rest) = row.split_at(3);
+    for (t, n) in counts.iter().zip([v.too_close, v.outside, v.actuator]) {
+        same(*t, n as f64, &format!("{first}: a count"));
+    }
+    let rest = match r.metrics.convergence_time {
+        Some(t) => {
+            same(rest[0], t, &format!("{first}: convergence"));
+            &rest[1..]
+        }
+        None => {
+            // "not below 1e-3: 1.465e-3 rad left" or "never: 4.832 rad left".
+            let left = rest.iter().position(|t| t.value != 1e-3).unwrap();
+            same(
+                rest[left],
+                r.metrics.spacing_error_max,
+                &format!("{first}: error left"),
+            );
+            &rest[left + 1..]
+        }
+    };
+    let p = r.metrics.min_pair_distance.unwrap();
+    same(rest[0], p.value, &format!("{first}: closest points"));
+    same(rest[1], p.agents.0 as f64, &format!("{first}: first agent"));
+    same(
+        rest[2],
+        p.agents.1 as f64,
+        &format!("{first}: second agent"),
+    );
+    same(rest[3], p.t, &format!("{first}: when"));
+    if let Some(f) = r.safety {
+        // The barrier's own closest (control steps and records) is the
+        // same measure here: every step is recorded.
+        assert_eq!(f.min_distance, p.value, "{first}");
+    }
+}
+
+/// "On the Robotarium", recomputed: the table's five runs, each column at
+/// every step (verdict and counts, convergence time or the spacing error
+/// left, the closest controlled points with their agents and time), the
+/// barrier's cost for both profiles, the walls' part in the Robotarium
+/// gain's failure, the study of 20 starts (and `check`'s verdict on the
+/// refused ones), and the polygon chain kept apart but not formed.
 #[test]
 fn readme_on_the_robotarium_numbers_are_the_measured_ones() {
     let text = readme();
@@ -1197,49 +1258,21 @@ fn readme_on_the_robotarium_numbers_are_the_measured_ones() {
     };
     // The table.
     let (_, none) = robotarium_run(&sets(&["safety.barrier=none"]));
-    assert_eq!(verdict(&none), ("accepted", 0, 0, 0));
-    same(
-        number_after(
-            &text,
-            "| none | accepted (0 too close, 0 outside, 0 actuator) | t = ",
-        ),
-        none.metrics.convergence_time.unwrap(),
-        "no barrier: convergence",
-    );
-    let p = none.metrics.min_pair_distance.unwrap();
-    same(
-        number_after(&text, "| t = 130.58 s | "),
-        p.value,
-        "no barrier: closest points",
-    );
-    assert_eq!(p.agents, (4, 5));
+    check_robotarium_row("none", &none);
     let (_, shipped_run) = robotarium_run(&[]);
-    assert_eq!(verdict(&shipped_run), ("accepted", 0, 0, 0));
+    check_robotarium_row(
+        "centralized, `barrier_gain` 300 (shipped; radius 0.185)",
+        &shipped_run,
+    );
     let f = shipped_run.safety.unwrap();
     same(
-        number_after(&text, "(shipped) | accepted (0, 0, 0) | t = "),
-        shipped_run.metrics.convergence_time.unwrap(),
-        "shipped: convergence",
-    );
-    same(
-        number_after(&text, "| t = 130.19 s | "),
-        f.min_distance,
-        "shipped: closest points",
-    );
-    same(
-        number_after(&text, "(the start), radius "),
+        number_after(&text, "(shipped; radius "),
         f.radius,
         "shipped: radius",
     );
-    assert_eq!(f.min_distance_t, 0.0);
+    assert_eq!(f.min_distance_t, 0.0, "the closest points are the start's");
     let (_, g100) = robotarium_run(&sets(&["safety.barrier_gain=100"]));
-    assert_eq!(verdict(&g100), ("accepted", 0, 0, 0));
-    assert!(g100.metrics.convergence_time.is_none());
-    same(
-        number_after(&text, "not below 1e-3: "),
-        g100.metrics.spacing_error_max,
-        "gain 100: error left",
-    );
+    check_robotarium_row("centralized, `barrier_gain` 100 (the Robotarium's)", &g100);
     let local = |gain: &str| {
         robotarium_run(&sets(&[
             "safety.barrier=local",
@@ -1248,25 +1281,13 @@ fn readme_on_the_robotarium_numbers_are_the_measured_ones() {
         ]))
         .1
     };
-    let l4 = local("10000");
-    assert_eq!(verdict(&l4), ("accepted", 0, 0, 0));
-    same(
-        number_after(&text, "`barrier_gain` 1e4 | accepted (0, 0, 0) | t = "),
-        l4.metrics.convergence_time.unwrap(),
-        "local 1e4: convergence",
+    check_robotarium_row(
+        "local, `sensing_radius` 0.5, `barrier_gain` 1e4",
+        &local("10000"),
     );
-    same(
-        number_after(&text, "| t = 126.72 s | "),
-        l4.safety.unwrap().min_distance,
-        "local 1e4: closest",
-    );
-    let l300 = local("300");
-    assert_eq!(verdict(&l300), ("accepted", 0, 0, 0));
-    assert!(l300.metrics.convergence_time.is_none());
-    same(
-        number_after(&text, "| never: "),
-        l300.metrics.spacing_error_max,
-        "local 300: error left",
+    check_robotarium_row(
+        "local, `sensing_radius` 0.5, `barrier_gain` 300",
+        &local("300"),
     );
     // The cost, and the gritsbots'.
     let (_, gb) = robotarium_run(&sets(&["robot.profile=gritsbot"]));
@@ -1291,12 +1312,12 @@ fn readme_on_the_robotarium_numbers_are_the_measured_ones() {
         "gternal with",
     );
     same(
-        number_after(&text, "(130.19 s against "),
+        number_after(&text, "(130.119 s against "),
         none.metrics.convergence_time.unwrap(),
         "gternal without",
     );
     same(
-        number_after(&text, "(188.60 s against "),
+        number_after(&text, "(188.529 s against "),
         gbn,
         "gritsbot: without",
     );

@@ -78,9 +78,14 @@ def run_in_rps2(rps2: Path, script: Path, record: Path):
 
 
 CASES = {
-    # The shipped scenario, whole (6060 steps), with its centralized barrier.
+    # The README's Robotarium table, row by row, whole runs (6060 steps):
+    # the shipped centralized barrier, none, the Robotarium's gain, and the
+    # local barrier at two gains.
     "shipped": [],
     "shipped-no-barrier": ["safety.barrier=none"],
+    "gain-100": ["safety.barrier_gain=100"],
+    "local-1e4": ["safety.barrier=local", "safety.sensing_radius=0.5", "safety.barrier_gain=10000"],
+    "local-300": ["safety.barrier=local", "safety.sensing_radius=0.5"],
     # Seed 0 starts robots inside the collision test's distance.
     "colliding": ["initial.random.seed=0", "simulation.duration=40"],
     "colliding-no-barrier": ["safety.barrier=none", "initial.random.seed=0", "simulation.duration=40"],
