@@ -441,11 +441,11 @@ fn viewer_in_headless_chromium() {
 }
 
 /// The robots' `(x, y, theta)` in one record.
-type Poses = Vec<(f64, f64, f64)>;
+pub(crate) type Poses = Vec<(f64, f64, f64)>;
 
 /// A unicycle run's `trajectory.csv` as records `(t, poses)` of the robots
 /// (the target's rows, whose robot columns are empty, left out).
-fn read_robots(path: &Path) -> Vec<(f64, Poses)> {
+pub(crate) fn read_robots(path: &Path) -> Vec<(f64, Poses)> {
     let text = std::fs::read_to_string(path).unwrap();
     let mut lines = text.lines();
     assert_eq!(lines.next(), Some("t,agent,x,y,axle_x,axle_y,theta"));

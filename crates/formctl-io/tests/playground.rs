@@ -22,7 +22,9 @@ use formctl_io::scenario::{PAPER_CONTINUOUS, PAPER_SAMPLED, parse_scenario};
 use formctl_sim::engine::NoObserver;
 use serde_json::{Value, json};
 
-use crate::browser::{Session, browser_or_skip, console_errors, open_browser, read_trajectory};
+use crate::browser::{
+    Session, browser_or_skip, console_errors, open_browser, read_robots, read_trajectory,
+};
 
 fn page() -> Option<PathBuf> {
     let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../target/playground/playground.html");
@@ -205,6 +207,110 @@ fn playground_in_headless_chromium() {
             run.report.engine
         );
     }
+
+    // 1b. `scenarios/robotarium.toml` (unicycles, a barrier, the gternal
+    //     profile): positions and headings are `formctl run`'s bit for bit
+    //     to t = 60, the page's report is its `metrics.json` (but the
+    //     wall time), and the page shows the verdict and counts it holds.
+    let robotarium = formctl_io::scenario::SHIPPED
+        .iter()
+        .find(|(n, _)| *n == "robotarium.toml")
+        .unwrap()
+        .1;
+    assert_eq!(load(&s, robotarium)["ok"], json!(true));
+    let out = dir.join("robotarium");
+    run_csv(&parse_scenario(robotarium).unwrap(), &out);
+    let records = read_robots(&out.join("trajectory.csv"));
+    for t in [0.0, 13.7, 42.05, 60.0] {
+        let r = records.iter().rposition(|(rt, _)| *rt <= t).unwrap();
+        let got = s.script(
+            &format!("{HEX} const f = window.formctl, r = f.run_to(arguments[0]); return {{t: hex(r.t), p: f.positions().map(q => [hex(q[0]), hex(q[1])]), h: f.headings().map(hex)}};"),
+            json!([t]),
+        );
+        assert_eq!(
+            bits(&got["t"]),
+            records[r].0.to_bits(),
+            "robotarium: t = {t}"
+        );
+        let hex = |x: f64| json!(format!("{:x}", x.to_bits()));
+        let want_p: Vec<Value> = records[r]
+            .1
+            .iter()
+            .map(|p| json!([hex(p.0), hex(p.1)]))
+            .collect();
+        let want_h: Vec<Value> = records[r].1.iter().map(|p| hex(p.2)).collect();
+        assert_eq!(
+            got["p"],
+            json!(want_p),
+            "robotarium: positions at t = {t}, bit for bit"
+        );
+        assert_eq!(
+            got["h"],
+            json!(want_h),
+            "robotarium: headings at t = {t}, bit for bit"
+        );
+    }
+    let metrics: Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("metrics.json")).unwrap()).unwrap();
+    let shown = s.script(
+        "return {report: window.formctl.report(), verdict: document.getElementById('verdict').textContent, table: document.getElementById('safety').textContent, hidden: document.getElementById('robots').hidden, toggle: document.getElementById('safety-toggle').hidden};",
+        json!([]),
+    );
+    let mut report = shown["report"].clone();
+    assert!(
+        report["wall_time_s"].as_f64().unwrap() > 0.0,
+        "the page's wall time"
+    );
+    let mut want = metrics.clone();
+    for m in [&mut report, &mut want] {
+        m.as_object_mut().unwrap().remove("wall_time_s");
+    }
+    assert_eq!(
+        numeric(&report),
+        numeric(&want),
+        "the page's report is metrics.json"
+    );
+    let (sf, rb) = (&metrics["safety"], &metrics["robotarium"]);
+    assert!(sf.is_object() && rb.is_object(), "{metrics}");
+    assert_eq!(shown["verdict"], rb["verdict"]);
+    assert_eq!(rb["verdict"], json!("accepted"));
+    let table = shown["table"].as_str().unwrap();
+    for count in [
+        format!(
+            "{} too close, {} outside, {} actuator errors in {} iterations of {} robots",
+            rb["too_close"], rb["outside"], rb["actuator"], rb["iterations"], rb["robots"]
+        ),
+        format!("% of {} steps", sf["steps"]),
+        format!("infeasible steps{}", sf["infeasible_steps"]),
+    ] {
+        assert!(table.contains(&count), "the page shows `{count}`: {table}");
+    }
+    assert_eq!(
+        (shown["hidden"].clone(), shown["toggle"].clone()),
+        (json!(false), json!(false))
+    );
+    eprintln!(
+        "playground: robotarium bit for bit with formctl run at t = 0, 13.7, 42.05, 60 (positions and headings); its report is metrics.json ({} {})",
+        rb["profile"], rb["verdict"]
+    );
+    if let Some(keep) = std::env::var_os("FORMCTL_PLAYGROUND_ROBOT_SCREENSHOT") {
+        s.script(
+            "window.formctl.run_to(100); window.scrollTo(0, 0);",
+            json!([]),
+        );
+        let png = s.call("GET", "/screenshot", None);
+        let png = base64::engine::general_purpose::STANDARD
+            .decode(png.as_str().unwrap())
+            .unwrap();
+        std::fs::write(keep, png).unwrap();
+    }
+    // The paper's file has neither a barrier nor a testbed: nothing shown.
+    assert_eq!(load(&s, PAPER_SAMPLED)["ok"], json!(true));
+    let none = s.script(
+        "return {h: window.formctl.headings(), safety: window.formctl.report().safety, hidden: document.getElementById('robots').hidden};",
+        json!([]),
+    );
+    assert_eq!(none, json!({"h": null, "safety": null, "hidden": true}));
 
     // 2. c below c_min: Theorem 1's verdict turns to "not satisfied", as
     //    `check` says of the page's TOML.

@@ -59,6 +59,9 @@ pub const MAX_PANEL_TEXT: usize = 100_000;
 /// The trail covers this fraction of the run's duration (as in the GIF).
 pub const TRAIL_FRACTION: f64 = crate::animation::TRAIL_FRACTION;
 
+/// The drawing module (`formctlDraw`), shared with the playground
+/// (`scripts/build-playground` inlines the same file).
+pub const DRAW_SCRIPT: &str = include_str!("viewer/draw.js");
 const SCRIPT: &str = include_str!("viewer/view.js");
 const STYLE: &str = include_str!("viewer/view.css");
 
@@ -371,7 +374,7 @@ pub fn viewer_html(data: &ViewerData) -> Result<String, ViewerError> {
 </main>
 <script id="formctl-data" type="application/json">{data}</script>
 <script>
-{SCRIPT}</script>
+{DRAW_SCRIPT}{SCRIPT}</script>
 </body>
 </html>
 "#,

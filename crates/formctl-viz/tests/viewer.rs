@@ -471,3 +471,30 @@ fn a_decimated_page_keeps_the_headings_of_its_kept_robots_and_records() {
         }
     }
 }
+
+/// The drawing module (draw.js, shared with the playground, which has no
+/// payload from Rust) holds the palette and the robots' triangle that the
+/// viewer's payload carries from `plot::PALETTE` and `shapes::ROBOT_*`.
+#[test]
+fn the_drawing_module_has_the_figures_palette_and_robot_glyph() {
+    let r = run(3, 10);
+    let headings = winding(3, 10);
+    let html = robots_page(&r, &headings, None);
+    let d = payload(&html);
+    let js = formctl_viz::viewer::DRAW_SCRIPT;
+    assert!(html.contains(js), "the viewer inlines the drawing module");
+    let glyph = format!(
+        "const ROBOT_GLYPH = {{ length: {}, width: {} }};",
+        d["robotGlyph"]["length"].as_f64().unwrap(),
+        d["robotGlyph"]["width"].as_f64().unwrap()
+    );
+    assert!(js.contains(&glyph), "draw.js lacks `{glyph}`");
+    let start = js.find("const PALETTE = [").unwrap();
+    let end = start + js[start..].find("];").unwrap();
+    let colours: Vec<Value> = js[start..end]
+        .split('"')
+        .filter(|s| s.starts_with("rgb("))
+        .map(|s| json!(s))
+        .collect();
+    assert_eq!(Value::Array(colours), d["palette"]);
+}

@@ -2,13 +2,12 @@
 // formctl's playground: hand-written, no dependencies. Everything formctl
 // computes (validation, the check report, the runs) comes from the wasm
 // module (formctl-web); this script only edits the scenario through it,
-// draws, and keeps the scenario in the URL.
+// draws (with formctlDraw, the viewer's drawing: draw.js, inlined before
+// this script), and keeps the scenario in the URL.
 (async function () {
   const $ = (id) => document.getElementById(id);
   const fin = Number.isFinite;
-  // The matplotlib tab10 palette, as formctl-viz's figures and viewer use it.
-  const PALETTE = ["rgb(31,119,180)", "rgb(255,127,14)", "rgb(44,160,44)", "rgb(214,39,40)", "rgb(148,103,189)",
-    "rgb(140,86,75)", "rgb(227,119,194)", "rgb(127,127,127)", "rgb(188,189,34)", "rgb(23,190,207)"];
+  const Draw = formctlDraw, PALETTE = Draw.PALETTE;
   const colour = (k) => PALETTE[k % PALETTE.length];
   const TRAIL_FRACTION = 0.12; // of the run's duration, as the viewer's trails
 
@@ -65,12 +64,11 @@
   const S = {
     values: null, analysis: null, summary: null,
     T: new Float64Array(0), TG: new Float64Array(0), P: new Float64Array(0),
-    RAD: new Float64Array(0), SPC: new Float64Array(0),
+    RAD: new Float64Array(0), SPC: new Float64Array(0), HD: null, report: null, SAFE: 0,
     starts: [], formation: [], edges: [], weights: [], N: 0, E: 0, R: 0,
     t: 0, frame: 0, playing: false, last: null,
     runMs: 0, checkMs: 0,
   };
-  const view = { w: 0, h: 0, scale: 1, cx: 0, cy: 0, fitted: false };
 
   // Numbers as TOML floats (an integer-looking value gets ".0").
   const fl = (x) => { const s = String(x); return /^-?\d+$/.test(s) ? s + ".0" : s; };
@@ -163,6 +161,11 @@
     S.summary = JSON.parse(pg.run());
     S.runId = (S.runId || 0) + 1;
     S.runMs = performance.now() - t0;
+    // metrics.json of the run, its wall_time_s the time measured here.
+    S.report = JSON.parse(pg.report(S.runMs / 1000));
+    const hd = pg.headings();
+    S.HD = hd.length ? hd : null;
+    S.SAFE = S.report && S.report.safety ? S.report.safety.radius / 2 : 0;
     S.T = pg.times(); S.TG = pg.targets(); S.P = pg.positions();
     S.RAD = pg.radial_errors(); S.SPC = pg.spacing_errors();
     const st = pg.starts(), fm = pg.formation(), ed = pg.edges(), wt = pg.weights();
@@ -174,17 +177,14 @@
     if (fit || !view.fitted) fitView();
     showValues();
     showAnalysis();
+    showSafety();
     buildPlots();
     saveToUrl();
     show();
   }
 
   // The last record at or before t.
-  function recordAt(t) {
-    let lo = 0, hi = S.R;
-    while (lo < hi) { const m = (lo + hi) >> 1; if (S.T[m] <= t) lo = m + 1; else hi = m; }
-    return Math.max(0, lo - 1);
-  }
+  const recordAt = (t) => Draw.recordAt(S.T, S.R, t);
   const px = (r, k) => S.P[2 * (r * S.N + k)];
   const py = (r, k) => S.P[2 * (r * S.N + k) + 1];
   const duration = () => (S.R ? S.T[S.R - 1] - S.T[0] : 0);
@@ -375,88 +375,70 @@
     $("took").textContent = "checked in " + S.checkMs.toFixed(1) + " ms" + (S.pending ? "; h* in the background" : !S.values.live_boundaries ? "; h* in " + (boundaries.ms / 1000).toFixed(1) + " s" : "");
   }
 
+  // ---- the barrier's counts and the testbed's verdict, from the run's
+  // metrics.json (its `safety` and `robotarium` objects), beside the analysis
+  const SAFETY_SHOWN = new Set(["barrier", "radius", "steps", "active_fraction", "min_distance", "min_distance_t", "min_distance_agents"]);
+  function showSafety() {
+    const m = S.report || {}, sf = m.safety, rb = m.robotarium;
+    const num = (v) => (v === null || v === undefined ? "—" : typeof v === "number" ? (Number.isInteger(v) ? String(v) : Math.abs(v) >= 1e-3 && Math.abs(v) < 1e5 ? v.toFixed(4) : v.toExponential(3)) : JSON.stringify(v));
+    const rows = [];
+    if (sf) {
+      rows.push(["barrier", sf.barrier + " · keeps " + num(sf.radius) + " between points"]);
+      rows.push(["barrier active", num(100 * sf.active_fraction) + "% of " + sf.steps + " steps"]);
+      rows.push(["closest approach", num(sf.min_distance) + (sf.min_distance === null ? "" : " at t = " + num(sf.min_distance_t) + " s, robots " + sf.min_distance_agents.join(" and "))]);
+      // Every other count the barrier reports, by its metrics.json name.
+      for (const [k, v] of Object.entries(sf)) if (!SAFETY_SHOWN.has(k)) rows.push([k.replace(/_/g, " "), num(v)]);
+    }
+    if (rb) {
+      const ok = rb.verdict === "accepted";
+      rows.push(["Robotarium (" + rb.profile + ")", '<span class="' + (ok ? "yes" : "no") + '" id="verdict">' + rb.verdict + "</span> · " + rb.too_close + " too close, " + rb.outside + " outside, " + rb.actuator + " actuator errors in " + rb.iterations + " iterations of " + rb.robots + " robots"]);
+    }
+    const table = $("safety");
+    table.replaceChildren();
+    for (const [k, v] of rows) {
+      const tr = document.createElement("tr");
+      const th = document.createElement("td"); th.textContent = k;
+      const td = document.createElement("td"); td.innerHTML = v;
+      tr.append(th, td); table.append(tr);
+    }
+    $("robots").hidden = rows.length === 0;
+    $("safety-toggle").hidden = !sf;
+  }
+
   // ---- the arena
-  const arena = $("arena"), actx = arena.getContext("2d");
-  const M = 34;
-  let bounds = { xmin: -1, xmax: 1, ymin: -1, ymax: 1 };
+  const arena = $("arena");
+  let actx = arena.getContext("2d");
+  const view = Draw.viewFor();
+  view.fitted = false;
+  const { sx, sy, wx, wy } = view;
+  let box = { xmin: -1, xmax: 1, ymin: -1, ymax: 1 };
+  // The view holds the run (every position with its safety circle, a
+  // swarm's sampled), the ghost around the target and the starts.
   function fitView() {
-    let reach = maxRadius();
-    let xmin = Infinity, xmax = -Infinity, ymin = Infinity, ymax = -Infinity;
-    const grow = (x, y) => { if (fin(x) && fin(y)) { xmin = Math.min(xmin, x); xmax = Math.max(xmax, x); ymin = Math.min(ymin, y); ymax = Math.max(ymax, y); } };
+    const reach = maxRadius(), d = S.SAFE;
+    const fit = Draw.bounds();
     const step = Math.max(1, Math.floor(S.R * S.N / 200000));
     for (let r = 0; r < S.R; r += step) {
       const x0 = S.TG[2 * r], y0 = S.TG[2 * r + 1];
-      if (Math.hypot(x0, y0) < 1e6) { grow(x0 - reach, y0 - reach); grow(x0 + reach, y0 + reach); }
-      for (let k = 0; k < S.N; k++) { const x = px(r, k), y = py(r, k); if (Math.abs(x) < 1e6 && Math.abs(y) < 1e6) grow(x, y); }
+      if (Math.hypot(x0, y0) < 1e6) { fit.grow(x0 - reach, y0 - reach); fit.grow(x0 + reach, y0 + reach); }
+      for (let k = 0; k < S.N; k++) {
+        const x = px(r, k), y = py(r, k);
+        if (Math.abs(x) < 1e6 && Math.abs(y) < 1e6) { fit.grow(x - d, y - d); fit.grow(x + d, y + d); }
+      }
     }
-    for (const q of S.starts) grow(q[0], q[1]);
-    if (!(xmax >= xmin)) { xmin = -1; xmax = 1; ymin = -1; ymax = 1; }
-    if (xmax - xmin < 1e-9) { xmin -= 1; xmax += 1; }
-    if (ymax - ymin < 1e-9) { ymin -= 1; ymax += 1; }
-    bounds = { xmin, xmax, ymin, ymax };
+    for (const q of S.starts) fit.grow(q[0], q[1]);
+    box = fit.box();
     view.fitted = true;
     layoutArena();
   }
-  function layoutArena() {
-    const dpr = window.devicePixelRatio || 1;
-    const w = arena.clientWidth || 600;
-    const aspect = Math.min(2, Math.max(0.6, (bounds.xmax - bounds.xmin) / (bounds.ymax - bounds.ymin)));
-    const h = Math.round(Math.min(w / aspect, window.innerHeight * 0.72));
-    arena.style.height = h + "px";
-    arena.width = Math.round(w * dpr); arena.height = Math.round(h * dpr);
-    actx.setTransform(dpr, 0, 0, dpr, 0, 0);
-    view.w = w; view.h = h;
-    view.scale = Math.min((w - 2 * M) / (bounds.xmax - bounds.xmin), (h - 2 * M) / (bounds.ymax - bounds.ymin)) / 1.04;
-    view.cx = (bounds.xmin + bounds.xmax) / 2; view.cy = (bounds.ymin + bounds.ymax) / 2;
-  }
-  const sx = (x) => view.w / 2 + (x - view.cx) * view.scale;
-  const sy = (y) => view.h / 2 - (y - view.cy) * view.scale;
-  const wx = (x) => view.cx + (x - view.w / 2) / view.scale;
-  const wy = (y) => view.cy - (y - view.h / 2) / view.scale;
-
-  function niceStep(span, n) {
-    const raw = Math.abs(span / n);
-    if (!(raw > 0) || !fin(raw)) return 1;
-    const mag = Math.pow(10, Math.floor(Math.log10(raw)));
-    for (const m of [1, 2, 5, 10]) if (m * mag >= raw * (1 - 1e-9)) return m * mag;
-    return 10 * mag;
-  }
-  const label = (v, step) => {
-    const d = Math.max(0, -Math.floor(Math.log10(step) + 1e-9));
-    return (Math.abs(v) < step * 1e-6 ? 0 : v).toFixed(Math.min(d, 6)).replace(/-/g, "−");
-  };
-  function drawGrid(ctx) {
-    const step = niceStep(Math.max(view.w, view.h) / view.scale, 10);
-    ctx.strokeStyle = "#e2e2e2"; ctx.lineWidth = 1; ctx.fillStyle = "#555";
-    ctx.font = "11px 'DejaVu Sans', sans-serif";
-    const x0 = wx(0), x1 = wx(view.w), y1 = wy(0), y0 = wy(view.h);
-    ctx.textAlign = "center"; ctx.textBaseline = "bottom";
-    for (let v = Math.ceil(x0 / step) * step; v <= x1; v += step) {
-      const x = Math.round(sx(v)) + 0.5;
-      ctx.beginPath(); ctx.moveTo(x, 0); ctx.lineTo(x, view.h); ctx.stroke();
-      ctx.fillText(label(v, step), x, view.h - 2);
-    }
-    ctx.textAlign = "left"; ctx.textBaseline = "middle";
-    for (let v = Math.ceil(y0 / step) * step; v <= y1; v += step) {
-      const y = Math.round(sy(v)) + 0.5;
-      ctx.beginPath(); ctx.moveTo(0, y); ctx.lineTo(view.w, y); ctx.stroke();
-      ctx.fillText(label(v, step), 3, y);
-    }
-  }
-  function ghostRotation(r) {
-    let c = 0, d = 0;
+  const layoutArena = () => { actx = Draw.layoutArena(arena, view, box); };
+  const ghostRotation = (r) => {
     const x0 = S.TG[2 * r], y0 = S.TG[2 * r + 1];
-    for (let k = 0; k < S.N; k++) {
-      const ex = px(r, k) - x0, ey = py(r, k) - y0;
-      if (!fin(ex) || !fin(ey)) continue;
-      const q = S.formation[k];
-      c += q[0] * ey - q[1] * ex; d += q[0] * ex + q[1] * ey;
-    }
-    return c === 0 && d === 0 ? 0 : Math.atan2(c, d);
-  }
+    return Draw.ghostRotation(S.formation, (k) => [px(r, k) - x0, py(r, k) - y0]);
+  };
   const tool = () => document.querySelector('input[name="tool"]:checked').value;
   const ui = {
-    trails: $("show-trails"), ghost: $("show-ghost"), edges: $("show-edges"),
+    trails: $("show-trails"), ghost: $("show-ghost"), edges: $("show-edges"), safety: $("show-safety"),
     play: $("play"), slider: $("slider"), clock: $("clock"), speed: $("speed"), tip: $("tip"),
   };
   // Where agent k is drawn: its start while it is dragged, else the record.
@@ -464,6 +446,8 @@
     if (drag && drag.kind === "start" && drag.k === k) return drag.at;
     return [px(r, k), py(r, k)];
   }
+  // Robot k's heading in record r (its start's while it is dragged), or NaN.
+  const headingAt = (r, k) => (S.HD ? S.HD[(drag && drag.kind === "start" && drag.k === k ? 0 : r) * S.N + k] : NaN);
   function ghostPoints(r) {
     const x0 = S.TG[2 * r], y0 = S.TG[2 * r + 1];
     const th = tool() === "formation" ? 0 : ghostRotation(r), c = Math.cos(th), s = Math.sin(th);
@@ -484,14 +468,8 @@
     still.width = arena.width; still.height = arena.height;
     const ctx = still.getContext("2d");
     ctx.setTransform(dpr, 0, 0, dpr, 0, 0);
-    ctx.fillStyle = "#fff"; ctx.fillRect(0, 0, view.w, view.h);
-    drawGrid(ctx);
-    if (!S.R) return;
-    ctx.strokeStyle = "#999"; ctx.lineWidth = 1.5; ctx.setLineDash([6, 4]);
-    ctx.beginPath();
-    const every = Math.max(1, Math.floor(S.R / 2000));
-    for (let q = 0; q < S.R; q += every) { const x = sx(S.TG[2 * q]), y = sy(S.TG[2 * q + 1]); if (q) ctx.lineTo(x, y); else ctx.moveTo(x, y); }
-    ctx.stroke(); ctx.setLineDash([]);
+    Draw.grid(ctx, view);
+    if (S.R) Draw.targetPath(ctx, view, S.R, (q) => [S.TG[2 * q], S.TG[2 * q + 1]], Math.max(1, Math.floor(S.R / 2000)));
   }
   function drawArena() {
     const ctx = actx, r = S.frame, N = S.N;
@@ -500,78 +478,21 @@
     ctx.drawImage(still, 0, 0);
     ctx.setTransform(window.devicePixelRatio || 1, 0, 0, window.devicePixelRatio || 1, 0, 0);
     if (!S.R) return;
-    const big = N > 200, rad = N > 50 ? (big ? 1.5 : 3) : 6;
-    const x0 = S.TG[2 * r], y0 = S.TG[2 * r + 1];
-    if (ui.ghost.checked && N <= 1000) {
-      ctx.lineWidth = 1.5; ctx.globalAlpha = 0.55;
-      ghostPoints(r).forEach((g, k) => {
-        ctx.strokeStyle = colour(k);
-        ctx.beginPath(); ctx.arc(sx(g[0]), sy(g[1]), rad * 1.5, 0, 2 * Math.PI); ctx.stroke();
-      });
-      ctx.globalAlpha = 1;
-    }
+    const rad = N > 50 ? (N > 200 ? 1.5 : 3) : 6;
+    const at = (k) => agentXY(r, k);
+    if (ui.ghost.checked && N <= 1000) Draw.ghost(ctx, view, ghostPoints(r), colour, rad);
     if (ui.edges.checked && S.E <= 2000) {
-      ctx.strokeStyle = "#666"; ctx.fillStyle = "#666"; ctx.lineWidth = 1;
-      for (const [i, j] of S.edges) {
-        const a = agentXY(r, j), b = agentXY(r, i);
-        const ax = sx(a[0]), ay = sy(a[1]), bx = sx(b[0]), by = sy(b[1]);
-        const len = Math.hypot(bx - ax, by - ay);
-        if (!(len > 2 * rad + 4)) continue;
-        const ux = (bx - ax) / len, uy = (by - ay) / len;
-        const tx = bx - ux * (rad + 2), ty = by - uy * (rad + 2);
-        ctx.beginPath(); ctx.moveTo(ax + ux * rad, ay + uy * rad); ctx.lineTo(tx - ux * 8, ty - uy * 8); ctx.stroke();
-        ctx.beginPath(); ctx.moveTo(tx, ty);
-        ctx.lineTo(tx - ux * 9 - uy * 4, ty - uy * 9 + ux * 4); ctx.lineTo(tx - ux * 9 + uy * 4, ty - uy * 9 - ux * 4);
-        ctx.closePath(); ctx.fill();
-      }
+      Draw.edgeArrows(ctx, view, S.edges, at, rad);
       if (edgeFrom !== null) {
         const a = agentXY(r, edgeFrom);
         ctx.strokeStyle = "#000"; ctx.lineWidth = 2.5; ctx.beginPath(); ctx.arc(sx(a[0]), sy(a[1]), rad + 4, 0, 2 * Math.PI); ctx.stroke();
       }
     }
-    if (ui.trails.checked && N <= 200 && r > 0) {
-      // Fading in eight steps for a few agents, three for many.
-      const start = recordAt(S.T[r] - TRAIL_FRACTION * duration()), span = r - start, P = N <= 20 ? 8 : 3;
-      ctx.lineWidth = 2; ctx.lineJoin = "round";
-      for (let k = 0; k < N; k++) {
-        ctx.strokeStyle = colour(k);
-        for (let p = 0; p < P; p++) {
-          const a = start + Math.floor(span * p / P), b = Math.min(r, start + Math.floor(span * (p + 1) / P));
-          if (b <= a) continue;
-          ctx.globalAlpha = 0.12 + 0.78 * (p + 1) / P;
-          ctx.beginPath();
-          let on = false;
-          for (let q = a; q <= b; q++) {
-            const x = px(q, k), y = py(q, k);
-            if (!fin(x) || !fin(y)) { on = false; continue; }
-            if (on) ctx.lineTo(sx(x), sy(y)); else ctx.moveTo(sx(x), sy(y));
-            on = true;
-          }
-          ctx.stroke();
-        }
-      }
-      ctx.globalAlpha = 1;
-    }
-    if (fin(x0) && fin(y0)) { ctx.fillStyle = "#000"; ctx.fillRect(sx(x0) - 5, sy(y0) - 5, 10, 10); }
-    if (big) {
-      // A swarm: one path of small squares per colour.
-      for (let c = 0; c < PALETTE.length; c++) {
-        ctx.fillStyle = PALETTE[c]; ctx.beginPath();
-        for (let k = c; k < N; k += PALETTE.length) {
-          const x = sx(px(r, k)), y = sy(py(r, k));
-          if (x > -2 && x < view.w + 2 && y > -2 && y < view.h + 2) ctx.rect(x - rad, y - rad, 2 * rad, 2 * rad);
-        }
-        ctx.fill();
-      }
-      return;
-    }
-    for (let k = 0; k < N; k++) {
-      const [x, y] = agentXY(r, k);
-      if (!fin(x) || !fin(y) || Math.abs(x) > 1e9 || Math.abs(y) > 1e9) continue;
-      ctx.fillStyle = colour(k);
-      ctx.beginPath(); ctx.arc(sx(x), sy(y), rad, 0, 2 * Math.PI); ctx.fill();
-      if (N <= 50) { ctx.strokeStyle = k === hover ? "#000" : "rgba(0,0,0,0.8)"; ctx.lineWidth = k === hover ? 2.5 : 1; ctx.stroke(); }
-    }
+    // Fading in eight steps for a few agents, three for many.
+    if (ui.trails.checked && N <= 200 && r > 0) Draw.trails(ctx, view, N, recordAt(S.T[r] - TRAIL_FRACTION * duration()), r, N <= 20 ? 8 : 3, (q, k) => [px(q, k), py(q, k)], colour);
+    if (S.SAFE > 0 && ui.safety.checked && N <= 1000) Draw.safetyCircles(ctx, view, N, at, colour, S.SAFE);
+    Draw.target(ctx, view, S.TG[2 * r], S.TG[2 * r + 1]);
+    Draw.agents(ctx, view, N, at, (k) => headingAt(r, k), colour, rad, hover);
   }
 
   // ---- the error panels: every record of the run, the tolerance marked
@@ -603,21 +524,10 @@
       { caption: rad.name, series: rad.series, tol },
       { caption: spc.name, series: spc.series, tol },
     ];
-    for (const p of panels) {
-      let lo = -p.tol, hi = p.tol;
-      for (const s of p.series) for (let r = 0; r < R; r++) { const v = s.v[r]; if (fin(v) && Math.abs(v) < 1e6) { lo = Math.min(lo, v); hi = Math.max(hi, v); } }
-      const pad = (hi - lo || 1) * 0.07;
-      p.lo = lo - pad; p.hi = hi + pad;
-    }
+    for (const p of panels) Draw.panelRange(p, R);
     layoutPlots();
   }
-  const PL = { left: 56, right: 10, top: 22, gap: 30, bottom: 28 };
-  function panelBox(k, w, h) {
-    const ph = (h - PL.top - PL.bottom - PL.gap * (panels.length - 1)) / panels.length;
-    const y0 = PL.top + k * (ph + PL.gap);
-    return { x0: PL.left, x1: w - PL.right, y0, y1: y0 + ph };
-  }
-  const tx = (t, b) => b.x0 + (t - (S.R ? S.T[0] : 0)) / (duration() || 1) * (b.x1 - b.x0);
+  let tx = () => 0;
   function layoutPlots() {
     const dpr = window.devicePixelRatio || 1;
     const w = plots.clientWidth || 400, h = Math.max(260, Math.round(w * 0.42));
@@ -625,62 +535,13 @@
     plots.width = Math.round(w * dpr); plots.height = Math.round(h * dpr);
     const ctx = plots.getContext("2d");
     ctx.setTransform(dpr, 0, 0, dpr, 0, 0);
-    ctx.fillStyle = "#fff"; ctx.fillRect(0, 0, w, h);
-    ctx.font = "11px 'DejaVu Sans', sans-serif";
-    const tstep = niceStep(duration() || 1, 8);
-    panels.forEach((p, k) => {
-      const b = panelBox(k, w, h);
-      const vy = (v) => b.y1 - (v - p.lo) / (p.hi - p.lo) * (b.y1 - b.y0);
-      ctx.strokeStyle = "#e6e6e6"; ctx.lineWidth = 1; ctx.fillStyle = "#555";
-      const ystep = niceStep(p.hi - p.lo, 5);
-      ctx.textAlign = "right"; ctx.textBaseline = "middle";
-      for (let v = Math.ceil(p.lo / ystep) * ystep; v <= p.hi; v += ystep) {
-        const y = Math.round(vy(v)) + 0.5;
-        ctx.beginPath(); ctx.moveTo(b.x0, y); ctx.lineTo(b.x1, y); ctx.stroke();
-        ctx.fillText(label(v, ystep), b.x0 - 4, y);
-      }
-      ctx.textAlign = "center"; ctx.textBaseline = "top";
-      for (let v = 0; v <= duration() + 1e-9; v += tstep) {
-        const x = Math.round(tx(v, b)) + 0.5;
-        ctx.beginPath(); ctx.moveTo(x, b.y0); ctx.lineTo(x, b.y1); ctx.stroke();
-        if (k === panels.length - 1) ctx.fillText(label(v, tstep), x, b.y1 + 3);
-      }
-      ctx.save();
-      ctx.beginPath(); ctx.rect(b.x0, b.y0, b.x1 - b.x0, b.y1 - b.y0); ctx.clip();
-      // The tolerance band.
-      ctx.fillStyle = "rgba(44,160,44,0.12)";
-      ctx.fillRect(b.x0, vy(p.tol), b.x1 - b.x0, vy(-p.tol) - vy(p.tol));
-      ctx.strokeStyle = "rgba(44,160,44,0.9)"; ctx.setLineDash([4, 3]);
-      for (const v of [p.tol, -p.tol]) { ctx.beginPath(); ctx.moveTo(b.x0, vy(v)); ctx.lineTo(b.x1, vy(v)); ctx.stroke(); }
-      ctx.setLineDash([]);
-      const every = Math.max(1, Math.floor(S.R / (2 * (b.x1 - b.x0))));
-      for (const s of p.series) {
-        ctx.strokeStyle = s.colour; ctx.lineWidth = s.width; ctx.beginPath();
-        let on = false;
-        for (let r = 0; r < S.R; r += every) {
-          const v = s.v[r];
-          if (!fin(v)) { on = false; continue; }
-          const y = Math.max(-1e4, Math.min(1e4, vy(v)));
-          if (on) ctx.lineTo(tx(S.T[r], b), y); else ctx.moveTo(tx(S.T[r], b), y);
-          on = true;
-        }
-        ctx.stroke();
-      }
-      ctx.restore();
-      ctx.strokeStyle = "#000"; ctx.lineWidth = 1; ctx.strokeRect(b.x0 + 0.5, b.y0 + 0.5, b.x1 - b.x0, b.y1 - b.y0);
-      ctx.fillStyle = "#222"; ctx.textAlign = "left"; ctx.textBaseline = "bottom";
-      ctx.font = "12px 'DejaVu Sans', sans-serif";
-      ctx.fillText(p.caption + " · tolerance ±" + p.tol, b.x0, b.y0 - 4);
-      ctx.font = "11px 'DejaVu Sans', sans-serif";
-    });
-    ctx.textAlign = "center"; ctx.textBaseline = "bottom"; ctx.fillStyle = "#222";
-    ctx.fillText("t (s)", (PL.left + w - PL.right) / 2, h - 1);
+    tx = Draw.panels(ctx, w, h, panels, S.T, S.R);
   }
   // The cursor at the current time, one per panel.
   function drawPlots() {
     const w = plots.clientWidth, h = plots.clientHeight;
     panels.forEach((p, k) => {
-      const b = panelBox(k, w, h), c = cursors[k];
+      const b = Draw.panelBox(panels.length, k, w, h), c = cursors[k];
       if (!c) return;
       c.style.top = b.y0 + "px"; c.style.height = (b.y1 - b.y0) + "px";
       c.style.transform = "translateX(" + tx(S.R ? S.T[S.frame] : 0, b).toFixed(1) + "px)";
@@ -732,7 +593,7 @@
   $("reset").addEventListener("click", () => { pause(); seek(0); });
   $("fit").addEventListener("click", () => { fitView(); show(); });
   ui.slider.addEventListener("input", () => { pause(); S.frame = Number(ui.slider.value); S.t = S.T[S.frame]; show(); });
-  for (const box of [ui.trails, ui.ghost, ui.edges]) box.addEventListener("change", show);
+  for (const box of [ui.trails, ui.ghost, ui.edges, ui.safety]) box.addEventListener("change", show);
   for (const r of document.querySelectorAll('input[name="tool"]')) r.addEventListener("change", () => { edgeFrom = null; show(); });
   document.addEventListener("keydown", (ev) => {
     const tag = ev.target && ev.target.tagName;
@@ -879,6 +740,14 @@
     set_all: (sets) => apply(sets.slice()),
     run_to: (t) => { pause(); seek(Number(t)); return { t: S.R ? S.T[S.frame] : 0, frame: S.frame }; },
     positions: () => agentsAt(S.frame),
+    // Unicycles' headings at the current time (rad, as trajectory.csv's
+    // theta), or null.
+    headings: () => (S.HD ? Array.from(S.HD.subarray(S.frame * S.N, (S.frame + 1) * S.N)) : null),
+    // The run's metrics.json (`formctl run`'s, from the same function;
+    // wall_time_s measured by this page), or null after a failed run.
+    report: () => S.report,
+    // The distance the barrier keeps between points (circles of half of it), or null.
+    get safetyRadius() { return S.report && S.report.safety ? S.report.safety.radius : null; },
     target: () => [S.TG[2 * S.frame], S.TG[2 * S.frame + 1]],
     starts: () => S.starts.map((q) => q.slice()),
     formation: () => S.formation.map((q) => q.slice()),

@@ -16,7 +16,11 @@
 //!   `t = 0` (the engine `formctl run` takes), observed at the scenario's
 //!   own record times, so the positions are `trajectory.csv`'s, bit for bit;
 //! * "Download TOML" is the resolved file `formctl run` writes
-//!   ([`Playground::toml`]).
+//!   ([`Playground::toml`]);
+//! * the run's report is `metrics.json` as `formctl run` writes it, from
+//!   the one construction of its keys (`formctl_scenario::metrics`), the
+//!   barrier's counts (`safety`) and the testbed's verdict (`robotarium`)
+//!   included ([`Playground::report`]).
 //!
 //! Every method is plain Rust (strings, `Vec<f64>`), so the host tests call
 //! the same code the page does.
@@ -25,11 +29,12 @@
 use std::ops::ControlFlow;
 
 use formctl_scenario::check::check_scenario_opts;
+use formctl_scenario::metrics::metrics_json;
 use formctl_scenario::scenario::{
     MOTIONS, PAPER_SAMPLED, SHIPPED, Scenario, ScenarioError, apply_override, scenario_from_table,
 };
 use formctl_sim::presets::SHAPES;
-use formctl_sim::{StateView, TargetMotion, TopologyPreset};
+use formctl_sim::{RunReport, StateView, TargetMotion, TopologyPreset};
 use serde_json::{Value, json};
 use toml::Table;
 use wasm_bindgen::prelude::wasm_bindgen;
@@ -63,8 +68,13 @@ struct Run {
     radial: Vec<f64>,
     /// The spacing error of every edge per record, as the law forms it.
     spacing: Vec<f64>,
+    /// Unicycles: every robot's heading `theta` per record (rad, as
+    /// `trajectory.csv` writes it); empty for single integrators.
+    headings: Vec<f64>,
     /// `metrics`, `engine`, `diverged`, ... of the run (JSON).
     summary: Value,
+    /// The engine's report of a run that finished (`metrics.json`'s source).
+    report: Option<RunReport>,
 }
 
 impl Run {
@@ -79,6 +89,9 @@ impl Run {
                 f64::NAN
             };
             self.radial.push(e);
+        }
+        if let Some(rb) = &s.robot {
+            self.headings.extend_from_slice(rb.theta);
         }
         let edges = s.problem.topology().edges();
         for (k, e) in edges.iter().enumerate() {
@@ -301,7 +314,8 @@ impl Playground {
     }
 
     /// Runs the scenario from `t = 0` to its duration: `{"engine",
-    /// "records", "t_end", "diverged", "convergence_time", "events"}`.
+    /// "records", "t_end", "diverged", "convergence_time", "events"}`
+    /// (its `metrics.json`: [`Playground::report`]).
     pub fn run(&mut self) -> String {
         let mut run = Run::default();
         let result = self.scenario.simulation_spec().and_then(|sim| {
@@ -310,7 +324,7 @@ impl Playground {
                 ControlFlow::Continue(())
             })
         });
-        run.summary = match result {
+        run.summary = match &result {
             Ok(rep) => json!({
                 "ok": true,
                 "engine": rep.engine,
@@ -324,6 +338,7 @@ impl Playground {
             }),
             Err(e) => json!({"ok": false, "error": e.to_string()}),
         };
+        run.report = result.ok();
         let out = run.summary.to_string();
         self.run = Some(run);
         out
@@ -339,6 +354,27 @@ impl Playground {
         self.run
             .as_ref()
             .map(|r| r.target.clone())
+            .unwrap_or_default()
+    }
+
+    /// `metrics.json` of the last run, as `formctl run` writes it (the same
+    /// function builds it), with `wall_time_s` as given: the page passes
+    /// the time it measured around [`Playground::run`] (the module has no
+    /// clock). `null` before a run or after one that failed.
+    pub fn report(&self, wall_time_s: f64) -> String {
+        match self.run.as_ref().and_then(|r| r.report.as_ref()) {
+            Some(rep) => metrics_json(&self.scenario, rep, wall_time_s).to_string(),
+            None => "null".into(),
+        }
+    }
+
+    /// Unicycles' headings `theta` per record and robot (record-major,
+    /// rad, as `trajectory.csv` writes them); empty for single
+    /// integrators.
+    pub fn headings(&self) -> Vec<f64> {
+        self.run
+            .as_ref()
+            .map(|r| r.headings.clone())
             .unwrap_or_default()
     }
 

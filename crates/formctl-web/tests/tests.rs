@@ -163,3 +163,52 @@ fn an_event_set_on_the_page_is_run() {
     let at = |r: usize| (p[2 * (r * n + 2)], p[2 * (r * n + 2) + 1]);
     assert!(after.iter().all(|&r| at(r) == at(after[0])));
 }
+
+/// `scenarios/robotarium.toml` (unicycles, a barrier, a testbed profile):
+/// the page's headings are the library run's, bit for bit, and its report
+/// is that run's `metrics.json`, the barrier's counts and the testbed's
+/// verdict (read off the engine's report here, not its JSON) included.
+#[test]
+fn a_robot_run_has_its_headings_and_its_metrics_json() {
+    let text = formctl_web::shipped("robotarium");
+    let mut pg = Playground::new();
+    assert_eq!(parse(&pg.load(&text))["ok"], json!(true));
+    assert_eq!(pg.report(0.0), "null", "no report before a run");
+    pg.run();
+    let scenario = parse_scenario(&text).unwrap();
+    let mut rec = Recording::default();
+    let report = scenario.simulation_spec().unwrap().run(&mut rec).unwrap();
+    let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+    let theta = &rec.robot.as_ref().unwrap().theta;
+    assert_eq!(theta.len(), rec.len() * rec.agents);
+    assert_eq!(bits(&pg.headings()), bits(theta));
+    let page = parse(&pg.report(0.25));
+    assert_eq!(
+        page,
+        formctl_scenario::metrics::metrics_json(&scenario, &report, 0.25)
+    );
+    assert_eq!(page["wall_time_s"], json!(0.25), "the page's wall time");
+    let safety = report.safety.as_ref().unwrap();
+    assert_eq!(page["safety"]["steps"], json!(safety.steps));
+    assert_eq!(
+        page["safety"]["infeasible_steps"],
+        json!(safety.infeasible_steps)
+    );
+    let testbed = report.robot.as_ref().unwrap().testbed.as_ref().unwrap();
+    assert_eq!(
+        page["robotarium"]["verdict"],
+        json!(testbed.verdict().name())
+    );
+    assert_eq!(page["robotarium"]["verdict"], json!("accepted"));
+    assert_eq!(page["robotarium"]["too_close"], json!(testbed.too_close));
+    assert_eq!(page["robotarium"]["iterations"], json!(testbed.iterations));
+
+    // Single integrators: no headings, no barrier, no testbed.
+    assert_eq!(parse(&pg.load(PAPER_SAMPLED))["ok"], json!(true));
+    pg.run();
+    assert!(pg.headings().is_empty());
+    let page = parse(&pg.report(0.0));
+    assert_eq!(page["safety"], Value::Null);
+    assert_eq!(page["robotarium"], Value::Null);
+    assert_eq!(page["agents"], json!(7));
+}

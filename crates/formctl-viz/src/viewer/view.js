@@ -1,7 +1,9 @@
 "use strict";
 // formctl's run viewer: hand-written, no dependencies. The data are in the
-// <script id="formctl-data"> element (see formctl_viz::viewer).
+// <script id="formctl-data"> element (see formctl_viz::viewer); the drawing
+// is formctlDraw's (draw.js, inlined before this script).
 (function () {
+  const Draw = formctlDraw;
   const D = JSON.parse(document.getElementById("formctl-data").textContent);
 
   function bytes(b64) {
@@ -26,58 +28,26 @@
   const fin = Number.isFinite;
 
   // The last record at or before t (the first before the run starts).
-  function recordAt(t) {
-    let lo = 0, hi = R; // first index with T > t
-    while (lo < hi) { const m = (lo + hi) >> 1; if (T[m] <= t) lo = m + 1; else hi = m; }
-    return Math.max(0, lo - 1);
-  }
+  const recordAt = (t) => Draw.recordAt(T, R, t);
 
   // Arena bounds: every position, and the ghost's reach around the target.
   let reach = 0;
   for (const q of D.formation) reach = Math.max(reach, Math.hypot(q[0], q[1]));
-  let xmin = Infinity, xmax = -Infinity, ymin = Infinity, ymax = -Infinity;
-  const grow = (x, y) => { if (fin(x) && fin(y)) { xmin = Math.min(xmin, x); xmax = Math.max(xmax, x); ymin = Math.min(ymin, y); ymax = Math.max(ymax, y); } };
-  const grown = (x, y) => { grow(x - SAFE, y - SAFE); grow(x + SAFE, y + SAFE); }; // with its safety circle
+  const fit = Draw.bounds();
+  const grown = (x, y) => { fit.grow(x - SAFE, y - SAFE); fit.grow(x + SAFE, y + SAFE); }; // with its safety circle
   for (let r = 0; r < R; r++) {
     const x0 = TG[2 * r], y0 = TG[2 * r + 1];
-    grow(x0 - reach, y0 - reach); grow(x0 + reach, y0 + reach);
+    fit.grow(x0 - reach, y0 - reach); fit.grow(x0 + reach, y0 + reach);
     for (let k = 0; k < S; k++) grown(px(r, k), py(r, k));
   }
-  if (!(xmax >= xmin)) { xmin = -1; xmax = 1; ymin = -1; ymax = 1; }
-  if (xmax - xmin < 1e-9) { xmin -= 1; xmax += 1; }
-  if (ymax - ymin < 1e-9) { ymin -= 1; ymax += 1; }
-  const aspect = Math.min(2, Math.max(0.5, (xmax - xmin) / (ymax - ymin)));
-
-  function niceStep(span, n) {
-    const raw = Math.abs(span / n);
-    if (!(raw > 0) || !fin(raw)) return 1;
-    const mag = Math.pow(10, Math.floor(Math.log10(raw)));
-    for (const m of [1, 2, 5, 10]) if (m * mag >= raw * (1 - 1e-9)) return m * mag;
-    return 10 * mag;
-  }
-  const label = (v, step) => {
-    const d = Math.max(0, -Math.floor(Math.log10(step) + 1e-9));
-    return (Math.abs(v) < step * 1e-6 ? 0 : v).toFixed(Math.min(d, 6)).replace(/-/g, "−");
-  };
+  const box = fit.box();
 
   // ---- the arena
   const arena = document.getElementById("arena");
-  const actx = arena.getContext("2d");
-  const view = { w: 0, h: 0, scale: 1, cx: 0, cy: 0 };
-  const M = 34; // margin (CSS px) for tick labels
-  function layoutArena() {
-    const dpr = window.devicePixelRatio || 1;
-    const w = arena.clientWidth || 600;
-    const h = Math.round(Math.min(w / aspect, window.innerHeight * 0.72));
-    arena.style.height = h + "px";
-    arena.width = Math.round(w * dpr); arena.height = Math.round(h * dpr);
-    actx.setTransform(dpr, 0, 0, dpr, 0, 0);
-    view.w = w; view.h = h;
-    view.scale = Math.min((w - 2 * M) / (xmax - xmin), (h - 2 * M) / (ymax - ymin)) / 1.04;
-    view.cx = (xmin + xmax) / 2; view.cy = (ymin + ymax) / 2;
-  }
-  const sx = (x) => view.w / 2 + (x - view.cx) * view.scale;
-  const sy = (y) => view.h / 2 - (y - view.cy) * view.scale;
+  let actx = arena.getContext("2d");
+  const view = Draw.viewFor();
+  const layoutArena = () => { actx = Draw.layoutArena(arena, view, box); };
+  const sx = view.sx, sy = view.sy;
 
   const ui = {
     play: document.getElementById("play"),
@@ -96,141 +66,24 @@
 
   const state = { t: T[0], frame: 0, playing: false, last: null, hover: -1 };
 
-  function ghostRotation(r) {
-    let c = 0, d = 0;
-    for (let k = 0; k < D.formation.length; k++) {
-      const ex = REL[2 * (r * S + k)], ey = REL[2 * (r * S + k) + 1];
-      if (!fin(ex) || !fin(ey)) continue;
-      const q = D.formation[k];
-      c += q[0] * ey - q[1] * ex; d += q[0] * ex + q[1] * ey;
-    }
-    return c === 0 && d === 0 ? 0 : Math.atan2(c, d);
-  }
-
-  function drawGrid(ctx) {
-    const step = niceStep(Math.max(view.w, view.h) / view.scale, 10);
-    ctx.strokeStyle = "#e2e2e2"; ctx.lineWidth = 1; ctx.fillStyle = "#555";
-    ctx.font = "11px 'DejaVu Sans', sans-serif";
-    const x0 = view.cx - view.w / 2 / view.scale, x1 = view.cx + view.w / 2 / view.scale;
-    const y0 = view.cy - view.h / 2 / view.scale, y1 = view.cy + view.h / 2 / view.scale;
-    ctx.textAlign = "center"; ctx.textBaseline = "bottom";
-    for (let v = Math.ceil(x0 / step) * step; v <= x1; v += step) {
-      const x = Math.round(sx(v)) + 0.5;
-      ctx.beginPath(); ctx.moveTo(x, 0); ctx.lineTo(x, view.h); ctx.stroke();
-      ctx.fillText(label(v, step), x, view.h - 2);
-    }
-    ctx.textAlign = "left"; ctx.textBaseline = "middle";
-    for (let v = Math.ceil(y0 / step) * step; v <= y1; v += step) {
-      const y = Math.round(sy(v)) + 0.5;
-      ctx.beginPath(); ctx.moveTo(0, y); ctx.lineTo(view.w, y); ctx.stroke();
-      ctx.fillText(label(v, step), 3, y);
-    }
-  }
+  const ghostRotation = (r) => Draw.ghostRotation(D.formation, (k) => [REL[2 * (r * S + k)], REL[2 * (r * S + k) + 1]]);
+  const at = (r) => (k) => [px(r, k), py(r, k)];
 
   function drawArena() {
-    const ctx = actx, r = state.frame;
-    ctx.fillStyle = "#fff"; ctx.fillRect(0, 0, view.w, view.h);
-    drawGrid(ctx);
-    // The target's whole path, dashed.
-    ctx.strokeStyle = "#999"; ctx.lineWidth = 1.5; ctx.setLineDash([6, 4]);
-    ctx.beginPath();
-    let pen = false;
-    for (let q = 0; q < R; q++) {
-      const x = TG[2 * q], y = TG[2 * q + 1];
-      if (!fin(x) || !fin(y)) { pen = false; continue; }
-      if (pen) ctx.lineTo(sx(x), sy(y)); else ctx.moveTo(sx(x), sy(y));
-      pen = true;
-    }
-    ctx.stroke(); ctx.setLineDash([]);
-    const rad = RAD;
+    const ctx = actx, r = state.frame, rad = RAD;
+    Draw.grid(ctx, view);
+    Draw.targetPath(ctx, view, R, (q) => [TG[2 * q], TG[2 * q + 1]]);
     const x0 = TG[2 * r], y0 = TG[2 * r + 1];
     // The ghost: the desired formation around the target, best rotation.
     if (ui.ghost.checked && D.formation.length === S && fin(x0) && fin(y0)) {
       const th = ghostRotation(r), c = Math.cos(th), s = Math.sin(th);
-      ctx.lineWidth = 1.5; ctx.globalAlpha = 0.55;
-      for (let k = 0; k < S; k++) {
-        const q = D.formation[k];
-        ctx.strokeStyle = colour(k);
-        ctx.beginPath();
-        ctx.arc(sx(x0 + c * q[0] - s * q[1]), sy(y0 + s * q[0] + c * q[1]), rad * 1.5, 0, 2 * Math.PI);
-        ctx.stroke();
-      }
-      ctx.globalAlpha = 1;
+      Draw.ghost(ctx, view, D.formation.map((q) => [x0 + c * q[0] - s * q[1], y0 + s * q[0] + c * q[1]]), colour, rad);
     }
-    // Edges: from the measured agent j to the measuring agent i.
-    if (ui.edges.checked) {
-      ctx.strokeStyle = "#666"; ctx.fillStyle = "#666"; ctx.lineWidth = 1;
-      for (const [i, j] of D.edges) {
-        if (i === null || j === null) continue;
-        const ax = sx(px(r, j)), ay = sy(py(r, j)), bx = sx(px(r, i)), by = sy(py(r, i));
-        const len = Math.hypot(bx - ax, by - ay);
-        if (!(len > 2 * rad + 4)) continue;
-        const ux = (bx - ax) / len, uy = (by - ay) / len;
-        const tx = bx - ux * (rad + 2), ty = by - uy * (rad + 2);
-        ctx.beginPath(); ctx.moveTo(ax + ux * rad, ay + uy * rad); ctx.lineTo(tx - ux * 8, ty - uy * 8); ctx.stroke();
-        ctx.beginPath(); ctx.moveTo(tx, ty);
-        ctx.lineTo(tx - ux * 9 - uy * 4, ty - uy * 9 + ux * 4); ctx.lineTo(tx - ux * 9 + uy * 4, ty - uy * 9 - ux * 4);
-        ctx.closePath(); ctx.fill();
-      }
-    }
-    // Trails, fading into the past.
-    if (ui.trails.checked && S <= 200 && r > 0) {
-      const start = recordAt(T[r] - D.trailFraction * dur), span = r - start, P = 8;
-      ctx.lineWidth = 2; ctx.lineJoin = "round";
-      for (let k = 0; k < S; k++) {
-        ctx.strokeStyle = colour(k);
-        for (let p = 0; p < P; p++) {
-          const a = start + Math.floor(span * p / P), b = Math.min(r, start + Math.floor(span * (p + 1) / P));
-          if (b <= a) continue;
-          ctx.globalAlpha = 0.12 + 0.78 * (p + 1) / P;
-          ctx.beginPath();
-          let on = false;
-          for (let q = a; q <= b; q++) {
-            const x = px(q, k), y = py(q, k);
-            if (!fin(x) || !fin(y)) { on = false; continue; }
-            if (on) ctx.lineTo(sx(x), sy(y)); else ctx.moveTo(sx(x), sy(y));
-            on = true;
-          }
-          ctx.stroke();
-        }
-      }
-      ctx.globalAlpha = 1;
-    }
-    // Safety circles (radius half the distance kept), under the agents.
-    if (ui.safety && ui.safety.checked) {
-      ctx.lineWidth = 1.25; ctx.setLineDash([5, 3]); ctx.globalAlpha = 0.8;
-      for (let k = 0; k < S; k++) {
-        const x = px(r, k), y = py(r, k);
-        if (!fin(x) || !fin(y)) continue;
-        ctx.strokeStyle = colour(k);
-        ctx.beginPath(); ctx.arc(sx(x), sy(y), SAFE * view.scale, 0, 2 * Math.PI); ctx.stroke();
-      }
-      ctx.setLineDash([]); ctx.globalAlpha = 1;
-    }
-    // The target, then the agents on top (robots: triangles along their headings).
-    if (fin(x0) && fin(y0)) { ctx.fillStyle = "#000"; ctx.fillRect(sx(x0) - 5, sy(y0) - 5, 10, 10); }
-    for (let k = 0; k < S; k++) {
-      const x = px(r, k), y = py(r, k);
-      if (!fin(x) || !fin(y)) continue;
-      ctx.fillStyle = colour(k);
-      ctx.beginPath();
-      const th = HD ? HD[r * S + k] : NaN;
-      if (fin(th)) robotPath(ctx, sx(x), sy(y), th, rad); else ctx.arc(sx(x), sy(y), rad, 0, 2 * Math.PI);
-      ctx.fill();
-      if (S <= 50) { ctx.strokeStyle = k === state.hover ? "#000" : "rgba(0,0,0,0.8)"; ctx.lineWidth = k === state.hover ? 2.5 : 1; ctx.stroke(); }
-    }
-  }
-
-  // A robot: the triangle formctl-viz draws in the GIF (shapes.rs,
-  // robot_triangle), its centroid at (cx, cy) in CSS px, pointing along th.
-  function robotPath(ctx, cx, cy, th, size) {
-    const len = D.robotGlyph.length * size, half = D.robotGlyph.width * size / 2;
-    const dx = Math.cos(th), dy = -Math.sin(th); // screen y points down
-    const bx = cx - len / 3 * dx, by = cy - len / 3 * dy;
-    ctx.moveTo(cx + 2 * len / 3 * dx, cy + 2 * len / 3 * dy);
-    ctx.lineTo(bx - half * dy, by + half * dx);
-    ctx.lineTo(bx + half * dy, by - half * dx);
-    ctx.closePath();
+    if (ui.edges.checked) Draw.edgeArrows(ctx, view, D.edges.filter(([i, j]) => i !== null && j !== null), at(r), rad);
+    if (ui.trails.checked && S <= 200 && r > 0) Draw.trails(ctx, view, S, recordAt(T[r] - D.trailFraction * dur), r, 8, (q, k) => [px(q, k), py(q, k)], colour);
+    if (ui.safety && ui.safety.checked) Draw.safetyCircles(ctx, view, S, at(r), colour, SAFE);
+    Draw.target(ctx, view, x0, y0);
+    Draw.agents(ctx, view, S, at(r), (k) => (HD ? HD[r * S + k] : NaN), colour, rad, state.hover, D.robotGlyph);
   }
 
   // ---- the error panels, drawn once; a cursor marks the current time
@@ -266,20 +119,9 @@
     }
     if (MP) dist.push({ v: MP, colour: "#000", width: 2.5 });
     if (dist.length) panels.push({ caption: "pairwise distance |pᵢ − pⱼ|" + (MP ? " (bold: the closest pair)" : ""), series: dist });
-    for (const p of panels) {
-      let lo = 0, hi = 0;
-      for (const s of p.series) for (let r = 0; r < R; r++) { const v = s.v[r]; if (fin(v)) { lo = Math.min(lo, v); hi = Math.max(hi, v); } }
-      const pad = (hi - lo || 1) * 0.07;
-      p.lo = lo - pad; p.hi = hi + pad;
-    }
+    for (const p of panels) Draw.panelRange(p, R);
   })();
-  const PL = { left: 56, right: 10, top: 22, gap: 30, bottom: 28 };
-  function panelBox(k, w, h) {
-    const ph = (h - PL.top - PL.bottom - PL.gap * (panels.length - 1)) / panels.length;
-    const y0 = PL.top + k * (ph + PL.gap);
-    return { x0: PL.left, x1: w - PL.right, y0: y0, y1: y0 + ph };
-  }
-  const tx = (t, b) => b.x0 + (t - T[0]) / (dur || 1) * (b.x1 - b.x0);
+  let tx = () => 0;
   function layoutPlots() {
     const dpr = window.devicePixelRatio || 1;
     const w = plots.clientWidth || 400, h = Math.max(300, Math.round(w * 1.05));
@@ -287,49 +129,7 @@
     for (const c of [plots, still]) { c.width = Math.round(w * dpr); c.height = Math.round(h * dpr); }
     const ctx = still.getContext("2d");
     ctx.setTransform(dpr, 0, 0, dpr, 0, 0);
-    ctx.fillStyle = "#fff"; ctx.fillRect(0, 0, w, h);
-    ctx.font = "11px 'DejaVu Sans', sans-serif";
-    const tstep = niceStep(dur || 1, 8);
-    panels.forEach((p, k) => {
-      const b = panelBox(k, w, h);
-      const vy = (v) => b.y1 - (v - p.lo) / (p.hi - p.lo) * (b.y1 - b.y0);
-      ctx.strokeStyle = "#e6e6e6"; ctx.lineWidth = 1; ctx.fillStyle = "#555";
-      const ystep = niceStep(p.hi - p.lo, 5);
-      ctx.textAlign = "right"; ctx.textBaseline = "middle";
-      for (let v = Math.ceil(p.lo / ystep) * ystep; v <= p.hi; v += ystep) {
-        const y = Math.round(vy(v)) + 0.5;
-        ctx.beginPath(); ctx.moveTo(b.x0, y); ctx.lineTo(b.x1, y); ctx.stroke();
-        ctx.fillText(label(v, ystep), b.x0 - 4, y);
-      }
-      ctx.textAlign = "center"; ctx.textBaseline = "top";
-      for (let v = Math.ceil(T[0] / tstep) * tstep; v <= T[R - 1] + 1e-9; v += tstep) {
-        const x = Math.round(tx(v, b)) + 0.5;
-        ctx.beginPath(); ctx.moveTo(x, b.y0); ctx.lineTo(x, b.y1); ctx.stroke();
-        if (k === panels.length - 1) ctx.fillText(label(v, tstep), x, b.y1 + 3);
-      }
-      ctx.save();
-      ctx.beginPath(); ctx.rect(b.x0, b.y0, b.x1 - b.x0, b.y1 - b.y0); ctx.clip();
-      const every = Math.max(1, Math.floor(R / (2 * (b.x1 - b.x0))));
-      for (const s of p.series) {
-        ctx.strokeStyle = s.colour; ctx.lineWidth = s.width; ctx.beginPath();
-        let on = false;
-        for (let r = 0; r < R; r += every) {
-          const v = s.v[r];
-          if (!fin(v)) { on = false; continue; }
-          if (on) ctx.lineTo(tx(T[r], b), vy(v)); else ctx.moveTo(tx(T[r], b), vy(v));
-          on = true;
-        }
-        ctx.stroke();
-      }
-      ctx.restore();
-      ctx.strokeStyle = "#000"; ctx.lineWidth = 1; ctx.strokeRect(b.x0 + 0.5, b.y0 + 0.5, b.x1 - b.x0, b.y1 - b.y0);
-      ctx.fillStyle = "#222"; ctx.textAlign = "left"; ctx.textBaseline = "bottom";
-      ctx.font = "12px 'DejaVu Sans', sans-serif";
-      ctx.fillText(p.caption, b.x0, b.y0 - 4);
-      ctx.font = "11px 'DejaVu Sans', sans-serif";
-    });
-    ctx.textAlign = "center"; ctx.textBaseline = "bottom";
-    ctx.fillText("t (s)", (PL.left + w - PL.right) / 2, h - 1);
+    tx = Draw.panels(ctx, w, h, panels, T, R);
   }
   function drawPlots() {
     const dpr = window.devicePixelRatio || 1;
@@ -339,7 +139,7 @@
     const w = plots.width / dpr, h = plots.height / dpr;
     pctx.strokeStyle = "rgba(200,0,0,0.85)"; pctx.lineWidth = 1.5;
     panels.forEach((p, k) => {
-      const b = panelBox(k, w, h), x = tx(T[state.frame], b);
+      const b = Draw.panelBox(panels.length, k, w, h), x = tx(T[state.frame], b);
       pctx.beginPath(); pctx.moveTo(x, b.y0); pctx.lineTo(x, b.y1); pctx.stroke();
     });
   }
