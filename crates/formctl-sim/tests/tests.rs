@@ -1,6 +1,7 @@
 //! formctl-sim tests, one binary.
 #![allow(clippy::needless_range_loop)]
 mod batch;
+mod boundary;
 mod claims;
 mod engines;
 mod ensemble;
