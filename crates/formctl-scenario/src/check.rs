@@ -8,9 +8,17 @@ use formctl_sim::variants::{AngleError, Barrier, Safety};
 use formctl_sim::{SpanningTree, TheoremBounds};
 use serde_json::{Value, json};
 
-/// Above this many agents `check` skips the true stability boundary of the
-/// sampled loop (its cost grows as `N^3`).
-pub const STABILITY_ANALYSIS_LIMIT: usize = 256;
+/// Above this much estimated work (floating-point operations, see
+/// [`analysis::boundary_work`]) `check` skips a true stability boundary
+/// and says why and about how long it would take: about 30 s at
+/// [`DEVELOPMENT_FLOP_RATE`]. Equal radii stay below it up to about 1950
+/// agents, unequal ones up to about 310.
+pub const BOUNDARY_FLOPS: f64 = 7.5e10;
+
+/// The rate (estimated operations per second) of the boundary's dense
+/// eigenvalue problems on the development machine (2 cores, load 13):
+/// 4.7 s at 200 agents, 47 s at 400 (a ring with unequal radii).
+pub const DEVELOPMENT_FLOP_RATE: f64 = 2.5e9;
 
 /// Above this many agents `check` does not simulate each angle-error mode
 /// (it runs the scenario three times).
@@ -73,8 +81,11 @@ pub struct CheckReport {
     /// The winding check from the initial positions.
     pub winding: Option<WindingReport>,
     /// The largest period for which the true hold map's relative equilibrium
-    /// is locally stable (`None` above [`STABILITY_ANALYSIS_LIMIT`] agents).
+    /// is locally stable (`None` when its work is above [`BOUNDARY_FLOPS`]).
     pub stability_boundary: Option<f64>,
+    /// Why a true stability boundary was not computed, and how long it
+    /// would take (`None` when it was, or was not asked for).
+    pub boundary_skipped: Option<String>,
     /// The hold map's relative equilibrium at `period`.
     pub equilibrium: Option<SampledEquilibrium>,
     /// The boundary for the scenario's own sampled law when it differs from
@@ -140,6 +151,7 @@ pub fn check_text(text: &str, sets: &[String], strict: bool) -> CheckReport {
                 period: None,
                 winding: None,
                 stability_boundary: None,
+                boundary_skipped: None,
                 equilibrium: None,
                 variant_boundary: None,
                 engine: None,
@@ -238,9 +250,16 @@ pub fn check_scenario_opts(
     if !winding.consistent {
         warnings.push(format!("initial: {}", winding.explain()));
     }
-    // The boundary takes a few hundred dense eigenvalue problems of size 2N:
-    // worth it for the formations people study, not for swarms.
-    let stability_boundary = if boundaries && problem.agents() <= STABILITY_ANALYSIS_LIMIT {
+    let mut boundary_skipped = None;
+    let mut affordable = |delay: f64| {
+        let work = analysis::boundary_work(problem, delay);
+        let ok = work.flops <= BOUNDARY_FLOPS;
+        if !ok && boundary_skipped.is_none() {
+            boundary_skipped = Some(describe_skipped(problem.agents(), delay, work));
+        }
+        ok
+    };
+    let stability_boundary = if boundaries && affordable(0.0) {
         analysis::stability_boundary(problem)
     } else {
         None
@@ -249,11 +268,7 @@ pub fn check_scenario_opts(
     let v = s.variants();
     let delay = v.sampling.delay;
     let variant_boundary = match period {
-        Some(_)
-            if boundaries
-                && (v.law.compensate_hold || delay > 0.0)
-                && problem.agents() <= STABILITY_ANALYSIS_LIMIT / 4 =>
-        {
+        Some(_) if boundaries && (v.law.compensate_hold || delay > 0.0) && affordable(delay) => {
             let label = match (v.law.compensate_hold, delay > 0.0) {
                 (true, true) => format!("compensated hold, delay {delay} s"),
                 (true, false) => "compensated hold".to_string(),
@@ -382,6 +397,7 @@ pub fn check_scenario_opts(
         period,
         winding: Some(winding),
         stability_boundary,
+        boundary_skipped,
         equilibrium,
         variant_boundary,
         engine,
@@ -393,6 +409,33 @@ pub fn check_scenario_opts(
         stiffness: Some(stiffness),
         compensated: v.law.compensate_hold && period.is_some(),
     }
+}
+
+/// Why a boundary of `work` was skipped, in a sentence.
+fn describe_skipped(agents: usize, delay: f64, work: analysis::BoundaryWork) -> String {
+    let what = if work.structured {
+        format!(
+            "one eigenvalue problem of size {} (the graph's Laplacian; the radii are equal)",
+            work.size
+        )
+    } else {
+        format!(
+            "about {} dense eigenvalue problems of size {} ({})",
+            analysis::TYPICAL_PERIODS,
+            work.size,
+            if delay > 0.0 {
+                "the delayed map's positions and held commands"
+            } else {
+                "the radii are not all equal"
+            }
+        )
+    };
+    format!(
+        "the true stability boundary of {agents} agents needs {what}, about {:.1e} floating-point operations: about {:.0} s on the development machine, more than check's budget of {:.1e}",
+        work.flops,
+        work.flops / DEVELOPMENT_FLOP_RATE,
+        BOUNDARY_FLOPS
+    )
 }
 
 /// The barrier's program at the start: the run's first control step (a
@@ -715,6 +758,7 @@ impl CheckReport {
         let analysis = self.name.as_ref().map(|_| {
             json!({
                 "stability_boundary": self.stability_boundary.map(num),
+                "stability_boundary_skipped": self.boundary_skipped,
                 "variant_boundary": self.variant_boundary.as_ref().map(|(label, h)| json!({"law": label, "h": num(*h)})),
                 "settled_radius_offset_max": self.equilibrium.as_ref().map(|eq| if self.compensated { json!(0.0) } else { num(eq.radial_offset.iter().cloned().fold(0.0, f64::max)) }),
                 "engine": self.engine.as_ref().map(|(name, _)| name.clone()),
@@ -817,6 +861,9 @@ impl CheckReport {
                     "  true boundary  the exact hold map's relative equilibrium is locally stable for h < {hb:.6} (Theorem 2's bound is {:.1}x smaller)",
                     hb / b.h_max
                 ));
+            }
+            if let Some(why) = &self.boundary_skipped {
+                line(format!("  true boundary  not computed: {why}"));
             }
             if let Some(eq) = &self.equilibrium {
                 let worst = eq.radial_offset.iter().cloned().fold(0.0, f64::max);

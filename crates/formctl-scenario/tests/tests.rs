@@ -1,4 +1,5 @@
 //! formctl-scenario tests, one binary.
+mod boundary;
 mod docs;
 mod robotarium;
 mod scenario;

@@ -311,6 +311,53 @@ pub fn delayed_hold_map_stability(
     })
 }
 
+/// How much work [`stability_boundary_with`] is, for a caller that must
+/// decide whether to wait for it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BoundaryWork {
+    /// Every radius equal and no delay: one eigenvalue problem of size `N`
+    /// (the Laplacian's) serves every period.
+    pub structured: bool,
+    /// The size of the dense eigenvalue problems (once when structured,
+    /// per period otherwise).
+    pub size: usize,
+    /// Floating-point operations, estimated: about [`SCHUR_FLOPS`] `n^3`
+    /// per eigenvalue problem of size `n`, [`TYPICAL_PERIODS`] of them when
+    /// not structured.
+    pub flops: f64,
+}
+
+/// The cost of the eigenvalues of a dense real matrix of size `n` by the
+/// Francis QR iteration, in `n^3` floating-point operations (Golub and
+/// Van Loan's count, about 10).
+pub const SCHUR_FLOPS: f64 = 10.0;
+
+/// About how many periods the scan evaluates (measured: 18 on rings of
+/// 100 to 400 agents with unequal radii).
+pub const TYPICAL_PERIODS: f64 = 20.0;
+
+/// The work of the boundary of `problem` with a computation delay `delay`
+/// (the compensated hold costs what the plain one does).
+pub fn boundary_work(problem: &Problem, delay: f64) -> BoundaryWork {
+    let n = problem.agents();
+    let structured = delay == 0.0 && hold::equal_radii(problem);
+    let size = match (structured, delay > 0.0) {
+        (true, _) => n,
+        (false, false) => 2 * n - 1,
+        (false, true) => 4 * n - 1,
+    };
+    let once = SCHUR_FLOPS * (size as f64).powi(3);
+    BoundaryWork {
+        structured,
+        size,
+        flops: if structured {
+            once
+        } else {
+            TYPICAL_PERIODS * once
+        },
+    }
+}
+
 /// The largest `h` such that the sampled loop's relative equilibrium is
 /// locally stable for every period in `(0, h]`, from `1e-4` of where the
 /// equilibrium ceases to exist (`|h lambda mu c| = 1`) up to there, to a
