@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """`formctl check`'s wall time against the number of agents (issue 30).
 
-    python3 bench/check_scale.py run BINARY LABEL OUT.jsonl [--cap SECONDS] [--sizes 7,20,...]
+    python3 bench/check_scale.py run BINARY LABEL OUT.jsonl [--cap SECONDS] [--sizes 7,20,...] [--commit REV]
     python3 bench/check_scale.py table DATA.jsonl
 
 `run` times `BINARY check --json` on the paper's sampled scenario
@@ -11,7 +11,8 @@ complete graphs, and by random radii in [4, 6] on the ring (which the
 fast path solves densely). One JSON line per run: the binary's label, the
 commit, the machine, the load averages before and after, the seconds and
 the h* the run reported. Once a graph's run takes longer than --cap, its
-larger sizes are recorded as skipped, not run. `table` prints the
+larger sizes are recorded as skipped, not run. --commit names the
+binary's commit (default: the work tree's HEAD). `table` prints the
 Markdown table of BENCHMARKS.md from such lines.
 """
 import json
@@ -66,14 +67,14 @@ def overrides(graph, formation, n):
     return [a for s in sets for a in ("--set", s)]
 
 
-def run(binary, label, out, cap, sizes):
+def run(binary, label, out, cap, sizes, rev):
     base = subprocess.run(
         [binary, "init", "--preset", "paper-sampled"], capture_output=True, text=True, check=True
     ).stdout
     with tempfile.NamedTemporaryFile("w", suffix=".toml", delete=False) as f:
         f.write(base)
         path = f.name
-    who = {"binary": label, "commit": commit(), "machine": machine()}
+    who = {"binary": label, "commit": rev or commit(), "machine": machine()}
     with open(out, "a") as sink:
         for graph, formation in CASES:
             over = False
@@ -156,14 +157,16 @@ def table(data):
 
 def main(argv):
     if len(argv) >= 5 and argv[1] == "run":
-        cap, sizes = 120.0, SIZES
+        cap, sizes, rev = 120.0, SIZES, None
         rest = argv[5:]
         for flag, value in zip(rest[::2], rest[1::2]):
             if flag == "--cap":
                 cap = float(value)
             elif flag == "--sizes":
                 sizes = [int(v) for v in value.split(",")]
-        run(argv[2], argv[3], argv[4], cap, sizes)
+            elif flag == "--commit":
+                rev = value
+        run(argv[2], argv[3], argv[4], cap, sizes, rev)
     elif len(argv) == 3 and argv[1] == "table":
         table(argv[2])
     else:

@@ -225,9 +225,9 @@ pub fn check_scenario_with(s: &Scenario, strict: bool, mode_trials: bool) -> Che
 }
 
 /// [`check_scenario_with`], with the true stability boundaries (the
-/// paper's hold map's and the scenario's own law's: a few hundred
-/// eigenvalue problems of size `2N`, seconds at 100 agents) only when
-/// `boundaries` is true; without them `stability_boundary` and
+/// paper's hold map's and the scenario's own law's: about 20 spectra,
+/// milliseconds at 100 agents with equal radii, under a second with
+/// unequal ones) only when `boundaries` is true; without them `stability_boundary` and
 /// `variant_boundary` are `None` and their warning is not raised. The
 /// playground checks every edit this way and computes the boundaries
 /// apart.

@@ -386,7 +386,7 @@ fn delayed_equilibrium(problem: &Problem, period: f64, delay: f64, r2: &[f64]) -
     let mut full = vec![0.0; 4 * n];
     for k in 0..n {
         let rho2 = r2[k] - a / g.gamma();
-        if !(rho2 > 0.0) {
+        if rho2.is_nan() || rho2 <= 0.0 {
             return None;
         }
         let p = Complex::from_polar(rho2.sqrt(), d[k] - d[0]);
