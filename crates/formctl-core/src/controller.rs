@@ -118,6 +118,14 @@ impl<'a> AgentController<'a> {
         Ok(self)
     }
 
+    /// Continues from trackers an earlier controller on the same storage
+    /// has started: the next call unwraps against their values instead of
+    /// starting them (firmware that rebuilds its controller every cycle).
+    pub fn resume(mut self) -> Self {
+        self.started = true;
+        self
+    }
+
     /// The squared radius the radial term uses: `R_i^2`, or `Rtilde_i^2`
     /// with hold compensation.
     pub fn radius_squared(&self) -> f64 {

@@ -35,6 +35,13 @@ impl LocalFrame {
         LocalFrame { cos, sin }
     }
 
+    /// The frame whose x-axis has direction `(cos, sin)` (a unit vector,
+    /// as [`LocalFrame::cos`] and [`LocalFrame::sin`] give it): the same
+    /// frame on another machine, bit for bit.
+    pub const fn from_cos_sin(cos: f64, sin: f64) -> Self {
+        LocalFrame { cos, sin }
+    }
+
     /// The frame of an agent at global position `agent` around a target at
     /// global position `target`. Refused when the two coincide (or are not
     /// finite), since the x-axis is then undefined.
