@@ -59,6 +59,7 @@ pub struct Server {
     angles: [ContinuousAngle; MAX_NEIGHBOURS],
     started: bool,
     stats: Stats,
+    stack_probe: fn() -> (u32, u32),
 }
 
 fn refuse(kind: ErrorKind, detail: u32) -> (ErrorKind, u32) {
@@ -144,7 +145,15 @@ impl Server {
             angles: [ContinuousAngle::start(0.0); MAX_NEIGHBOURS],
             started: false,
             stats: Stats::default(),
+            stack_probe: || (0, 0),
         }
+    }
+
+    /// The same server, reporting `probe()`'s `(peak, size)` of the stack
+    /// (bytes) in its counters (the firmware's stack painting).
+    pub fn with_stack_probe(mut self, probe: fn() -> (u32, u32)) -> Self {
+        self.stack_probe = probe;
+        self
     }
 
     /// The counters.
@@ -152,11 +161,12 @@ impl Server {
         &self.stats
     }
 
-    /// Sets the stack figures the counters report (stack painting is the
-    /// firmware's).
-    pub fn set_stack(&mut self, peak: u32, size: u32) {
-        self.stats.stack_peak = peak;
-        self.stats.stack_size = size;
+    /// The answer to a frame of `len` bytes that overflowed the
+    /// firmware's buffer (dropped whole): a [`ErrorKind::Length`] error
+    /// frame into `out`; returns its length.
+    pub fn refuse_overlong(&mut self, len: usize, out: &mut [u8]) -> usize {
+        self.stats.received = self.stats.received.wrapping_add(1);
+        self.reply(Err(refuse(ErrorKind::Length, len as u32)), out)
     }
 
     /// One frame (without its `0x00`) in, the answer written to `out`
@@ -172,6 +182,14 @@ impl Server {
             Ok(message) => self.answer(&message, timer),
             Err(e) => Err(wire_kind(e)),
         };
+        self.reply(answer, out)
+    }
+
+    fn reply(
+        &mut self,
+        answer: Result<FirmwareMessage, (ErrorKind, u32)>,
+        out: &mut [u8],
+    ) -> usize {
         let reply = match answer {
             Ok(m) => m,
             Err((kind, detail)) => {
@@ -200,7 +218,10 @@ impl Server {
         match message {
             HostMessage::Configure(c) => self.configure(c),
             HostMessage::Measure(m) => self.step(m, timer).map(FirmwareMessage::Command),
-            HostMessage::Stats => Ok(FirmwareMessage::Stats(self.stats)),
+            HostMessage::Stats => {
+                (self.stats.stack_peak, self.stats.stack_size) = (self.stack_probe)();
+                Ok(FirmwareMessage::Stats(self.stats))
+            }
         }
     }
 
