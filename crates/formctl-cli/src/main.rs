@@ -2,7 +2,7 @@
 //!
 //! Exit codes: 0 success (warnings allowed), 1 bad input or a failed write
 //! (nothing was run), 2 usage errors (clap), 3 the simulation diverged (its
-//! outputs up to the divergence are written). `sweep` adds 130: stopped by
+//! outputs up to the divergence are written), 4 `hil`: a firmware failed. `sweep` adds 130: stopped by
 //! Ctrl-C, what finished written and marked incomplete (see `sweep.rs`).
 
 use clap::{Parser, Subcommand, ValueEnum};
@@ -19,6 +19,7 @@ use std::ops::ControlFlow;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
+mod hil;
 mod sweep;
 
 #[derive(Parser)]
@@ -106,6 +107,8 @@ enum Command {
     },
     /// Sweep a scenario over parameters and seeds, in parallel, sharded if asked (`sweep merge DIR` joins shards).
     Sweep(sweep::SweepCmd),
+    /// Run a scenario's sampled loop with every agent's command from a firmware (QEMU or serial boards).
+    Hil(hil::HilCmd),
     /// Render animation.gif again from a run directory (no simulation).
     Animate {
         /// The run directory (written by `formctl run`: scenario.toml, trajectory.csv).
@@ -410,6 +413,7 @@ fn main() -> ExitCode {
             }
         }
         Command::Sweep(cmd) => sweep::sweep(cmd),
+        Command::Hil(cmd) => hil::hil(cmd),
         Command::Animate { dir, out, quiet } => {
             match formctl_io::animate::animate_run_directory(&dir, out.as_deref()) {
                 Ok(a) => {

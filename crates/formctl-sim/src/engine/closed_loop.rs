@@ -188,6 +188,39 @@ impl ClosedLoop {
         Ok(frame.to_global(law::saturate(u_local, self.max_speed)))
     }
 
+    /// Agent i's exact local measurements (no noise), as
+    /// [`ClosedLoop::command`] forms them: its frame, `p_0^i` and `v_0^i`,
+    /// and each neighbour's `p_j^i` into `neighbours` (edge order); each
+    /// edge's raw `alphahat_ij` is tracked into `tracked` (the branch
+    /// nearest its previous value), as the engines record it.
+    pub fn measure<P>(
+        &self,
+        i: usize,
+        pos: P,
+        p0: Vec2,
+        v0: Vec2,
+        neighbours: &mut Vec<Vec2>,
+        tracked: &mut [f64],
+    ) -> Result<(LocalFrame, LocalMeasurement), OnTarget>
+    where
+        P: Fn(usize) -> Vec2,
+    {
+        let me = pos(i);
+        let frame = LocalFrame::of_agent(me, p0).map_err(|_| OnTarget { agent: i })?;
+        let measurement = LocalMeasurement {
+            target: frame.measure_point(me, p0),
+            target_velocity: frame.to_local(v0),
+        };
+        neighbours.clear();
+        let range = self.offsets[i]..self.offsets[i + 1];
+        for (slot, &j) in tracked[range.clone()].iter_mut().zip(&self.measured[range]) {
+            let local = frame.measure_point(me, pos(j));
+            *slot = ContinuousAngle::track_near(alphahat(measurement.target, local), *slot);
+            neighbours.push(local);
+        }
+        Ok((frame, measurement))
+    }
+
     /// The raw `alphahat_ij` in `[0, 2pi)` of every edge, from local
     /// measurements at positions `(xs, ys)` with the target at `p0`.
     pub fn raw_alphahat(

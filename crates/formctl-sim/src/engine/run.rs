@@ -142,11 +142,25 @@ pub(crate) fn first_bad_agent(
     })
 }
 
+/// Why a sample could not be taken.
+pub(crate) enum SampleStop {
+    /// An agent sits on the target.
+    OnTarget(OnTarget),
+    /// The command source failed ([`super::source`]).
+    Source(Divergence),
+}
+
+impl From<OnTarget> for SampleStop {
+    fn from(e: OnTarget) -> Self {
+        SampleStop::OnTarget(e)
+    }
+}
+
 /// One sampled closed loop as [`run_sampled`] drives it.
 pub(crate) trait Sampler {
     /// Samples at `t` (target at `p0`, moving with `v0`): every agent
     /// measures and computes the command it holds.
-    fn sample(&mut self, t: f64, p0: Vec2, v0: Vec2) -> Result<(), OnTarget>;
+    fn sample(&mut self, t: f64, p0: Vec2, v0: Vec2) -> Result<(), SampleStop>;
     /// The sampled state as the observer sees it.
     fn view(&self, t: f64, p0: Vec2) -> StateView<'_>;
     /// Holds the commands over `[t, t + dt]`; the first bad agent at
@@ -173,13 +187,20 @@ pub(crate) fn run_sampled(
     for k in 0..=last {
         t = schedule.time_of(k);
         let p0 = sim.target().position(t);
-        if let Err(OnTarget { agent }) = sampler.sample(t, p0, sim.target().velocity(t)) {
-            let _ = tally.diverge(Divergence {
-                t,
-                agent: Some(agent + 1),
-                reason: "landed on the target (its local frame is undefined)".into(),
-            });
-            break;
+        match sampler.sample(t, p0, sim.target().velocity(t)) {
+            Ok(()) => {}
+            Err(SampleStop::OnTarget(OnTarget { agent })) => {
+                let _ = tally.diverge(Divergence {
+                    t,
+                    agent: Some(agent + 1),
+                    reason: "landed on the target (its local frame is undefined)".into(),
+                });
+                break;
+            }
+            Err(SampleStop::Source(d)) => {
+                let _ = tally.diverge(d);
+                break;
+            }
         }
         stats.rhs_evaluations += 1;
         if (k % record_every == 0 || k == last) && tally.record(&sampler.view(t, p0)).is_break() {

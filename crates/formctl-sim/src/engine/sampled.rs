@@ -14,8 +14,9 @@
 //! certificate ([`super::safety`]) before they are held.
 
 use super::closed_loop::{ClosedLoop, OnTarget};
-use super::run::{Sampler, Schedule, first_bad_agent, run_sampled};
+use super::run::{SampleStop, Sampler, Schedule, first_bad_agent, run_sampled};
 use super::safety::SafetyFilter;
+use super::source::{CommandSource, SourcedCommand, ask_all, failed};
 use super::{Divergence, Observer, RunReport, Simulation, StateView};
 use crate::error::SimError;
 use crate::variants::AngleError;
@@ -33,12 +34,49 @@ struct Integrators<'a> {
     alphahat: Vec<f64>,
     filter: Option<SafetyFilter>,
     runaway: f64,
+    /// Where the commands come from (`None`: the law, here).
+    source: Option<&'a mut dyn CommandSource>,
+    step: u64,
+}
+
+impl Integrators<'_> {
+    /// Every agent's command from the source ([`super::source`]).
+    fn sample_from_source(&mut self, t: f64, p0: Vec2, v0: Vec2) -> Result<(), SampleStop> {
+        let Some(source) = self.source.as_deref_mut() else {
+            return Ok(());
+        };
+        let (xs, ys) = (&self.xs, &self.ys);
+        let pos = |j: usize| Vec2::new(xs[j], ys[j]);
+        let answers = ask_all(
+            source,
+            &self.law,
+            pos,
+            (p0, v0),
+            t,
+            self.step,
+            None,
+            &mut self.alphahat,
+        )?;
+        for (i, (frame, command)) in answers.into_iter().enumerate() {
+            self.u[i] = match command {
+                SourcedCommand::Local(u) => frame.to_global(u),
+                SourcedCommand::Unicycle(_) => {
+                    let why = "a unicycle's command for a single integrator".to_string();
+                    return Err(SampleStop::Source(failed(t, i, why)));
+                }
+            };
+        }
+        Ok(())
+    }
 }
 
 impl Sampler for Integrators<'_> {
-    fn sample(&mut self, t: f64, p0: Vec2, v0: Vec2) -> Result<(), OnTarget> {
+    fn sample(&mut self, t: f64, p0: Vec2, v0: Vec2) -> Result<(), SampleStop> {
+        let sourced = self.source.is_some();
+        self.sample_from_source(t, p0, v0)?;
+        self.step += 1;
         let law = &self.law;
-        for i in 0..law.agents() {
+        for i in (0..law.agents()).filter(|_| !sourced) {
             let alphahat = &mut self.alphahat;
             let mode = self.mode;
             let error = |e: usize, raw: f64| {
@@ -92,6 +130,16 @@ impl Sampler for Integrators<'_> {
 /// Runs the sampled closed loop with period `h`, reporting to `observer`
 /// at `t = 0`, every `record_every` samples and the end.
 pub fn run(sim: &Simulation, h: f64, observer: &mut dyn Observer) -> Result<RunReport, SimError> {
+    run_from(sim, h, None, observer)
+}
+
+/// [`run`] with the commands from `source` when given.
+pub(crate) fn run_from<'a>(
+    sim: &'a Simulation,
+    h: f64,
+    source: Option<&'a mut dyn CommandSource>,
+    observer: &mut dyn Observer,
+) -> Result<RunReport, SimError> {
     let variant = sim.variants().law;
     let law = ClosedLoop::new(
         sim.problem(),
@@ -118,6 +166,8 @@ pub fn run(sim: &Simulation, h: f64, observer: &mut dyn Observer) -> Result<RunR
         alphahat,
         filter: sim.variants().safety.map(|s| SafetyFilter::new(&s)),
         runaway: sim.runaway_distance(),
+        source,
+        step: 0,
     };
     let schedule = Schedule::new(sim.config().duration, h, false);
     let report = run_sampled(sim, schedule, &mut loop_, observer);

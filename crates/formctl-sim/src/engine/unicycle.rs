@@ -37,8 +37,9 @@
 use super::closed_loop::{ClosedLoop, OnTarget};
 use super::continuous::{Diverges, edge_sources, integrate_piecewise, state_check};
 use super::integrator::{Dense, Integrator, OdeSystem, StepSink, StepVerdict};
-use super::run::{self, Sampler, Schedule, Tally, first_bad_agent};
+use super::run::{self, SampleStop, Sampler, Schedule, Tally, first_bad_agent};
 use super::safety::SafetyFilter;
+use super::source::{CommandSource, SourcedCommand, ask_all, failed};
 use super::{Divergence, Observer, RunReport, Simulation, SolverStats, StateView, output_times};
 use crate::error::SimError;
 use crate::initial::initial_headings;
@@ -407,23 +408,28 @@ impl Commands {
         let outcome = filter.map(|f| f.apply(&self.points, theta, p0, &mut self.u));
         self.over = false;
         for (i, &heading) in theta.iter().enumerate().take(law.agents()) {
-            let cmd = robot.command(heading, self.u[i]);
-            let mut limits = cmd.limits.0;
-            let (mut v, mut omega) = (cmd.v, cmd.omega);
-            if let Some(tb) = testbed {
-                let stored = tb.set_velocities(v, omega);
-                self.over |= tb.over_wheel_limit(stored.0, stored.1);
-                let (va, wa, clipped) = tb.actuate(stored.0, stored.1);
-                if clipped || stored != (v, omega) {
-                    limits |= LimitFlags::TESTBED;
-                }
-                (v, omega) = (va, wa);
-            }
-            self.v[i] = v;
-            self.omega[i] = omega;
-            self.limits[i] = limits;
+            self.drive(i, robot.command(heading, self.u[i]), testbed);
         }
         Ok(outcome)
+    }
+
+    /// Robot i drives `cmd` (its own limits applied), through a testbed's
+    /// handling of the stored command when there is one.
+    fn drive(&mut self, i: usize, cmd: formctl_core::UnicycleCommand, testbed: Option<&Testbed>) {
+        let mut limits = cmd.limits.0;
+        let (mut v, mut omega) = (cmd.v, cmd.omega);
+        if let Some(tb) = testbed {
+            let stored = tb.set_velocities(v, omega);
+            self.over |= tb.over_wheel_limit(stored.0, stored.1);
+            let (va, wa, clipped) = tb.actuate(stored.0, stored.1);
+            if clipped || stored != (v, omega) {
+                limits |= LimitFlags::TESTBED;
+            }
+            (v, omega) = (va, wa);
+        }
+        self.v[i] = v;
+        self.omega[i] = omega;
+        self.limits[i] = limits;
     }
 }
 
@@ -701,11 +707,53 @@ struct Robots<'a> {
     filter: Option<SafetyFilter>,
     report: RobotReport,
     runaway: f64,
+    /// Where the commands come from (`None`: the law, here).
+    source: Option<&'a mut dyn CommandSource>,
+    step: u64,
+}
+
+impl Robots<'_> {
+    /// Every robot's limited command from the source, driven as the
+    /// engine's own would be ([`super::source`]); the points are set.
+    fn sample_from_source(&mut self, t: f64, p0: Vec2, v0: Vec2) -> Result<(), SampleStop> {
+        let Some(source) = self.source.as_deref_mut() else {
+            return Ok(());
+        };
+        let (px, py) = (&self.c.px, &self.c.py);
+        let pos = |j: usize| Vec2::new(px[j], py[j]);
+        let theta = Some(self.theta.as_slice());
+        let answers = ask_all(
+            source,
+            &self.law,
+            pos,
+            (p0, v0),
+            t,
+            self.step,
+            theta,
+            &mut self.alphahat,
+        )?;
+        self.c.over = false;
+        for (i, (_, command)) in answers.into_iter().enumerate() {
+            match command {
+                SourcedCommand::Unicycle(cmd) => self.c.drive(i, cmd, self.testbed.as_ref()),
+                SourcedCommand::Local(_) => {
+                    let why = "a single integrator's command for a unicycle".to_string();
+                    return Err(SampleStop::Source(failed(t, i, why)));
+                }
+            }
+        }
+        Ok(())
+    }
 }
 
 impl Sampler for Robots<'_> {
-    fn sample(&mut self, t: f64, p0: Vec2, v0: Vec2) -> Result<(), OnTarget> {
+    fn sample(&mut self, t: f64, p0: Vec2, v0: Vec2) -> Result<(), SampleStop> {
         self.c.points(&self.robot, &self.xs, &self.ys, &self.theta);
+        if self.source.is_some() {
+            self.sample_from_source(t, p0, v0)?;
+            self.step += 1;
+            return Ok(());
+        }
         let (law, mode, alphahat) = (&self.law, self.mode, &mut self.alphahat);
         let outcome = self.c.evaluate(
             law,
@@ -786,6 +834,16 @@ pub fn run_sampled(
     h: f64,
     observer: &mut dyn Observer,
 ) -> Result<RunReport, SimError> {
+    run_sampled_from(sim, h, None, observer)
+}
+
+/// [`run_sampled`] with the commands from `source` when given.
+pub(crate) fn run_sampled_from<'a>(
+    sim: &'a Simulation,
+    h: f64,
+    source: Option<&'a mut dyn CommandSource>,
+    observer: &mut dyn Observer,
+) -> Result<RunReport, SimError> {
     let model = model_of(sim)?;
     let law = law_of(sim)?;
     let n = law.agents();
@@ -820,6 +878,8 @@ pub fn run_sampled(
             .map(|s| SafetyFilter::for_unicycles(&s, &model.robot)),
         report: RobotReport::new(model.robot, n, model.testbed),
         runaway: sim.runaway_distance(),
+        source,
+        step: 0,
     };
     let whole = model.stepping == Stepping::Euler;
     let schedule = Schedule::new(sim.config().duration, h, whole);
