@@ -9,6 +9,7 @@ mod claims;
 mod divergence;
 mod export_cmd;
 mod figures;
+mod hil_cmd;
 mod init_presets;
 mod playground_cmd;
 mod regressions;

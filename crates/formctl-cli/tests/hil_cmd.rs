@@ -1,0 +1,273 @@
+//! `formctl hil`: the firmware (target/firmware/formctl-firmware.elf, from
+//! scripts/build-firmware) in the loop under QEMU, one mps2-an386 per agent.
+//!
+//! The QEMU tests skip, saying so, when qemu-system-arm or the ELF is
+//! missing; with `FORMCTL_REQUIRE_QEMU=1` (as CI sets it) they fail instead.
+
+use crate::common::{Scratch, formctl, read_json, shipped};
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+fn elf() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../target/firmware/formctl-firmware.elf")
+}
+
+/// The ELF, or `None` (the test skips, saying why) without it or QEMU.
+fn firmware_or_skip(test: &str) -> Option<PathBuf> {
+    let qemu = Command::new("qemu-system-arm")
+        .arg("--version")
+        .output()
+        .is_ok_and(|o| o.status.success());
+    let missing = match (qemu, elf().is_file()) {
+        (false, _) => "qemu-system-arm is not installed (apt-get install qemu-system-arm)",
+        (true, false) => "no target/firmware/formctl-firmware.elf (run scripts/build-firmware)",
+        (true, true) => return Some(elf()),
+    };
+    if std::env::var("FORMCTL_REQUIRE_QEMU").is_ok_and(|v| v == "1") {
+        panic!("FORMCTL_REQUIRE_QEMU=1 but {missing}");
+    }
+    eprintln!("SKIPPED {test}: {missing}");
+    None
+}
+
+fn read(dir: &Path, file: &str) -> Vec<u8> {
+    std::fs::read(dir.join(file)).unwrap_or_else(|e| panic!("{}/{file}: {e}", dir.display()))
+}
+
+/// `formctl run` and `formctl hil` of one scenario with `sets`, into
+/// `run/` and `hil/`; `extra` goes to hil only.
+fn run_and_hil(
+    s: &Scratch,
+    stem: &str,
+    sets: &[&str],
+    elf: &Path,
+    extra: &[&str],
+) -> (PathBuf, PathBuf) {
+    let (run, hil) = (s.path("run"), s.path("hil"));
+    let file = shipped(stem);
+    let mut args: Vec<String> = vec![file.display().to_string()];
+    for k in sets {
+        args.extend(["--set".into(), k.to_string()]);
+    }
+    let common = ["--no-plots", "--quiet", "--out"];
+    let mut r: Vec<String> = vec!["run".into()];
+    r.extend(args.iter().cloned());
+    r.extend(common.iter().map(|x| x.to_string()));
+    r.push(run.display().to_string());
+    formctl(&r).expect_code(0);
+    let mut h: Vec<String> = vec!["hil".into()];
+    h.extend(args);
+    h.extend(["--qemu".into(), elf.display().to_string()]);
+    h.extend(common.iter().map(|x| x.to_string()));
+    h.push(hil.display().to_string());
+    h.extend(extra.iter().map(|x| x.to_string()));
+    formctl(&h).expect_code(0);
+    (run, hil)
+}
+
+fn agents(hil: &Path) -> Vec<serde_json::Value> {
+    read_json(&hil.join("hil.json"))["agents"]
+        .as_array()
+        .expect("agents")
+        .clone()
+}
+
+#[test]
+fn paper_sampled_on_seven_firmwares_is_the_reference_run_byte_for_byte() {
+    let Some(elf) = firmware_or_skip("paper_sampled_on_seven_firmwares") else {
+        return;
+    };
+    let s = Scratch::new("hil-paper-sampled");
+    // formctl run picks the fast engine here; the firmware computes what
+    // the reference engine computes (its local frames), hil's engine.
+    let (run, hil) = run_and_hil(
+        &s,
+        "paper-sampled",
+        &["simulation.engine=reference"],
+        &elf,
+        &[],
+    );
+    assert!(
+        read(&run, "trajectory.csv") == read(&hil, "trajectory.csv"),
+        "trajectory.csv differs"
+    );
+    assert!(
+        read(&run, "errors.csv") == read(&hil, "errors.csv"),
+        "errors.csv differs"
+    );
+    let a = agents(&hil);
+    assert_eq!(a.len(), 7);
+    for (i, x) in a.iter().enumerate() {
+        assert_eq!(x["agent"], i + 1);
+        // 601 samples, the configuration and the closing Stats.
+        assert_eq!(x["frames_sent"], 603, "{x}");
+        assert_eq!(x["frames_received"], 603, "{x}");
+        assert_eq!(
+            (x["frames_bad"].as_u64(), x["error_frames"].as_u64()),
+            (Some(0), Some(0))
+        );
+        let ins = &x["instructions_per_step"];
+        assert_eq!(ins["count"], 601, "{x}");
+        let (min, max) = (ins["min"].as_f64().unwrap(), ins["max"].as_f64().unwrap());
+        assert!(1000.0 < min && min <= max && max < 1e6, "{x}");
+        let fw = &x["firmware"];
+        let (peak, size) = (
+            fw["stack_peak_bytes"].as_u64().unwrap(),
+            fw["stack_size_bytes"].as_u64().unwrap(),
+        );
+        assert!(256 < peak && peak < size, "{x}");
+        assert_eq!(fw["frames_bad"], 0);
+    }
+}
+
+#[test]
+fn robotarium_unicycles_on_firmware_are_formctl_run_byte_for_byte() {
+    let Some(elf) = firmware_or_skip("robotarium_unicycles_on_firmware") else {
+        return;
+    };
+    let s = Scratch::new("hil-robotarium");
+    // Unicycles run on the reference engine: plain `formctl run`.
+    let sets = ["safety.barrier=none", "simulation.duration=8"];
+    let (run, hil) = run_and_hil(&s, "robotarium", &sets, &elf, &[]);
+    for f in ["trajectory.csv", "robot.csv", "errors.csv"] {
+        assert!(read(&run, f) == read(&hil, f), "{f} differs");
+    }
+}
+
+#[test]
+fn a_corrupted_frame_gets_an_error_frame_and_the_run_goes_on() {
+    let Some(elf) = firmware_or_skip("a_corrupted_frame_gets_an_error_frame") else {
+        return;
+    };
+    let s = Scratch::new("hil-corrupt");
+    let sets = ["simulation.engine=reference", "simulation.duration=2"];
+    let (run, hil) = run_and_hil(
+        &s,
+        "paper-sampled",
+        &sets,
+        &elf,
+        &["--inject-corruption", "2:5"],
+    );
+    assert!(read(&run, "trajectory.csv") == read(&hil, "trajectory.csv"));
+    for x in agents(&hil) {
+        let hit = x["agent"] == 2;
+        // The corrupted copy is one more frame each way; the firmware
+        // answered it with an error frame and counted it.
+        assert_eq!(x["error_frames"], u64::from(hit), "{x}");
+        assert_eq!(x["firmware"]["frames_bad"], u64::from(hit), "{x}");
+        assert_eq!(x["frames_sent"], 23 + u64::from(hit), "{x}");
+    }
+}
+
+/// Processes whose command line has `needle`.
+fn processes_with(needle: &str) -> Vec<u32> {
+    let mut found = Vec::new();
+    for e in std::fs::read_dir("/proc").into_iter().flatten().flatten() {
+        let Ok(pid) = e.file_name().to_string_lossy().parse::<u32>() else {
+            continue;
+        };
+        let cmd = std::fs::read(e.path().join("cmdline")).unwrap_or_default();
+        if String::from_utf8_lossy(&cmd).contains(needle) {
+            found.push(pid);
+        }
+    }
+    found
+}
+
+#[test]
+fn a_killed_firmware_stops_hil_naming_the_agent_and_leaves_no_qemu() {
+    let Some(elf) = firmware_or_skip("a_killed_firmware_stops_hil") else {
+        return;
+    };
+    let s = Scratch::new("hil-kill");
+    let child = Command::new(crate::common::bin())
+        .args([
+            "hil",
+            &shipped("paper-sampled").display().to_string(),
+            "--qemu",
+        ])
+        .arg(&elf)
+        .args(["--no-plots", "--quiet", "--out"])
+        .arg(s.path("hil"))
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("formctl starts");
+    let needle = format!("formctl-hil-{}-", child.id());
+    let started = Instant::now();
+    // Agent 3's QEMU, once the loop is under way.
+    let victim = loop {
+        let third = processes_with(&format!("{needle}0/agent3.sock"));
+        if !third.is_empty() && started.elapsed() > Duration::from_secs(3) {
+            break third[0];
+        }
+        assert!(
+            started.elapsed() < Duration::from_secs(60),
+            "QEMU did not start"
+        );
+        std::thread::sleep(Duration::from_millis(50));
+    };
+    assert_eq!(processes_with(&needle).len(), 7, "seven QEMU instances");
+    Command::new("kill")
+        .args(["-9", &victim.to_string()])
+        .status()
+        .expect("kill runs");
+    let out = child.wait_with_output().expect("formctl ends");
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(4), "{stderr}");
+    assert!(
+        stderr.contains("agent 3 at step ") && stderr.contains("(t = "),
+        "{stderr}"
+    );
+    assert!(!stderr.contains("panicked"), "{stderr}");
+    assert!(processes_with(&needle).is_empty(), "QEMU left behind");
+    // What was recorded before the failure is written, and hil.json says why.
+    let doc = read_json(&s.path("hil").join("hil.json"));
+    assert_eq!(doc["failure"]["agent"], 3, "{doc}");
+}
+
+#[test]
+fn what_the_firmware_does_not_carry_is_refused_by_name() {
+    // Refused before any QEMU starts (the ELF is not even looked at).
+    let cases: [(&str, &[&str], &str); 5] = [
+        ("paper-continuous", &[], "continuous"),
+        ("noisy-sensors", &[], "[noise]"),
+        ("delayed-sampling", &[], "synchronous"),
+        ("agent-failures", &["simulation.mode=sampled"], "[[events]]"),
+        ("robotarium", &[], "[safety] barrier"),
+    ];
+    for (stem, sets, says) in cases {
+        let mut args = vec!["hil".to_string(), shipped(stem).display().to_string()];
+        for k in sets {
+            args.extend(["--set".to_string(), k.to_string()]);
+        }
+        args.extend(["--qemu", "/nonexistent.elf", "--quiet"].map(String::from));
+        formctl(&args)
+            .expect_code(1)
+            .stderr_has(&["does not carry", says]);
+    }
+}
+
+#[test]
+fn a_missing_qemu_names_the_debian_package() {
+    let s = Scratch::new("hil-no-qemu");
+    let fake = s.write("fake.elf", "not an elf");
+    let out = Command::new(crate::common::bin())
+        .args([
+            "hil",
+            &shipped("paper-sampled").display().to_string(),
+            "--qemu",
+        ])
+        .arg(&fake)
+        .arg("--quiet")
+        .env("PATH", s.path("empty"))
+        .output()
+        .expect("formctl runs");
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{stderr}");
+    assert!(
+        stderr.contains("install the Debian package qemu-system-arm"),
+        "{stderr}"
+    );
+}
