@@ -151,6 +151,8 @@ pub(crate) enum Halt {
     OnTarget(OnTarget),
     /// The barrier's program had a non-finite row: the run's error.
     Barrier(NonFiniteRow),
+    /// The command source failed ([`super::source`]).
+    Source(Divergence),
 }
 
 impl From<OnTarget> for Halt {
@@ -209,6 +211,10 @@ pub(crate) fn run_sampled(
                 break;
             }
             Err(Halt::Barrier(row)) => return Err(row.at(t)),
+            Err(Halt::Source(d)) => {
+                let _ = tally.diverge(d);
+                break;
+            }
         }
         stats.rhs_evaluations += 1;
         if (k % record_every == 0 || k == last) && tally.record(&sampler.view(t, p0)).is_break() {
