@@ -19,6 +19,7 @@ use std::ops::ControlFlow;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
+mod ros2;
 mod sweep;
 
 #[derive(Parser)]
@@ -85,6 +86,9 @@ enum Command {
         /// Refuse to run when a warning is raised.
         #[arg(long)]
         strict: bool,
+        /// Also write run.mcap: the run as a ROS 2 recording (poses, target, /tf, markers, errors).
+        #[arg(long)]
+        mcap: bool,
     },
     /// Reproduce the paper's Section V (continuous and sampled, h = 0.1) and run the studies it leaves out.
     Reproduce {
@@ -117,6 +121,9 @@ enum Command {
         #[arg(long)]
         quiet: bool,
     },
+    /// ROS 2 over DDS, no ROS installation: `ros2 node FILE` drives robots in formation.
+    #[command(subcommand)]
+    Ros2(ros2::Ros2Cmd),
     /// Write a scenario for another platform (`export robotarium FILE`).
     #[command(subcommand)]
     Export(ExportCmd),
@@ -269,6 +276,9 @@ fn main() -> ExitCode {
                 );
             } else {
                 print!("{}", report.to_text());
+                if report.ok() {
+                    ros2::print_plan(&text, &sets);
+                }
             }
             if report.ok() {
                 ExitCode::SUCCESS
@@ -285,6 +295,7 @@ fn main() -> ExitCode {
             no_plots,
             quiet,
             strict,
+            mcap,
         } => {
             let text = match read_file(&file) {
                 Ok(t) => t,
@@ -345,7 +356,7 @@ fn main() -> ExitCode {
             let result = run_scenario(
                 &scenario,
                 &RunOptions {
-                    out,
+                    out: out.clone(),
                     format: data_format,
                     plots: !no_plots,
                 },
@@ -354,6 +365,9 @@ fn main() -> ExitCode {
             drop(progress);
             match result {
                 Ok(outcome) => {
+                    if mcap && let Err(code) = ros2::write_mcap(&out, &scenario, &outcome) {
+                        return code;
+                    }
                     if !quiet {
                         print!("{}", summary(&scenario, &outcome));
                     }
@@ -410,6 +424,7 @@ fn main() -> ExitCode {
             }
         }
         Command::Sweep(cmd) => sweep::sweep(cmd),
+        Command::Ros2(cmd) => ros2::ros2(cmd),
         Command::Animate { dir, out, quiet } => {
             match formctl_io::animate::animate_run_directory(&dir, out.as_deref()) {
                 Ok(a) => {

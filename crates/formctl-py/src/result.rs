@@ -288,22 +288,24 @@ impl RunResult {
         self.wall_time_s
     }
 
-    /// save(out, format="csv", plots=True) -> list[str]
+    /// save(out, format="csv", plots=True, mcap=False) -> list[str]
     ///
     /// Writes everything `formctl run --out OUT` writes into the directory
     /// `out` (created if missing): scenario.toml, trajectory.csv (or
     /// .parquet with format="parquet"), errors.csv, metrics.json and,
     /// unless plots=False, the figures (PNG and SVG), animation.gif and
-    /// view.html. The same bytes as the command (metrics.json's
-    /// wall_time_s measures this run). Returns the paths written. Releases
-    /// the GIL while it writes.
-    #[pyo3(signature = (out, format = "csv", plots = true))]
+    /// view.html, and with mcap=True run.mcap (`formctl run --mcap`: the
+    /// run as a ROS 2 recording). The same bytes as the command
+    /// (metrics.json's wall_time_s measures this run). Returns the paths
+    /// written. Releases the GIL while it writes.
+    #[pyo3(signature = (out, format = "csv", plots = true, mcap = false))]
     fn save(
         &self,
         py: Python<'_>,
         out: PathBuf,
         format: &str,
         plots: bool,
+        mcap: bool,
     ) -> PyResult<Vec<String>> {
         let format = match format {
             "csv" => DataFormat::Csv,
@@ -314,9 +316,10 @@ impl RunResult {
                 )));
             }
         };
+        let mcap_path = out.join("run.mcap");
         let opts = RunOptions { out, format, plots };
         let scenario = self.scenario.get();
-        let files = py
+        let mut files = py
             .detach(|| {
                 write_run(
                     scenario.inner(),
@@ -327,6 +330,13 @@ impl RunResult {
                 )
             })
             .map_err(|e| PyOSError::new_err(e.to_string()))?;
+        if mcap {
+            py.detach(|| {
+                formctl_ros2::write_run_mcap(&mcap_path, scenario.inner(), &self.recording)
+            })
+            .map_err(|e| PyOSError::new_err(format!("{}: {e}", mcap_path.display())))?;
+            files.push(mcap_path);
+        }
         Ok(files.iter().map(|p| p.display().to_string()).collect())
     }
 

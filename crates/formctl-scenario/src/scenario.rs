@@ -26,6 +26,7 @@
 mod located;
 mod overrides;
 pub mod raw;
+pub mod ros2;
 pub mod testbed;
 mod validate;
 mod write;
@@ -44,6 +45,7 @@ use formctl_sim::{
 
 pub use overrides::{KNOWN_KEYS, apply_override, apply_overrides};
 pub use raw::RawScenario;
+pub use ros2::Ros2Settings;
 pub use validate::{Inspection, MOTIONS};
 
 /// The paper's Sec. V scenario, continuous-time case (the text of
@@ -248,6 +250,7 @@ pub struct Scenario {
     generated_from: Option<RandomSpec>,
     notes: Vec<String>,
     output: OutputSettings,
+    ros2: Ros2Settings,
 }
 
 impl Scenario {
@@ -365,6 +368,12 @@ impl Scenario {
     /// or the informational `initial.generated_from`.
     pub fn generated_from(&self) -> Option<RandomSpec> {
         self.generated_from
+    }
+
+    /// `[ros2]`: how `formctl ros2` meets a ROS 2 graph (defaults when the
+    /// table is absent).
+    pub fn ros2(&self) -> &Ros2Settings {
+        &self.ros2
     }
 
     /// `[output]`: how `animation.gif` is made (defaults when the table is absent).

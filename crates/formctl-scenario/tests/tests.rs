@@ -1,5 +1,6 @@
 //! formctl-scenario tests, one binary.
 mod docs;
 mod robotarium;
+mod ros2;
 mod scenario;
 mod scenario_fuzz;

@@ -80,7 +80,11 @@ class RunResult:
     @property
     def wall_time_s(self) -> float: ...
     def save(
-        self, out: Union[str, os.PathLike[str]], format: str = "csv", plots: bool = True
+        self,
+        out: Union[str, os.PathLike[str]],
+        format: str = "csv",
+        plots: bool = True,
+        mcap: bool = False,
     ) -> List[str]: ...
     def __len__(self) -> int: ...
 

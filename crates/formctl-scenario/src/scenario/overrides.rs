@@ -19,7 +19,7 @@ const INITIAL_RANDOM_KEYS: &[&str] = &[
 
 /// Every table of a scenario file (`""` is the top level) with the keys it
 /// may hold. `--set` refuses any other key.
-pub const KNOWN_KEYS: [(&str, &[&str]); 13] = [
+pub const KNOWN_KEYS: [(&str, &[&str]); 14] = [
     (
         "",
         &[
@@ -35,6 +35,7 @@ pub const KNOWN_KEYS: [(&str, &[&str]); 13] = [
             "events",
             "robot",
             "safety",
+            "ros2",
         ],
     ),
     (
@@ -127,6 +128,20 @@ pub const KNOWN_KEYS: [(&str, &[&str]); 13] = [
             "magnitude_limit",
             "arena",
             "sensing_radius",
+        ],
+    ),
+    (
+        "ros2",
+        &[
+            "robots",
+            "pose_topic",
+            "pose_type",
+            "cmd_topic",
+            "stamped",
+            "target",
+            "target_topic",
+            "domain_id",
+            "stale_after",
         ],
     ),
 ];

@@ -37,6 +37,8 @@ pub struct RawScenario {
     pub robot: Option<RawRobot>,
     /// `[safety]`.
     pub safety: Option<RawSafety>,
+    /// `[ros2]`.
+    pub ros2: Option<super::ros2::RawRos2>,
 }
 
 /// `[safety]`: barrier certificates.

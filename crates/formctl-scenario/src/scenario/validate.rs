@@ -266,6 +266,7 @@ pub(super) fn from_raw(raw: RawScenario) -> Result<Scenario, ScenarioErrors> {
     let safety = robot_model
         .as_ref()
         .and_then(|m| testbed::safety(&mut e, raw.safety.as_ref(), m));
+    let ros2 = super::ros2::settings(&mut e, raw.ros2.as_ref(), n);
 
     if !e.0.is_empty() {
         return Err(ScenarioErrors(e.0));
@@ -377,6 +378,7 @@ pub(super) fn from_raw(raw: RawScenario) -> Result<Scenario, ScenarioErrors> {
         generated_from: init.generated_from,
         notes,
         output,
+        ros2: ros2.unwrap_or_else(|| super::Ros2Settings::defaults(0)),
     })
 }
 

@@ -365,6 +365,8 @@ pub(super) fn write_resolved_toml(s: &Scenario, w: &mut dyn std::io::Write) -> s
         }
     }
 
+    write_ros2(&mut o, s);
+
     let out = s.output();
     o.push_str("\n[output]\n");
     let _ = writeln!(o, "fps = {}", out.fps);
@@ -373,5 +375,31 @@ pub(super) fn write_resolved_toml(s: &Scenario, w: &mut dyn std::io::Write) -> s
     match o.error {
         Some(e) => Err(e),
         None => o.w.flush(),
+    }
+}
+
+/// `[ros2]`, only when it differs from the defaults (so files without the
+/// table resolve as before), every key written then.
+fn write_ros2(o: &mut Out<'_>, s: &Scenario) {
+    let r = s.ros2();
+    if *r == super::Ros2Settings::defaults(s.agents()) {
+        return;
+    }
+    o.push_str("\n[ros2]\n");
+    let names: Vec<String> = r.robots.iter().map(|n| string(n)).collect();
+    let _ = writeln!(o, "robots = [{}]", names.join(", "));
+    let _ = writeln!(o, "pose_topic = {}", string(&r.pose_topic));
+    let _ = writeln!(o, "pose_type = {}", string(r.pose_type.name()));
+    let _ = writeln!(o, "cmd_topic = {}", string(&r.cmd_topic));
+    let _ = writeln!(o, "stamped = {}", r.stamped);
+    let _ = writeln!(o, "target = {}", string(r.target.name()));
+    let _ = writeln!(o, "target_topic = {}", string(&r.target_topic));
+    if let Some(d) = r.domain_id {
+        let _ = writeln!(o, "domain_id = {d}");
+    }
+    if r.stale_after.is_finite() {
+        let _ = writeln!(o, "stale_after = {}", float(r.stale_after));
+    } else {
+        o.push_str("stale_after = inf\n");
     }
 }

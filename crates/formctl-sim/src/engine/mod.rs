@@ -36,6 +36,7 @@ pub mod safety;
 pub mod sampled;
 pub mod sampled_events;
 pub mod simd;
+pub mod step;
 pub mod switching;
 pub mod team;
 pub mod unicycle;

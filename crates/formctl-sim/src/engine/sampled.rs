@@ -22,15 +22,15 @@ use crate::variants::AngleError;
 use formctl_core::{ContinuousAngle, Vec2};
 
 /// The single-integrator loop between two samples.
-struct Integrators<'a> {
+pub(crate) struct Integrators<'a> {
     sim: &'a Simulation,
-    law: ClosedLoop,
+    pub(crate) law: ClosedLoop,
     mode: AngleError,
-    xs: Vec<f64>,
-    ys: Vec<f64>,
-    u: Vec<Vec2>,
+    pub(crate) xs: Vec<f64>,
+    pub(crate) ys: Vec<f64>,
+    pub(crate) u: Vec<Vec2>,
     points: Vec<Vec2>,
-    alphahat: Vec<f64>,
+    pub(crate) alphahat: Vec<f64>,
     filter: Option<SafetyFilter>,
     runaway: f64,
 }
@@ -92,37 +92,44 @@ impl Sampler for Integrators<'_> {
 /// Runs the sampled closed loop with period `h`, reporting to `observer`
 /// at `t = 0`, every `record_every` samples and the end.
 pub fn run(sim: &Simulation, h: f64, observer: &mut dyn Observer) -> Result<RunReport, SimError> {
-    let variant = sim.variants().law;
-    let law = ClosedLoop::new(
-        sim.problem(),
-        &variant,
-        variant.radii_squared(sim.problem(), &sim.config().mode)?,
-    );
-    let n = law.agents();
-    let xs: Vec<f64> = sim.initial().iter().map(|p| p.x).collect();
-    let ys: Vec<f64> = sim.initial().iter().map(|p| p.y).collect();
-    let mut alphahat = vec![0.0; law.edges()];
-    law.raw_alphahat(&xs, &ys, sim.target().position(0.0), &mut alphahat)
-        .map_err(|OnTarget { agent }| SimError::AgentOnTarget {
-            agent: agent + 1,
-            distance: 0.0,
-        })?;
-    let mut loop_ = Integrators {
-        sim,
-        mode: law.angle_error,
-        law,
-        xs,
-        ys,
-        u: vec![Vec2::ZERO; n],
-        points: vec![Vec2::ZERO; n],
-        alphahat,
-        filter: sim.variants().safety.map(|s| SafetyFilter::new(&s)),
-        runaway: sim.runaway_distance(),
-    };
+    let mut loop_ = Integrators::new(sim)?;
     let schedule = Schedule::new(sim.config().duration, h, false);
     let report = run_sampled(sim, schedule, &mut loop_, observer);
     Ok(RunReport {
         safety: loop_.filter.map(|f| f.report()),
         ..report
     })
+}
+
+impl<'a> Integrators<'a> {
+    /// The loop at the simulation's start.
+    pub(crate) fn new(sim: &'a Simulation) -> Result<Self, SimError> {
+        let variant = sim.variants().law;
+        let law = ClosedLoop::new(
+            sim.problem(),
+            &variant,
+            variant.radii_squared(sim.problem(), &sim.config().mode)?,
+        );
+        let n = law.agents();
+        let xs: Vec<f64> = sim.initial().iter().map(|p| p.x).collect();
+        let ys: Vec<f64> = sim.initial().iter().map(|p| p.y).collect();
+        let mut alphahat = vec![0.0; law.edges()];
+        law.raw_alphahat(&xs, &ys, sim.target().position(0.0), &mut alphahat)
+            .map_err(|OnTarget { agent }| SimError::AgentOnTarget {
+                agent: agent + 1,
+                distance: 0.0,
+            })?;
+        Ok(Integrators {
+            sim,
+            mode: law.angle_error,
+            law,
+            xs,
+            ys,
+            u: vec![Vec2::ZERO; n],
+            points: vec![Vec2::ZERO; n],
+            alphahat,
+            filter: sim.variants().safety.map(|s| SafetyFilter::new(&s)),
+            runaway: sim.runaway_distance(),
+        })
+    }
 }

@@ -347,13 +347,13 @@ fn law_of(sim: &Simulation) -> Result<ClosedLoop, SimError> {
 }
 
 /// Per-robot buffers of the commands at one state.
-struct Commands {
-    px: Vec<f64>,
-    py: Vec<f64>,
+pub(crate) struct Commands {
+    pub(crate) px: Vec<f64>,
+    pub(crate) py: Vec<f64>,
     points: Vec<Vec2>,
     u: Vec<Vec2>,
-    v: Vec<f64>,
-    omega: Vec<f64>,
+    pub(crate) v: Vec<f64>,
+    pub(crate) omega: Vec<f64>,
     limits: Vec<u8>,
     /// Whether a stored command exceeded a testbed's wheel limit.
     over: bool,
@@ -374,7 +374,7 @@ impl Commands {
     }
 
     /// The controlled points of poses `(xs, ys, theta)`.
-    fn points(&mut self, robot: &Unicycle, xs: &[f64], ys: &[f64], theta: &[f64]) {
+    pub(crate) fn points(&mut self, robot: &Unicycle, xs: &[f64], ys: &[f64], theta: &[f64]) {
         for i in 0..xs.len() {
             let p = controlled_point(Pose::new(xs[i], ys[i], theta[i]), robot.projection());
             self.px[i] = p.x;
@@ -685,19 +685,19 @@ pub fn run_continuous(
 // ------------------------------------------------------------------- sampled
 
 /// The unicycle loop between two samples.
-struct Robots<'a> {
+pub(crate) struct Robots<'a> {
     sim: &'a Simulation,
-    law: ClosedLoop,
+    pub(crate) law: ClosedLoop,
     mode: AngleError,
-    robot: Unicycle,
+    pub(crate) robot: Unicycle,
     stepping: Stepping,
     period: f64,
     testbed: Option<Testbed>,
-    xs: Vec<f64>,
-    ys: Vec<f64>,
-    theta: Vec<f64>,
-    c: Commands,
-    alphahat: Vec<f64>,
+    pub(crate) xs: Vec<f64>,
+    pub(crate) ys: Vec<f64>,
+    pub(crate) theta: Vec<f64>,
+    pub(crate) c: Commands,
+    pub(crate) alphahat: Vec<f64>,
     filter: Option<SafetyFilter>,
     report: RobotReport,
     runaway: f64,
@@ -786,42 +786,8 @@ pub fn run_sampled(
     h: f64,
     observer: &mut dyn Observer,
 ) -> Result<RunReport, SimError> {
-    let model = model_of(sim)?;
-    let law = law_of(sim)?;
-    let n = law.agents();
-    let xs: Vec<f64> = sim.initial().iter().map(|p| p.x).collect();
-    let ys: Vec<f64> = sim.initial().iter().map(|p| p.y).collect();
-    let mut c = Commands::new(n);
-    c.points(&model.robot, &xs, &ys, &model.theta0);
-    let p_start = sim.target().position(0.0);
-    check_points(&c, p_start)?;
-    let mut alphahat = vec![0.0; law.edges()];
-    law.raw_alphahat(&c.px, &c.py, p_start, &mut alphahat)
-        .map_err(|OnTarget { agent }| SimError::AgentOnTarget {
-            agent: agent + 1,
-            distance: 0.0,
-        })?;
-    let mut robots = Robots {
-        sim,
-        mode: law.angle_error,
-        law,
-        robot: model.robot,
-        stepping: model.stepping,
-        period: h,
-        testbed: model.testbed,
-        xs,
-        ys,
-        theta: model.theta0,
-        c,
-        alphahat,
-        filter: sim
-            .variants()
-            .safety
-            .map(|s| SafetyFilter::for_unicycles(&s, &model.robot)),
-        report: RobotReport::new(model.robot, n, model.testbed),
-        runaway: sim.runaway_distance(),
-    };
-    let whole = model.stepping == Stepping::Euler;
+    let mut robots = Robots::new(sim, h)?;
+    let whole = robots.stepping == Stepping::Euler;
     let schedule = Schedule::new(sim.config().duration, h, whole);
     let report = run::run_sampled(sim, schedule, &mut robots, observer);
     Ok(RunReport {
@@ -829,4 +795,45 @@ pub fn run_sampled(
         safety: robots.filter.map(|f| f.report()),
         ..report
     })
+}
+
+impl<'a> Robots<'a> {
+    /// The robots at the simulation's start, sampled with period `h`.
+    pub(crate) fn new(sim: &'a Simulation, h: f64) -> Result<Self, SimError> {
+        let model = model_of(sim)?;
+        let law = law_of(sim)?;
+        let n = law.agents();
+        let xs: Vec<f64> = sim.initial().iter().map(|p| p.x).collect();
+        let ys: Vec<f64> = sim.initial().iter().map(|p| p.y).collect();
+        let mut c = Commands::new(n);
+        c.points(&model.robot, &xs, &ys, &model.theta0);
+        let p_start = sim.target().position(0.0);
+        check_points(&c, p_start)?;
+        let mut alphahat = vec![0.0; law.edges()];
+        law.raw_alphahat(&c.px, &c.py, p_start, &mut alphahat)
+            .map_err(|OnTarget { agent }| SimError::AgentOnTarget {
+                agent: agent + 1,
+                distance: 0.0,
+            })?;
+        Ok(Robots {
+            sim,
+            mode: law.angle_error,
+            law,
+            robot: model.robot,
+            stepping: model.stepping,
+            period: h,
+            testbed: model.testbed,
+            xs,
+            ys,
+            theta: model.theta0,
+            c,
+            alphahat,
+            filter: sim
+                .variants()
+                .safety
+                .map(|s| SafetyFilter::for_unicycles(&s, &model.robot)),
+            report: RobotReport::new(model.robot, n, model.testbed),
+            runaway: sim.runaway_distance(),
+        })
+    }
 }

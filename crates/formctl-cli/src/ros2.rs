@@ -1,0 +1,194 @@
+//! `formctl run --mcap` and `formctl ros2`: the thin CLI side of
+//! `formctl-ros2`.
+
+use clap::Subcommand;
+use formctl_io::runner::RunOutcome;
+use formctl_io::scenario::Scenario;
+use formctl_ros2::node::{RunOptions, run_node};
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+/// `formctl ros2 ...`.
+#[derive(Subcommand)]
+pub enum Ros2Cmd {
+    /// The formation node: each robot's pose in, each robot's command out, at simulation.period.
+    Node {
+        /// The scenario file (TOML; its [ros2] table names the topics).
+        file: PathBuf,
+        /// Override a key before validation, e.g. --set ros2.stamped=true.
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        sets: Vec<String>,
+        /// The DDS domain [default: ros2.domain_id, else ROS_DOMAIN_ID, else 0].
+        #[arg(long, value_name = "ID", value_parser = clap::value_parser!(u16).range(0..=232))]
+        domain: Option<u16>,
+        /// Run for this robot alone (its namespace), as its onboard computer would.
+        #[arg(long, value_name = "NS")]
+        robot: Option<String>,
+        /// Compute step k once every robot's pose stamped k h is held (a simulator closes the loop).
+        #[arg(long)]
+        lockstep: bool,
+        /// Record every pose received, command sent and the errors (MCAP, ROS 2 encoding).
+        #[arg(long, value_name = "FILE.mcap")]
+        record: Option<PathBuf>,
+        /// Stop after K steps.
+        #[arg(long, value_name = "K", conflicts_with = "duration")]
+        steps: Option<u64>,
+        /// Stop after S seconds of node time.
+        #[arg(long, value_name = "S")]
+        duration: Option<f64>,
+        /// No status line and no warnings.
+        #[arg(long)]
+        quiet: bool,
+    },
+    /// Simulated robots: each pose published every period, each command taken, the scenario's robot model stepping them.
+    Robots {
+        /// The scenario file (TOML).
+        file: PathBuf,
+        /// Override a key before validation.
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        sets: Vec<String>,
+        /// The DDS domain [default: ros2.domain_id, else ROS_DOMAIN_ID, else 0].
+        #[arg(long, value_name = "ID", value_parser = clap::value_parser!(u16).range(0..=232))]
+        domain: Option<u16>,
+        /// Step only once a command has arrived for every robot.
+        #[arg(long)]
+        lockstep: bool,
+        /// Stop after K steps.
+        #[arg(long, value_name = "K")]
+        steps: Option<u64>,
+        /// No summary.
+        #[arg(long)]
+        quiet: bool,
+    },
+}
+
+/// `check`'s last lines for a scenario with a `[ros2]` table: what
+/// `formctl ros2 node` will subscribe to and publish.
+pub fn print_plan(text: &str, sets: &[String]) {
+    let Ok(scenario) = formctl_io::scenario::parse_scenario_with_overrides(text, sets) else {
+        return;
+    };
+    let defaults = formctl_io::scenario::Ros2Settings::defaults(scenario.agents());
+    if *scenario.ros2() == defaults {
+        return;
+    }
+    if let Ok(plan) = formctl_ros2::topics::NodePlan::new(&scenario, None) {
+        println!("ros2 node (formctl ros2 node FILE):");
+        for line in plan.describe(&scenario) {
+            println!("  {line}");
+        }
+    }
+}
+
+/// Writes `run.mcap` into the run directory `dir`.
+pub fn write_mcap(dir: &Path, scenario: &Scenario, outcome: &RunOutcome) -> Result<(), ExitCode> {
+    let path = dir.join("run.mcap");
+    match formctl_ros2::write_run_mcap(&path, scenario, &outcome.recording) {
+        Ok(_) => Ok(()),
+        Err(e) => Err(super::fail(format!("{}: {e}", path.display()))),
+    }
+}
+
+fn scenario_of(file: &Path, sets: &[String]) -> Result<Scenario, ExitCode> {
+    let text = super::read_file(file).map_err(super::fail)?;
+    super::valid_scenario(file, &text, sets)
+}
+
+/// Runs a `formctl ros2` command.
+pub fn ros2(cmd: Ros2Cmd) -> ExitCode {
+    match cmd {
+        Ros2Cmd::Node {
+            file,
+            sets,
+            domain,
+            robot,
+            lockstep,
+            record,
+            steps,
+            duration,
+            quiet,
+        } => {
+            let scenario = match scenario_of(&file, &sets) {
+                Ok(s) => s,
+                Err(code) => return code,
+            };
+            if let Some(d) = duration
+                && !(d.is_finite() && d > 0.0)
+            {
+                return super::fail(format!(
+                    "--duration {d}: must be a positive number of seconds"
+                ));
+            }
+            let opts = RunOptions {
+                domain,
+                robot,
+                lockstep,
+                record,
+                steps,
+                duration,
+                quiet,
+            };
+            match run_node(&scenario, &opts) {
+                Ok(s) => {
+                    if !quiet {
+                        let r = s.refused;
+                        eprintln!(
+                            "formctl ros2 node: {} steps, {} commands, {} poses; refused: {} non-finite, {} unknown frame, {} off-step, {} undecodable, {} overflow{}",
+                            s.steps,
+                            s.commands,
+                            s.poses,
+                            r.non_finite,
+                            r.unknown_frame,
+                            r.off_step,
+                            r.undecodable,
+                            r.overflow,
+                            if s.signalled {
+                                "; stopped by a signal, every robot sent a zero command"
+                            } else {
+                                ""
+                            }
+                        );
+                    }
+                    ExitCode::SUCCESS
+                }
+                Err(e) => super::fail(e),
+            }
+        }
+        Ros2Cmd::Robots {
+            file,
+            sets,
+            domain,
+            lockstep,
+            steps,
+            quiet,
+        } => {
+            let scenario = match scenario_of(&file, &sets) {
+                Ok(s) => s,
+                Err(code) => return code,
+            };
+            let opts = formctl_ros2::robots::RobotsOptions {
+                domain,
+                lockstep,
+                steps,
+            };
+            match formctl_ros2::robots::run_robots(&scenario, &opts) {
+                Ok(s) => {
+                    if !quiet {
+                        eprintln!(
+                            "formctl ros2 robots: {} steps, {} commands received{}",
+                            s.steps,
+                            s.commands,
+                            if s.signalled {
+                                "; stopped by a signal"
+                            } else {
+                                ""
+                            }
+                        );
+                    }
+                    ExitCode::SUCCESS
+                }
+                Err(e) => super::fail(e),
+            }
+        }
+    }
+}
