@@ -94,6 +94,19 @@ fn scenario_of(file: &Path, sets: &[String]) -> Result<Scenario, ExitCode> {
     super::valid_scenario(file, &text, sets)
 }
 
+/// `label median .. us, p99 .. us over N steps` of `v` (s), unless empty.
+fn print_quantiles(label: &str, v: &[f64]) {
+    let q = |p| formctl_ros2::node::quantile(v, p);
+    if let (Some(m), Some(p99)) = (q(0.5), q(0.99)) {
+        eprintln!(
+            "{label} median {:.1} us, p99 {:.1} us over {} steps",
+            m * 1e6,
+            p99 * 1e6,
+            v.len()
+        );
+    }
+}
+
 /// Runs a `formctl ros2` command.
 pub fn ros2(cmd: Ros2Cmd) -> ExitCode {
     match cmd {
@@ -148,6 +161,10 @@ pub fn ros2(cmd: Ros2Cmd) -> ExitCode {
                                 ""
                             }
                         );
+                        print_quantiles(
+                            "formctl ros2 node: latency (last pose taken -> last command sent)",
+                            &s.latency,
+                        );
                     }
                     ExitCode::SUCCESS
                 }
@@ -183,6 +200,10 @@ pub fn ros2(cmd: Ros2Cmd) -> ExitCode {
                             } else {
                                 ""
                             }
+                        );
+                        print_quantiles(
+                            "formctl ros2 robots: round trip (last pose published -> last command received)",
+                            &s.round_trip,
                         );
                     }
                     ExitCode::SUCCESS

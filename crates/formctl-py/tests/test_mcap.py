@@ -127,7 +127,7 @@ def test_save_writes_the_same_mcap_as_the_command(cli, tmp_path):
     import formctl
 
     out = mcap_run(cli, tmp_path, "paper-sampled", SHORT)
-    scenario = formctl.Scenario.load(SCENARIOS / "paper-sampled.toml").with_values(SHORT)
+    scenario = formctl.Scenario.load(SCENARIOS / "paper-sampled.toml").with_values({"simulation.duration": 6.0})
     files = formctl.run(scenario).save(tmp_path / "py", plots=False, mcap=True)
     assert str(tmp_path / "py" / "run.mcap") in files
     assert (tmp_path / "py" / "run.mcap").read_bytes() == (out / "run.mcap").read_bytes()

@@ -165,3 +165,24 @@ def test_node_against_simulated_robots_is_formctl_run_and_its_recording_decodes(
             assert len(cmds) >= STEPS + 2
             last = cmds[-1][1]
             assert (last.linear.x, last.angular.z) == (0.0, 0.0)
+
+
+def test_a_silent_robot_is_stopped_after_stale_after(cli, tmp_path):
+    """The node on its own clock: every robot publishes its pose at 20 Hz,
+    robot 2 falls silent at 1.5 s; after stale_after (0.3 s) its commands
+    are zero and a warning names it, while the others keep moving."""
+    sets = {**SETS, "safety.barrier": "none", "ros2.stale_after": "0.3"}
+    traj = reference(cli, tmp_path, sets)
+    cfg = robot_config(traj, sets, mode="stale", node_steps=None, silent_robot=1, silent_after=1.5,
+                       play_for=3.0)
+    result = play(cli, tmp_path, cfg)
+    assert result["rc"] == 0, result["stderr"]
+    assert "warning: robot2: no pose for" in result["stderr"], result["stderr"]
+    received = result["received"]
+    moving = lambda c: abs(c[1]) > 1e-9 or abs(c[2]) > 1e-9  # noqa: E731
+    before = [c for c in received[1] if c[0] < 1.5]
+    late = [c for c in received[1] if 1.5 + 0.3 + 0.3 < c[0] < 2.9]
+    assert before and all(moving(c) for c in before[-5:]), before[-5:]
+    assert late and not any(moving(c) for c in late), late[:5]
+    for i in (0, 2, 3):
+        assert any(moving(c) for c in received[i] if 1.5 + 0.3 + 0.3 < c[0] < 2.9), i

@@ -67,6 +67,24 @@ pub struct NodeSummary {
     pub signalled: bool,
     /// Stale-pose warnings given.
     pub stale_warnings: u64,
+    /// Lockstep: each step's latency (s), from taking its last pose off
+    /// DDS to handing its last command to DDS (at most
+    /// [`MAX_LATENCIES`] steps kept).
+    pub latency: Vec<f64>,
+}
+
+/// How many steps' latencies a run keeps.
+pub const MAX_LATENCIES: usize = 1_000_000;
+
+/// The `q`-quantile (0..=1, nearest rank) of `v`; `None` when empty.
+pub fn quantile(v: &[f64], q: f64) -> Option<f64> {
+    if v.is_empty() {
+        return None;
+    }
+    let mut s = v.to_vec();
+    s.sort_by(f64::total_cmp);
+    let rank = ((q * s.len() as f64).ceil() as usize).clamp(1, s.len());
+    Some(s[rank - 1])
 }
 
 /// A failure of the node.
@@ -188,7 +206,7 @@ pub(crate) fn topic_name(full: &str) -> Result<Name, NodeError> {
 
 struct Dds {
     _context: Context,
-    node: Node,
+    _node: Node,
     poses: Vec<(usize, PoseSub)>,
     target: Option<Subscription<PoseStamped>>,
     commands: Vec<(usize, CmdPub)>,
@@ -285,7 +303,7 @@ impl Dds {
         }
         Ok(Dds {
             _context: context,
-            node,
+            _node: node,
             poses,
             target,
             commands,
@@ -448,7 +466,7 @@ pub fn run_node(scenario: &Scenario, opts: &RunOptions) -> Result<NodeSummary, N
         let spacing: Vec<f64> = (0..v.alphahat.len()).map(|k| v.spacing_error(k)).collect();
         (radial, spacing)
     };
-    let mut last_errors = (0.0, 0.0);
+    let mut last_pose = Instant::now();
     let mut failure: Option<NodeError> = None;
     // A failure inside the loop ends it like a signal: the robots are
     // stopped first, then the error is returned.
@@ -501,12 +519,20 @@ pub fn run_node(scenario: &Scenario, opts: &RunOptions) -> Result<NodeSummary, N
                             };
                             let _ = r.out.write_encoded(ch, log, &bytes);
                         }
-                        if let Filed::Repeat(s) = intake.receive(i, &header, &pose, next)
-                            && opts.lockstep
-                        {
-                            let stamp = Time::from_seconds(s as f64 * h);
-                            summary.commands +=
-                                publish(&dds, &mut rec, stamp, stamp.nanos(), i, last_commands[i]);
+                        match intake.receive(i, &header, &pose, next) {
+                            Filed::Repeat(s) if opts.lockstep => {
+                                let stamp = Time::from_seconds(s as f64 * h);
+                                summary.commands += publish(
+                                    &dds,
+                                    &mut rec,
+                                    stamp,
+                                    stamp.nanos(),
+                                    i,
+                                    last_commands[i],
+                                );
+                            }
+                            Filed::Step(s) if s == next => last_pose = Instant::now(),
+                            _ => {}
                         }
                     }
                     Ok(None) => break,
@@ -606,13 +632,16 @@ pub fn run_node(scenario: &Scenario, opts: &RunOptions) -> Result<NodeSummary, N
             summary.commands += publish(&dds, &mut rec, stamp, log, i, c);
         }
         let (radial, spacing) = errors_of(&law, t, p0);
-        last_errors = (
+        let last_errors = (
             radial.iter().fold(0.0, |m: f64, e| m.max(e.abs())),
             spacing.iter().fold(0.0, |m: f64, e| m.max(e.abs())),
         );
         if let Some(r) = &mut rec {
             let msg = errors_message(&r.labels, &radial, &spacing);
             or_stop!(r.out.write(r.errors, log, &msg));
+        }
+        if opts.lockstep && summary.latency.len() < MAX_LATENCIES {
+            summary.latency.push(last_pose.elapsed().as_secs_f64());
         }
         summary.steps += 1;
         next += 1;

@@ -41,6 +41,9 @@ pub struct RobotsSummary {
     pub commands: u64,
     /// Whether a signal stopped them.
     pub signalled: bool,
+    /// Lockstep, from step 1 on: each step's round trip over DDS (s), from
+    /// publishing the last pose to receiving the last command.
+    pub round_trip: Vec<f64>,
 }
 
 enum CmdSub {
@@ -169,7 +172,7 @@ pub fn run_robots(scenario: &Scenario, opts: &RobotsOptions) -> Result<RobotsSum
     let started = Instant::now();
     let mut k: u64 = 0;
     let mut held: Vec<Option<Command>> = vec![None; n];
-    while !opts.steps.is_some_and(|s| k >= s) {
+    while opts.steps.is_none_or(|s| k < s) {
         if stop.load(Ordering::Relaxed) {
             summary.signalled = true;
             break;
@@ -188,7 +191,7 @@ pub fn run_robots(scenario: &Scenario, opts: &RobotsOptions) -> Result<RobotsSum
                     summary.commands += 1;
                     // Lockstep: the first answer after the poses is this
                     // step's (a node's closing zero command may follow it).
-                    if !(opts.lockstep && fresh[i]) {
+                    if !opts.lockstep || !fresh[i] {
                         let tw = if opts.lockstep { first } else { latest };
                         held[i] = Some(command_of(&tw, unicycle));
                     }
@@ -197,6 +200,9 @@ pub fn run_robots(scenario: &Scenario, opts: &RobotsOptions) -> Result<RobotsSum
             }
             if opts.lockstep {
                 if fresh.iter().all(|f| *f) {
+                    if k > 0 && summary.round_trip.len() < crate::node::MAX_LATENCIES {
+                        summary.round_trip.push(last_sent.elapsed().as_secs_f64());
+                    }
                     break;
                 }
                 // Until discovery has matched everything, step 0 is sent

@@ -269,7 +269,7 @@ pub fn write_run_mcap(
         let stamp = Time::from_nanos(log);
         let mut tf = TFMessage::default();
         let mut points = Vec::with_capacity(n);
-        for i in 0..n {
+        for (i, ns) in namespaces.iter().enumerate() {
             if !rec.is_active(r, i) {
                 points.push(None);
                 continue;
@@ -284,7 +284,7 @@ pub fn write_run_mcap(
             let p = pose.position;
             tf.transforms.push(TransformStamped {
                 header: world_header(stamp),
-                child_frame_id: namespaces[i].clone(),
+                child_frame_id: ns.clone(),
                 transform: Transform {
                     translation: Vector3 {
                         x: p.x,

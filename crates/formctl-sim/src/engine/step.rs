@@ -50,8 +50,8 @@ impl Command {
 }
 
 enum Loop<'a> {
-    Integrators(Integrators<'a>),
-    Robots(Robots<'a>),
+    Integrators(Box<Integrators<'a>>),
+    Robots(Box<Robots<'a>>),
 }
 
 /// The sampled law of a simulation, stepped from outside.
@@ -80,9 +80,9 @@ impl<'a> SampledStep<'a> {
             });
         }
         let inner = if sim.variants().robot.unicycle().is_some() {
-            Loop::Robots(Robots::new(sim, period)?)
+            Loop::Robots(Box::new(Robots::new(sim, period)?))
         } else {
-            Loop::Integrators(Integrators::new(sim)?)
+            Loop::Integrators(Box::new(Integrators::new(sim)?))
         };
         Ok(SampledStep { inner, period })
     }
@@ -155,8 +155,8 @@ impl<'a> SampledStep<'a> {
 
     fn sampler(&mut self) -> &mut dyn Sampler {
         match &mut self.inner {
-            Loop::Integrators(l) => l,
-            Loop::Robots(r) => r,
+            Loop::Integrators(l) => l.as_mut(),
+            Loop::Robots(r) => r.as_mut(),
         }
     }
 
