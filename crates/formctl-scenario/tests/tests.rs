@@ -2,5 +2,6 @@
 mod boundary;
 mod docs;
 mod robotarium;
+mod ros2;
 mod scenario;
 mod scenario_fuzz;

@@ -37,6 +37,7 @@ pub mod sampled;
 pub mod sampled_events;
 pub mod simd;
 pub mod source;
+pub mod step;
 pub mod switching;
 pub mod team;
 pub mod unicycle;
