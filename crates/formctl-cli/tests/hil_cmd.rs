@@ -271,3 +271,87 @@ fn a_missing_qemu_names_the_debian_package() {
         "{stderr}"
     );
 }
+
+/// QEMU instances with their UART on a pseudo-terminal (`-serial pty`):
+/// real serial devices for `--serial`. Killed when dropped.
+/// (QEMU prints its pty on stdout, kept open while it runs.)
+struct PtyFirmwares(
+    Vec<std::process::Child>,
+    Vec<std::io::BufReader<std::process::ChildStdout>>,
+);
+
+impl Drop for PtyFirmwares {
+    fn drop(&mut self) {
+        for c in &mut self.0 {
+            let _ = c.kill();
+            let _ = c.wait();
+        }
+    }
+}
+
+/// Starts `n` firmwares on ptys; returns them and the pty paths.
+fn pty_firmwares(elf: &Path, n: usize) -> (PtyFirmwares, Vec<String>) {
+    use std::io::{BufRead, BufReader};
+    let mut qemus = PtyFirmwares(Vec::new(), Vec::new());
+    let mut ptys = Vec::new();
+    for _ in 0..n {
+        let mut c = Command::new("qemu-system-arm")
+            .args(["-M", "mps2-an386", "-display", "none", "-monitor", "none"])
+            .args(["-icount", "shift=0", "-serial", "pty", "-kernel"])
+            .arg(elf)
+            .stdin(Stdio::null())
+            .stdout(Stdio::piped())
+            .stderr(Stdio::null())
+            .spawn()
+            .expect("qemu starts");
+        let mut stdout = BufReader::new(c.stdout.take().expect("piped"));
+        qemus.0.push(c);
+        // "char device redirected to /dev/pts/N (label serial0)"
+        let mut line = String::new();
+        while !line.contains("/dev/pts/") {
+            line.clear();
+            assert!(
+                stdout.read_line(&mut line).expect("QEMU's stdout") > 0,
+                "QEMU names no pty"
+            );
+        }
+        qemus.1.push(stdout);
+        let start = line.find("/dev/pts/").unwrap();
+        let path: String = line[start..]
+            .chars()
+            .take_while(|c| !c.is_whitespace())
+            .collect();
+        ptys.push(path);
+    }
+    (qemus, ptys)
+}
+
+#[test]
+fn serial_ports_carry_the_same_loop_byte_for_byte() {
+    let Some(elf) = firmware_or_skip("serial_ports_carry_the_same_loop") else {
+        return;
+    };
+    let s = Scratch::new("hil-serial");
+    let sets = ["simulation.engine=reference", "simulation.duration=2"];
+    let (_qemus, ptys) = pty_firmwares(&elf, 7);
+    let (run, hil) = (s.path("run"), s.path("hil"));
+    let file = shipped("paper-sampled").display().to_string();
+    let mut r = vec!["run".to_string(), file.clone()];
+    let mut h = vec!["hil".to_string(), file, "--serial".to_string()];
+    h.extend(ptys);
+    for k in sets {
+        for v in [&mut r, &mut h] {
+            v.extend(["--set".to_string(), k.to_string()]);
+        }
+    }
+    for (v, out) in [(&mut r, &run), (&mut h, &hil)] {
+        v.extend(["--no-plots", "--quiet", "--out"].map(String::from));
+        v.push(out.display().to_string());
+    }
+    formctl(&r).expect_code(0);
+    formctl(&h).expect_code(0);
+    assert!(read(&run, "trajectory.csv") == read(&hil, "trajectory.csv"));
+    let doc = read_json(&hil.join("hil.json"));
+    assert_eq!(doc["transport"]["kind"], "serial", "{doc}");
+    assert_eq!(doc["transport"]["ports"].as_array().map(Vec::len), Some(7));
+}
