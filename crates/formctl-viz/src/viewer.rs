@@ -35,6 +35,11 @@
 //! `window.formctl.safetyRadius` is that distance (`null` without a
 //! barrier). A legend below the controls then says what both are.
 //!
+//! The drawing (arena, robots, safety circles, error panels) is
+//! [`DRAW_SCRIPT`], `viewer/draw.js`, inlined before the viewer's own
+//! script; the playground (`scripts/build-playground`) inlines the same
+//! file.
+//!
 //! [`sweep_html`] writes the page of a sweep directory: notes, figures and
 //! sortable tables (the summary per grid point, the runs), each run's row
 //! opening that run's viewer or, when the run's directory is not there,
