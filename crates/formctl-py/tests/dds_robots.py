@@ -210,6 +210,13 @@ def main() -> None:
     extra = ["--lockstep"] if mode != "stale" else []
     if cfg.get("node_steps") is not None:
         extra += ["--steps", str(cfg["node_steps"])]
+    # "distributed": one node per robot (--robot NS), as on each robot's
+    # own computer; the first one's output is reported.
+    if cfg.get("distributed"):
+        others = [start_node(cfg, extra + ["--robot", f"robot{i + 1}"]) for i in range(1, robots.n)]
+        extra = extra + ["--robot", "robot1"]
+    else:
+        others = []
     node = start_node(cfg, extra)
     result: Dict[str, object] = {}
     try:
@@ -221,10 +228,12 @@ def main() -> None:
         elif mode == "stale":
             result.update(stale(cfg, robots, node))
         result.update(finish(node))
+        result["others_rc"] = [finish(o)["rc"] for o in others]
     finally:
-        if node.poll() is None:
-            node.kill()
-            node.wait()
+        for p in [node, *others]:
+            if p.poll() is None:
+                p.kill()
+                p.wait()
     json.dump(result, open(sys.argv[2], "w"))
 
 

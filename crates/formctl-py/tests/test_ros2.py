@@ -82,14 +82,19 @@ def summary_counts(stderr: str) -> Dict[str, int]:
     return dict(zip(keys, map(int, m.groups())))
 
 
-@pytest.mark.parametrize("barrier", ["centralized", "none"])
-def test_lockstep_against_cyclone_robots_is_formctl_run(cli, tmp_path, barrier):
+@pytest.mark.parametrize("barrier,distributed", [("centralized", False), ("none", False), ("none", True)])
+def test_lockstep_against_cyclone_robots_is_formctl_run(cli, tmp_path, barrier, distributed):
+    """One node for all robots, or (distributed) seven nodes, one per robot
+    with --robot NS, each listening only to its own pose and its
+    neighbours': both give formctl run's loop."""
     sets = {**SETS, "safety.barrier": barrier}
     traj = reference(cli, tmp_path, sets)
     assert len(traj["t"]) == STEPS + 1
-    cfg = robot_config(traj, sets, mode="lockstep", steps=STEPS, node_steps=STEPS, bad_poses=True)
+    cfg = robot_config(traj, sets, mode="lockstep", steps=STEPS, node_steps=STEPS, bad_poses=True,
+                       distributed=distributed)
     result = play(cli, tmp_path, cfg)
     assert result["rc"] == 0, result["stderr"]
+    assert result["others_rc"] == ([0] * 6 if distributed else [])
     played = np.array(result["trajectory"])  # (STEPS + 1, 7, 3)
     assert played.shape == (STEPS + 1, 7, 3)
     worst = 0.0
@@ -103,9 +108,11 @@ def test_lockstep_against_cyclone_robots_is_formctl_run(cli, tmp_path, barrier):
     assert np.max(np.abs(played[-1, :, :2] - played[0, :, :2])) > 0.05
     counts = summary_counts(result["stderr"])
     assert counts["steps"] == STEPS
-    # One NaN pose and one in frame "map" per robot per step, each refused
-    # and counted (step 0's repeats, sent until discovery, add more).
-    assert counts["non_finite"] >= 7 * STEPS and counts["unknown_frame"] >= 7 * STEPS
+    # One NaN pose and one in frame "map" per listened-to robot per step,
+    # each refused and counted (step 0's repeats, sent until discovery, add
+    # more). Robot 1 alone listens to itself and the one it measures.
+    listened = 2 if distributed else 7
+    assert counts["non_finite"] >= listened * STEPS and counts["unknown_frame"] >= listened * STEPS
     assert counts["non_finite"] == counts["unknown_frame"]
     # --steps reached: every robot's last command is zero.
     assert all(c == [0.0, 0.0, 0.0] for c in result["last"]), result["last"]
