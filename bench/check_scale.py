@@ -16,6 +16,7 @@ binary's commit (default: the work tree's HEAD). `table` prints the
 Markdown table of BENCHMARKS.md from such lines.
 """
 import json
+import math
 import os
 import platform
 import random
@@ -96,7 +97,7 @@ def run(binary, label, out, cap, sizes, rev):
                     try:
                         analysis = json.loads(p.stdout).get("analysis") or {}
                         row["h_star"] = analysis.get("stability_boundary")
-                        row["h_star_note"] = analysis.get("stability_boundary_note")
+                        row["h_star_skipped"] = analysis.get("stability_boundary_skipped")
                     except json.JSONDecodeError:
                         row["h_star"] = None
                         row["stderr"] = p.stderr[-300:]
@@ -108,6 +109,23 @@ def run(binary, label, out, cap, sizes, rev):
                     flush=True,
                 )
     os.unlink(path)
+
+
+def extrapolate(rows, graph, formation, label, n):
+    """`~T s (extrapolated)` from the growth N^k between the last two sizes
+    measured below `n` (k from their ratio), or `not run`."""
+    done = sorted(
+        (r["n"], r["seconds"])
+        for r in rows
+        if (r["graph"], r["formation"], r["binary"]) == (graph, formation, label)
+        and "seconds" in r
+        and r["n"] < n
+    )
+    if len(done) < 2:
+        return "not run"
+    (n1, t1), (n2, t2) = done[-2], done[-1]
+    k = math.log(t2 / t1) / math.log(n2 / n1)
+    return f"~{t2 * (n / n2) ** k:.0f} s (extrapolated, N^{k:.1f})"
 
 
 def table(data):
@@ -129,7 +147,7 @@ def table(data):
                 if not match:
                     cells.append("")
                 elif "seconds" not in match[-1]:
-                    cells.append("not run")
+                    cells.append(extrapolate(rows, graph, formation, label, n))
                 else:
                     r = match[-1]
                     cell = f"{r['seconds']:.2f} s" if r["seconds"] < 100 else f"{r['seconds']:.0f} s"

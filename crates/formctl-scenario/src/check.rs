@@ -12,7 +12,7 @@ use serde_json::{Value, json};
 /// [`analysis::boundary_work`]) `check` skips a true stability boundary
 /// and says why and about how long it would take: about 30 s at
 /// [`DEVELOPMENT_FLOP_RATE`]. Equal radii stay below it up to about 1950
-/// agents, unequal ones up to about 310.
+/// agents, unequal ones up to about 360.
 pub const BOUNDARY_FLOPS: f64 = 7.5e10;
 
 /// The rate (estimated operations per second) of the boundary's dense

@@ -97,11 +97,8 @@ pub fn hold_map_stability(problem: &Problem, period: f64) -> Option<HoldMapStabi
     hold_map_stability_with(problem, period, &LawVariant::default(), 0.0)
 }
 
-/// [`hold_map_stability`] for the law's variant (the compensated hold uses
-/// `Rtilde_i^2`, and its equilibrium is `R_i` itself) and a computation
-/// delay `delay` (s, `0 <= delay <= period`; above 0 the hold map is
-/// augmented with the held command, see [`delayed_hold_map_stability`]).
-/// `None` when no equilibrium exists for this period.
+/// [`super::hold_map_stability_with`], the reference's way (above: central
+/// differences; a delay goes to [`delayed_hold_map_stability`]).
 pub fn hold_map_stability_with(
     problem: &Problem,
     period: f64,
@@ -343,10 +340,8 @@ pub fn stability_boundary(problem: &Problem) -> Option<f64> {
     stability_boundary_with(problem, &LawVariant::default(), 0.0)
 }
 
-/// [`stability_boundary`] for the law's variant (the compensated hold's own
-/// map) and a computation delay (s): periods below the delay are not
-/// scanned, and a period whose compensated radius does not exist counts as
-/// unstable.
+/// [`super::stability_boundary_with`], the reference's way (the scan above;
+/// 120 periods with a delay).
 pub fn stability_boundary_with(problem: &Problem, variant: &LawVariant, delay: f64) -> Option<f64> {
     let g = problem.gains();
     if g.c() <= 0.0 {
