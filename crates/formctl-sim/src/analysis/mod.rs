@@ -390,4 +390,5 @@ pub fn stability_boundary_with(problem: &Problem, variant: &LawVariant, delay: f
     scan::first_crossing(lo, h_exist * (1.0 - 1e-9), ratio, |h| {
         model.spectrum(h, delay)
     })
+    .unwrap_or_else(|scan::Exhausted| reference::stability_boundary_with(problem, variant, delay))
 }

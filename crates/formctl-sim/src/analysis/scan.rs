@@ -104,12 +104,45 @@ pub fn first_crossing(
     lo: f64,
     top: f64,
     fallback_ratio: f64,
-    mut eval: impl FnMut(f64) -> Option<Spectrum>,
-) -> Option<f64> {
-    let mut at = |h: f64| Point {
-        h,
-        spectrum: eval(h),
+    eval: impl FnMut(f64) -> Option<Spectrum>,
+) -> Result<Option<f64>, Exhausted> {
+    let mut eval = eval;
+    let mut spent = 0usize;
+    let mut out_of_budget = false;
+    let mut at = |h: f64| {
+        spent += 1;
+        out_of_budget |= spent > MAX_EVALUATIONS;
+        Point {
+            h,
+            // Past the budget every period counts as unstable, which ends
+            // the scan at once; the caller is told.
+            spectrum: if out_of_budget { None } else { eval(h) },
+        }
     };
+    let found = scan_from(lo, top, fallback_ratio, &mut at);
+    if out_of_budget {
+        Err(Exhausted)
+    } else {
+        Ok(found)
+    }
+}
+
+/// The scan spent [`MAX_EVALUATIONS`] periods without locating the
+/// crossing (an extreme problem whose margins stay at rounding level): the
+/// caller falls back to the reference grid.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Exhausted;
+
+/// The most periods one scan evaluates: the reference grid's 400 and its
+/// bisection, with room to spare (a typical scan takes about 18).
+pub const MAX_EVALUATIONS: usize = 1000;
+
+fn scan_from(
+    lo: f64,
+    top: f64,
+    fallback_ratio: f64,
+    at: &mut impl FnMut(f64) -> Point,
+) -> Option<f64> {
     let mut a = at(lo);
     if !a.stable() {
         return None;
@@ -128,7 +161,7 @@ pub fn first_crossing(
             next = 0.5 * (a.h + next);
         };
         if !b.stable() {
-            return Some(refine(a, b, &mut at));
+            return Some(refine(a, b, at));
         }
         before = Some(a);
         a = b;
@@ -218,7 +251,7 @@ fn refine(mut a: Point, mut b: Point, at: &mut impl FnMut(f64) -> Point) -> f64 
 
 #[cfg(test)]
 mod tests {
-    use super::{Spectrum, first_crossing};
+    use super::{Exhausted, MAX_EVALUATIONS, Spectrum, first_crossing};
 
     /// A spectrum with one eigenvalue `lambda(h)` of `K`.
     fn one(h: f64, re: f64, im: f64) -> Option<Spectrum> {
@@ -233,6 +266,7 @@ mod tests {
             calls += 1;
             one(h, -1.0, 2.0)
         })
+        .unwrap()
         .unwrap();
         assert!((h - 0.4).abs() < 1e-9 * 0.4, "{h}");
         assert!(calls <= 30, "{calls} evaluations");
@@ -252,7 +286,7 @@ mod tests {
         // doubled h toward that prediction would go from 0.2048 to 0.4096,
         // over the window, and find the crossing near 2.
         let (eigen, edge) = window(0.05);
-        let h = first_crossing(1e-4, 1.9, 1.02, &eigen).unwrap();
+        let h = first_crossing(1e-4, 1.9, 1.02, &eigen).unwrap().unwrap();
         assert!((h - edge).abs() < 1e-8, "{h} against {edge}");
     }
 
@@ -261,6 +295,7 @@ mod tests {
         let h = first_crossing(1e-3, 1.0, 1.02, |h| {
             if h > 0.25 { None } else { one(h, -0.1, 0.0) }
         })
+        .unwrap()
         .unwrap();
         assert!((h - 0.25).abs() < 1e-9, "{h}");
     }
@@ -269,9 +304,12 @@ mod tests {
     fn stable_to_the_top_returns_the_top_and_unstable_at_once_none() {
         assert_eq!(
             first_crossing(1e-3, 0.5, 1.02, |h| one(h, -0.1, 0.0)),
-            Some(0.5)
+            Ok(Some(0.5))
         );
-        assert_eq!(first_crossing(1e-3, 0.5, 1.02, |h| one(h, 0.1, 0.0)), None);
+        assert_eq!(
+            first_crossing(1e-3, 0.5, 1.02, |h| one(h, 0.1, 0.0)),
+            Ok(None)
+        );
     }
 
     #[test]
@@ -283,7 +321,24 @@ mod tests {
                 boundary: None,
             })
         })
+        .unwrap()
         .unwrap();
         assert!((h - 0.1).abs() < 1e-9 * 0.1, "{h}");
+    }
+
+    #[test]
+    fn margins_that_never_grow_exhaust_the_budget_and_say_so() {
+        // The boundary always predicted a hair ahead: the scan would creep
+        // by 1e-4 h a step for ~10^5 steps.
+        let mut calls = 0;
+        let crept = first_crossing(1e-4, 1.0, 1.02, |h| {
+            calls += 1;
+            Some(Spectrum {
+                rho: 0.5,
+                boundary: Some(h * (1.0 + 1e-9)),
+            })
+        });
+        assert_eq!(crept, Err(Exhausted));
+        assert!(calls <= MAX_EVALUATIONS, "{calls}");
     }
 }
