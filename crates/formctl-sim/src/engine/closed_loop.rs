@@ -61,6 +61,18 @@ pub(crate) struct OnTarget {
 }
 
 impl ClosedLoop {
+    /// The loop of a simulation: its problem, its law variant, and the
+    /// radii the variant holds at the simulation's mode (the compensated
+    /// hold's depend on the period).
+    pub fn of(sim: &super::Simulation) -> Result<Self, crate::error::SimError> {
+        let variant = sim.variants().law;
+        Ok(ClosedLoop::new(
+            sim.problem(),
+            &variant,
+            variant.radii_squared(sim.problem(), &sim.config().mode)?,
+        ))
+    }
+
     /// The loop of `problem` with the variant's options; `radii_sq` from
     /// [`LawVariant::radii_squared`].
     pub fn new(problem: &Problem, variant: &LawVariant, radii_sq: Vec<f64>) -> Self {

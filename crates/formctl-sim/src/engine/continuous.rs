@@ -344,12 +344,7 @@ pub(crate) fn edge_sources(law: &ClosedLoop) -> Vec<usize> {
 /// as the state at time `t`: `[u_x (N), u_y (N), theta' (N)]`. For the tests
 /// that compare the engines evaluation by evaluation.
 pub fn rates_at(sim: &Simulation, t: f64) -> Result<Vec<f64>, SimError> {
-    let variant = sim.variants().law;
-    let law = ClosedLoop::new(
-        sim.problem(),
-        &variant,
-        variant.radii_squared(sim.problem(), &sim.config().mode)?,
-    );
+    let law = ClosedLoop::of(sim)?;
     let n = law.agents();
     let p0 = sim.target().position(t);
     let xs: Vec<f64> = sim.initial().iter().map(|p| p.x).collect();
@@ -398,12 +393,7 @@ pub fn run(
     integrator: &mut dyn Integrator,
     observer: &mut dyn Observer,
 ) -> Result<RunReport, SimError> {
-    let variant = sim.variants().law;
-    let law = ClosedLoop::new(
-        sim.problem(),
-        &variant,
-        variant.radii_squared(sim.problem(), &sim.config().mode)?,
-    );
+    let law = ClosedLoop::of(sim)?;
     let n = law.agents();
     let cfg = sim.config();
     let p0 = sim.target().position(0.0);

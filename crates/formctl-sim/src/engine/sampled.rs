@@ -157,12 +157,7 @@ pub(crate) fn run_from<'a>(
 impl<'a> Integrators<'a> {
     /// The loop at the simulation's start.
     pub(crate) fn new(sim: &'a Simulation) -> Result<Self, SimError> {
-        let variant = sim.variants().law;
-        let law = ClosedLoop::new(
-            sim.problem(),
-            &variant,
-            variant.radii_squared(sim.problem(), &sim.config().mode)?,
-        );
+        let law = ClosedLoop::of(sim)?;
         let n = law.agents();
         let xs: Vec<f64> = sim.initial().iter().map(|p| p.x).collect();
         let ys: Vec<f64> = sim.initial().iter().map(|p| p.y).collect();

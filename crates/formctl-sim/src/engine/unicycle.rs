@@ -337,16 +337,6 @@ fn model_of(sim: &Simulation) -> Result<Model, SimError> {
     }
 }
 
-/// The law of a simulation, with its variant's radii.
-fn law_of(sim: &Simulation) -> Result<ClosedLoop, SimError> {
-    let variant = sim.variants().law;
-    Ok(ClosedLoop::new(
-        sim.problem(),
-        &variant,
-        variant.radii_squared(sim.problem(), &sim.config().mode)?,
-    ))
-}
-
 /// Per-robot buffers of the commands at one state.
 pub(crate) struct Commands {
     pub(crate) px: Vec<f64>,
@@ -659,7 +649,7 @@ pub fn run_continuous(
 ) -> Result<RunReport, SimError> {
     let model = model_of(sim)?;
     let robot = model.robot;
-    let law = law_of(sim)?;
+    let law = ClosedLoop::of(sim)?;
     let n = law.agents();
     let cfg = sim.config();
     let p0 = sim.target().position(0.0);
@@ -902,7 +892,7 @@ impl<'a> Robots<'a> {
     /// The robots at the simulation's start, sampled with period `h`.
     pub(crate) fn new(sim: &'a Simulation, h: f64) -> Result<Self, SimError> {
         let model = model_of(sim)?;
-        let law = law_of(sim)?;
+        let law = ClosedLoop::of(sim)?;
         let n = law.agents();
         let xs: Vec<f64> = sim.initial().iter().map(|p| p.x).collect();
         let ys: Vec<f64> = sim.initial().iter().map(|p| p.y).collect();
