@@ -60,10 +60,19 @@ def test_run_releases_the_gil():
 
 def test_sweep_releases_the_gil():
     sc = formctl.Scenario.preset("paper-sampled")
-    during, elapsed = _counter_during(
-        lambda: formctl.sweep(sc, seeds=range(400), threads=1, as_pandas=False))
-    assert elapsed > 0.05
-    assert during > 1000, (during, elapsed)
+    pace, slept = _counter_during(lambda: time.sleep(0.2))
+    rate = pace / slept
+    # The sweep's length depends on the machine (400 seeds took 0.046 s on
+    # CI's): double the seeds until it lasts long enough to tell.
+    seeds = 400
+    while True:
+        during, elapsed = _counter_during(
+            lambda: formctl.sweep(sc, seeds=range(seeds), threads=1, as_pandas=False))
+        if elapsed > 0.2 or seeds >= 400 * 64:
+            break
+        seeds *= 2
+    assert elapsed > 0.1, f"{seeds} seeds took only {elapsed:.3f} s: not long enough to tell"
+    assert during > 0.1 * rate * elapsed, (during, rate, elapsed, seeds)
 
 
 def _rss_bytes() -> int:
