@@ -3,15 +3,19 @@
 formctl against the peers, the load it was measured under, and the
 ensemble kernel's agent-steps per second against the roofline.
 
-    python3 bench/ensemble_report.py SITTING.jsonl [target/criterion]
+    python3 bench/ensemble_report.py SITTING.jsonl [bench/data/criterion-SITTING.jsonl]
+
+The kernels' medians come from the sitting's reduced criterion table
+(bench/criterion_reduce.py), never from target/criterion.
 """
 import json
-import os
 import statistics
 import sys
 
+from criterion_table import read_sitting
+
 rows = [json.loads(line) for line in open(sys.argv[1]) if line.strip()]
-crit = sys.argv[2] if len(sys.argv) > 2 else "target/criterion"
+crit_machine, crit = read_sitting(sys.argv[2]) if len(sys.argv) > 2 else (None, {})
 machine = next((r for r in rows if r["case"] == "machine"), {})
 print(f"machine: {machine.get('cpu')}, {machine.get('cores')} cores, {machine.get('date')}, "
       f"commit {machine.get('commit')}, load at the start {machine.get('load')}")
@@ -71,26 +75,68 @@ for r in cases("formctl-sampled-1000000"):
 
 
 def criterion(group, name):
-    path = os.path.join(crit, group, name, "new", "estimates.json")
-    bpath = os.path.join(crit, group, name, "new", "benchmark.json")
-    if not os.path.exists(path):
-        return None
-    est = json.load(open(path))["median"]["point_estimate"] * 1e-9
-    tp = json.load(open(bpath)).get("throughput") or {}
-    elems = tp.get("Elements")
-    return est, elems
+    r = crit.get(f"{group}/{name}")
+    return None if r is None else (r["median_s"], r["elements"])
 
 
-print()
-print("| kernel (one thread) | median | agent-steps/s |")
-print("|---|---|---|")
-for group, name in [("ensemble", n) for n in (
-        "sampled", "single-sampled", "sampled-records", "single-sampled-records",
-        "continuous", "single-continuous", "continuous-records", "single-continuous-records")] + [
-        ("roofline", f"{lvl}/4096") for lvl in ("portable", "avx2", "avx512")]:
-    c = criterion(group, name)
-    if c is None:
-        continue
-    est, elems = c
-    rate = f"{elems / est:.3e}" if elems else "-"
-    print(f"| {group}/{name} | {est * 1e3:.3f} ms | {rate} |")
+def retired_targets():
+    """The 10x JAX, 80x NumPy and 30x diffrax targets against the law's own
+    roofline: the rate per core each target demands, from this sitting's
+    peers and the kernels' work counts, beside the fastest roofline kernel
+    in cache and the ensemble kernel as measured."""
+    roof = [criterion("roofline", f"{lvl}/4096") for lvl in ("portable", "avx2", "avx512")]
+    roof = [e / t for t, e in (r for r in roof if r) if e]
+    samp = criterion("ensemble", "sampled-records")
+    cont = criterion("ensemble", "continuous-records")
+    cores = (crit_machine or {}).get("cores") or 1
+    if not roof or not samp:
+        return
+    ceiling = max(roof)
+    per_run = samp[1] / 8  # the ensemble bench runs 8 seeds of paper-sampled
+    kernel = samp[1] / samp[0]
+    print()
+    print(f"| target | peer (median) | demands (10 000 or 1 000 runs in) | agent-steps/s per core |"
+          f" the law's roofline | the ensemble kernel, records |")
+    print("|---|---|---|---|---|---|")
+    for peer, runs, factor in [("jax-sampled-10000", 10000, 10), ("numpy-sampled-10000", 10000, 80)]:
+        pm, _, _ = median(peer)
+        if pm is None:
+            continue
+        t = pm / factor
+        need = runs * per_run / (t * cores)
+        print(f"| {factor}x {peer.split('-')[0]} | {pm:.2f} s | {t:.3f} s | {need:.3g} |"
+              f" {ceiling:.3g} ({need / ceiling:.0%} of it) | {kernel:.3g} |")
+    pm, _, _ = median("diffrax-continuous-1000")
+    if pm is not None and cont:
+        t = pm / 30
+        kernel_s = cont[0] / 32 * 1000 / cores  # 32 runs a batch, on every core
+        print(f"| 30x diffrax | {pm:.2f} s | {t:.3f} s | - | - | the kernel alone: {kernel_s:.3f} s "
+              f"for 1 000 runs on {cores} cores |")
+
+
+short = cases("formctl-sampled-10000-short")
+if short:
+    m, s_, l = median("formctl-sampled-10000-short")
+    print()
+    print(f"the sweep's own work (10 000 runs of paper-sampled at simulation.duration = 0.1): "
+          f"{m:.3f} s ({', '.join(f'{x:.3f}' for x in s_)}), load {fmt_load(l)}")
+
+if crit_machine:
+    print()
+    print(f"kernels: criterion sitting at commit {crit_machine['commit']}"
+          f"{' (uncommitted changes)' if crit_machine.get('dirty') else ''}, {crit_machine['date']}, "
+          f"load {crit_machine.get('load_before')} -> {crit_machine.get('load_after')}")
+    print()
+    print("| kernel (one thread) | median | agent-steps/s |")
+    print("|---|---|---|")
+    for group, name in [("ensemble", n) for n in (
+            "sampled", "single-sampled", "sampled-records", "single-sampled-records",
+            "continuous", "single-continuous", "continuous-records", "single-continuous-records")] + [
+            ("roofline", f"{lvl}/4096") for lvl in ("portable", "avx2", "avx512")]:
+        c = criterion(group, name)
+        if c is None:
+            continue
+        est, elems = c
+        rate = f"{elems / est:.3e}" if elems else "-"
+        print(f"| {group}/{name} | {est * 1e3:.3f} ms | {rate} |")
+    retired_targets()

@@ -1,22 +1,30 @@
-"""Tables for BENCHMARKS.md from criterion's results and the baseline's.
+"""Tables for BENCHMARKS.md from one sitting's criterion table and the baseline's.
 
-    python3 bench/report.py [target/criterion] [bench/baseline-results.jsonl]
+    python3 bench/report.py bench/data/criterion-SITTING.jsonl [bench/baseline-results.jsonl]
 
-formctl: criterion's median (95% CI) of one full run, from
-target/criterion/<group>/<bench>/new/estimates.json; agent evaluations per
-run from the throughput recorded with it. Baseline: median over its runs of
-its own timer (bench/run-baseline.sh), on the same instance (the JSON line
-says `instance_matches`). Ratio = baseline median / formctl median (> 1:
-formctl is faster). Nothing here is typed in by hand: every number is read
-from those files.
+formctl: criterion's median (95% CI) of one full run, from the sitting's
+reduced table (bench/criterion_reduce.py wrote it from target/criterion);
+agent evaluations per run from the throughput recorded with it. Baseline:
+median over its runs of its own timer (bench/run-baseline.sh), on the same
+instance (the JSON line says `instance_matches`). Ratio = baseline median /
+formctl median (> 1: formctl is faster). Nothing here is typed in by hand:
+every number is read from those files.
 """
 import json
 import os
 import statistics
 import sys
 
-crit = sys.argv[1] if len(sys.argv) > 1 else "target/criterion"
+from criterion_table import read_sitting
+
+if len(sys.argv) < 2:
+    sys.exit("usage: report.py bench/data/criterion-SITTING.jsonl [bench/baseline-results.jsonl]")
+machine, crit = read_sitting(sys.argv[1])
 base_path = sys.argv[2] if len(sys.argv) > 2 else "bench/baseline-results.jsonl"
+print(f"sitting: {machine['cpu']}, {machine['cores']} cores, commit {machine['commit']}"
+      f"{' (uncommitted changes)' if machine.get('dirty') else ''}, {machine['date']}, "
+      f"load {machine.get('load_before')} -> {machine.get('load_after')}")
+print()
 
 
 def fmt_t(s):
@@ -28,15 +36,16 @@ def fmt_t(s):
 
 
 def load(group, bench):
-    d = os.path.join(crit, group, bench, "new")
-    if not os.path.isfile(os.path.join(d, "estimates.json")):
+    r = crit.get(f"{group}/{bench}")
+    if r is None:
         return None
-    est = json.load(open(os.path.join(d, "estimates.json")))
-    meta = json.load(open(os.path.join(d, "benchmark.json")))
-    ns = lambda k: (est[k]["point_estimate"] * 1e-9, est[k]["confidence_interval"]["lower_bound"] * 1e-9,
-                    est[k]["confidence_interval"]["upper_bound"] * 1e-9)
-    thr = meta.get("throughput") or {}
-    return ns("median"), thr.get("Elements")
+    return (r["median_s"], r["lo_s"], r["hi_s"]), r["elements"]
+
+
+def values(group):
+    """The numeric parameters criterion ran in a group (e.g. the N of baseline-sampled/N)."""
+    pre = group + "/"
+    return sorted(int(k[len(pre):]) for k in crit if k.startswith(pre) and k[len(pre):].isdigit())
 
 
 base = {}
@@ -60,10 +69,7 @@ print("|---|---|---|---|---|---|---|")
 for mode in ("continuous", "sampled"):
     for suffix in ("", "-1t"):
         group = f"baseline-{mode}{suffix}"
-        gdir = os.path.join(crit, group)
-        if not os.path.isdir(gdir):
-            continue
-        for n in sorted(int(x) for x in os.listdir(gdir) if x.isdigit()):
+        for n in values(group):
             r = load(group, str(n))
             if not r:
                 continue
@@ -90,16 +96,13 @@ for bench in ("sampled-10000", "continuous-1000"):
         print(f"| montecarlo/{bench} | {fmt_t(m)} [{fmt_t(lo)}, {fmt_t(hi)}] | {runs / m:.3g} |")
 print()
 
-gdir = os.path.join(crit, "roofline")
-if os.path.isdir(gdir):
+levels = sorted({k.split("/")[1] for k in crit if k.startswith("roofline/")})
+if levels:
     print("| roofline kernel | agents | median | agent-updates/s |")
     print("|---|---|---|---|")
-    for level in sorted(os.listdir(gdir)):
-        ldir = os.path.join(gdir, level)
-        if not os.path.isdir(ldir) or level == "report":
-            continue
-        for n in sorted(int(x) for x in os.listdir(ldir) if x.isdigit()):
-            r = load(os.path.join("roofline", level), str(n))
+    for level in levels:
+        for n in values(f"roofline/{level}"):
+            r = load(f"roofline/{level}", str(n))
             if r:
                 (m, _, _), ev = r
                 print(f"| {level} | {n} | {fmt_t(m)} | {ev / m:.3g} |")

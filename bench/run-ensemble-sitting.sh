@@ -8,7 +8,10 @@
 #   bash bench/run-ensemble-sitting.sh [OUT]
 #
 # Environment: REPEATS (default 3), MILLION=0 skips the million-run study,
-# CRITERION=0 skips the kernel benchmarks, QUIET_LOAD (default 1.0): the
+# CRITERION=0 skips the kernel benchmarks (their estimates are reduced to
+# CRITERION_OUT, default OUT with -criterion before .jsonl, by
+# bench/criterion_reduce.py; CRITERION=0 with CRITERION_OUT set reads an
+# existing one, e.g. bench/sitting.sh's), QUIET_LOAD (default 1.0): the
 # sitting waits (up to WAIT_S, default 1800 s) until the 1-minute load
 # average is below it, since the machine is shared; the load is recorded
 # before and after every measurement.
@@ -24,6 +27,7 @@ set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 cd "$root"
 out=${1:-$root/target/ensemble-sitting.jsonl}
+crit_out=${CRITERION_OUT:-${out%.jsonl}-criterion.jsonl}
 REPEATS=${REPEATS:-3}
 QUIET_LOAD=${QUIET_LOAD:-1.0}
 WAIT_S=${WAIT_S:-1800}
@@ -87,6 +91,8 @@ for _ in $(seq "$REPEATS"); do
   sweep formctl-sampled-10000-alone scenarios/paper-sampled.toml 0..10000 --no-ensemble
   peer_run jax-sampled-10000 jax 10000
   sweep formctl-continuous-1000 scenarios/paper-continuous.toml 0..1000
+  # The sweep's own work: the same 10 000 runs, each 0.1 s long.
+  sweep formctl-sampled-10000-short scenarios/paper-sampled.toml 0..10000 --set simulation.duration=0.1
   sweep formctl-continuous-1000-alone scenarios/paper-continuous.toml 0..1000 --no-ensemble
 done
 # The slow peers, fewer times.
@@ -115,7 +121,11 @@ if [ "${CRITERION:-1}" != 0 ]; then
   l0=$(load)
   cargo bench -p formctl-sim --bench engines -- 'ensemble/|roofline/(portable|avx2|avx512)/4096' 2>&1 |
     tee "$tmp/criterion.log" >&2
-  note criterion "\"dir\": \"target/criterion\"" "$l0"
+  python3 "$root/bench/criterion_reduce.py" "$root/target/criterion" "$crit_out" "$l0"
 fi
 
-python3 "$root/bench/ensemble_report.py" "$out" "$root/target/criterion"
+if [ -f "$crit_out" ]; then
+  python3 "$root/bench/ensemble_report.py" "$out" "$crit_out"
+else
+  python3 "$root/bench/ensemble_report.py" "$out"
+fi
