@@ -159,6 +159,8 @@ def table(data):
     loads = [r["load_before"][0] for r in rows if "load_before" in r]
     if loads:
         print(f"\nOne-minute load average before each run: {min(loads):.2f} to {max(loads):.2f}.")
+    if len(labels) < 2:
+        return  # one binary: no h* to compare it with
     # The same h* from every binary that computed it.
     worst = 0.0
     for graph, formation in CASES:

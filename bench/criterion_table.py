@@ -17,3 +17,11 @@ def read_sitting(path):
     if machine is None:
         raise SystemExit(f"{path}: no machine line (not written by bench/criterion_reduce.py?)")
     return machine, rows
+
+
+def load_span(machine):
+    """`load B -> A`: the one-minute load averages before and after the
+    sitting's criterion run, to two decimals (`?` where not recorded)."""
+    def f(x):
+        return "?" if x is None else f"{x:.2f}"
+    return f"load {f(machine.get('load_before'))} -> {f(machine.get('load_after'))}"

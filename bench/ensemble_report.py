@@ -3,7 +3,7 @@
 formctl against the peers, the load it was measured under, and the
 ensemble kernel's agent-steps per second against the roofline.
 
-    python3 bench/ensemble_report.py SITTING.jsonl [bench/data/criterion-SITTING.jsonl]
+    python3 bench/ensemble_report.py SITTING.jsonl [bench/data/NAME-criterion.jsonl]
 
 The kernels' medians come from the sitting's reduced criterion table
 (bench/criterion_reduce.py), never from target/criterion.
@@ -12,7 +12,7 @@ import json
 import statistics
 import sys
 
-from criterion_table import read_sitting
+from criterion_table import load_span, read_sitting
 
 rows = [json.loads(line) for line in open(sys.argv[1]) if line.strip()]
 crit_machine, crit = read_sitting(sys.argv[2]) if len(sys.argv) > 2 else (None, {})
@@ -125,7 +125,7 @@ if crit_machine:
     print()
     print(f"kernels: criterion sitting at commit {crit_machine['commit']}"
           f"{' (uncommitted changes)' if crit_machine.get('dirty') else ''}, {crit_machine['date']}, "
-          f"load {crit_machine.get('load_before')} -> {crit_machine.get('load_after')}")
+          f"{load_span(crit_machine)}")
     print()
     print("| kernel (one thread) | median | agent-steps/s |")
     print("|---|---|---|")

@@ -11,6 +11,7 @@ the peak stack (stack painting); then the ELF's flash (.text + .rodata +
 llvm-size. Writes bench/firmware-results.json and prints the table.
 
 Usage: bench/firmware.py [FORMCTL] [ELF]
+       bench/firmware.py --table     # the table from bench/firmware-results.json alone
   FORMCTL  default target/release/formctl (cargo build --release -p formctl-cli)
   ELF      default target/firmware/formctl-firmware.elf (scripts/build-firmware)
 """
@@ -24,6 +25,7 @@ ROOT = Path(__file__).resolve().parent.parent
 FORMCTL = Path(sys.argv[1]) if len(sys.argv) > 1 else ROOT / "target/release/formctl"
 ELF = Path(sys.argv[2]) if len(sys.argv) > 2 else ROOT / "target/firmware/formctl-firmware.elf"
 CLOCK_MHZ = 168.0
+RESULTS = ROOT / "bench/firmware-results.json"
 
 BASE = ["simulation.engine=reference", "simulation.duration=10"]
 # Neighbours per agent: the paper's ring (1); a triangle, every agent
@@ -101,7 +103,13 @@ def main():
         "elf": sizes(),
         "rows": rows,
     }
-    (ROOT / "bench/firmware-results.json").write_text(json.dumps(result, indent=2) + "\n")
+    RESULTS.write_text(json.dumps(result, indent=2) + "\n")
+    table(result)
+
+
+def table(result):
+    """BENCHMARKS.md's table and sizes from a results document."""
+    rows = result["rows"]
     print("| neighbours | variant | instructions per step (mean; min-max) | estimate at 168 MHz | peak stack |")
     print("|---|---|---|---|---|")
     for r in rows:
@@ -115,4 +123,7 @@ def main():
 
 
 if __name__ == "__main__":
-    main()
+    if sys.argv[1:] == ["--table"]:
+        table(json.loads(RESULTS.read_text()))
+    else:
+        main()

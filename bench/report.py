@@ -1,6 +1,6 @@
 """Tables for BENCHMARKS.md from one sitting's criterion table and the baseline's.
 
-    python3 bench/report.py bench/data/criterion-SITTING.jsonl [bench/baseline-results.jsonl]
+    python3 bench/report.py bench/data/NAME-criterion.jsonl [bench/baseline-results.jsonl]
 
 formctl: criterion's median (95% CI) of one full run, from the sitting's
 reduced table (bench/criterion_reduce.py wrote it from target/criterion);
@@ -15,15 +15,15 @@ import os
 import statistics
 import sys
 
-from criterion_table import read_sitting
+from criterion_table import load_span, read_sitting
 
 if len(sys.argv) < 2:
-    sys.exit("usage: report.py bench/data/criterion-SITTING.jsonl [bench/baseline-results.jsonl]")
+    sys.exit("usage: report.py bench/data/NAME-criterion.jsonl [bench/baseline-results.jsonl]")
 machine, crit = read_sitting(sys.argv[1])
 base_path = sys.argv[2] if len(sys.argv) > 2 else "bench/baseline-results.jsonl"
 print(f"sitting: {machine['cpu']}, {machine['cores']} cores, commit {machine['commit']}"
       f"{' (uncommitted changes)' if machine.get('dirty') else ''}, {machine['date']}, "
-      f"load {machine.get('load_before')} -> {machine.get('load_after')}")
+      f"{load_span(machine)}")
 print()
 
 
