@@ -1,6 +1,7 @@
 //! Runs one of the benchmark cases in a loop, for a profiler:
 //! `cargo run --release -p formctl-sim --example profile -- paper-sampled 2000`
-//! then `perf record` the binary (see BENCHMARKS.md, "Where the time goes").
+//! then `perf record` the binary (see docs/benchmark-history.md, "Where the
+//! targets are missed, and what the profile shows").
 //! Cases: `paper-sampled`, `paper-continuous`, and the baseline's own
 //! instances `baseline-sampled-N`, `baseline-continuous-N` (written by
 //! `python3 bench/baseline_instance.py N`). A fourth argument names the

@@ -73,7 +73,7 @@ pub enum Method {
     Dopri5De,
     /// Dormand-Prince 8(5,3) with 7th-order dense output, from
     /// `differential-equations`: fewer steps at tight tolerances, more
-    /// evaluations per step (see BENCHMARKS.md for when it pays).
+    /// evaluations per step (see docs/benchmark-history.md for when it pays).
     Dop853,
 }
 
