@@ -70,7 +70,8 @@ def main():
     rows = sorted(estimates(root), key=lambda r: r["id"])
     if not rows:
         sys.exit(f"criterion_reduce: no estimates under {root}")
-    dirty = run("git", "status", "--porcelain", "--untracked-files=no")
+    # The sitting's own outputs (bench/data/) do not count as changes.
+    dirty = run("git", "status", "--porcelain", "--untracked-files=no", "--", ".", ":!bench/data")
     machine = {
         "case": "machine",
         "cpu": cpu_model(),
