@@ -26,11 +26,15 @@
 mod located;
 mod overrides;
 pub mod raw;
-mod robot;
 pub mod ros2;
-pub mod testbed;
 mod validate;
 mod write;
+
+/// The testbed's numbers behind a profile's defaults: the projection
+/// distance and the safety radius its collision test needs.
+pub mod testbed {
+    pub use super::validate::{PROFILE_PROJECTION, profile_safety_radius};
+}
 
 use std::fmt;
 use std::path::Path;

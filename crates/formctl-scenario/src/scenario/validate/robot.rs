@@ -1,14 +1,20 @@
 //! `[robot]`: what the agents are, and the one validator of the robot's
 //! own keys (projection, limits, wheels), shared by the robots a profile
 //! sets and the robots given key by key.
+//!
+//! A profile (`robot.profile`) names a testbed's robots and sets every
+//! robot key to the testbed's value (projection 0.05 m, the limits and
+//! wheels of [`formctl_core::testbed`]); a key given beside it overrides
+//! that value, in the robot the run models and in the testbed's rules
+//! alike. The robot's own controller then enforces each limit
+//! `limit_margin` below it.
 
 use formctl_core::testbed::{Profile, Testbed};
 use formctl_core::{Unicycle, Wheels};
-use formctl_sim::variants::{Headings, RobotModel, Stepping};
+use formctl_sim::variants::{Headings, RobotModel, Stepping, TestbedRobots};
 
-use super::raw::{RawInitial, RawRobot};
-use super::testbed::{self, PROFILE_PROJECTION};
-use super::validate::Errs;
+use super::{Errs, show};
+use crate::scenario::raw::{RawInitial, RawRobot};
 
 /// The robot's own keys, resolved. One rule for every key, with or
 /// without a profile: a given key must be a finite number > 0; a missing
@@ -188,29 +194,9 @@ pub(super) fn robot(
         }
         None | Some("unicycle") if profile.is_some() => {
             let headings = headings_of(e, given, drawn, init)?;
-            testbed::robots(e, r, profile?, headings, stepping)
+            profile_robots(e, r, profile?, headings, stepping)
         }
-        None | Some("single-integrator") => {
-            let why = "only for robot.model = \"unicycle\" (a single integrator has no heading, projection or wheels)";
-            e.forbid(
-                "simulation.stepping",
-                &stepping,
-                "applies to unicycles: a single integrator's hold is exact",
-            );
-            for (key, v) in [
-                ("robot.projection", r.projection),
-                ("robot.max_linear", r.max_linear),
-                ("robot.max_angular", r.max_angular),
-                ("robot.wheel_radius", r.wheel_radius),
-                ("robot.axle_length", r.axle_length),
-                ("robot.max_wheel_speed", r.max_wheel_speed),
-            ] {
-                e.forbid(key, &v, why);
-            }
-            e.forbid("initial.headings", &given, why);
-            e.forbid("initial.random.headings", &drawn, why);
-            Some(RobotModel::SingleIntegrator)
-        }
+        None | Some("single-integrator") => single_integrator(e, r, stepping, given, drawn),
         Some("unicycle") => {
             let keys = robot_keys(e, r, None);
             let headings = headings_of(e, given, drawn, init);
@@ -230,6 +216,35 @@ pub(super) fn robot(
             None
         }
     }
+}
+
+/// The paper's agents, single integrators: every unicycle key refused.
+fn single_integrator(
+    e: &mut Errs,
+    r: &RawRobot,
+    stepping: Option<Stepping>,
+    given: Option<&Vec<f64>>,
+    drawn: Option<&str>,
+) -> Option<RobotModel> {
+    let why = "only for robot.model = \"unicycle\" (a single integrator has no heading, projection or wheels)";
+    e.forbid(
+        "simulation.stepping",
+        &stepping,
+        "applies to unicycles: a single integrator's hold is exact",
+    );
+    for (key, v) in [
+        ("robot.projection", r.projection),
+        ("robot.max_linear", r.max_linear),
+        ("robot.max_angular", r.max_angular),
+        ("robot.wheel_radius", r.wheel_radius),
+        ("robot.axle_length", r.axle_length),
+        ("robot.max_wheel_speed", r.max_wheel_speed),
+    ] {
+        e.forbid(key, &v, why);
+    }
+    e.forbid("initial.headings", &given, why);
+    e.forbid("initial.random.headings", &drawn, why);
+    Some(RobotModel::SingleIntegrator)
 }
 
 /// Unicycles' initial headings: `initial.headings`, or
@@ -279,4 +294,75 @@ fn headings_of(
             None
         }
     }
+}
+
+/// `robot.profile`: `Some(None)` without one, `None` on an error.
+pub(super) fn profile(e: &mut Errs, raw: Option<&RawRobot>) -> Option<Option<Profile>> {
+    let Some(name) = raw.and_then(|r| r.profile.as_deref()) else {
+        return Some(None);
+    };
+    match Profile::from_name(name) {
+        Some(p) => Some(Some(p)),
+        None => {
+            let known: Vec<&str> = Profile::ALL.iter().map(|p| p.name()).collect();
+            e.push(
+                "robot.profile",
+                format!(
+                    "unknown profile `{name}`: known are {} (the current Robotarium simulator's robots, and those of the simulator on PyPI)",
+                    known.join(", ")
+                ),
+            );
+            None
+        }
+    }
+}
+
+/// The Robotarium's projection distance (`create_si_to_uni_mapping`), a
+/// profile's default `robot.projection` (m).
+pub const PROFILE_PROJECTION: f64 = 0.05;
+
+/// A profile's unicycles: the testbed with the keys given beside it, the
+/// robot's controller `limit_margin` below its limits, Euler stepping
+/// unless `simulation.stepping` says otherwise.
+fn profile_robots(
+    e: &mut Errs,
+    r: &RawRobot,
+    profile: Profile,
+    headings: Headings,
+    stepping: Option<Stepping>,
+) -> Option<RobotModel> {
+    let base = profile.testbed();
+    let keys = robot_keys(e, r, Some(&base));
+    let margin = match r.limit_margin {
+        None => Some(TestbedRobots::DEFAULT_MARGIN),
+        Some(m) if m.is_finite() && (0.0..0.5).contains(&m) => Some(m),
+        Some(m) => {
+            e.push(
+                "robot.limit_margin",
+                format!(
+                    "must be a fraction in [0, 0.5) (the share each limit is kept below the testbed's), got {}",
+                    show(m)
+                ),
+            );
+            None
+        }
+    };
+    let (keys, margin) = (keys?, margin?);
+    let tb = keys.over(base);
+    let robot = match tb.controller(keys.projection, margin) {
+        Ok(robot) => robot,
+        Err(err) => {
+            e.push("robot", err.to_string());
+            return None;
+        }
+    };
+    Some(RobotModel::Unicycle {
+        robot,
+        headings,
+        stepping: stepping.unwrap_or(Stepping::Euler),
+        testbed: Some(TestbedRobots {
+            testbed: tb,
+            margin,
+        }),
+    })
 }

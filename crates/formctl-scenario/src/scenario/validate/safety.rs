@@ -1,92 +1,16 @@
-//! The keys of a testbed's robots (`robot.profile`, `robot.limit_margin`)
-//! and of the barrier certificates (`[safety]`), validated like every other
-//! key: each error names its key.
-//!
-//! A profile sets every robot key to the testbed's value (projection 0.05
-//! m, the limits and wheels of [`formctl_core::testbed`]); a key given
-//! beside it overrides that value, in the robot the run models and in the
-//! testbed's rules alike. The robot's own controller then enforces each
-//! limit `limit_margin` below it.
+//! `[safety]`: the barrier certificates that keep the agents apart
+//! (none, centralized or local), their radius, gain, limits and arena,
+//! with a profile's testbed values as defaults; and the checks of the
+//! starts against them.
 
 use formctl_core::barrier::Arena;
-use formctl_core::testbed::{Profile, Testbed};
+use formctl_core::testbed::Testbed;
 use formctl_core::{Pose, Vec2, controlled_point};
-use formctl_sim::variants::{Barrier, Headings, RobotModel, Safety, Stepping, TestbedRobots};
+use formctl_sim::variants::{Barrier, RobotModel, Safety};
 
-use super::ScenarioError;
-use super::raw::{RawRobot, RawSafety};
-use super::validate::{Errs, show};
-
-/// `robot.profile`: `Some(None)` without one, `None` on an error.
-pub(super) fn profile(e: &mut Errs, raw: Option<&RawRobot>) -> Option<Option<Profile>> {
-    let Some(name) = raw.and_then(|r| r.profile.as_deref()) else {
-        return Some(None);
-    };
-    match Profile::from_name(name) {
-        Some(p) => Some(Some(p)),
-        None => {
-            let known: Vec<&str> = Profile::ALL.iter().map(|p| p.name()).collect();
-            e.push(
-                "robot.profile",
-                format!(
-                    "unknown profile `{name}`: known are {} (the current Robotarium simulator's robots, and those of the simulator on PyPI)",
-                    known.join(", ")
-                ),
-            );
-            None
-        }
-    }
-}
-
-/// The Robotarium's projection distance (`create_si_to_uni_mapping`), a
-/// profile's default `robot.projection` (m).
-pub const PROFILE_PROJECTION: f64 = 0.05;
-
-/// A profile's unicycles: the testbed with the keys given beside it, the
-/// robot's controller `limit_margin` below its limits, Euler stepping
-/// unless `simulation.stepping` says otherwise.
-pub(super) fn robots(
-    e: &mut Errs,
-    r: &RawRobot,
-    profile: Profile,
-    headings: Headings,
-    stepping: Option<Stepping>,
-) -> Option<RobotModel> {
-    let base = profile.testbed();
-    let keys = super::robot::robot_keys(e, r, Some(&base));
-    let margin = match r.limit_margin {
-        None => Some(TestbedRobots::DEFAULT_MARGIN),
-        Some(m) if m.is_finite() && (0.0..0.5).contains(&m) => Some(m),
-        Some(m) => {
-            e.push(
-                "robot.limit_margin",
-                format!(
-                    "must be a fraction in [0, 0.5) (the share each limit is kept below the testbed's), got {}",
-                    show(m)
-                ),
-            );
-            None
-        }
-    };
-    let (keys, margin) = (keys?, margin?);
-    let tb = keys.over(base);
-    let robot = match tb.controller(keys.projection, margin) {
-        Ok(robot) => robot,
-        Err(err) => {
-            e.push("robot", err.to_string());
-            return None;
-        }
-    };
-    Some(RobotModel::Unicycle {
-        robot,
-        headings,
-        stepping: stepping.unwrap_or(Stepping::Euler),
-        testbed: Some(TestbedRobots {
-            testbed: tb,
-            margin,
-        }),
-    })
-}
+use super::Errs;
+use crate::scenario::ScenarioError;
+use crate::scenario::raw::RawSafety;
 
 /// The default safety radius of a profile: the smallest `D_s` for which
 /// the certificate keeps the testbed's collision test clean whatever the
@@ -134,31 +58,7 @@ pub(super) fn safety(
             }
             return Some(None);
         }
-        Some("centralized") => {
-            e.forbid(
-                "safety.sensing_radius",
-                &s.sensing_radius,
-                "only for barrier = \"local\" (the centralized program sees every pair)",
-            );
-            Some(Barrier::Centralized)
-        }
-        Some("local") => e
-            .required(
-                "safety.sensing_radius",
-                s.sensing_radius,
-                "barrier = \"local\" needs how far an agent senses the others (length, > the barrier's radius)",
-            )
-            .and_then(|r| e.finite("safety.sensing_radius", r))
-            .map(|sensing_radius| Barrier::Local { sensing_radius }),
-        Some(other) => {
-            e.push(
-                "safety.barrier",
-                format!(
-                    "unknown barrier `{other}`: \"none\" (the default, the paper's law), \"centralized\" or \"local\""
-                ),
-            );
-            None
-        }
+        Some(name) => barrier(e, s, name),
     };
     let safety_radius = match (s.safety_radius, &testbed) {
         (Some(r), _) => e.finite("safety.safety_radius", r),
@@ -206,10 +106,43 @@ pub(super) fn safety(
     }))
 }
 
+/// `safety.barrier` other than "none": centralized, or local with its
+/// sensing radius.
+fn barrier(e: &mut Errs, s: &RawSafety, name: &str) -> Option<Barrier> {
+    match name {
+    "centralized" => {
+        e.forbid(
+            "safety.sensing_radius",
+            &s.sensing_radius,
+            "only for barrier = \"local\" (the centralized program sees every pair)",
+        );
+        Some(Barrier::Centralized)
+    }
+    "local" => e
+        .required(
+            "safety.sensing_radius",
+            s.sensing_radius,
+            "barrier = \"local\" needs how far an agent senses the others (length, > the barrier's radius)",
+        )
+        .and_then(|r| e.finite("safety.sensing_radius", r))
+        .map(|sensing_radius| Barrier::Local { sensing_radius }),
+    other => {
+        e.push(
+            "safety.barrier",
+            format!(
+                "unknown barrier `{other}`: \"none\" (the default, the paper's law), \"centralized\" or \"local\""
+            ),
+        );
+        None
+    }
+    }
+}
+
 /// The largest `safety.max_iterations` accepted: far beyond what an
 /// interior-point method needs, small enough that a step cannot stall.
 const MAX_ITERATIONS_CAP: i64 = 100_000;
 
+/// `safety.arena`: `[x_min, x_max, y_min, y_max]`, four finite numbers.
 fn arena(e: &mut Errs, a: &[f64]) -> Option<Arena> {
     if a.len() != 4 || a.iter().any(|v| !v.is_finite()) {
         e.push(
