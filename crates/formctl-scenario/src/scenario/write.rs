@@ -120,9 +120,34 @@ pub(super) fn resolved_toml(s: &Scenario) -> String {
     String::from_utf8(bytes).unwrap_or_default()
 }
 
-/// [`resolved_toml`] written to `w` as it is made.
+/// [`resolved_toml`] written to `w` as it is made: the sections in file
+/// order, each with every key it holds.
 pub(super) fn write_resolved_toml(s: &Scenario, w: &mut dyn std::io::Write) -> std::io::Result<()> {
     let mut o = Out { w, error: None };
+    for section in [
+        write_header,
+        write_controller,
+        write_formation,
+        write_topology,
+        write_target,
+        write_initial,
+        write_simulation,
+        write_stresses,
+        write_robot,
+        write_safety,
+        write_ros2,
+        write_output,
+    ] {
+        section(&mut o, s);
+    }
+    match o.error {
+        Some(e) => Err(e),
+        None => o.w.flush(),
+    }
+}
+
+/// The comment on what the file is, and `name`.
+fn write_header(o: &mut Out<'_>, s: &Scenario) {
     let _ = writeln!(
         o,
         "# Scenario {} resolved by formctl: formation presets as points, the graph",
@@ -134,7 +159,10 @@ pub(super) fn write_resolved_toml(s: &Scenario, w: &mut dyn std::io::Write) -> s
     }
     o.push('\n');
     let _ = writeln!(o, "name = {}", string(s.name()));
+}
 
+/// `[controller]`: the gains and the law's variant.
+fn write_controller(o: &mut Out<'_>, s: &Scenario) {
     let g = s.gains();
     let _ = write!(
         o,
@@ -150,10 +178,13 @@ pub(super) fn write_resolved_toml(s: &Scenario, w: &mut dyn std::io::Write) -> s
     if let Some(v) = law.max_speed {
         let _ = writeln!(o, "max_speed = {}", float(v));
     }
+}
 
+/// `[formation]` as its spec holds it (presets as points).
+fn write_formation(o: &mut Out<'_>, s: &Scenario) {
     o.push_str("\n[formation]\n");
     match s.formation_spec() {
-        FormationSpec::Points(points) => lines(&mut o, "points", points.iter().map(|&p| point(p))),
+        FormationSpec::Points(points) => lines(o, "points", points.iter().map(|&p| point(p))),
         FormationSpec::Polar { radii, angles } => {
             let _ = writeln!(o, "radii = {}", floats(radii));
             let _ = writeln!(o, "angles = {}", floats(angles));
@@ -161,7 +192,7 @@ pub(super) fn write_resolved_toml(s: &Scenario, w: &mut dyn std::io::Write) -> s
         FormationSpec::Spacings { radii, spacing } => {
             let _ = writeln!(o, "radii = {}", floats(radii));
             lines(
-                &mut o,
+                o,
                 "spacing",
                 spacing
                     .iter()
@@ -169,19 +200,25 @@ pub(super) fn write_resolved_toml(s: &Scenario, w: &mut dyn std::io::Write) -> s
             );
         }
     }
+}
 
+/// `[topology]` as explicit measures.
+fn write_topology(o: &mut Out<'_>, s: &Scenario) {
     o.push_str(
         "\n[topology]\n# [i, j, a_ij]: agent i measures agent j with weight a_ij (agents 1..N).\n",
     );
     lines(
-        &mut o,
+        o,
         "measures",
         s.topology()
             .edges()
             .iter()
             .map(|e| format!("[{}, {}, {}]", e.i + 1, e.j + 1, float(e.weight))),
     );
+}
 
+/// `[target]`: the motion and its keys.
+fn write_target(o: &mut Out<'_>, s: &Scenario) {
     o.push_str("\n[target]\n");
     match s.target().motion() {
         TargetMotion::Static { start } => {
@@ -227,14 +264,17 @@ pub(super) fn write_resolved_toml(s: &Scenario, w: &mut dyn std::io::Write) -> s
         }
         TargetMotion::Waypoints { points, speed } => {
             o.push_str("motion = \"waypoints\"\n");
-            lines(&mut o, "points", points.iter().map(|&p| point(p)));
+            lines(o, "points", points.iter().map(|&p| point(p)));
             let _ = writeln!(o, "speed = {}", float(*speed));
         }
     }
+}
 
+/// `[initial]`: the positions (and the unicycles' headings) as numbers.
+fn write_initial(o: &mut Out<'_>, s: &Scenario) {
     o.push_str("\n[initial]\n");
     lines(
-        &mut o,
+        o,
         "positions",
         s.initial_positions().iter().map(|&p| point(p)),
     );
@@ -250,7 +290,10 @@ pub(super) fn write_resolved_toml(s: &Scenario, w: &mut dyn std::io::Write) -> s
         // target, drawn, given), as the positions are.
         let _ = writeln!(o, "headings = {}", floats(&resolved));
     }
+}
 
+/// `[simulation]`, with the sampling's keys.
+fn write_simulation(o: &mut Out<'_>, s: &Scenario) {
     let sim = s.simulation();
     o.push_str("\n[simulation]\n");
     let _ = writeln!(o, "mode = {}", string(sim.mode.name()));
@@ -288,6 +331,11 @@ pub(super) fn write_resolved_toml(s: &Scenario, w: &mut dyn std::io::Write) -> s
     if let (RobotModel::Unicycle { stepping, .. }, Mode::Sampled { .. }) = (&v.robot, sim.mode) {
         let _ = writeln!(o, "stepping = {}", string(stepping.name()));
     }
+}
+
+/// `[noise]` and every `[[events]]`.
+fn write_stresses(o: &mut Out<'_>, s: &Scenario) {
+    let v = s.variants();
     if let Some(n) = &v.noise {
         let _ = write!(
             o,
@@ -308,7 +356,11 @@ pub(super) fn write_resolved_toml(s: &Scenario, w: &mut dyn std::io::Write) -> s
             string(ev.kind.name())
         );
     }
+}
 
+/// `[robot]` for unicycles: a profile's testbed values, or the keys given.
+fn write_robot(o: &mut Out<'_>, s: &Scenario) {
+    let v = s.variants();
     if let RobotModel::Unicycle {
         robot,
         testbed: Some(t),
@@ -344,7 +396,11 @@ pub(super) fn write_resolved_toml(s: &Scenario, w: &mut dyn std::io::Write) -> s
             }
         }
     }
+}
 
+/// `[safety]` with a barrier.
+fn write_safety(o: &mut Out<'_>, s: &Scenario) {
+    let v = s.variants();
     if let Some(safety) = &v.safety {
         o.push_str("\n[safety]\n");
         let _ = writeln!(o, "barrier = {}", string(safety.barrier.name()));
@@ -365,18 +421,15 @@ pub(super) fn write_resolved_toml(s: &Scenario, w: &mut dyn std::io::Write) -> s
         }
         let _ = writeln!(o, "max_iterations = {}", safety.max_iterations);
     }
+}
 
-    write_ros2(&mut o, s);
-
+/// `[output]`.
+fn write_output(o: &mut Out<'_>, s: &Scenario) {
     let out = s.output();
     o.push_str("\n[output]\n");
     let _ = writeln!(o, "fps = {}", out.fps);
     let _ = writeln!(o, "animation_seconds = {}", float(out.seconds));
     let _ = writeln!(o, "animation_size = {}", out.size);
-    match o.error {
-        Some(e) => Err(e),
-        None => o.w.flush(),
-    }
 }
 
 /// `[ros2]`, only when it differs from the defaults (so files without the
