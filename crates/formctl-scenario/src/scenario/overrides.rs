@@ -265,7 +265,15 @@ pub fn apply_override(doc: &mut Table, set: &str) -> Result<(), ScenarioError> {
         return Err(ScenarioError::new(path, "no value after `=`"));
     }
     let segments = parse_path(path).map_err(|m| ScenarioError::new(path, m))?;
-    // Every name must be a known key of its table.
+    check_known_keys(path, &segments)?;
+    let value = parse_value(value);
+    remove_alternatives(doc, &segments, &value);
+    set_at(doc, path, &segments, value)
+}
+
+/// Every name of `segments` must be a known key of its table, and an index
+/// may only follow the last.
+fn check_known_keys(path: &str, segments: &[Segment]) -> Result<(), ScenarioError> {
     let mut table_path = String::new();
     for (k, seg) in segments.iter().enumerate() {
         let Some(keys) = keys_of(&table_path) else {
@@ -300,9 +308,17 @@ pub fn apply_override(doc: &mut Table, set: &str) -> Result<(), ScenarioError> {
             ));
         }
     }
-    let value = parse_value(value);
-    remove_alternatives(doc, &segments, &value);
-    // Walk down, creating tables.
+    Ok(())
+}
+
+/// Sets `value` at `segments` (of `path`), creating the tables on the way;
+/// an index selects an entry of an array already in the file.
+fn set_at(
+    doc: &mut Table,
+    path: &str,
+    segments: &[Segment],
+    value: Value,
+) -> Result<(), ScenarioError> {
     let mut table = doc;
     let (last, parents) = segments
         .split_last()
