@@ -21,11 +21,12 @@ use super::integrator::{Dense, Integrator, OdeSystem, StepSink, StepVerdict};
 use super::noise::Sensors;
 use super::run::{Tally, first_bad_agent};
 use super::safety::SafetyFilter;
+use super::sampled_events::{drop_edges_of, remaining_spanning_tree};
 use super::switching::{EdgeAngles, Switching};
 use super::{Divergence, Observer, RunReport, Simulation, SolverStats, StateView, output_times};
 use crate::error::SimError;
 use crate::target::Target;
-use crate::variants::EventKind;
+use crate::variants::{EventKind, Noise};
 use formctl_core::{TWO_PI, Vec2};
 use std::cell::{Cell, RefCell};
 use std::ops::ControlFlow;
@@ -433,12 +434,7 @@ pub fn run(
         filter: filter.as_ref(),
         halted: &halted,
     };
-    // The integrator stops at every noise draw and every agent event.
-    let mut knots: Vec<f64> = variants.events.iter().map(|e| e.t).collect();
-    if let Some(spec) = noise {
-        let draws = (cfg.duration / spec.interval).floor() as u64;
-        knots.extend((1..=draws).map(|k| k as f64 * spec.interval));
-    }
+    let knots = knots(sim, noise);
     let mut outcomes = Vec::new();
     let mut next_event = 0;
     let mut on_knot = |t: f64, _y: &[f64]| {
@@ -456,21 +452,13 @@ pub fn run(
             if e.kind == EventKind::Remove {
                 d.present[e.agent] = false;
                 d.any_removed = true;
-                for k in 0..law.edges() {
-                    if angles.src[k] == e.agent || law.measured[k] == e.agent {
-                        d.edge_active[k] = false;
-                    }
-                }
+                drop_edges_of(&law, &angles.src, e.agent, &mut d.edge_active);
             }
             outcomes.push(EventOutcome {
                 t: e.t,
                 agent: e.agent,
                 kind: e.kind,
-                spanning_tree: super::sampled_events::remaining_spanning_tree(
-                    sim,
-                    &d.present,
-                    &d.edge_active,
-                ),
+                spanning_tree: remaining_spanning_tree(sim, &d.present, &d.edge_active),
             });
         }
     };
@@ -515,6 +503,17 @@ pub fn run(
         safety: filter.as_ref().map(|f| f.borrow().report()),
         ..reporter.tally.finish("continuous", t_end, solver)
     })
+}
+
+/// The instants the integrator stops at: every agent event and every
+/// noise draw.
+fn knots(sim: &Simulation, noise: Option<Noise>) -> Vec<f64> {
+    let mut knots: Vec<f64> = sim.variants().events.iter().map(|e| e.t).collect();
+    if let Some(spec) = noise {
+        let draws = (sim.config().duration / spec.interval).floor() as u64;
+        knots.extend((1..=draws).map(|k| k as f64 * spec.interval));
+    }
+    knots
 }
 
 /// The barrier certificate of a single-integrator simulation, if any.

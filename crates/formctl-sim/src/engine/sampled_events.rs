@@ -93,6 +93,18 @@ impl Agent {
         Vec2::new(self.x + dt * self.vx, self.y + dt * self.vy)
     }
 
+    /// The time of the next sample, number `k`: `phi_i + k h`, moved by
+    /// this agent's next jitter draw, a `fraction` of `h` (never before 0).
+    fn next_sample_time(&mut self, h: f64, fraction: f64) -> f64 {
+        let base = self.phase + self.k as f64 * h;
+        if fraction > 0.0 {
+            let u: f64 = self.jitter.random();
+            (base + (u - 0.5) * fraction * h).max(0.0)
+        } else {
+            base
+        }
+    }
+
     /// Moves the reference point to `t` (before a change of velocity).
     fn rebase(&mut self, t: f64) {
         if t != self.t_ref {
@@ -106,124 +118,13 @@ impl Agent {
 
 /// Runs the sampled loop event by event (see the module notes).
 pub fn run(sim: &Simulation, h: f64, observer: &mut dyn Observer) -> Result<RunReport, SimError> {
-    let variants = sim.variants();
-    let law = ClosedLoop::new(
-        sim.problem(),
-        &variants.law,
-        variants
-            .law
-            .radii_squared(sim.problem(), &sim.config().mode)?,
-    );
-    let mode = law.angle_error;
-    let n = law.agents();
-    let cfg = sim.config();
-    let duration = cfg.duration;
-    let sampling = &variants.sampling;
-    let delay = sampling.delay;
-    let jitter = sampling.jitter;
-    let phases = variants.phases(n, h);
-    let mut agents: Vec<Agent> = sim
-        .initial()
-        .iter()
-        .enumerate()
-        .map(|(i, p)| {
-            let mut rng = ChaCha8Rng::seed_from_u64(sampling.seed);
-            rng.set_stream(i as u64);
-            Agent {
-                x: p.x,
-                y: p.y,
-                t_ref: 0.0,
-                vx: 0.0,
-                vy: 0.0,
-                pending: VecDeque::new(),
-                k: 0,
-                phase: phases[i],
-                jitter: rng,
-                last_sample: f64::NEG_INFINITY,
-                moving: true,
-                present: true,
-            }
-        })
-        .collect();
-    let mut sensors = variants
-        .noise
-        .filter(|n| !n.is_zero())
-        .map(|spec| Sensors::new(spec, &law.offsets));
-    let src = super::continuous::edge_sources(&law);
-    let mut edge_active = vec![true; law.edges()];
-    let mut active = vec![true; n];
-    // The exact continuous alphahat per edge (recorded), and each agent's
-    // own tracked reading (what its law uses; the same without noise).
-    let p0 = sim.target().position(0.0);
-    let mut exact = vec![0.0; law.edges()];
-    law.raw_alphahat(
-        &agents.iter().map(|a| a.x).collect::<Vec<_>>(),
-        &agents.iter().map(|a| a.y).collect::<Vec<_>>(),
-        p0,
-        &mut exact,
-    )
-    .map_err(|OnTarget { agent }| SimError::AgentOnTarget {
-        agent: agent + 1,
-        distance: 0.0,
-    })?;
-    let mut own = exact.clone();
-    let runaway = sim.runaway_distance();
-    let record_step = cfg.record_every() as f64 * h;
-    let records = (duration / record_step * (1.0 + 1e-12)).floor() as u64;
-
-    let sample_time = |a: &mut Agent| -> f64 {
-        let base = a.phase + a.k as f64 * h;
-        if jitter > 0.0 {
-            let u: f64 = a.jitter.random();
-            (base + (u - 0.5) * jitter * h).max(0.0)
-        } else {
-            base
-        }
-    };
-    let mut heap = BinaryHeap::new();
-    for (i, a) in agents.iter_mut().enumerate() {
-        let t = sample_time(a);
-        if t <= duration {
-            heap.push(Event {
-                t,
-                what: What::Sample,
-                agent: i,
-            });
-        }
-    }
-    for (m, e) in variants.events.iter().enumerate() {
-        heap.push(Event {
-            t: e.t,
-            what: What::AgentEvent(m),
-            agent: e.agent,
-        });
-    }
-    for r in 0..=records {
-        let t = ((r as f64) * cfg.record_every() as f64) * h;
-        if t < duration {
-            heap.push(Event {
-                t: (r * cfg.record_every()) as f64 * h,
-                what: What::Record,
-                agent: 0,
-            });
-        }
-    }
-    heap.push(Event {
-        t: duration,
-        what: What::Record,
-        agent: 0,
-    });
-
-    let mut metrics = MetricsTracker::new(cfg.tolerance);
-    let mut stats = SolverStats::default();
-    let mut outcomes = Vec::new();
+    let duration = sim.config().duration;
+    let mut state = EventLoop::new(sim, h)?;
+    let mut heap = state.schedule();
     let mut divergence = None;
     let mut observer_stopped = false;
     let mut t_end = 0.0;
     let mut last_t = f64::NEG_INFINITY;
-    let mut xs = vec![0.0; n];
-    let mut ys = vec![0.0; n];
-
     while let Some(ev) = heap.pop() {
         let t = ev.t;
         if t > duration {
@@ -231,190 +132,30 @@ pub fn run(sim: &Simulation, h: f64, observer: &mut dyn Observer) -> Result<RunR
         }
         if t != last_t {
             last_t = t;
-            stats.steps += 1;
+            state.stats.steps += 1;
         }
         t_end = t;
-        match ev.what {
+        let step = match ev.what {
             What::Apply => {
-                let a = &mut agents[ev.agent];
-                if let Some(&(_, vx, vy)) = a.pending.front() {
-                    a.pending.pop_front();
-                    if a.moving && a.present {
-                        a.rebase(t);
-                        a.vx = vx;
-                        a.vy = vy;
-                    }
-                }
+                state.apply(ev.agent, t);
+                Ok(())
             }
             What::AgentEvent(m) => {
-                let e = variants.events[m];
-                let a = &mut agents[e.agent];
-                a.rebase(t);
-                a.vx = 0.0;
-                a.vy = 0.0;
-                a.pending.clear();
-                a.moving = false;
-                if e.kind == EventKind::Remove {
-                    a.present = false;
-                    active[e.agent] = false;
-                    for k in 0..law.edges() {
-                        if src[k] == e.agent || law.measured[k] == e.agent {
-                            edge_active[k] = false;
-                        }
-                    }
-                }
-                outcomes.push(EventOutcome {
-                    t,
-                    agent: e.agent,
-                    kind: e.kind,
-                    spanning_tree: remaining_spanning_tree(sim, &active, &edge_active),
-                });
+                state.agent_event(m, t);
+                Ok(())
             }
-            What::Sample => {
-                let i = ev.agent;
-                if !(agents[i].moving && agents[i].present) {
-                    continue;
-                }
-                // The agent's own position at t: check it as the hold check.
-                agents[i].rebase(t);
-                let me = Vec2::new(agents[i].x, agents[i].y);
-                let p0 = sim.target().position(t);
-                let d = (me - p0).norm();
-                if !d.is_finite() || d > runaway {
-                    divergence = Some(Divergence {
-                        t,
-                        agent: Some(i + 1),
-                        reason: if d.is_finite() {
-                            format!(
-                                "ran away: distance {d:.6e} to the target exceeds {runaway:.6e}"
-                            )
-                        } else {
-                            "the state became non-finite".into()
-                        },
-                    });
-                    break;
-                }
-                let v0 = sim.target().velocity(t);
-                if let Some(s) = sensors.as_mut() {
-                    s.draw(i);
-                }
-                let draws = sensors.as_ref().map(|s| s.of(i));
-                let agents_ref = &agents;
-                let pos = |j: usize| agents_ref[j].at(t);
-                let (own_ref, exact_ref) = (&mut own, &mut exact);
-                let u = law.command_with(
-                    i,
-                    pos,
-                    p0,
-                    v0,
-                    draws.as_ref(),
-                    Some(&edge_active),
-                    |k, raw, exact_raw| {
-                        own_ref[k] = ContinuousAngle::track_near(raw, own_ref[k]);
-                        exact_ref[k] = ContinuousAngle::track_near(exact_raw, exact_ref[k]);
-                        mode.from_reading(raw, own_ref[k], law.spacing[k])
-                    },
-                );
-                let u = match u {
-                    Ok(u) => u,
-                    Err(OnTarget { agent }) => {
-                        divergence = Some(Divergence {
-                            t,
-                            agent: Some(agent + 1),
-                            reason: "landed on the target (its local frame is undefined)".into(),
-                        });
-                        break;
-                    }
-                };
-                stats.rhs_evaluations += 1;
-                let a = &mut agents[i];
-                a.last_sample = t;
-                if delay == 0.0 {
-                    a.vx = u.x;
-                    a.vy = u.y;
-                } else {
-                    a.pending.push_back((t + delay, u.x, u.y));
-                    heap.push(Event {
-                        t: t + delay,
-                        what: What::Apply,
-                        agent: i,
-                    });
-                }
-                a.k += 1;
-                let next = sample_time(a);
-                if next <= duration {
-                    heap.push(Event {
-                        t: next,
-                        what: What::Sample,
-                        agent: i,
-                    });
-                }
+            What::Sample => state.sample(ev.agent, t, &mut heap),
+            What::Record => state.record(t, observer),
+        };
+        match step {
+            Ok(()) => {}
+            Err(Stop::Diverged(d)) => {
+                divergence = Some(d);
+                break;
             }
-            What::Record => {
-                let p0 = sim.target().position(t);
-                for (i, a) in agents.iter().enumerate() {
-                    let p = a.at(t);
-                    xs[i] = p.x;
-                    ys[i] = p.y;
-                    if a.present {
-                        let d = (p - p0).norm();
-                        if !d.is_finite() || d > runaway {
-                            divergence = Some(Divergence {
-                                t,
-                                agent: Some(i + 1),
-                                reason: if d.is_finite() {
-                                    format!(
-                                        "ran away: distance {d:.6e} to the target exceeds {runaway:.6e}"
-                                    )
-                                } else {
-                                    "the state became non-finite".into()
-                                },
-                            });
-                            break;
-                        }
-                    }
-                }
-                if divergence.is_some() {
-                    break;
-                }
-                // Edges whose measuring agent did not sample now: the exact
-                // angle at this instant, tracked on.
-                for k in 0..law.edges() {
-                    if !edge_active[k] || agents[src[k]].last_sample == t {
-                        continue;
-                    }
-                    let (pi, pj) = (
-                        Vec2::new(xs[src[k]], ys[src[k]]),
-                        Vec2::new(xs[law.measured[k]], ys[law.measured[k]]),
-                    );
-                    if let Ok(frame) = formctl_core::LocalFrame::of_agent(pi, p0) {
-                        let raw = formctl_core::alphahat(
-                            frame.measure_point(pi, p0),
-                            frame.measure_point(pi, pj),
-                        );
-                        exact[k] = ContinuousAngle::track_near(raw, exact[k]);
-                    }
-                }
-                let view = StateView {
-                    t,
-                    target: p0,
-                    xs: &xs,
-                    ys: &ys,
-                    alphahat: &exact,
-                    problem: sim.problem(),
-                    angle_error: mode,
-                    active: if active.iter().all(|&a| a) {
-                        None
-                    } else {
-                        Some(&active)
-                    },
-                    robot: None,
-                };
-                metrics.update(&view);
-                if observer.observe(&view).is_break() {
-                    observer_stopped = true;
-                    break;
-                }
+            Err(Stop::Observer) => {
+                observer_stopped = true;
+                break;
             }
         }
     }
@@ -427,13 +168,337 @@ pub fn run(sim: &Simulation, h: f64, observer: &mut dyn Observer) -> Result<RunR
         mode: "sampled",
         engine: "reference",
         t_end,
-        metrics: metrics.finish(),
-        solver: stats,
+        metrics: state.metrics.finish(),
+        solver: state.stats,
         divergence,
         stopped_by_observer: observer_stopped,
         chattering: None,
-        events: outcomes,
+        events: state.outcomes,
     })
+}
+
+/// Why the loop ends before the duration.
+enum Stop {
+    Diverged(Divergence),
+    Observer,
+}
+
+/// The loop's state between events: the agents, what they measure, and
+/// what the run reports.
+struct EventLoop<'a> {
+    sim: &'a Simulation,
+    law: ClosedLoop,
+    h: f64,
+    agents: Vec<Agent>,
+    sensors: Option<Sensors>,
+    /// The measuring agent of each edge.
+    src: Vec<usize>,
+    /// The edges still measured (both ends present).
+    edge_active: Vec<bool>,
+    /// The agents still present.
+    active: Vec<bool>,
+    /// The exact continuous alphahat per edge (recorded).
+    exact: Vec<f64>,
+    /// Each agent's own tracked reading, what its law uses (the same as
+    /// `exact` without noise).
+    own: Vec<f64>,
+    runaway: f64,
+    /// The recorded positions.
+    xs: Vec<f64>,
+    ys: Vec<f64>,
+    metrics: MetricsTracker,
+    stats: SolverStats,
+    outcomes: Vec<EventOutcome>,
+}
+
+impl<'a> EventLoop<'a> {
+    /// The agents at their starts, at rest, each with its phase and its
+    /// jitter stream; the angles measured at the start.
+    fn new(sim: &'a Simulation, h: f64) -> Result<Self, SimError> {
+        let variants = sim.variants();
+        let law = ClosedLoop::of(sim)?;
+        let n = law.agents();
+        let seed = variants.sampling.seed;
+        let phases = variants.phases(n, h);
+        let agents: Vec<Agent> = sim
+            .initial()
+            .iter()
+            .enumerate()
+            .map(|(i, p)| {
+                let mut rng = ChaCha8Rng::seed_from_u64(seed);
+                rng.set_stream(i as u64);
+                Agent {
+                    x: p.x,
+                    y: p.y,
+                    t_ref: 0.0,
+                    vx: 0.0,
+                    vy: 0.0,
+                    pending: VecDeque::new(),
+                    k: 0,
+                    phase: phases[i],
+                    jitter: rng,
+                    last_sample: f64::NEG_INFINITY,
+                    moving: true,
+                    present: true,
+                }
+            })
+            .collect();
+        let sensors = variants
+            .noise
+            .filter(|n| !n.is_zero())
+            .map(|spec| Sensors::new(spec, &law.offsets));
+        let mut exact = vec![0.0; law.edges()];
+        law.raw_alphahat(
+            &agents.iter().map(|a| a.x).collect::<Vec<_>>(),
+            &agents.iter().map(|a| a.y).collect::<Vec<_>>(),
+            sim.target().position(0.0),
+            &mut exact,
+        )
+        .map_err(|OnTarget { agent }| SimError::AgentOnTarget {
+            agent: agent + 1,
+            distance: 0.0,
+        })?;
+        Ok(EventLoop {
+            sim,
+            src: super::continuous::edge_sources(&law),
+            edge_active: vec![true; law.edges()],
+            active: vec![true; n],
+            own: exact.clone(),
+            exact,
+            runaway: sim.runaway_distance(),
+            xs: vec![0.0; n],
+            ys: vec![0.0; n],
+            metrics: MetricsTracker::new(sim.config().tolerance),
+            stats: SolverStats::default(),
+            outcomes: Vec::new(),
+            law,
+            h,
+            agents,
+            sensors,
+        })
+    }
+
+    /// The first events: every agent's first sample, the agent events, a
+    /// record every `record_every` periods and one at the end.
+    fn schedule(&mut self) -> BinaryHeap<Event> {
+        let cfg = self.sim.config();
+        let (h, duration, jitter) = (self.h, cfg.duration, self.sim.variants().sampling.jitter);
+        let mut heap = BinaryHeap::new();
+        for (i, a) in self.agents.iter_mut().enumerate() {
+            let t = a.next_sample_time(h, jitter);
+            if t <= duration {
+                heap.push(Event {
+                    t,
+                    what: What::Sample,
+                    agent: i,
+                });
+            }
+        }
+        for (m, e) in self.sim.variants().events.iter().enumerate() {
+            heap.push(Event {
+                t: e.t,
+                what: What::AgentEvent(m),
+                agent: e.agent,
+            });
+        }
+        let record_step = cfg.record_every() as f64 * h;
+        let records = (duration / record_step * (1.0 + 1e-12)).floor() as u64;
+        for r in 0..=records {
+            let t = ((r as f64) * cfg.record_every() as f64) * h;
+            if t < duration {
+                heap.push(Event {
+                    t: (r * cfg.record_every()) as f64 * h,
+                    what: What::Record,
+                    agent: 0,
+                });
+            }
+        }
+        heap.push(Event {
+            t: duration,
+            what: What::Record,
+            agent: 0,
+        });
+        heap
+    }
+
+    /// Agent `i`'s oldest pending command takes effect at `t`.
+    fn apply(&mut self, i: usize, t: f64) {
+        let a = &mut self.agents[i];
+        if let Some(&(_, vx, vy)) = a.pending.front() {
+            a.pending.pop_front();
+            if a.moving && a.present {
+                a.rebase(t);
+                a.vx = vx;
+                a.vy = vy;
+            }
+        }
+    }
+
+    /// Agent event `m` at `t`: its agent stops, or leaves with its edges.
+    fn agent_event(&mut self, m: usize, t: f64) {
+        let e = self.sim.variants().events[m];
+        let a = &mut self.agents[e.agent];
+        a.rebase(t);
+        a.vx = 0.0;
+        a.vy = 0.0;
+        a.pending.clear();
+        a.moving = false;
+        if e.kind == EventKind::Remove {
+            a.present = false;
+            self.active[e.agent] = false;
+            drop_edges_of(&self.law, &self.src, e.agent, &mut self.edge_active);
+        }
+        self.outcomes.push(EventOutcome {
+            t,
+            agent: e.agent,
+            kind: e.kind,
+            spanning_tree: remaining_spanning_tree(self.sim, &self.active, &self.edge_active),
+        });
+    }
+
+    /// Agent `i` samples at `t`: it checks its own position as the hold
+    /// check does, measures (noisy if asked), computes its command, which
+    /// takes effect now or `delay` later, and schedules its next sample.
+    fn sample(&mut self, i: usize, t: f64, heap: &mut BinaryHeap<Event>) -> Result<(), Stop> {
+        if !(self.agents[i].moving && self.agents[i].present) {
+            return Ok(());
+        }
+        self.agents[i].rebase(t);
+        let me = Vec2::new(self.agents[i].x, self.agents[i].y);
+        let p0 = self.sim.target().position(t);
+        let d = (me - p0).norm();
+        if let Some(d) = Divergence::of_distance(t, i, d, self.runaway) {
+            return Err(Stop::Diverged(d));
+        }
+        let v0 = self.sim.target().velocity(t);
+        if let Some(s) = self.sensors.as_mut() {
+            s.draw(i);
+        }
+        let draws = self.sensors.as_ref().map(|s| s.of(i));
+        let agents = &self.agents;
+        let pos = |j: usize| agents[j].at(t);
+        let (own, exact, law) = (&mut self.own, &mut self.exact, &self.law);
+        let u = law.command_with(
+            i,
+            pos,
+            p0,
+            v0,
+            draws.as_ref(),
+            Some(&self.edge_active),
+            |k, raw, exact_raw| {
+                own[k] = ContinuousAngle::track_near(raw, own[k]);
+                exact[k] = ContinuousAngle::track_near(exact_raw, exact[k]);
+                law.angle_error.from_reading(raw, own[k], law.spacing[k])
+            },
+        );
+        let u = u.map_err(|OnTarget { agent }| {
+            Stop::Diverged(Divergence {
+                t,
+                agent: Some(agent + 1),
+                reason: "landed on the target (its local frame is undefined)".into(),
+            })
+        })?;
+        self.stats.rhs_evaluations += 1;
+        let sampling = &self.sim.variants().sampling;
+        let a = &mut self.agents[i];
+        a.last_sample = t;
+        if sampling.delay == 0.0 {
+            a.vx = u.x;
+            a.vy = u.y;
+        } else {
+            a.pending.push_back((t + sampling.delay, u.x, u.y));
+            heap.push(Event {
+                t: t + sampling.delay,
+                what: What::Apply,
+                agent: i,
+            });
+        }
+        a.k += 1;
+        let next = a.next_sample_time(self.h, sampling.jitter);
+        if next <= self.sim.config().duration {
+            heap.push(Event {
+                t: next,
+                what: What::Sample,
+                agent: i,
+            });
+        }
+        Ok(())
+    }
+
+    /// The record at `t`: every position checked, the angles of the edges
+    /// not sampled now brought to `t`, the metrics updated and the state
+    /// shown to the observer.
+    fn record(&mut self, t: f64, observer: &mut dyn Observer) -> Result<(), Stop> {
+        let p0 = self.sim.target().position(t);
+        for (i, a) in self.agents.iter().enumerate() {
+            let p = a.at(t);
+            self.xs[i] = p.x;
+            self.ys[i] = p.y;
+            if a.present
+                && let Some(d) = Divergence::of_distance(t, i, (p - p0).norm(), self.runaway)
+            {
+                return Err(Stop::Diverged(d));
+            }
+        }
+        self.track_unsampled_edges(t, p0);
+        let view = StateView {
+            t,
+            target: p0,
+            xs: &self.xs,
+            ys: &self.ys,
+            alphahat: &self.exact,
+            problem: self.sim.problem(),
+            angle_error: self.law.angle_error,
+            active: if self.active.iter().all(|&a| a) {
+                None
+            } else {
+                Some(&self.active)
+            },
+            robot: None,
+        };
+        self.metrics.update(&view);
+        if observer.observe(&view).is_break() {
+            return Err(Stop::Observer);
+        }
+        Ok(())
+    }
+
+    /// Edges whose measuring agent did not sample at `t`: the exact angle
+    /// at this instant (of the recorded positions), tracked on.
+    fn track_unsampled_edges(&mut self, t: f64, p0: Vec2) {
+        let (xs, ys, src) = (&self.xs, &self.ys, &self.src);
+        for k in 0..self.law.edges() {
+            if !self.edge_active[k] || self.agents[src[k]].last_sample == t {
+                continue;
+            }
+            let (pi, pj) = (
+                Vec2::new(xs[src[k]], ys[src[k]]),
+                Vec2::new(xs[self.law.measured[k]], ys[self.law.measured[k]]),
+            );
+            if let Ok(frame) = formctl_core::LocalFrame::of_agent(pi, p0) {
+                let raw = formctl_core::alphahat(
+                    frame.measure_point(pi, p0),
+                    frame.measure_point(pi, pj),
+                );
+                self.exact[k] = ContinuousAngle::track_near(raw, self.exact[k]);
+            }
+        }
+    }
+}
+
+/// Drops the edges to and from `agent` (it left): `src` the measuring agent
+/// of each edge.
+pub(crate) fn drop_edges_of(
+    law: &ClosedLoop,
+    src: &[usize],
+    agent: usize,
+    edge_active: &mut [bool],
+) {
+    for k in 0..law.edges() {
+        if src[k] == agent || law.measured[k] == agent {
+            edge_active[k] = false;
+        }
+    }
 }
 
 /// Whether the agents still present, with the edges between them, contain a
