@@ -431,134 +431,94 @@ impl Variants {
     /// scenario key.
     pub fn validate(&self, problem: &Problem, mode: &Mode, duration: f64) -> Result<(), SimError> {
         self.law.validate(problem, mode)?;
-        let bad = |field: &str, value: f64, reason: &str| {
-            Err(SimError::InvalidValue {
-                field: field.into(),
-                value,
-                reason: reason.into(),
-            })
-        };
         if let Some(n) = &self.noise {
-            for (field, v) in [
-                ("noise.bearing", n.bearing),
-                ("noise.range", n.range),
-                ("noise.target_velocity", n.target_velocity),
-            ] {
-                if !(v.is_finite() && v >= 0.0) {
-                    return bad(
-                        field,
-                        v,
-                        "a standard deviation must be a finite number >= 0",
-                    );
-                }
-            }
-            if !(n.interval.is_finite() && n.interval > 0.0) {
-                return bad("noise.interval", n.interval, "must be a finite number > 0");
-            }
-            if n.range >= 0.5 {
-                return bad(
-                    "noise.range",
-                    n.range,
-                    "must be below 0.5: a factor 1 + n that can reach 0 or below would turn a measured distance inside out",
-                );
-            }
+            validate_noise(n)?;
         }
-        let s = &self.sampling;
-        let period = mode.period();
-        if !(s.delay.is_finite() && s.delay >= 0.0) {
-            return bad("simulation.delay", s.delay, "must be a finite number >= 0");
+        validate_sampling(&self.sampling, problem, mode.period())?;
+        self.validate_events(problem, duration)?;
+        if let Some(safety) = &self.safety {
+            self.validate_safety(safety, problem)?;
         }
-        if let Some(h) = period {
-            if s.delay > h {
-                return bad(
-                    "simulation.delay",
-                    s.delay,
-                    &format!("must not exceed the period simulation.period = {h}"),
-                );
-            }
-            if let Phases::Given(p) = &s.phases {
-                if p.len() != problem.agents() {
-                    return Err(SimError::LengthMismatch {
-                        field: "simulation.phases".into(),
-                        expected: problem.agents(),
-                        found: p.len(),
-                    });
-                }
-                for (k, &phi) in p.iter().enumerate() {
-                    if !(phi.is_finite() && (0.0..h).contains(&phi)) {
-                        return bad(
-                            &format!("simulation.phases[{k}]"),
-                            phi,
-                            &format!("a phase must lie in [0, h) = [0, {h})"),
-                        );
-                    }
-                }
-            }
+        if let RobotModel::Unicycle { headings, .. } = &self.robot {
+            self.validate_unicycles(headings, problem, mode)?;
         }
-        if !(s.jitter.is_finite() && (0.0..1.0).contains(&s.jitter)) {
-            return bad(
-                "simulation.jitter",
-                s.jitter,
-                "must be a fraction of the period in [0, 1)",
-            );
-        }
+        Ok(())
+    }
+
+    /// `[[events]]`: each of an agent of the problem, within the run, in
+    /// time order.
+    fn validate_events(&self, problem: &Problem, duration: f64) -> Result<(), SimError> {
         for (k, e) in self.events.iter().enumerate() {
             if e.agent >= problem.agents() {
-                return bad(
+                return Err(invalid(
                     &format!("events[{k}].agent"),
                     (e.agent + 1) as f64,
                     &format!("there are agents 1..={}", problem.agents()),
-                );
+                ));
             }
             if !(e.t.is_finite() && e.t > 0.0 && e.t < duration) {
-                return bad(
+                return Err(invalid(
                     &format!("events[{k}].t"),
                     e.t,
                     &format!(
                         "an event must happen within the run, 0 < t < simulation.duration = {duration}"
                     ),
-                );
+                ));
             }
         }
         if self.events.windows(2).any(|w| w[1].t < w[0].t) {
-            return bad("events", f64::NAN, "events must be listed in time order");
-        }
-        if let Some(safety) = &self.safety {
-            self.validate_safety(safety, problem)?;
-        }
-        if let RobotModel::Unicycle { headings, .. } = &self.robot {
-            if let Headings::Given(h) = headings {
-                if h.len() != problem.agents() {
-                    return Err(SimError::LengthMismatch {
-                        field: "initial.headings".into(),
-                        expected: problem.agents(),
-                        found: h.len(),
-                    });
-                }
-                for (k, &th) in h.iter().enumerate() {
-                    if !th.is_finite() {
-                        return bad(&format!("initial.headings[{k}]"), th, "must be finite");
-                    }
-                }
-            }
-            let unsupported = if !self.has_no_stress() {
-                Some("measurement noise, timing stresses (delay, phases, jitter) or [[events]]")
-            } else if matches!(mode, Mode::Continuous { .. })
-                && self.law.angle_error != AngleError::Continuous
-            {
-                Some("controller.angle_error other than \"continuous\" in continuous mode")
-            } else {
-                None
-            };
-            if let Some(what) = unsupported {
-                return bad(
-                    "robot.model",
-                    f64::NAN,
-                    &format!("the unicycle engines do not (yet) combine with {what}"),
-                );
-            }
+            return Err(invalid(
+                "events",
+                f64::NAN,
+                "events must be listed in time order",
+            ));
         }
         Ok(())
+    }
+
+    /// The unicycles' given headings, one finite angle per agent, and the
+    /// stresses and modes their engines do not cover.
+    fn validate_unicycles(
+        &self,
+        headings: &Headings,
+        problem: &Problem,
+        mode: &Mode,
+    ) -> Result<(), SimError> {
+        if let Headings::Given(h) = headings {
+            if h.len() != problem.agents() {
+                return Err(SimError::LengthMismatch {
+                    field: "initial.headings".into(),
+                    expected: problem.agents(),
+                    found: h.len(),
+                });
+            }
+            for (k, &th) in h.iter().enumerate() {
+                if !th.is_finite() {
+                    return Err(invalid(
+                        &format!("initial.headings[{k}]"),
+                        th,
+                        "must be finite",
+                    ));
+                }
+            }
+        }
+        let unsupported = if !self.has_no_stress() {
+            Some("measurement noise, timing stresses (delay, phases, jitter) or [[events]]")
+        } else if matches!(mode, Mode::Continuous { .. })
+            && self.law.angle_error != AngleError::Continuous
+        {
+            Some("controller.angle_error other than \"continuous\" in continuous mode")
+        } else {
+            None
+        };
+        match unsupported {
+            Some(what) => Err(invalid(
+                "robot.model",
+                f64::NAN,
+                &format!("the unicycle engines do not (yet) combine with {what}"),
+            )),
+            None => Ok(()),
+        }
     }
 
     /// The barrier's radius on the points it acts on: `safety_radius`, plus
@@ -568,14 +528,10 @@ impl Variants {
         self.safety.map(|s| s.point_radius(projection))
     }
 
+    /// `[safety]`: the barrier's numbers, its arena with room for its
+    /// radius, the agents it can take, and a formation it leaves room for.
     fn validate_safety(&self, safety: &Safety, problem: &Problem) -> Result<(), SimError> {
-        let bad = |field: &str, value: f64, reason: String| {
-            Err(SimError::InvalidValue {
-                field: field.into(),
-                value,
-                reason,
-            })
-        };
+        let bad = |field: &str, value: f64, reason: String| Err(invalid(field, value, &reason));
         let positive = |x: f64| x.is_finite() && x > 0.0;
         if !positive(safety.safety_radius) {
             return bad(
@@ -683,4 +639,93 @@ impl Variants {
             }
         }
     }
+}
+
+/// A value refused, naming its scenario key.
+fn invalid(field: &str, value: f64, reason: &str) -> SimError {
+    SimError::InvalidValue {
+        field: field.into(),
+        value,
+        reason: reason.into(),
+    }
+}
+
+/// `[noise]`: finite deviations `>= 0` (the range's below 0.5), a finite
+/// interval `> 0`.
+fn validate_noise(n: &Noise) -> Result<(), SimError> {
+    for (field, v) in [
+        ("noise.bearing", n.bearing),
+        ("noise.range", n.range),
+        ("noise.target_velocity", n.target_velocity),
+    ] {
+        if !(v.is_finite() && v >= 0.0) {
+            return Err(invalid(
+                field,
+                v,
+                "a standard deviation must be a finite number >= 0",
+            ));
+        }
+    }
+    if !(n.interval.is_finite() && n.interval > 0.0) {
+        return Err(invalid(
+            "noise.interval",
+            n.interval,
+            "must be a finite number > 0",
+        ));
+    }
+    if n.range >= 0.5 {
+        return Err(invalid(
+            "noise.range",
+            n.range,
+            "must be below 0.5: a factor 1 + n that can reach 0 or below would turn a measured distance inside out",
+        ));
+    }
+    Ok(())
+}
+
+/// The sampling's delay (at most the period `h`), phases (one per agent
+/// in `[0, h)`) and jitter (a fraction in `[0, 1)`).
+fn validate_sampling(s: &Sampling, problem: &Problem, period: Option<f64>) -> Result<(), SimError> {
+    if !(s.delay.is_finite() && s.delay >= 0.0) {
+        return Err(invalid(
+            "simulation.delay",
+            s.delay,
+            "must be a finite number >= 0",
+        ));
+    }
+    if let Some(h) = period {
+        if s.delay > h {
+            return Err(invalid(
+                "simulation.delay",
+                s.delay,
+                &format!("must not exceed the period simulation.period = {h}"),
+            ));
+        }
+        if let Phases::Given(p) = &s.phases {
+            if p.len() != problem.agents() {
+                return Err(SimError::LengthMismatch {
+                    field: "simulation.phases".into(),
+                    expected: problem.agents(),
+                    found: p.len(),
+                });
+            }
+            for (k, &phi) in p.iter().enumerate() {
+                if !(phi.is_finite() && (0.0..h).contains(&phi)) {
+                    return Err(invalid(
+                        &format!("simulation.phases[{k}]"),
+                        phi,
+                        &format!("a phase must lie in [0, h) = [0, {h})"),
+                    ));
+                }
+            }
+        }
+    }
+    if !(s.jitter.is_finite() && (0.0..1.0).contains(&s.jitter)) {
+        return Err(invalid(
+            "simulation.jitter",
+            s.jitter,
+            "must be a fraction of the period in [0, 1)",
+        ));
+    }
+    Ok(())
 }
