@@ -98,6 +98,131 @@ fn check_radii(radii: &[f64], agents: usize) -> Result<(), SimError> {
     Ok(())
 }
 
+/// A formation as `(R_i, d_i, given spacings d_ij)`, before the spacings
+/// of the angles are taken on the graph's edges.
+type Polar = (Vec<f64>, Vec<f64>, Option<Vec<f64>>);
+
+/// `formation.points`: `n` finite points, none on the target, as radii and
+/// angles.
+fn polar_of_points(points: &[Vec2], n: usize) -> Result<Polar, SimError> {
+    if points.len() != n {
+        return Err(SimError::LengthMismatch {
+            field: "formation.points".into(),
+            expected: n,
+            found: points.len(),
+        });
+    }
+    for (k, p) in points.iter().enumerate() {
+        if !p.is_finite() {
+            return Err(SimError::InvalidValue {
+                field: format!("formation.points[{k}]"),
+                value: if p.x.is_finite() { p.y } else { p.x },
+                reason: "must be finite".into(),
+            });
+        }
+        if p.norm() == 0.0 {
+            return Err(SimError::InvalidValue {
+                field: format!("formation.points[{k}]"),
+                value: 0.0,
+                reason: format!(
+                    "agent {}'s desired position is the target itself (R_{} would be 0)",
+                    k + 1,
+                    k + 1
+                ),
+            });
+        }
+    }
+    // hypot, not sqrt(x^2 + y^2): exact to the last bit for axis-aligned and
+    // symmetric points (a polygon of radius 2 has R_i = 2 exactly).
+    let radii: Vec<f64> = points.iter().map(|p| libm::hypot(p.x, p.y)).collect();
+    let angles = points
+        .iter()
+        .map(|p| wrap_to_two_pi(libm::atan2(p.y, p.x)))
+        .collect();
+    Ok((radii, angles, None))
+}
+
+/// `formation.radii` and `formation.angles`: `n` of each, the angles
+/// wrapped to `[0, 2 pi)`.
+fn polar_of_angles(radii: &[f64], angles: &[f64], n: usize) -> Result<Polar, SimError> {
+    check_radii(radii, n)?;
+    if angles.len() != n {
+        return Err(SimError::LengthMismatch {
+            field: "formation.angles".into(),
+            expected: n,
+            found: angles.len(),
+        });
+    }
+    for (k, &a) in angles.iter().enumerate() {
+        crate::error::require_finite(&format!("formation.angles[{k}]"), a)?;
+    }
+    Ok((
+        radii.to_vec(),
+        angles.iter().map(|&a| wrap_to_two_pi(a)).collect(),
+        None,
+    ))
+}
+
+/// `formation.radii` and `formation.spacing`: spacings in `[0, 2 pi)` on
+/// exactly the graph's edges, admissible (Definition 1); the angles are
+/// the admissible ones.
+fn spacings_on_edges(
+    radii: &[f64],
+    spacing: &[(usize, usize, f64)],
+    topology: &Topology,
+) -> Result<Polar, SimError> {
+    let n = topology.agents();
+    check_radii(radii, n)?;
+    let mut values = vec![f64::NAN; topology.edges().len()];
+    for &(i, j, d) in spacing {
+        if i >= n || j >= n {
+            return Err(SimError::AgentOutOfRange {
+                i: i + 1,
+                j: j + 1,
+                agent: if i >= n { i + 1 } else { j + 1 },
+                count: n,
+            });
+        }
+        if !(d.is_finite() && (0.0..TWO_PI).contains(&d)) {
+            return Err(SimError::InvalidValue {
+                field: format!("formation.spacing d_{}{}", i + 1, j + 1),
+                value: d,
+                reason: "d_ij must lie in [0, 2pi)".into(),
+            });
+        }
+        let Some(k) = topology.edge_index(i, j) else {
+            return Err(SimError::SpacingEdge {
+                i: i + 1,
+                j: j + 1,
+                reason: "the graph has no such edge".into(),
+            });
+        };
+        if !values[k].is_nan() {
+            return Err(SimError::SpacingEdge {
+                i: i + 1,
+                j: j + 1,
+                reason: "given twice".into(),
+            });
+        }
+        values[k] = d;
+    }
+    if let Some(k) = values.iter().position(|v| v.is_nan()) {
+        let e = topology.edges()[k];
+        return Err(SimError::SpacingEdge {
+            i: e.i + 1,
+            j: e.j + 1,
+            reason: "the graph has this edge but no spacing is given for it".into(),
+        });
+    }
+    match admissibility(topology, &values) {
+        Admissibility::Admissible(d) => Ok((radii.to_vec(), d, Some(values))),
+        Admissibility::Inadmissible { cycle, mismatch } => Err(SimError::Inadmissible {
+            cycle: cycle.agents.iter().map(|a| a + 1).collect(),
+            mismatch,
+        }),
+    }
+}
+
 impl Formation {
     /// Resolves a spec on a graph: lengths must match the graph, radii be
     /// finite and `> 0`, explicit spacings lie in `[0, 2pi)`, cover exactly
@@ -105,113 +230,10 @@ impl Formation {
     pub fn resolve(spec: &FormationSpec, topology: &Topology) -> Result<Self, SimError> {
         let n = topology.agents();
         let (radii, angles, given) = match spec {
-            FormationSpec::Points(points) => {
-                if points.len() != n {
-                    return Err(SimError::LengthMismatch {
-                        field: "formation.points".into(),
-                        expected: n,
-                        found: points.len(),
-                    });
-                }
-                for (k, p) in points.iter().enumerate() {
-                    if !p.is_finite() {
-                        return Err(SimError::InvalidValue {
-                            field: format!("formation.points[{k}]"),
-                            value: if p.x.is_finite() { p.y } else { p.x },
-                            reason: "must be finite".into(),
-                        });
-                    }
-                    if p.norm() == 0.0 {
-                        return Err(SimError::InvalidValue {
-                            field: format!("formation.points[{k}]"),
-                            value: 0.0,
-                            reason: format!(
-                                "agent {}'s desired position is the target itself (R_{} would be 0)",
-                                k + 1,
-                                k + 1
-                            ),
-                        });
-                    }
-                }
-                // hypot, not sqrt(x^2 + y^2): exact to the last bit for axis-aligned and
-                // symmetric points (a polygon of radius 2 has R_i = 2 exactly).
-                let radii: Vec<f64> = points.iter().map(|p| libm::hypot(p.x, p.y)).collect();
-                let angles = points
-                    .iter()
-                    .map(|p| wrap_to_two_pi(libm::atan2(p.y, p.x)))
-                    .collect();
-                (radii, angles, None)
-            }
-            FormationSpec::Polar { radii, angles } => {
-                check_radii(radii, n)?;
-                if angles.len() != n {
-                    return Err(SimError::LengthMismatch {
-                        field: "formation.angles".into(),
-                        expected: n,
-                        found: angles.len(),
-                    });
-                }
-                for (k, &a) in angles.iter().enumerate() {
-                    crate::error::require_finite(&format!("formation.angles[{k}]"), a)?;
-                }
-                (
-                    radii.clone(),
-                    angles.iter().map(|&a| wrap_to_two_pi(a)).collect(),
-                    None,
-                )
-            }
+            FormationSpec::Points(points) => polar_of_points(points, n)?,
+            FormationSpec::Polar { radii, angles } => polar_of_angles(radii, angles, n)?,
             FormationSpec::Spacings { radii, spacing } => {
-                check_radii(radii, n)?;
-                let mut values = vec![f64::NAN; topology.edges().len()];
-                for &(i, j, d) in spacing {
-                    if i >= n || j >= n {
-                        return Err(SimError::AgentOutOfRange {
-                            i: i + 1,
-                            j: j + 1,
-                            agent: if i >= n { i + 1 } else { j + 1 },
-                            count: n,
-                        });
-                    }
-                    if !(d.is_finite() && (0.0..TWO_PI).contains(&d)) {
-                        return Err(SimError::InvalidValue {
-                            field: format!("formation.spacing d_{}{}", i + 1, j + 1),
-                            value: d,
-                            reason: "d_ij must lie in [0, 2pi)".into(),
-                        });
-                    }
-                    let Some(k) = topology.edge_index(i, j) else {
-                        return Err(SimError::SpacingEdge {
-                            i: i + 1,
-                            j: j + 1,
-                            reason: "the graph has no such edge".into(),
-                        });
-                    };
-                    if !values[k].is_nan() {
-                        return Err(SimError::SpacingEdge {
-                            i: i + 1,
-                            j: j + 1,
-                            reason: "given twice".into(),
-                        });
-                    }
-                    values[k] = d;
-                }
-                if let Some(k) = values.iter().position(|v| v.is_nan()) {
-                    let e = topology.edges()[k];
-                    return Err(SimError::SpacingEdge {
-                        i: e.i + 1,
-                        j: e.j + 1,
-                        reason: "the graph has this edge but no spacing is given for it".into(),
-                    });
-                }
-                match admissibility(topology, &values) {
-                    Admissibility::Admissible(d) => (radii.clone(), d, Some(values)),
-                    Admissibility::Inadmissible { cycle, mismatch } => {
-                        return Err(SimError::Inadmissible {
-                            cycle: cycle.agents.iter().map(|a| a + 1).collect(),
-                            mismatch,
-                        });
-                    }
-                }
+                spacings_on_edges(radii, spacing, topology)?
             }
         };
         let spacing = given.unwrap_or_else(|| {
