@@ -606,6 +606,11 @@ pub fn block_width(n: usize, level: SimdLevel) -> usize {
 /// [`run`] in blocks of `B` lanes (see [`block_width`]); `registers`:
 /// a ring of one block of [`LANES`] runs in [`SmallRing`] between records
 /// (the tests compare it with the general kernel).
+// Kept whole on purpose: the loop mirrors the reference engine's sampled
+// loop (`engine::run::run_sampled`) step for step (sample, on-target
+// check, record, hold, runaway check), which the tests compare bit for
+// bit, and it swaps its buffers in place on the hot path. Cut it only
+// with the criterion bench (benches/) run before and after.
 fn run_blocks<const B: usize>(
     sim: &Simulation,
     h: f64,
