@@ -7,7 +7,8 @@
 //! the message names the agent, the step and the time; what was recorded
 //! up to then is written.
 
-use crate::{Progress, fail, read_file, valid_scenario};
+use crate::progress::Progress;
+use crate::{fail, read_file, valid_scenario};
 use clap::{ArgGroup, Args};
 use formctl_hil::{Hil, Link, qemu};
 use formctl_io::check::check_scenario_with;

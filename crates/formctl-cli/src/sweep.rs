@@ -6,9 +6,9 @@
 //! the engine refused, 2 usage, 130 interrupted by Ctrl-C (what finished is
 //! written and marked incomplete).
 
-use crate::{FormatArg, ModeArg, fail};
+use crate::fail;
+use crate::run::{FormatArg, ModeArg};
 use clap::{Args, Subcommand};
-use formctl_io::output::DataFormat;
 use formctl_io::sweep::{
     Plan, SweepArgs, SweepDefinition, SweepError, SweepOptions, merge, parse_shard, run_sweep,
 };
@@ -157,26 +157,13 @@ pub fn sweep(cmd: SweepCmd) -> ExitCode {
     if cmd.threads == Some(0) {
         return fail("--threads: must be at least 1");
     }
-    let format = match cmd.format {
-        FormatArg::Csv => DataFormat::Csv,
-        FormatArg::Parquet => {
-            if !cfg!(feature = "parquet") {
-                return fail(
-                    "--format parquet: this formctl was built without Parquet support; rebuild with `--features parquet`",
-                );
-            }
-            DataFormat::Parquet
-        }
+    let format = match cmd.format.data_format() {
+        Ok(f) => f,
+        Err(code) => return code,
     };
     let args = SweepArgs {
         sets: cmd.sets,
-        mode: cmd.mode.map(|m| {
-            match m {
-                ModeArg::Continuous => "continuous",
-                ModeArg::Sampled => "sampled",
-            }
-            .to_string()
-        }),
+        mode: cmd.mode.map(|m| m.name().to_string()),
         vary: cmd.vary,
         seeds: cmd.seeds,
     };

@@ -128,6 +128,34 @@ pub struct SafetyCheck {
 }
 
 impl CheckReport {
+    /// The report of a scenario that did not validate: its errors, and
+    /// nothing found (`formctl check` of an unreadable file uses it, so
+    /// that its JSON has the keys of every other report).
+    pub fn invalid(errors: Vec<ScenarioError>) -> Self {
+        CheckReport {
+            name: None,
+            errors,
+            warnings: Vec::new(),
+            admissible: None,
+            spanning_tree: None,
+            bounds: None,
+            period: None,
+            winding: None,
+            stability_boundary: None,
+            boundary_skipped: None,
+            equilibrium: None,
+            variant_boundary: None,
+            engine: None,
+            robot: None,
+            modes: None,
+            modes_skipped: None,
+            safety: None,
+            testbed: None,
+            stiffness: None,
+            compensated: false,
+        }
+    }
+
     /// Whether the scenario can run (warnings allowed).
     pub fn ok(&self) -> bool {
         self.errors.is_empty()
@@ -142,26 +170,9 @@ pub fn check_text(text: &str, sets: &[String], strict: bool) -> CheckReport {
         Err(errors) => {
             let inspection = inspect_scenario(text, sets);
             CheckReport {
-                name: None,
-                errors: errors.0,
-                warnings: Vec::new(),
                 admissible: inspection.as_ref().and_then(|i| i.admissible),
                 spanning_tree: inspection.and_then(|i| i.spanning_tree),
-                bounds: None,
-                period: None,
-                winding: None,
-                stability_boundary: None,
-                boundary_skipped: None,
-                equilibrium: None,
-                variant_boundary: None,
-                engine: None,
-                robot: None,
-                modes: None,
-                modes_skipped: None,
-                safety: None,
-                testbed: None,
-                stiffness: None,
-                compensated: false,
+                ..CheckReport::invalid(errors.0)
             }
         }
     }
