@@ -16,10 +16,11 @@
 use std::fmt::Write as _;
 
 use formctl_core::testbed::Testbed;
+use formctl_core::{Unicycle, Wheels};
 use formctl_scenario::scenario::Scenario;
 use formctl_sim::Mode;
 use formctl_sim::TargetMotion;
-use formctl_sim::variants::{Barrier, RobotModel};
+use formctl_sim::variants::{Barrier, Headings, RobotModel, Safety, TestbedRobots};
 
 /// The script's logic; `# @@HEADER@@` and `# @@SCENARIO@@` are replaced.
 const TEMPLATE: &str = include_str!("export/robotarium.py");
@@ -68,20 +69,54 @@ fn py_list(v: impl IntoIterator<Item = f64>) -> String {
 /// run).
 pub fn robotarium_script(scenario: &Scenario, source: &str) -> Result<String, Refusal> {
     let v = scenario.variants();
-    let RobotModel::Unicycle {
-        robot,
-        headings,
-        testbed: Some(t),
-        ..
-    } = &v.robot
-    else {
-        return Err(refuse(
+    let (robot, headings, t) = testbed_robots(&v.robot)?;
+    let h = testbed_period(scenario)?;
+    refuse_what_the_testbed_cannot_run(scenario, &t.testbed)?;
+    let target = target_dict(scenario)?;
+    let radii_sq = v
+        .law
+        .radii_squared(scenario.problem(), &scenario.simulation().mode)
+        .map_err(|e| refuse("controller.compensate_hold", e.to_string()))?;
+    let wheels = robot
+        .wheels()
+        .ok_or_else(|| refuse("robot", "a profile's robots have wheels"))?;
+
+    let mut d = String::new();
+    let _ = writeln!(d, "# ---- the scenario, resolved by formctl ----");
+    write_graph(&mut d, scenario);
+    write_law(&mut d, scenario, &radii_sq, &target);
+    write_robots(&mut d, scenario, robot, wheels, t, h);
+    write_initial_poses(&mut d, scenario, headings);
+    write_barrier(&mut d, v.safety.as_ref(), robot.projection());
+    let header = format!(
+        "# formctl export robotarium: scenario `{}` (from {source}), written by formctl {}.",
+        scenario.name(),
+        env!("CARGO_PKG_VERSION")
+    );
+    Ok(TEMPLATE
+        .replacen("# @@HEADER@@", &header, 1)
+        .replacen("# @@SCENARIO@@", d.trim_end(), 1))
+}
+
+/// The robot, its initial headings and its testbed, or the refusal of
+/// robots that are not a testbed profile's.
+fn testbed_robots(model: &RobotModel) -> Result<(&Unicycle, &Headings, &TestbedRobots), Refusal> {
+    match model {
+        RobotModel::Unicycle {
+            robot,
+            headings,
+            testbed: Some(t),
+            ..
+        } => Ok((robot, headings, t)),
+        _ => Err(refuse(
             "robot.profile",
             "a Robotarium experiment runs the testbed's differential-drive robots: set robot.profile = \"gternal\" (the current simulator) or \"gritsbot\" (the simulator on PyPI)",
-        ));
-    };
-    let tb = &t.testbed;
-    let real = tb.profile.testbed();
+        )),
+    }
+}
+
+/// The sampling period, which must be the testbed's step.
+fn testbed_period(scenario: &Scenario) -> Result<f64, Refusal> {
     let h = match scenario.simulation().mode {
         Mode::Sampled { period } => period,
         Mode::Continuous { .. } => {
@@ -100,6 +135,15 @@ pub fn robotarium_script(scenario: &Scenario, source: &str) -> Result<String, Re
             ),
         ));
     }
+    Ok(h)
+}
+
+/// Refuses, in this order: more robots than the testbed has, stresses the
+/// script does not carry, limits above the testbed's (`tb` is the
+/// scenario's, compared with its profile's own), other wheels, and starts
+/// outside the arena.
+fn refuse_what_the_testbed_cannot_run(scenario: &Scenario, tb: &Testbed) -> Result<(), Refusal> {
+    let real = tb.profile.testbed();
     if scenario.agents() > Testbed::MAX_ROBOTS {
         return Err(refuse(
             "formation",
@@ -110,7 +154,7 @@ pub fn robotarium_script(scenario: &Scenario, source: &str) -> Result<String, Re
             ),
         ));
     }
-    if !v.has_no_stress() {
+    if !scenario.variants().has_no_stress() {
         return Err(refuse(
             "noise",
             "the script carries exact measurements and synchronous sampling: measurement noise, delay, phases, jitter and [[events]] are not exported",
@@ -162,20 +206,14 @@ pub fn robotarium_script(scenario: &Scenario, source: &str) -> Result<String, Re
             ),
         ));
     }
-    let target = target_dict(scenario)?;
-    let law = v.law;
-    let radii_sq = law
-        .radii_squared(scenario.problem(), &scenario.simulation().mode)
-        .map_err(|e| refuse("controller.compensate_hold", e.to_string()))?;
-    let axles = scenario.initial_positions();
-    let theta =
-        formctl_sim::initial::initial_headings(headings, axles, scenario.target().position(0.0));
-    let whole = (scenario.simulation().duration / h + 1e-9).floor() as u64;
+    Ok(())
+}
 
-    let mut d = String::new();
+/// `N`, `EDGES` (`(i, j, a_ij, d_ij)`, by `i`) and `OFFSETS` (where each
+/// robot's edges start, then their count).
+fn write_graph(d: &mut String, scenario: &Scenario) {
     let topo = scenario.topology();
     let spacing = scenario.formation().spacing();
-    let _ = writeln!(d, "# ---- the scenario, resolved by formctl ----");
     let _ = writeln!(d, "N = {}", scenario.agents());
     let _ = writeln!(
         d,
@@ -198,6 +236,12 @@ pub fn robotarium_script(scenario: &Scenario, source: &str) -> Result<String, Re
         .chain(std::iter::once(topo.edges().len().to_string()))
         .collect();
     let _ = writeln!(d, "OFFSETS = [{}]", offsets.join(", "));
+}
+
+/// The gains, `R_i^2` (compensated for the hold when the law is), the
+/// angle-error mode, the speed limit and the target's motion.
+fn write_law(d: &mut String, scenario: &Scenario, radii_sq: &[f64], target: &str) {
+    let law = scenario.variants().law;
     let g = scenario.gains();
     let _ = writeln!(
         d,
@@ -224,16 +268,27 @@ pub fn robotarium_script(scenario: &Scenario, source: &str) -> Result<String, Re
         law.max_speed.map_or("None".to_string(), py)
     );
     let _ = writeln!(d, "TARGET = {target}");
+}
+
+/// The robots' own limits (`margin` below the testbed's), their wheels,
+/// the step `h` and how many whole steps the run lasts.
+fn write_robots(
+    d: &mut String,
+    scenario: &Scenario,
+    robot: &Unicycle,
+    wheels: &Wheels,
+    t: &TestbedRobots,
+    h: f64,
+) {
+    let duration = scenario.simulation().duration;
+    let whole = (duration / h + 1e-9).floor() as u64;
     let _ = writeln!(
         d,
         "# The robots ({}), their own limits {} below the testbed's.",
-        tb.profile.name(),
+        t.testbed.profile.name(),
         py(t.margin)
     );
     let _ = writeln!(d, "PROJECTION = {}", py(robot.projection()));
-    let wheels = robot
-        .wheels()
-        .ok_or_else(|| refuse("robot", "a profile's robots have wheels"))?;
     let _ = writeln!(d, "MAX_LINEAR = {}", py(robot.max_linear()));
     let _ = writeln!(d, "MAX_ANGULAR = {}", py(robot.max_angular()));
     let _ = writeln!(d, "WHEEL_RADIUS = {}", py(wheels.wheel_radius));
@@ -247,56 +302,57 @@ pub fn robotarium_script(scenario: &Scenario, source: &str) -> Result<String, Re
     let _ = writeln!(
         d,
         "ITERATIONS = {whole}  # whole steps of DT in simulation.duration = {}",
-        py(scenario.simulation().duration)
+        py(duration)
     );
+}
+
+/// `INITIAL_POSES`: the axles' `x`, `y` and the headings, one row each.
+fn write_initial_poses(d: &mut String, scenario: &Scenario, headings: &Headings) {
+    let axles = scenario.initial_positions();
+    let theta =
+        formctl_sim::initial::initial_headings(headings, axles, scenario.target().position(0.0));
     let _ = writeln!(d, "# Initial poses: axles and headings.");
     let _ = writeln!(d, "INITIAL_POSES = np.array([");
     let _ = writeln!(d, "    {},", py_list(axles.iter().map(|a| a.x)));
     let _ = writeln!(d, "    {},", py_list(axles.iter().map(|a| a.y)));
     let _ = writeln!(d, "    {},", py_list(theta.iter().copied()));
     let _ = writeln!(d, "])");
-    match &v.safety {
-        None => {
-            let _ = writeln!(d, "BARRIER = None");
-        }
-        Some(s) => {
-            let radius = s.point_radius(robot.projection());
-            let arena = s.arena.map_or("None".to_string(), |a| {
-                format!(
-                    "({}, {}, {}, {})",
-                    py(a.x_min),
-                    py(a.x_max),
-                    py(a.y_min),
-                    py(a.y_max)
-                )
-            });
-            let sensing = match s.barrier {
-                Barrier::Local { sensing_radius } => py(sensing_radius),
-                Barrier::Centralized => "None".into(),
-            };
-            let _ = writeln!(
-                d,
-                "# The barrier certificate: radius on the points = safety_radius + projection."
-            );
-            let _ = writeln!(
-                d,
-                "BARRIER = {{\"kind\": \"{}\", \"radius\": {}, \"gain\": {}, \"magnitude_limit\": {}, \"arena\": {arena}, \"sensing_radius\": {sensing}, \"max_iterations\": {}}}",
-                s.barrier.name(),
-                py(radius),
-                py(s.gain),
-                py(s.magnitude_limit),
-                s.max_iterations
-            );
-        }
-    }
-    let header = format!(
-        "# formctl export robotarium: scenario `{}` (from {source}), written by formctl {}.",
-        scenario.name(),
-        env!("CARGO_PKG_VERSION")
+}
+
+/// `BARRIER`: `None`, or the certificate's kind, its radius on the points
+/// (`D_s` plus the `projection`), gain, magnitude limit, arena, sensing
+/// radius and iteration cap.
+fn write_barrier(d: &mut String, safety: Option<&Safety>, projection: f64) {
+    let Some(s) = safety else {
+        let _ = writeln!(d, "BARRIER = None");
+        return;
+    };
+    let arena = s.arena.map_or("None".to_string(), |a| {
+        format!(
+            "({}, {}, {}, {})",
+            py(a.x_min),
+            py(a.x_max),
+            py(a.y_min),
+            py(a.y_max)
+        )
+    });
+    let sensing = match s.barrier {
+        Barrier::Local { sensing_radius } => py(sensing_radius),
+        Barrier::Centralized => "None".into(),
+    };
+    let _ = writeln!(
+        d,
+        "# The barrier certificate: radius on the points = safety_radius + projection."
     );
-    Ok(TEMPLATE
-        .replacen("# @@HEADER@@", &header, 1)
-        .replacen("# @@SCENARIO@@", d.trim_end(), 1))
+    let _ = writeln!(
+        d,
+        "BARRIER = {{\"kind\": \"{}\", \"radius\": {}, \"gain\": {}, \"magnitude_limit\": {}, \"arena\": {arena}, \"sensing_radius\": {sensing}, \"max_iterations\": {}}}",
+        s.barrier.name(),
+        py(s.point_radius(projection)),
+        py(s.gain),
+        py(s.magnitude_limit),
+        s.max_iterations
+    );
 }
 
 /// The target's motion as the script's `TARGET` dict.
