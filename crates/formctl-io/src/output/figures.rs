@@ -24,7 +24,6 @@ pub fn write_figures(
     title: &str,
 ) -> Result<Vec<PathBuf>, OutputError> {
     let n = rec.agents;
-    let problem = scenario.problem();
     // A swarm is drawn by every k-th agent (and the edges those agents
     // measure), as the animation and the viewer draw it; the titles say so.
     let stride = n.div_ceil(MAX_FIGURE_AGENTS).max(1);
@@ -36,23 +35,115 @@ pub fn write_figures(
     } else {
         title
     };
-    let agents: Vec<Vec<(f64, f64)>> = shown
+    let mut figures = vec![
+        trajectory_figure(scenario, rec, &shown, stride, title)?,
+        error_figure(scenario, rec, &shown, stride, title)?,
+    ];
+    if n <= MAX_FIGURE_AGENTS {
+        figures.push(topology_figure(scenario)?);
+    }
+    if let Some(rb) = rec.robot.as_ref() {
+        let panels = wheel_panels(rec, rb);
+        let (ww, wh) = plot::WHEEL_SPEED_SIZE;
+        figures.push(plot::render_wheel_speeds(
+            &plot::WheelSpeedFigure {
+                title,
+                t: &rec.t,
+                panels: &panels,
+            },
+            ww,
+            wh,
+        )?);
+    }
+    // Each figure is drawn once; the PNG is its SVG rasterised.
+    let mut written = Vec::new();
+    for format in [ImageFormat::Png, ImageFormat::Svg] {
+        for fig in &figures {
+            let p = dir.join(format!("{}.{}", fig.name, format.extension()));
+            fig.write(&p, format)?;
+            written.push(p);
+        }
+    }
+    Ok(written)
+}
+
+/// The path of agent `i` (0-based) over the records.
+fn path_of(rec: &Recording, i: usize) -> Vec<(f64, f64)> {
+    (0..rec.len())
+        .map(|r| {
+            let p = rec.position(r, i);
+            (p.x, p.y)
+        })
+        .collect()
+}
+
+/// `trajectories`: the `shown` agents' paths, the target's, and the desired
+/// shape (every `stride`-th point) around the target's final position; for
+/// unicycles, their axles and headings too.
+fn trajectory_figure(
+    scenario: &Scenario,
+    rec: &Recording,
+    shown: &[usize],
+    stride: usize,
+    title: &str,
+) -> Result<plot::Figure, OutputError> {
+    let agents: Vec<Vec<(f64, f64)>> = shown.iter().map(|&i| path_of(rec, i)).collect();
+    let target: Vec<(f64, f64)> = rec.target.iter().map(|p| (p.x, p.y)).collect();
+    let desired = desired_final(scenario, rec, stride);
+    let traj = TrajectoryFigure {
+        title,
+        agents: &agents,
+        target: &target,
+        desired_final: &desired,
+        safety: safety_radius(scenario),
+    };
+    let (tw, th) = plot::TRAJECTORY_SIZE;
+    let Some(rb) = rec.robot.as_ref() else {
+        return Ok(plot::render_trajectories(&traj, tw, th)?);
+    };
+    let n = rec.agents;
+    let axles: Vec<Vec<(f64, f64)>> = shown
         .iter()
         .map(|&i| {
             (0..rec.len())
                 .map(|r| {
-                    let p = rec.position(r, i);
-                    (p.x, p.y)
+                    let a = rb.axle[r * n + i];
+                    (a.x, a.y)
                 })
                 .collect()
         })
         .collect();
-    let target: Vec<(f64, f64)> = rec.target.iter().map(|p| (p.x, p.y)).collect();
+    // Headings at 16 regular instants (and the last).
+    let every = (rec.len() / 16).max(1);
+    let headings: Vec<Vec<(f64, f64, f64)>> = shown
+        .iter()
+        .map(|&i| {
+            (0..rec.len())
+                .filter(|r| r % every == 0 || r + 1 == rec.len())
+                .map(|r| {
+                    let k = r * n + i;
+                    (rb.axle[k].x, rb.axle[k].y, rb.theta[k])
+                })
+                .collect()
+        })
+        .collect();
+    Ok(plot::render_robot_trajectories(
+        &traj,
+        &plot::RobotOverlay {
+            axles: &axles,
+            headings: &headings,
+        },
+        tw,
+        th,
+    )?)
+}
+
+/// The desired shape's every `stride`-th point around the target's final
+/// position. The pattern turns: it is rotated as the agents settled (agent
+/// 1's angle `atan2(p_1 - p_0) - atan2(c_1)`), so the reader compares shapes.
+fn desired_final(scenario: &Scenario, rec: &Recording, stride: usize) -> Vec<(f64, f64)> {
     let last_target = rec.target.last().copied().unwrap_or_default();
-    // The pattern turns: place the desired shape around the target's final
-    // position, rotated as the agents settled (agent 1's angle), so the
-    // reader compares shapes.
-    let points = problem.formation().points();
+    let points = scenario.problem().formation().points();
     let turn = match (points.first(), rec.len().checked_sub(1)) {
         (Some(first), Some(r)) => {
             let p = rec.position(r, 0) - last_target;
@@ -61,7 +152,7 @@ pub fn write_figures(
         _ => 0.0,
     };
     let (s, c) = turn.sin_cos();
-    let desired: Vec<(f64, f64)> = points
+    points
         .iter()
         .step_by(stride)
         .map(|q| {
@@ -70,7 +161,22 @@ pub fn write_figures(
                 last_target.y + s * q.x + c * q.y,
             )
         })
-        .collect();
+        .collect()
+}
+
+/// `errors`: the `shown` agents' radial errors `|p_i - p_0| - R_i`, the
+/// spacing errors `alphahat_ij - d_ij` of the edges they measure (at most
+/// `4 MAX_FIGURE_AGENTS`), and every pair's distance up to 64 agents (the
+/// closest pair's beyond).
+fn error_figure(
+    scenario: &Scenario,
+    rec: &Recording,
+    shown: &[usize],
+    stride: usize,
+    title: &str,
+) -> Result<plot::Figure, OutputError> {
+    let n = rec.agents;
+    let problem = scenario.problem();
     let radial: Vec<(String, Vec<f64>)> = shown
         .iter()
         .map(|&i| {
@@ -116,118 +222,47 @@ pub fn write_figures(
             .map(|r| min_pair(rec, r).unwrap_or(f64::NAN))
             .collect();
     }
-    let small = n <= MAX_FIGURE_AGENTS;
+    let (ew, eh) = plot::ERROR_SIZE;
+    Ok(plot::render_errors(
+        &ErrorFigure {
+            title,
+            t: &rec.t,
+            radial: &radial,
+            spacing: &spacing,
+            pairs: &pairs,
+            min_pair: &min_pair_series,
+        },
+        ew,
+        eh,
+    )?)
+}
+
+/// `topology`: who measures whom, the agents at the formation's points.
+fn topology_figure(scenario: &Scenario) -> Result<plot::Figure, OutputError> {
+    let problem = scenario.problem();
     let edges: Vec<(usize, usize, f64)> = problem
         .topology()
         .edges()
         .iter()
-        .filter(|_| small)
         .map(|e| (e.i, e.j, e.weight))
         .collect();
-    let layout: Vec<(f64, f64)> = points
+    let layout: Vec<(f64, f64)> = problem
+        .formation()
+        .points()
         .iter()
-        .filter(|_| small)
         .map(|q| (q.x, q.y))
         .collect();
-    let (tw, th) = plot::TRAJECTORY_SIZE;
-    let (ew, eh) = plot::ERROR_SIZE;
     let (gw, gh) = plot::TOPOLOGY_SIZE;
-    let traj = TrajectoryFigure {
-        title,
-        agents: &agents,
-        target: &target,
-        desired_final: &desired,
-        safety: safety_radius(scenario),
-    };
-    let trajectories = match rec.robot.as_ref() {
-        None => plot::render_trajectories(&traj, tw, th)?,
-        Some(rb) => {
-            let axles: Vec<Vec<(f64, f64)>> = shown
-                .iter()
-                .map(|&i| {
-                    (0..rec.len())
-                        .map(|r| {
-                            let a = rb.axle[r * n + i];
-                            (a.x, a.y)
-                        })
-                        .collect()
-                })
-                .collect();
-            // Headings at 16 regular instants (and the last).
-            let every = (rec.len() / 16).max(1);
-            let headings: Vec<Vec<(f64, f64, f64)>> = shown
-                .iter()
-                .map(|&i| {
-                    (0..rec.len())
-                        .filter(|r| r % every == 0 || r + 1 == rec.len())
-                        .map(|r| {
-                            let k = r * n + i;
-                            (rb.axle[k].x, rb.axle[k].y, rb.theta[k])
-                        })
-                        .collect()
-                })
-                .collect();
-            plot::render_robot_trajectories(
-                &traj,
-                &plot::RobotOverlay {
-                    axles: &axles,
-                    headings: &headings,
-                },
-                tw,
-                th,
-            )?
-        }
-    };
-    let mut figures = vec![
-        trajectories,
-        plot::render_errors(
-            &ErrorFigure {
-                title,
-                t: &rec.t,
-                radial: &radial,
-                spacing: &spacing,
-                pairs: &pairs,
-                min_pair: &min_pair_series,
-            },
-            ew,
-            eh,
-        )?,
-    ];
-    if n <= MAX_FIGURE_AGENTS {
-        figures.push(plot::render_topology(
-            &TopologyFigure {
-                title: &format!("{} — who measures whom", scenario.name()),
-                positions: &layout,
-                target: (0.0, 0.0),
-                edges: &edges,
-            },
-            gw,
-            gh,
-        )?);
-    }
-    if let Some(rb) = rec.robot.as_ref() {
-        let panels = wheel_panels(rec, rb);
-        let (ww, wh) = plot::WHEEL_SPEED_SIZE;
-        figures.push(plot::render_wheel_speeds(
-            &plot::WheelSpeedFigure {
-                title,
-                t: &rec.t,
-                panels: &panels,
-            },
-            ww,
-            wh,
-        )?);
-    }
-    // Each figure is drawn once; the PNG is its SVG rasterised.
-    let mut written = Vec::new();
-    for format in [ImageFormat::Png, ImageFormat::Svg] {
-        for fig in &figures {
-            let p = dir.join(format!("{}.{}", fig.name, format.extension()));
-            fig.write(&p, format)?;
-            written.push(p);
-        }
-    }
-    Ok(written)
+    Ok(plot::render_topology(
+        &TopologyFigure {
+            title: &format!("{} — who measures whom", scenario.name()),
+            positions: &layout,
+            target: (0.0, 0.0),
+            edges: &edges,
+        },
+        gw,
+        gh,
+    )?)
 }
 
 /// The panels of `wheel_speeds.{png,svg}`: with wheels, the right and
