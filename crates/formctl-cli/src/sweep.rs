@@ -6,15 +6,16 @@
 //! the engine refused, 2 usage, 130 interrupted by Ctrl-C (what finished is
 //! written and marked incomplete).
 
-use crate::fail;
 use crate::run::{FormatArg, ModeArg};
+use crate::{fail, read_file};
 use clap::{Args, Subcommand};
 use formctl_io::sweep::{
-    Plan, SweepArgs, SweepDefinition, SweepError, SweepOptions, merge, parse_shard, run_sweep,
+    Plan, SweepArgs, SweepDefinition, SweepError, SweepOptions, SweepOutcome, merge, parse_shard,
+    run_sweep,
 };
 use indicatif::{ProgressBar, ProgressStyle};
 use std::io::IsTerminal;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::sync::atomic::{AtomicBool, Ordering};
 
@@ -107,7 +108,8 @@ fn share(k: usize, n: usize) -> String {
     formctl_io::sweep::summary::pct(k as u64, n as u64)
 }
 
-/// `formctl sweep ...`.
+/// `formctl sweep ...`: validate the plan, run it (a progress bar on a
+/// terminal, Ctrl-C stopping it cleanly), say what was written.
 pub fn sweep(cmd: SweepCmd) -> ExitCode {
     if let Some(SweepAction::Merge {
         dir,
@@ -115,40 +117,14 @@ pub fn sweep(cmd: SweepCmd) -> ExitCode {
         quiet,
     }) = cmd.action
     {
-        return match merge(&dir, !no_plots) {
-            Ok(m) => {
-                if !quiet {
-                    let conv = m.rows.iter().filter(|r| r.converged).count();
-                    let tally = formctl_io::sweep::Tally::from_rows(&m.plan, &m.rows);
-                    println!(
-                        "engines: {}",
-                        formctl_io::sweep::summary::engines_line(&m.plan, &tally)
-                    );
-                    println!(
-                        "merged {} shards: {} runs, {} converged; wrote {} files to {}",
-                        m.shards,
-                        m.rows.len(),
-                        share(conv, m.rows.len()),
-                        m.files.len(),
-                        dir.display()
-                    );
-                }
-                ExitCode::SUCCESS
-            }
-            Err(e) => sweep_failed(e),
-        };
+        return merge_shards(&dir, no_plots, quiet);
     }
     let Some(file) = cmd.file else {
         return fail("sweep: give a scenario file (or `sweep merge DIR`)");
     };
-    let text = match std::fs::read_to_string(&file) {
+    let text = match read_file(&file) {
         Ok(t) => t,
-        Err(e) => {
-            return fail(format!(
-                "file: cannot read scenario file `{}`: {e}",
-                file.display()
-            ));
-        }
+        Err(e) => return fail(e),
     };
     let shard = match cmd.shard.as_deref().map(parse_shard).transpose() {
         Ok(s) => s,
@@ -184,25 +160,8 @@ pub fn sweep(cmd: SweepCmd) -> ExitCode {
         .out
         .unwrap_or_else(|| PathBuf::from("sweeps").join(&name));
     let planned = formctl_io::sweep::shard_runs(plan.runs(), shard).len();
-    let bar = (!cmd.quiet && std::io::stderr().is_terminal()).then(|| {
-        let b = ProgressBar::new(planned as u64);
-        b.set_style(
-            ProgressStyle::with_template(
-                "{prefix:>12} [{bar:40}] {pos}/{len} runs, {per_sec}, {eta} left",
-            )
-            .unwrap_or_else(|_| ProgressStyle::default_bar())
-            .progress_chars("=> "),
-        );
-        b.set_prefix(name.clone());
-        b
-    });
-    if let Err(e) = ctrlc::set_handler(|| {
-        if CANCEL.swap(true, Ordering::SeqCst) {
-            std::process::exit(i32::from(INTERRUPTED));
-        }
-    }) {
-        eprintln!("warning: Ctrl-C will not stop the sweep cleanly: {e}");
-    }
+    let bar = progress_bar(&name, planned, cmd.quiet);
+    stop_on_ctrl_c();
     let tick = |_: usize| {
         if let Some(b) = &bar {
             b.inc(1);
@@ -234,30 +193,15 @@ pub fn sweep(cmd: SweepCmd) -> ExitCode {
     }
     let interrupted = CANCEL.load(Ordering::SeqCst) && !outcome.complete;
     if !cmd.quiet || interrupted {
-        let t = &outcome.tally;
-        let (n, conv, div) = (t.rows as usize, t.converged as usize, t.diverged as usize);
-        println!(
-            "engines: {}",
-            formctl_io::sweep::summary::engines_line(&plan, t)
-        );
-        println!(
-            "sweep {name}{}: {n} of {} runs{}, {} converged, {} diverged; {:.2} s wall ({:.1} runs/s); wrote {}",
-            shard
-                .map(|s| format!(" shard {}/{}", s.index, s.count))
-                .unwrap_or_default(),
-            outcome.planned,
-            if outcome.complete {
-                String::new()
-            } else if interrupted {
-                " (INTERRUPTED: marked incomplete)".into()
-            } else {
-                " (INCOMPLETE)".into()
-            },
-            share(conv, n),
-            share(div, n),
-            outcome.wall_time_s,
-            n as f64 / outcome.wall_time_s.max(1e-9),
-            out.display()
+        let shard = shard
+            .map(|s| format!(" shard {}/{}", s.index, s.count))
+            .unwrap_or_default();
+        print_outcome(
+            &plan,
+            &outcome,
+            &format!("{name}{shard}"),
+            interrupted,
+            &out,
         );
     }
     if outcome.complete {
@@ -267,4 +211,85 @@ pub fn sweep(cmd: SweepCmd) -> ExitCode {
     } else {
         ExitCode::from(1)
     }
+}
+
+/// `formctl sweep merge DIR`: join the shards, say what was written.
+fn merge_shards(dir: &Path, no_plots: bool, quiet: bool) -> ExitCode {
+    match merge(dir, !no_plots) {
+        Ok(m) => {
+            if !quiet {
+                let conv = m.rows.iter().filter(|r| r.converged).count();
+                let tally = formctl_io::sweep::Tally::from_rows(&m.plan, &m.rows);
+                println!(
+                    "engines: {}",
+                    formctl_io::sweep::summary::engines_line(&m.plan, &tally)
+                );
+                println!(
+                    "merged {} shards: {} runs, {} converged; wrote {} files to {}",
+                    m.shards,
+                    m.rows.len(),
+                    share(conv, m.rows.len()),
+                    m.files.len(),
+                    dir.display()
+                );
+            }
+            ExitCode::SUCCESS
+        }
+        Err(e) => sweep_failed(e),
+    }
+}
+
+/// A bar of `planned` runs on a terminal (unless `quiet`), nothing
+/// otherwise.
+fn progress_bar(name: &str, planned: usize, quiet: bool) -> Option<ProgressBar> {
+    (!quiet && std::io::stderr().is_terminal()).then(|| {
+        let b = ProgressBar::new(planned as u64);
+        b.set_style(
+            ProgressStyle::with_template(
+                "{prefix:>12} [{bar:40}] {pos}/{len} runs, {per_sec}, {eta} left",
+            )
+            .unwrap_or_else(|_| ProgressStyle::default_bar())
+            .progress_chars("=> "),
+        );
+        b.set_prefix(name.to_string());
+        b
+    })
+}
+
+/// The first Ctrl-C sets [`CANCEL`]; a second exits at once.
+fn stop_on_ctrl_c() {
+    if let Err(e) = ctrlc::set_handler(|| {
+        if CANCEL.swap(true, Ordering::SeqCst) {
+            std::process::exit(i32::from(INTERRUPTED));
+        }
+    }) {
+        eprintln!("warning: Ctrl-C will not stop the sweep cleanly: {e}");
+    }
+}
+
+/// The engines used and the tally: runs done of those planned, the shares
+/// converged and diverged, the wall time and the output directory.
+fn print_outcome(plan: &Plan, outcome: &SweepOutcome, label: &str, interrupted: bool, out: &Path) {
+    let t = &outcome.tally;
+    let (n, conv, div) = (t.rows as usize, t.converged as usize, t.diverged as usize);
+    println!(
+        "engines: {}",
+        formctl_io::sweep::summary::engines_line(plan, t)
+    );
+    println!(
+        "sweep {label}: {n} of {} runs{}, {} converged, {} diverged; {:.2} s wall ({:.1} runs/s); wrote {}",
+        outcome.planned,
+        if outcome.complete {
+            String::new()
+        } else if interrupted {
+            " (INTERRUPTED: marked incomplete)".into()
+        } else {
+            " (INCOMPLETE)".into()
+        },
+        share(conv, n),
+        share(div, n),
+        outcome.wall_time_s,
+        n as f64 / outcome.wall_time_s.max(1e-9),
+        out.display()
+    );
 }
