@@ -10,7 +10,7 @@ use formctl_core::barrier::{self, Arena};
 use formctl_core::{Unicycle, Vec2};
 use formctl_sim::SimError;
 use formctl_sim::engine::safety::{
-    Relaxation, RowKind, SLACK_SCALE, SafetyFilter, centralized_rows,
+    Relaxation, Row, RowKind, SLACK_SCALE, SafetyFilter, centralized_rows,
 };
 use formctl_sim::variants::{Barrier, Safety};
 
@@ -21,8 +21,18 @@ fn dense_soft(
     points: &[Vec2],
     soft: impl Fn(RowKind) -> bool,
 ) -> (usize, Vec<(Vec<f64>, f64)>) {
-    let n = 2 * points.len();
     let rows = centralized_rows(spec, spec.safety_radius, points);
+    dense_rows(points.len(), &rows, soft)
+}
+
+/// `rows` over `agents` velocities, dense over `2 agents` columns and one
+/// slack column (coefficient `-SLACK_SCALE`) for each row `soft` picks.
+pub(crate) fn dense_rows(
+    agents: usize,
+    rows: &[Row],
+    soft: impl Fn(RowKind) -> bool,
+) -> (usize, Vec<(Vec<f64>, f64)>) {
+    let n = 2 * agents;
     let slacks = rows.iter().filter(|r| soft(r.kind)).count();
     let mut col = n;
     let dense = rows
@@ -47,7 +57,7 @@ fn dense_soft(
 /// satisfies every row, and `x0 - x` is a nonnegative combination of the
 /// rows active at `x` (least squares on them, residual below 1e-9): the
 /// KKT conditions, an optimality certificate independent of the solver.
-fn assert_kkt(x0: &[f64], rows: &[(Vec<f64>, f64)], x: &[f64]) {
+pub(crate) fn assert_kkt(x0: &[f64], rows: &[(Vec<f64>, f64)], x: &[f64]) {
     use nalgebra::{DMatrix, DVector};
     let dot = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(p, q)| p * q).sum::<f64>();
     let mut active = Vec::new();
@@ -73,7 +83,7 @@ fn assert_kkt(x0: &[f64], rows: &[(Vec<f64>, f64)], x: &[f64]) {
     );
 }
 
-fn flat(u: &[Vec2]) -> Vec<f64> {
+pub(crate) fn flat(u: &[Vec2]) -> Vec<f64> {
     u.iter().flat_map(|v| [v.x, v.y]).collect()
 }
 

@@ -11,6 +11,7 @@ mod model;
 mod references;
 mod safety;
 mod safety_hard;
+mod safety_screen;
 mod unicycle;
 mod variants;
 mod winding;

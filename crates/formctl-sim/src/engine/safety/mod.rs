@@ -9,7 +9,9 @@
 //! 3. when `uhat` already satisfies every row it is the program's solution
 //!    (the unconstrained minimiser is feasible) and is returned bit for bit;
 //! 4. otherwise solves `min sum_i |u_i - uhat_i|^2` subject to the rows with
-//!    Clarabel (an interior-point solver; pure Rust, deterministic).
+//!    Clarabel (an interior-point solver; pure Rust, deterministic), on
+//!    the rows near `uhat` first when the others provably hold at that
+//!    solution ([`screen`]), on every row otherwise.
 //!
 //! **Centralized** (`Barrier::Centralized`): one program over all `2N`
 //! velocities with a row per pair and per agent and wall, as the
@@ -36,9 +38,11 @@
 //! A row with a NaN or infinite entry ends the run ([`NonFiniteRow`]).
 
 mod program;
+pub mod screen;
 
 pub use program::{
-    CHECK_TOLERANCE, FilterOutcome, Relaxation, Row, RowKind, SLACK_SCALE, infeasible, prune,
+    CHECK_TOLERANCE, FilterOutcome, JOIN_TOLERANCE, Relaxation, Row, RowKind, SLACK_SCALE, filter,
+    filter_every_row, infeasible, prune,
 };
 
 use crate::variants::{Barrier, Safety};

@@ -77,6 +77,15 @@ impl Row {
         self.entries.iter().map(|&(a, c)| c.dot(u[a])).sum::<f64>() - self.bound
     }
 
+    /// `|a|`: the norm of the row's coefficients over every velocity.
+    pub fn norm(&self) -> f64 {
+        self.entries
+            .iter()
+            .map(|(_, c)| c.norm_squared())
+            .sum::<f64>()
+            .sqrt()
+    }
+
     /// Whether every coefficient and the bound are finite.
     pub fn is_finite(&self) -> bool {
         self.bound.is_finite()
@@ -150,14 +159,46 @@ pub const SLACK_SCALE: f64 = 1e-3;
 /// its scale ([`Dense::sizes`]).
 pub const CHECK_TOLERANCE: f64 = 1e-9;
 
-/// The cascade of the module's list on `rows` (already known to be finite
-/// and violated by `uhat`): the velocities and what happened.
+/// A row outside a refined active set must hold to this share of its
+/// scale ([`Dense::sizes`]) for the point to be the program's KKT point.
+pub const JOIN_TOLERANCE: f64 = 1e-12;
+
+/// The program on `rows` (already known to be finite and violated by
+/// `uhat`): the velocities and what happened. The rows that cannot be
+/// active are pruned ([`prune`]); the hard program is then solved on the
+/// rows near `uhat` alone when that provably gives its solution
+/// ([`super::screen`]), and otherwise by the cascade of the module's list
+/// on every row, as [`filter_every_row`] does.
 pub fn filter(uhat: &[Vec2], mut rows: Vec<Row>, iterations: u32) -> (Vec<Vec2>, FilterOutcome) {
     prune(&mut rows, uhat);
-    let mut outcome = FilterOutcome {
+    if let Some(u) = super::screen::screened(uhat, &rows, iterations) {
+        return (u, active());
+    }
+    cascade(uhat, &rows, iterations)
+}
+
+/// The reference for [`filter`]: the cascade of the module's list on every
+/// row that [`prune`] keeps, with no screening.
+pub fn filter_every_row(
+    uhat: &[Vec2],
+    mut rows: Vec<Row>,
+    iterations: u32,
+) -> (Vec<Vec2>, FilterOutcome) {
+    prune(&mut rows, uhat);
+    cascade(uhat, &rows, iterations)
+}
+
+/// The outcome of a program that was posed and solved.
+fn active() -> FilterOutcome {
+    FilterOutcome {
         active: true,
         ..FilterOutcome::default()
-    };
+    }
+}
+
+/// The cascade of the module's list on `rows`.
+fn cascade(uhat: &[Vec2], rows: &[Row], iterations: u32) -> (Vec<Vec2>, FilterOutcome) {
+    let mut outcome = active();
     let has = |kind| rows.iter().any(|r| r.kind == kind);
     let levels = [
         (None, true),
@@ -175,7 +216,7 @@ pub fn filter(uhat: &[Vec2], mut rows: Vec<Row>, iterations: u32) -> (Vec<Vec2>,
             .map(|r| (r, soft(level, r.kind)))
             .collect();
         match solve(uhat, &posed, iterations) {
-            Solve::Solved(x) => return (x, relaxed(outcome, level)),
+            Solve::Exact(x) | Solve::Solved(x) => return (x, relaxed(outcome, level)),
             Solve::Polished(x) => {
                 outcome.polished = true;
                 return (x, relaxed(outcome, level));
@@ -212,9 +253,11 @@ fn soft(level: Option<Relaxation>, kind: RowKind) -> bool {
     }
 }
 
-/// How one solve ended (the module's list).
+/// How one solve ended (the module's list); `Exact` is solved and refined
+/// to the program's KKT point, `Solved` solved and only checked.
 #[derive(Debug)]
-enum Solve {
+pub(super) enum Solve {
+    Exact(Vec<Vec2>),
     Solved(Vec<Vec2>),
     Polished(Vec<Vec2>),
     Checked(Vec<Vec2>, &'static str),
@@ -262,9 +305,10 @@ impl Dense {
         }
     }
 
-    /// Each row's scale for the checks: `|a_k| (1 + max |x0|) + |b_k|`.
+    /// Each row's scale for the checks: `|a_k| (1 + max |x0|) + |b_k|`
+    /// (the slacks' entries of `x0` are 0: [`check_scale`] of `uhat`).
     fn sizes(&self) -> Vec<f64> {
-        let scale = 1.0 + self.x0.iter().map(|v| v.abs()).fold(0.0, f64::max);
+        let scale = check_scale(&self.velocities(self.x0.as_slice()));
         (0..self.a.nrows())
             .map(|k| self.a.row(k).norm() * scale + self.b[k].abs())
             .collect()
@@ -303,6 +347,15 @@ impl Dense {
     }
 }
 
+/// `1 + max |uhat|` over every velocity's components: the factor on `|a_k|`
+/// in a row's scale ([`Dense::sizes`]).
+pub(super) fn check_scale(uhat: &[Vec2]) -> f64 {
+    1.0 + uhat
+        .iter()
+        .flat_map(|u| [u.x.abs(), u.y.abs()])
+        .fold(0.0, f64::max)
+}
+
 /// Clarabel's settings: quiet, one thread, no time limit (so the iterates
 /// do not depend on the machine's speed), `iterations` at most, its default
 /// tolerances (1e-8).
@@ -331,7 +384,7 @@ fn status_name(status: SolverStatus) -> &'static str {
 }
 
 /// One program with Clarabel, then the module's list.
-fn solve(uhat: &[Vec2], rows: &[(&Row, bool)], iterations: u32) -> Solve {
+pub(super) fn solve(uhat: &[Vec2], rows: &[(&Row, bool)], iterations: u32) -> Solve {
     let dense = Dense::new(uhat, rows);
     let n = dense.x0.len();
     let p = CscMatrix::identity(n);
@@ -354,7 +407,7 @@ fn solve(uhat: &[Vec2], rows: &[(&Row, bool)], iterations: u32) -> Solve {
     if let Some(x) = polish(&dense, &sol.z, &sol.s) {
         let u = dense.velocities(&x);
         return if converged {
-            Solve::Solved(u)
+            Solve::Exact(u)
         } else {
             Solve::Polished(u)
         };
@@ -447,17 +500,9 @@ pub fn prune(rows: &mut Vec<Row>, uhat: &[Vec2]) {
         return;
     }
     let reach = 2.0 * uhat.iter().map(|u| u.norm_squared()).sum::<f64>().sqrt();
-    rows.retain(|r| {
-        let a = r
-            .entries
-            .iter()
-            .map(|(_, c)| c.norm_squared())
-            .sum::<f64>()
-            .sqrt();
-        // A little slack over the bound, so that rounding in `reach` never
-        // drops a row that could just touch.
-        a * reach * (1.0 + 1e-9) >= r.bound
-    });
+    // A little slack over the bound, so that rounding in `reach` never
+    // drops a row that could just touch.
+    rows.retain(|r| r.norm() * reach * (1.0 + 1e-9) >= r.bound);
 }
 
 /// The solver's point refined to the rounding of its active set. The rows
@@ -487,7 +532,8 @@ fn polish(dense: &Dense, z: &[f64], s: &[f64]) -> Option<Vec<f64>> {
 /// (Cholesky); then, at most `budget` times, the row with the most
 /// negative multiplier leaves the set, or else the most violated row joins
 /// it, until the point is a KKT point of the whole program (every
-/// `lambda >= 0`, every other row satisfied to 1e-12 of its scale, and
+/// `lambda >= 0`, every other row satisfied to [`JOIN_TOLERANCE`] of its
+/// scale, and
 /// every row, the active ones too, to [`CHECK_TOLERANCE`]: an
 /// ill-conditioned set can solve badly). `None` when that does not happen
 /// (a degenerate set, the budget spent).
@@ -511,7 +557,7 @@ fn refine(dense: &Dense, mut active: Vec<usize>, budget: usize) -> Option<Vec<f6
         // others can join.
         match dense.worst_outside(&x, &sizes, &active) {
             Some((_, v)) if v.is_nan() => return None,
-            Some((k, v)) if v > 1e-12 => active.push(k),
+            Some((k, v)) if v > JOIN_TOLERANCE => active.push(k),
             // The equality solve is only as good as its conditioning: the
             // point must hold every row, the active ones too.
             _ => {
