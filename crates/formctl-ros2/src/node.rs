@@ -9,26 +9,25 @@
 //! whose poses went stale. SIGINT and SIGTERM publish a zero command to
 //! every robot before the node exits.
 
+mod dds;
+mod recording;
+
+pub(crate) use dds::{advertise, subscribe, topic_name};
+pub use dds::{command_qos, pose_qos, twist_of};
+
 use crate::intake::{Filed, Intake};
-use crate::msg::{
-    Float64MultiArray, Header, Odometry, PoseStamped, RosMessage, Time, Twist, TwistStamped,
-    Vector3,
-};
-use crate::record::{Channel, Recorder};
-use crate::run_mcap::{error_labels, errors_message};
-use crate::topics::{NodePlan, split_name};
+use crate::msg::Time;
+use crate::run_mcap::errors_message;
+use crate::topics::NodePlan;
+use dds::{Dds, dds_err};
 use formctl_core::Vec2;
 use formctl_io::scenario::Scenario;
-use formctl_io::scenario::ros2::{PoseType, TargetSource};
+use formctl_io::scenario::ros2::TargetSource;
+use formctl_sim::Simulation;
 use formctl_sim::engine::step::{Command, SampledStep};
-use ros2_client::{
-    Context, ContextOptions, MessageTypeName, Name, Node, NodeName, NodeOptions, Publisher,
-    QosProfile, Subscription,
-    qos::{Durability, History, WhenFull},
-};
-use rustdds::mio1::{Events, Interest, Poll, Token};
-use std::fs::File;
-use std::io::{BufWriter, IsTerminal, Write};
+use recording::NodeRecording;
+use rustdds::mio1::{Events, Poll, Token};
+use std::io::{IsTerminal, Write};
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
@@ -101,312 +100,6 @@ pub enum NodeError {
     Record(#[from] crate::record::RecordError),
 }
 
-fn dds_err<E: std::fmt::Debug>(what: &str) -> impl Fn(E) -> NodeError + '_ {
-    move |e| NodeError::Dds(format!("{what}: {e:?}"))
-}
-
-enum PoseSub {
-    Stamped(Subscription<PoseStamped>),
-    Odometry(Subscription<Odometry>),
-}
-
-/// One pose message taken: header, pose, and its encoding for a recording.
-type Taken = Result<Option<(Header, crate::msg::Pose, Vec<u8>)>, ()>;
-
-impl PoseSub {
-    fn take(&self) -> Taken {
-        fn enc<M: serde::Serialize>(m: &M) -> Vec<u8> {
-            crate::cdr::encode(m).unwrap_or_default()
-        }
-        match self {
-            PoseSub::Stamped(s) => match s.take() {
-                Ok(Some((m, _))) => Ok(Some((m.header.clone(), m.pose, enc(&m)))),
-                Ok(None) => Ok(None),
-                Err(_) => Err(()),
-            },
-            PoseSub::Odometry(s) => match s.take() {
-                Ok(Some((m, _))) => Ok(Some((m.header.clone(), m.pose.pose, enc(&m)))),
-                Ok(None) => Ok(None),
-                Err(_) => Err(()),
-            },
-        }
-    }
-
-    fn register(&mut self, poll: &Poll, token: Token) -> std::io::Result<()> {
-        match self {
-            PoseSub::Stamped(s) => poll.registry().register(s, token, Interest::READABLE),
-            PoseSub::Odometry(s) => poll.registry().register(s, token, Interest::READABLE),
-        }
-    }
-}
-
-enum CmdPub {
-    Twist(Publisher<Twist>),
-    Stamped(Publisher<TwistStamped>),
-}
-
-/// A command as the robot's Twist: unicycles `(v, omega)` as `linear.x`,
-/// `angular.z`; single integrators the world-frame velocity as
-/// `linear.x`, `linear.y`.
-pub fn twist_of(c: Command) -> Twist {
-    let (linear, wz) = match c {
-        Command::Velocity(u) => (
-            Vector3 {
-                x: u.x,
-                y: u.y,
-                z: 0.0,
-            },
-            0.0,
-        ),
-        Command::Unicycle { v, omega } => (
-            Vector3 {
-                x: v,
-                y: 0.0,
-                z: 0.0,
-            },
-            omega,
-        ),
-    };
-    Twist {
-        linear,
-        angular: Vector3 {
-            x: 0.0,
-            y: 0.0,
-            z: wz,
-        },
-    }
-}
-
-/// The best-effort QoS of the pose subscriptions (ROS 2's sensor data
-/// QoS: best effort, volatile, keep last 5), which matches both best-effort
-/// and reliable publishers.
-pub fn pose_qos() -> QosProfile {
-    QosProfile::subscription_default()
-        .reliability_best_effort()
-        .durability(Durability::Volatile)
-        .history(History::KeepLast { depth: 5 })
-}
-
-/// The commands' QoS: reliable, volatile, keep last 10 (ROS 2's default).
-pub fn command_qos() -> QosProfile {
-    QosProfile::publisher_default()
-        .reliability_reliable(WhenFull::DEFAULT)
-        .durability(Durability::Volatile)
-        .history(History::KeepLast { depth: 10 })
-}
-
-pub(crate) fn message_type<M: RosMessage>() -> MessageTypeName {
-    MessageTypeName::new(M::package(), M::type_name())
-}
-
-pub(crate) fn topic_name(full: &str) -> Result<Name, NodeError> {
-    let (ns, base) = split_name(full);
-    Name::new(ns, base).map_err(|e| NodeError::Scenario(format!("{full}: {e:?}")))
-}
-
-struct Dds {
-    _context: Context,
-    _node: Node,
-    poses: Vec<(usize, PoseSub)>,
-    target: Option<Subscription<PoseStamped>>,
-    commands: Vec<(usize, CmdPub)>,
-}
-
-impl Dds {
-    fn new(scenario: &Scenario, plan: &NodePlan, domain: u16) -> Result<Self, NodeError> {
-        let context = Context::with_options(ContextOptions::new().domain_id(domain))
-            .map_err(dds_err("context"))?;
-        let name = match &plan.robot {
-            Some(i) => format!(
-                "formctl_formation_{}",
-                scenario.ros2().robots[*i].replace('/', "_")
-            ),
-            None => "formctl_formation".into(),
-        };
-        let mut node = context
-            .new_node(
-                NodeName::new("/", &name).map_err(dds_err("node name"))?,
-                NodeOptions::new().enable_rosout(false),
-            )
-            .map_err(dds_err("node"))?;
-        let r = scenario.ros2();
-        let mut poses = Vec::new();
-        for &i in &plan.listens {
-            let topic = r.pose_topic_of(i);
-            let sub = match r.pose_type {
-                PoseType::PoseStamped => {
-                    let t = node
-                        .create_topic(
-                            &topic_name(&topic)?,
-                            message_type::<PoseStamped>(),
-                            &pose_qos(),
-                        )
-                        .map_err(dds_err("pose topic"))?;
-                    PoseSub::Stamped(
-                        node.create_subscription(&t, None)
-                            .map_err(dds_err("pose subscription"))?,
-                    )
-                }
-                PoseType::Odometry => {
-                    let t = node
-                        .create_topic(
-                            &topic_name(&topic)?,
-                            message_type::<Odometry>(),
-                            &pose_qos(),
-                        )
-                        .map_err(dds_err("pose topic"))?;
-                    PoseSub::Odometry(
-                        node.create_subscription(&t, None)
-                            .map_err(dds_err("pose subscription"))?,
-                    )
-                }
-            };
-            poses.push((i, sub));
-        }
-        let target = match r.target {
-            TargetSource::Scenario => None,
-            TargetSource::Topic => {
-                let t = node
-                    .create_topic(
-                        &topic_name(&r.target_topic)?,
-                        message_type::<PoseStamped>(),
-                        &pose_qos(),
-                    )
-                    .map_err(dds_err("target topic"))?;
-                Some(
-                    node.create_subscription(&t, None)
-                        .map_err(dds_err("target subscription"))?,
-                )
-            }
-        };
-        let mut commands = Vec::new();
-        for &i in &plan.commands {
-            let topic = topic_name(&r.cmd_topic_of(i))?;
-            let p = if r.stamped {
-                let t = node
-                    .create_topic(&topic, message_type::<TwistStamped>(), &command_qos())
-                    .map_err(dds_err("command topic"))?;
-                CmdPub::Stamped(
-                    node.create_publisher(&t, None)
-                        .map_err(dds_err("command publisher"))?,
-                )
-            } else {
-                let t = node
-                    .create_topic(&topic, message_type::<Twist>(), &command_qos())
-                    .map_err(dds_err("command topic"))?;
-                CmdPub::Twist(
-                    node.create_publisher(&t, None)
-                        .map_err(dds_err("command publisher"))?,
-                )
-            };
-            commands.push((i, p));
-        }
-        Ok(Dds {
-            _context: context,
-            _node: node,
-            poses,
-            target,
-            commands,
-        })
-    }
-}
-
-/// The recording of a node's run (`--record`).
-struct NodeRecording {
-    out: Recorder<BufWriter<File>>,
-    poses: Vec<Option<Channel>>,
-    commands: Vec<Option<Channel>>,
-    errors: Channel,
-    labels: Vec<String>,
-}
-
-impl NodeRecording {
-    fn new(
-        path: &std::path::Path,
-        scenario: &Scenario,
-        plan: &NodePlan,
-    ) -> Result<Self, NodeError> {
-        let file = File::create(path)
-            .map_err(|e| NodeError::Scenario(format!("--record: {}: {e}", path.display())))?;
-        let mut out = Recorder::new(BufWriter::new(file))?;
-        let r = scenario.ros2();
-        let n = scenario.agents();
-        let mut poses = vec![None; n];
-        for &i in &plan.listens {
-            poses[i] = Some(match r.pose_type {
-                PoseType::PoseStamped => out.channel::<PoseStamped>(&r.pose_topic_of(i))?,
-                PoseType::Odometry => out.channel::<Odometry>(&r.pose_topic_of(i))?,
-            });
-        }
-        let mut commands = vec![None; n];
-        for &i in &plan.commands {
-            commands[i] = Some(if r.stamped {
-                out.channel::<TwistStamped>(&r.cmd_topic_of(i))?
-            } else {
-                out.channel::<Twist>(&r.cmd_topic_of(i))?
-            });
-        }
-        let errors = out.channel::<Float64MultiArray>("/formation/errors")?;
-        Ok(NodeRecording {
-            out,
-            poses,
-            commands,
-            errors,
-            labels: error_labels(scenario),
-        })
-    }
-}
-
-/// Publishes robot i's command; records it.
-fn publish(
-    dds: &Dds,
-    rec: &mut Option<NodeRecording>,
-    stamp: Time,
-    log_ns: u64,
-    i: usize,
-    command: Command,
-) -> u64 {
-    let twist = twist_of(command);
-    let mut sent = 0;
-    for (k, p) in &dds.commands {
-        if *k != i {
-            continue;
-        }
-        let ok = match p {
-            CmdPub::Twist(p) => p.publish(twist).is_ok(),
-            CmdPub::Stamped(p) => p
-                .publish(TwistStamped {
-                    header: Header {
-                        stamp,
-                        frame_id: String::new(),
-                    },
-                    twist,
-                })
-                .is_ok(),
-        };
-        sent += u64::from(ok);
-        if let Some(r) = rec
-            && let Some(ch) = r.commands[i]
-        {
-            let _ = match p {
-                CmdPub::Twist(_) => r.out.write(ch, log_ns, &twist),
-                CmdPub::Stamped(_) => r.out.write(
-                    ch,
-                    log_ns,
-                    &TwistStamped {
-                        header: Header {
-                            stamp,
-                            frame_id: String::new(),
-                        },
-                        twist,
-                    },
-                ),
-            };
-        }
-    }
-    sent
-}
-
 /// The DDS domain: `--domain`, else `ros2.domain_id`, else `ROS_DOMAIN_ID`,
 /// else 0.
 pub fn domain_of(scenario: &Scenario, flag: Option<u16>) -> Result<u16, NodeError> {
@@ -431,261 +124,372 @@ pub fn run_node(scenario: &Scenario, opts: &RunOptions) -> Result<NodeSummary, N
     let sim = scenario
         .simulation_spec()
         .map_err(|e| NodeError::Scenario(e.to_string()))?;
-    let mut law = SampledStep::new(&sim).map_err(|e| NodeError::Scenario(e.to_string()))?;
-    let plan = NodePlan::new(scenario, opts.robot.as_deref()).map_err(NodeError::Scenario)?;
-    let stop = Arc::new(AtomicBool::new(false));
-    for sig in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
-        signal_hook::flag::register(sig, Arc::clone(&stop))
-            .map_err(|e| NodeError::Dds(format!("signal handler: {e}")))?;
-    }
-    let domain = domain_of(scenario, opts.domain)?;
-    let mut dds = Dds::new(scenario, &plan, domain)?;
-    let mut rec = match &opts.record {
-        Some(p) => Some(NodeRecording::new(p, scenario, &plan)?),
-        None => None,
-    };
-    let mut poll = Poll::new().map_err(dds_err("poll"))?;
-    for (k, (_, sub)) in dds.poses.iter_mut().enumerate() {
-        sub.register(&poll, Token(k)).map_err(dds_err("poll"))?;
-    }
-    let mut events = Events::with_capacity(64);
-    let n = scenario.agents();
-    let h = law.period();
-    let mut intake = Intake::new(n, h);
-    let mut summary = NodeSummary::default();
-    let mut target = TargetTrack::default();
-    let started = Instant::now();
-    let status = !opts.quiet && std::io::stderr().is_terminal();
-    let mut next: u64 = 0;
-    let mut stale = vec![false; n];
-    let mut last_commands: Vec<Command> = vec![Command::stop(law.is_unicycle()); n];
-    let mut last_status = Instant::now();
-    let errors_of = |law: &SampledStep, t: f64, p0: Vec2| {
-        let v = law.view(t, p0);
-        let radial: Vec<f64> = (0..n).map(|i| v.radial_error(i)).collect();
-        let spacing: Vec<f64> = (0..v.alphahat.len()).map(|k| v.spacing_error(k)).collect();
-        (radial, spacing)
-    };
-    let mut last_pose = Instant::now();
-    let mut failure: Option<NodeError> = None;
-    // A failure inside the loop ends it like a signal: the robots are
-    // stopped first, then the error is returned.
-    macro_rules! or_stop {
-        ($e:expr) => {
-            match $e {
-                Ok(v) => v,
-                Err(e) => {
-                    failure = Some(e.into());
-                    break;
-                }
-            }
+    let mut run = NodeRun::new(scenario, opts, &sim)?;
+    let failure = run.run();
+    run.finish(failure)
+}
+
+/// A node's run: the law, DDS, the recording, what has arrived, and the
+/// step it waits for.
+struct NodeRun<'a> {
+    scenario: &'a Scenario,
+    opts: &'a RunOptions,
+    sim: &'a Simulation,
+    law: SampledStep<'a>,
+    plan: NodePlan,
+    stop: Arc<AtomicBool>,
+    dds: Dds,
+    rec: Option<NodeRecording>,
+    poll: Poll,
+    events: Events,
+    intake: Intake,
+    summary: NodeSummary,
+    target: TargetTrack,
+    started: Instant,
+    /// Whether a status line is shown.
+    status: bool,
+    /// The step the node computes next.
+    next: u64,
+    /// Which robots' poses are stale (commanded to stop).
+    stale: Vec<bool>,
+    /// Each robot's last command (answered again to a repeated stamp).
+    last_commands: Vec<Command>,
+    last_status: Instant,
+    /// The last step's largest radial and spacing errors (the status line).
+    last_errors: (f64, f64),
+    /// When the last pose of step `next` arrived.
+    last_pose: Instant,
+}
+
+impl<'a> NodeRun<'a> {
+    /// The law of `sim`, the plan, the signal handlers, DDS, the recording
+    /// and the poll, in that order.
+    fn new(
+        scenario: &'a Scenario,
+        opts: &'a RunOptions,
+        sim: &'a Simulation,
+    ) -> Result<Self, NodeError> {
+        let law = SampledStep::new(sim).map_err(|e| NodeError::Scenario(e.to_string()))?;
+        let plan = NodePlan::new(scenario, opts.robot.as_deref()).map_err(NodeError::Scenario)?;
+        let stop = Arc::new(AtomicBool::new(false));
+        for sig in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
+            signal_hook::flag::register(sig, Arc::clone(&stop))
+                .map_err(|e| NodeError::Dds(format!("signal handler: {e}")))?;
+        }
+        let domain = domain_of(scenario, opts.domain)?;
+        let mut dds = Dds::new(scenario, &plan, domain)?;
+        let rec = match &opts.record {
+            Some(p) => Some(NodeRecording::new(p, scenario, &plan)?),
+            None => None,
         };
+        let poll = Poll::new().map_err(dds_err("poll"))?;
+        for (k, (_, sub)) in dds.poses.iter_mut().enumerate() {
+            sub.register(&poll, Token(k)).map_err(dds_err("poll"))?;
+        }
+        let n = scenario.agents();
+        let unicycle = law.is_unicycle();
+        Ok(NodeRun {
+            scenario,
+            opts,
+            sim,
+            intake: Intake::new(n, law.period()),
+            law,
+            plan,
+            stop,
+            dds,
+            rec,
+            poll,
+            events: Events::with_capacity(64),
+            summary: NodeSummary::default(),
+            target: TargetTrack::default(),
+            started: Instant::now(),
+            status: !opts.quiet && std::io::stderr().is_terminal(),
+            next: 0,
+            stale: vec![false; n],
+            last_commands: vec![Command::stop(unicycle); n],
+            last_status: Instant::now(),
+            last_errors: (0.0, 0.0),
+            last_pose: Instant::now(),
+        })
     }
-    loop {
-        if stop.load(Ordering::Relaxed) {
-            summary.signalled = true;
-            break;
+
+    /// The loop: wait, take what arrived, and compute every step that is
+    /// due, until the end; a failure ends it like a signal (the robots are
+    /// stopped first, then the error is returned).
+    fn run(&mut self) -> Option<NodeError> {
+        while !self.ends() {
+            self.wait();
+            self.take_poses();
+            self.take_target();
+            if !self.gather() {
+                continue;
+            }
+            let t = self.next as f64 * self.law.period();
+            let Some((p0, v0)) = self.target_at(t) else {
+                continue;
+            };
+            if let Err(e) = self.step(t, p0, v0) {
+                return Some(e);
+            }
+            self.show_status();
         }
-        if opts.steps.is_some_and(|s| next >= s) {
-            break;
+        None
+    }
+
+    /// Whether a signal, `--steps` or `--duration` ends the run.
+    fn ends(&mut self) -> bool {
+        if self.stop.load(Ordering::Relaxed) {
+            self.summary.signalled = true;
+            return true;
         }
-        let t_next = next as f64 * h;
-        if opts.duration.is_some_and(|d| t_next > d + 1e-9 * h) {
-            break;
+        if self.opts.steps.is_some_and(|s| self.next >= s) {
+            return true;
         }
-        let timeout = if opts.lockstep {
+        let h = self.law.period();
+        let t_next = self.next as f64 * h;
+        self.opts.duration.is_some_and(|d| t_next > d + 1e-9 * h)
+    }
+
+    /// Waits for DDS at most 20 ms (on the clock: until the next step is
+    /// due, if sooner).
+    fn wait(&mut self) {
+        let timeout = if self.opts.lockstep {
             Duration::from_millis(20)
         } else {
-            let due = started + Duration::from_secs_f64(t_next);
+            let t_next = self.next as f64 * self.law.period();
+            let due = self.started + Duration::from_secs_f64(t_next);
             due.saturating_duration_since(Instant::now())
                 .min(Duration::from_millis(20))
         };
-        let _ = poll.poll(&mut events, Some(timeout));
-        // Drain every subscription (edge triggered): the poses into the
-        // intake, repeats answered again.
-        for k in 0..dds.poses.len() {
+        let _ = self.poll.poll(&mut self.events, Some(timeout));
+    }
+
+    /// Drains every pose subscription (edge triggered) into the intake,
+    /// recording each pose; a repeated stamp is answered again (lockstep).
+    fn take_poses(&mut self) {
+        let h = self.law.period();
+        for k in 0..self.dds.poses.len() {
             loop {
-                let i = dds.poses[k].0;
-                let taken = dds.poses[k].1.take();
-                match taken {
-                    Ok(Some((header, pose, bytes))) => {
-                        if let Some(r) = &mut rec
-                            && let Some(ch) = r.poses[i]
-                        {
-                            let log = if opts.lockstep {
-                                header.stamp.nanos()
-                            } else {
-                                crate::msg::nanos(started.elapsed().as_secs_f64())
-                            };
-                            let _ = r.out.write_encoded(ch, log, &bytes);
-                        }
-                        match intake.receive(i, &header, &pose, next) {
-                            Filed::Repeat(s) if opts.lockstep => {
-                                let stamp = Time::from_seconds(s as f64 * h);
-                                summary.commands += publish(
-                                    &dds,
-                                    &mut rec,
-                                    stamp,
-                                    stamp.nanos(),
-                                    i,
-                                    last_commands[i],
-                                );
-                            }
-                            Filed::Step(s) if s == next => last_pose = Instant::now(),
-                            _ => {}
-                        }
-                    }
+                let i = self.dds.poses[k].0;
+                let (header, pose, bytes) = match self.dds.poses[k].1.take() {
+                    Ok(Some(taken)) => taken,
                     Ok(None) => break,
                     Err(()) => {
-                        intake.refused.undecodable += 1;
+                        self.intake.refused.undecodable += 1;
                         break;
                     }
+                };
+                if let Some(r) = &mut self.rec
+                    && let Some(ch) = r.poses[i]
+                {
+                    let log = if self.opts.lockstep {
+                        header.stamp.nanos()
+                    } else {
+                        crate::msg::nanos(self.started.elapsed().as_secs_f64())
+                    };
+                    let _ = r.out.write_encoded(ch, log, &bytes);
+                }
+                match self.intake.receive(i, &header, &pose, self.next) {
+                    Filed::Repeat(s) if self.opts.lockstep => {
+                        let stamp = Time::from_seconds(s as f64 * h);
+                        self.summary.commands += self.dds.publish(
+                            &mut self.rec,
+                            stamp,
+                            stamp.nanos(),
+                            i,
+                            self.last_commands[i],
+                        );
+                    }
+                    Filed::Step(s) if s == self.next => self.last_pose = Instant::now(),
+                    _ => {}
                 }
             }
         }
-        if let Some(sub) = &dds.target {
+    }
+
+    /// Drains the target's subscription (when it comes from a topic).
+    fn take_target(&mut self) {
+        if let Some(sub) = &self.dds.target {
             while let Ok(Some((m, _))) = sub.take() {
-                if let Some(p) = intake.check(&m.header, &m.pose) {
-                    target.push(m.header.stamp.seconds(), Vec2::new(p.x, p.y));
+                if let Some(p) = self.intake.check(&m.header, &m.pose) {
+                    self.target
+                        .push(m.header.stamp.seconds(), Vec2::new(p.x, p.y));
                 }
             }
         }
-        let computed = if opts.lockstep {
-            if !intake.ready(plan.listens.iter().copied(), next) {
-                false
-            } else {
-                for &i in &plan.listens {
-                    if let Some(p) = intake.take(i, next) {
-                        law.set_pose(i, p);
-                    }
-                }
-                true
+    }
+
+    /// Hands the poses of step `next` to the law when it is due: in
+    /// lockstep once every listened-to robot's pose for it is held; on the
+    /// clock at its time, once every robot has sent a pose (until then the
+    /// step is skipped), marking the robots whose poses went stale.
+    fn gather(&mut self) -> bool {
+        if self.opts.lockstep {
+            if !self
+                .intake
+                .ready(self.plan.listens.iter().copied(), self.next)
+            {
+                return false;
             }
-        } else {
-            let now = started.elapsed().as_secs_f64();
-            if now + 1e-4 < t_next {
-                false
-            } else {
-                // Every listened-to robot needs a pose once; then a stale
-                // robot is stopped (and named) but keeps its last pose for
-                // its neighbours.
-                if plan.listens.iter().any(|&i| intake.latest[i].is_none()) {
-                    next += 1;
-                    continue;
+            for &i in &self.plan.listens {
+                if let Some(p) = self.intake.take(i, self.next) {
+                    self.law.set_pose(i, p);
                 }
-                for &i in &plan.listens {
-                    let l = intake.latest[i].expect("checked above");
-                    law.set_pose(i, l.pose);
-                    let old = l.received.elapsed().as_secs_f64() > scenario.ros2().stale_after;
-                    if old && !stale[i] {
-                        summary.stale_warnings += 1;
-                        if !opts.quiet {
-                            eprintln!(
-                                "warning: {}: no pose for {:.3} s (ros2.stale_after): commanding it to stop",
-                                scenario.ros2().robots[i],
-                                l.received.elapsed().as_secs_f64()
-                            );
-                        }
-                    }
-                    stale[i] = old;
-                }
-                true
             }
-        };
-        if !computed {
-            continue;
+            return true;
         }
-        let t = t_next;
-        let (p0, v0) = match scenario.ros2().target {
-            TargetSource::Scenario => (sim.target().position(t), sim.target().velocity(t)),
-            TargetSource::Topic => match target.now() {
-                Some(pv) => pv,
-                None => {
-                    next += u64::from(!opts.lockstep);
-                    continue;
+        let t_next = self.next as f64 * self.law.period();
+        if self.started.elapsed().as_secs_f64() + 1e-4 < t_next {
+            return false;
+        }
+        // Every listened-to robot needs a pose once; then a stale robot is
+        // stopped (and named) but keeps its last pose for its neighbours.
+        if self
+            .plan
+            .listens
+            .iter()
+            .any(|&i| self.intake.latest[i].is_none())
+        {
+            self.next += 1;
+            return false;
+        }
+        let stale_after = self.scenario.ros2().stale_after;
+        for &i in &self.plan.listens {
+            let l = self.intake.latest[i].expect("checked above");
+            self.law.set_pose(i, l.pose);
+            let old = l.received.elapsed().as_secs_f64() > stale_after;
+            if old && !self.stale[i] {
+                self.summary.stale_warnings += 1;
+                if !self.opts.quiet {
+                    eprintln!(
+                        "warning: {}: no pose for {:.3} s (ros2.stale_after): commanding it to stop",
+                        self.scenario.ros2().robots[i],
+                        l.received.elapsed().as_secs_f64()
+                    );
                 }
-            },
-        };
-        if summary.steps == 0 {
-            or_stop!(
-                law.restart_tracking(p0)
-                    .map_err(|e| NodeError::Scenario(e.to_string()))
-            );
+            }
+            self.stale[i] = old;
         }
-        or_stop!(
-            law.sample(t, p0, v0)
-                .map_err(|e| NodeError::Scenario(e.to_string()))
-        );
+        true
+    }
+
+    /// The target's position and velocity at `t`: the scenario's motion,
+    /// or the topic's latest (none yet: the step waits in lockstep and is
+    /// skipped on the clock).
+    fn target_at(&mut self, t: f64) -> Option<(Vec2, Vec2)> {
+        match self.scenario.ros2().target {
+            TargetSource::Scenario => {
+                Some((self.sim.target().position(t), self.sim.target().velocity(t)))
+            }
+            TargetSource::Topic => {
+                let now = self.target.now();
+                if now.is_none() {
+                    self.next += u64::from(!self.opts.lockstep);
+                }
+                now
+            }
+        }
+    }
+
+    /// Step `next` at time `t` with the target at `p0` moving at `v0`: the
+    /// law sampled, one command per robot published (a stale robot's is
+    /// the stop), the errors recorded, the latency kept.
+    fn step(&mut self, t: f64, p0: Vec2, v0: Vec2) -> Result<(), NodeError> {
+        let scenario_err = |e: formctl_sim::SimError| NodeError::Scenario(e.to_string());
+        if self.summary.steps == 0 {
+            self.law.restart_tracking(p0).map_err(scenario_err)?;
+        }
+        self.law.sample(t, p0, v0).map_err(scenario_err)?;
         let stamp = Time::from_seconds(t);
-        let log = if opts.lockstep {
+        let log = if self.opts.lockstep {
             stamp.nanos()
         } else {
-            crate::msg::nanos(started.elapsed().as_secs_f64())
+            crate::msg::nanos(self.started.elapsed().as_secs_f64())
         };
-        for &i in &plan.commands {
-            let c = if stale[i] {
-                Command::stop(law.is_unicycle())
+        for &i in &self.plan.commands {
+            let c = if self.stale[i] {
+                Command::stop(self.law.is_unicycle())
             } else {
-                law.command(i)
+                self.law.command(i)
             };
-            last_commands[i] = c;
-            summary.commands += publish(&dds, &mut rec, stamp, log, i, c);
+            self.last_commands[i] = c;
+            self.summary.commands += self.dds.publish(&mut self.rec, stamp, log, i, c);
         }
-        let (radial, spacing) = errors_of(&law, t, p0);
-        let last_errors = (
-            radial.iter().fold(0.0, |m: f64, e| m.max(e.abs())),
-            spacing.iter().fold(0.0, |m: f64, e| m.max(e.abs())),
-        );
-        if let Some(r) = &mut rec {
+        let (radial, spacing) = self.errors(t, p0);
+        let largest = |v: &[f64]| v.iter().fold(0.0, |m: f64, e| m.max(e.abs()));
+        self.last_errors = (largest(&radial), largest(&spacing));
+        if let Some(r) = &mut self.rec {
             let msg = errors_message(&r.labels, &radial, &spacing);
-            or_stop!(r.out.write(r.errors, log, &msg));
+            r.out.write(r.errors, log, &msg)?;
         }
-        if opts.lockstep && summary.latency.len() < MAX_LATENCIES {
-            summary.latency.push(last_pose.elapsed().as_secs_f64());
+        if self.opts.lockstep && self.summary.latency.len() < MAX_LATENCIES {
+            self.summary
+                .latency
+                .push(self.last_pose.elapsed().as_secs_f64());
         }
-        summary.steps += 1;
-        next += 1;
-        if status && last_status.elapsed() > Duration::from_millis(250) {
-            last_status = Instant::now();
-            let seen = intake.latest.iter().filter(|l| l.is_some()).count();
-            let rate = summary.steps as f64 / started.elapsed().as_secs_f64().max(1e-9);
-            eprint!(
-                "\rrobots seen {seen}/{}  step {}  {rate:.1} steps/s  max |radial| {:.4}  max |spacing| {:.4}  refused {}   ",
-                plan.listens.len(),
-                summary.steps,
-                last_errors.0,
-                last_errors.1,
-                intake.refused.total()
+        self.summary.steps += 1;
+        self.next += 1;
+        Ok(())
+    }
+
+    /// Every agent's radial error and every edge's spacing error at `t`.
+    fn errors(&self, t: f64, p0: Vec2) -> (Vec<f64>, Vec<f64>) {
+        let v = self.law.view(t, p0);
+        let radial: Vec<f64> = (0..self.scenario.agents())
+            .map(|i| v.radial_error(i))
+            .collect();
+        let spacing: Vec<f64> = (0..v.alphahat.len()).map(|k| v.spacing_error(k)).collect();
+        (radial, spacing)
+    }
+
+    /// The status line, at most every 250 ms: robots seen, the rate, the
+    /// largest errors, the poses refused.
+    fn show_status(&mut self) {
+        if !self.status || self.last_status.elapsed() <= Duration::from_millis(250) {
+            return;
+        }
+        self.last_status = Instant::now();
+        let seen = self.intake.latest.iter().filter(|l| l.is_some()).count();
+        let rate = self.summary.steps as f64 / self.started.elapsed().as_secs_f64().max(1e-9);
+        eprint!(
+            "\rrobots seen {seen}/{}  step {}  {rate:.1} steps/s  max |radial| {:.4}  max |spacing| {:.4}  refused {}   ",
+            self.plan.listens.len(),
+            self.summary.steps,
+            self.last_errors.0,
+            self.last_errors.1,
+            self.intake.refused.total()
+        );
+    }
+
+    /// The zero command to every robot commanded, whatever ended the loop;
+    /// a moment for reliable delivery; the summary, or `failure`.
+    fn finish(mut self, failure: Option<NodeError>) -> Result<NodeSummary, NodeError> {
+        let t = self.next as f64 * self.law.period();
+        let stamp = Time::from_seconds(t);
+        for &i in &self.plan.commands {
+            self.summary.commands += self.dds.publish(
+                &mut self.rec,
+                stamp,
+                stamp.nanos(),
+                i,
+                Command::stop(self.law.is_unicycle()),
             );
         }
-    }
-    // Zero command to every robot commanded, whatever stopped the loop.
-    let t = next as f64 * h;
-    let stamp = Time::from_seconds(t);
-    for &i in &plan.commands {
-        summary.commands += publish(
-            &dds,
-            &mut rec,
-            stamp,
-            stamp.nanos(),
-            i,
-            Command::stop(law.is_unicycle()),
-        );
-    }
-    // Reliable delivery of the last commands: give the writers a moment.
-    std::thread::sleep(Duration::from_millis(300));
-    if status {
-        eprintln!();
-    }
-    summary.poses = intake.accepted;
-    summary.refused = intake.refused;
-    if let Some(r) = rec {
-        let mut sink = r.out.finish()?;
-        let _ = sink.flush();
-    }
-    match failure {
-        Some(e) => Err(e),
-        None => Ok(summary),
+        // Reliable delivery of the last commands: give the writers a moment.
+        std::thread::sleep(Duration::from_millis(300));
+        if self.status {
+            eprintln!();
+        }
+        self.summary.poses = self.intake.accepted;
+        self.summary.refused = self.intake.refused;
+        if let Some(r) = self.rec {
+            let mut sink = r.out.finish()?;
+            let _ = sink.flush();
+        }
+        match failure {
+            Some(e) => Err(e),
+            None => Ok(self.summary),
+        }
     }
 }
 

@@ -8,7 +8,7 @@
 //! is taken only once a command has arrived for every robot.
 
 use crate::msg::{Header, PoseStamped, Time, Twist, TwistStamped};
-use crate::node::{NodeError, command_qos, message_type, topic_name};
+use crate::node::{NodeError, advertise, command_qos, subscribe, topic_name};
 use crate::run_mcap::WORLD;
 use formctl_core::Vec2;
 use formctl_io::scenario::Scenario;
@@ -124,34 +124,14 @@ pub fn run_robots(scenario: &Scenario, opts: &RobotsOptions) -> Result<RobotsSum
     let mut poses: Vec<Publisher<PoseStamped>> = Vec::with_capacity(n);
     let mut commands = Vec::with_capacity(n);
     for i in 0..n {
-        let t = node
-            .create_topic(
-                &topic_name(&r.pose_topic_of(i))?,
-                message_type::<PoseStamped>(),
-                &pose_qos,
-            )
-            .map_err(err("pose topic"))?;
-        poses.push(
-            node.create_publisher(&t, None)
-                .map_err(err("pose publisher"))?,
-        );
+        let pose = topic_name(&r.pose_topic_of(i))?;
+        poses.push(advertise(&mut node, &pose, &pose_qos, "pose")?);
         let name = topic_name(&r.cmd_topic_of(i))?;
+        let qos = command_qos();
         commands.push(if r.stamped {
-            let t = node
-                .create_topic(&name, message_type::<TwistStamped>(), &command_qos())
-                .map_err(err("command topic"))?;
-            CmdSub::Stamped(
-                node.create_subscription(&t, None)
-                    .map_err(err("command subscription"))?,
-            )
+            CmdSub::Stamped(subscribe(&mut node, &name, &qos, "command")?)
         } else {
-            let t = node
-                .create_topic(&name, message_type::<Twist>(), &command_qos())
-                .map_err(err("command topic"))?;
-            CmdSub::Twist(
-                node.create_subscription(&t, None)
-                    .map_err(err("command subscription"))?,
-            )
+            CmdSub::Twist(subscribe(&mut node, &name, &qos, "command")?)
         });
     }
     let h = robots.period();
