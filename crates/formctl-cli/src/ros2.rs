@@ -1,15 +1,18 @@
 //! `formctl run --mcap` and `formctl ros2`: the thin CLI side of
-//! `formctl-ros2`.
+//! `formctl-ros2`. Built without the `dds` feature, `formctl ros2` is
+//! refused; `--mcap` needs no DDS.
 
 use clap::Subcommand;
 use formctl_io::runner::RunOutcome;
 use formctl_io::scenario::Scenario;
+#[cfg(feature = "dds")]
 use formctl_ros2::node::{RunOptions, run_node};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 /// `formctl ros2 ...`.
 #[derive(Subcommand)]
+#[cfg_attr(not(feature = "dds"), allow(dead_code))]
 pub enum Ros2Cmd {
     /// The formation node: each robot's pose in, each robot's command out, at simulation.period.
     Node {
@@ -89,12 +92,14 @@ pub fn write_mcap(dir: &Path, scenario: &Scenario, outcome: &RunOutcome) -> Resu
     }
 }
 
+#[cfg(feature = "dds")]
 fn scenario_of(file: &Path, sets: &[String]) -> Result<Scenario, ExitCode> {
     let text = super::read_file(file).map_err(super::fail)?;
     super::valid_scenario(file, &text, sets)
 }
 
 /// `label median .. us, p99 .. us over N steps` of `v` (s), unless empty.
+#[cfg(feature = "dds")]
 fn print_quantiles(label: &str, v: &[f64]) {
     let q = |p| formctl_ros2::node::quantile(v, p);
     if let (Some(m), Some(p99)) = (q(0.5), q(0.99)) {
@@ -107,7 +112,20 @@ fn print_quantiles(label: &str, v: &[f64]) {
     }
 }
 
+/// A `formctl ros2` command in a build without DDS: refused.
+#[cfg(not(feature = "dds"))]
+pub fn ros2(cmd: Ros2Cmd) -> ExitCode {
+    let what = match cmd {
+        Ros2Cmd::Node { .. } => "node",
+        Ros2Cmd::Robots { .. } => "robots",
+    };
+    super::fail(format!(
+        "formctl ros2 {what}: this formctl was built without DDS; rebuild with `--features dds` (a default feature)"
+    ))
+}
+
 /// Runs a `formctl ros2` command.
+#[cfg(feature = "dds")]
 pub fn ros2(cmd: Ros2Cmd) -> ExitCode {
     match cmd {
         Ros2Cmd::Node {

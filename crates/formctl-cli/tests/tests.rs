@@ -14,5 +14,6 @@ mod init_presets;
 mod playground_cmd;
 mod regressions;
 mod reproduce_cmd;
+mod ros2_cmd;
 mod run_cmd;
 mod sweep_cmd;
