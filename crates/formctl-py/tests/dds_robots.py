@@ -13,7 +13,12 @@ CONFIG: formctl (the command), scenario (file), sets (list of KEY=VALUE),
 start ([[x, y, theta], ...] per robot), period, steps (lockstep steps to
 play), mode ("lockstep", "sigint" or "stale"), bad_poses (bool: send a NaN
 pose and one in frame "map" at every step before the real one), node_steps
-(the node's --steps, or null), silent_robot, silent_after (stale mode).
+(the node's --steps, or null), silent_robot, silent_after (stale mode);
+and the `[ros2]` keys the node was given: pose_type ("pose_stamped", the
+default, or "odometry": nav_msgs/Odometry), pose_topic (default "pose"),
+stamped (commands are TwistStamped; their stamps are reported), target
+([x, y]: published as a PoseStamped on rt/formation/target with every
+round of poses).
 """
 
 
@@ -89,6 +94,43 @@ class Twist(IdlStruct, typename="geometry_msgs::msg::dds_::Twist_"):
     angular: Vector3
 
 
+@dataclass
+class TwistStamped(IdlStruct, typename="geometry_msgs::msg::dds_::TwistStamped_"):
+    header: Header
+    twist: Twist
+
+
+@dataclass
+class PoseWithCovariance(IdlStruct, typename="geometry_msgs::msg::dds_::PoseWithCovariance_"):
+    pose: Pose
+    covariance: types.array[types.float64, 36]
+
+
+@dataclass
+class TwistWithCovariance(IdlStruct, typename="geometry_msgs::msg::dds_::TwistWithCovariance_"):
+    twist: Twist
+    covariance: types.array[types.float64, 36]
+
+
+@dataclass
+class Odometry(IdlStruct, typename="nav_msgs::msg::dds_::Odometry_"):
+    header: Header
+    child_frame_id: str
+    pose: PoseWithCovariance
+    twist: TwistWithCovariance
+
+
+def odometry_msg(stamped: PoseStamped, child: str) -> Odometry:
+    """The same pose as nav_msgs/Odometry (no twist, zero covariances)."""
+    zero = Vector3(x=0.0, y=0.0, z=0.0)
+    return Odometry(
+        header=stamped.header,
+        child_frame_id=child,
+        pose=PoseWithCovariance(pose=stamped.pose, covariance=[0.0] * 36),
+        twist=TwistWithCovariance(twist=Twist(linear=zero, angular=zero), covariance=[0.0] * 36),
+    )
+
+
 def pose_msg(t_ns: int, x: float, y: float, theta: float, frame: str = "world") -> PoseStamped:
     return PoseStamped(
         header=Header(stamp=Time(sec=t_ns // 1_000_000_000, nanosec=t_ns % 1_000_000_000), frame_id=frame),
@@ -109,8 +151,11 @@ def euler(pose: List[float], v: float, omega: float, dt: float) -> List[float]:
 
 
 class Robots:
-    def __init__(self, n: int) -> None:
+    def __init__(self, n: int, cfg: dict) -> None:
         self.n = n
+        self.odometry = cfg.get("pose_type", "pose_stamped") == "odometry"
+        self.stamped = bool(cfg.get("stamped", False))
+        pose_topic = cfg.get("pose_topic", "pose")
         self.dp = DomainParticipant(0)
         # A reliable pose writer: the node's best-effort reader matches it.
         pose_qos = Qos(Policy.Reliability.Reliable(duration(seconds=1)), Policy.History.KeepLast(10))
@@ -118,17 +163,29 @@ class Robots:
         self.writers = []
         self.readers = []
         self.last: List[Optional[Twist]] = [None] * n  # the last command each robot received
+        # Each robot's command stamps (ns) in arrival order (stamped only).
+        self.stamps: List[List[int]] = [[] for _ in range(n)]
+        pose_type = Odometry if self.odometry else PoseStamped
+        cmd_type = TwistStamped if self.stamped else Twist
+        self.cmd_type = cmd_type
         for i in range(n):
             ns = f"robot{i + 1}"
-            self.writers.append(DataWriter(self.dp, Topic(self.dp, f"rt/{ns}/pose", PoseStamped), qos=pose_qos))
-            self.readers.append(DataReader(self.dp, Topic(self.dp, f"rt/{ns}/cmd_vel", Twist), qos=cmd_qos))
+            self.writers.append(
+                DataWriter(self.dp, Topic(self.dp, f"rt/{ns}/{pose_topic}", pose_type), qos=pose_qos))
+            self.readers.append(DataReader(self.dp, Topic(self.dp, f"rt/{ns}/cmd_vel", cmd_type), qos=cmd_qos))
+        self.target = None
+        if cfg.get("target") is not None:
+            self.target = DataWriter(self.dp, Topic(self.dp, "rt/formation/target", PoseStamped), qos=pose_qos)
 
     def publish(self, i: int, msg: PoseStamped) -> None:
-        self.writers[i].write(msg)
+        self.writers[i].write(odometry_msg(msg, f"robot{i + 1}/base_link") if self.odometry else msg)
 
     def take(self, i: int) -> List[Twist]:
         # A writer that goes away leaves an InvalidSample (no data): skipped.
-        msgs = [m for m in self.readers[i].take(N=100) if isinstance(m, Twist)]
+        msgs = [m for m in self.readers[i].take(N=100) if isinstance(m, self.cmd_type)]
+        if self.stamped:
+            self.stamps[i] += [m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec for m in msgs]
+            msgs = [m.twist for m in msgs]
         if msgs:
             self.last[i] = msgs[-1]
         return msgs
@@ -170,6 +227,8 @@ def lockstep(cfg: dict, robots: Robots, node: subprocess.Popen) -> Dict[str, obj
             # writer; later steps once (a repeated stamp gets the same
             # answer, which would be taken for the next step's).
             if sent_at < 0 or (k == 0 and time.monotonic() - sent_at > 0.2):
+                if robots.target is not None:
+                    robots.target.write(pose_msg(t_ns, *cfg["target"], 0.0))
                 for i in range(n):
                     if cfg.get("bad_poses"):
                         robots.publish(i, pose_msg(t_ns, math.nan, poses[i][1], poses[i][2]))
@@ -190,7 +249,7 @@ def lockstep(cfg: dict, robots: Robots, node: subprocess.Popen) -> Dict[str, obj
         commands.append([[c.linear.x, c.angular.z] for c in got])
         poses = [euler(poses[i], got[i].linear.x, got[i].angular.z, h) for i in range(n)]
         trajectory.append([list(p) for p in poses])
-    return {"trajectory": trajectory, "commands": commands}
+    return {"trajectory": trajectory, "commands": commands, "stamps": robots.stamps}
 
 
 def zero_commands(robots: Robots, timeout: float = 10.0) -> List[Optional[List[float]]]:
@@ -205,7 +264,7 @@ def zero_commands(robots: Robots, timeout: float = 10.0) -> List[Optional[List[f
 
 def main() -> None:
     cfg = json.load(open(sys.argv[1]))
-    robots = Robots(len(cfg["start"]))
+    robots = Robots(len(cfg["start"]), cfg)
     mode = cfg["mode"]
     extra = ["--lockstep"] if mode != "stale" else []
     if cfg.get("node_steps") is not None:

@@ -74,6 +74,22 @@ def robot_config(traj: Dict[str, np.ndarray], sets: Dict[str, str], **extra) -> 
             "start": start, "period": 0.033, **extra}
 
 
+def assert_played_is_run(result: Dict[str, object], traj: Dict[str, np.ndarray]) -> None:
+    """The robots' poses at every step equal formctl run's to 1e-9 (the
+    heading modulo 2 pi), and the robots moved."""
+    played = np.array(result["trajectory"])  # (STEPS + 1, 7, 3)
+    assert played.shape == (STEPS + 1, 7, 3)
+    worst = 0.0
+    for r in range(STEPS + 1):
+        for i in range(7):
+            dx = played[r, i, :2] - traj["axle"][r, i]
+            dth = math.remainder(played[r, i, 2] - traj["theta"][r, i], 2 * math.pi)
+            worst = max(worst, float(np.max(np.abs(dx))), abs(dth))
+    assert worst <= 1e-9, f"largest difference from formctl run: {worst:.3e}"
+    # The robots moved: the comparison is not of two standing formations.
+    assert np.max(np.abs(played[-1, :, :2] - played[0, :, :2])) > 0.05
+
+
 def summary_counts(stderr: str) -> Dict[str, int]:
     m = re.search(r"(\d+) steps, (\d+) commands, (\d+) poses; refused: (\d+) non-finite, (\d+) unknown frame",
                   stderr)
@@ -95,17 +111,7 @@ def test_lockstep_against_cyclone_robots_is_formctl_run(cli, tmp_path, barrier, 
     result = play(cli, tmp_path, cfg)
     assert result["rc"] == 0, result["stderr"]
     assert result["others_rc"] == ([0] * 6 if distributed else [])
-    played = np.array(result["trajectory"])  # (STEPS + 1, 7, 3)
-    assert played.shape == (STEPS + 1, 7, 3)
-    worst = 0.0
-    for r in range(STEPS + 1):
-        for i in range(7):
-            dx = played[r, i, :2] - traj["axle"][r, i]
-            dth = math.remainder(played[r, i, 2] - traj["theta"][r, i], 2 * math.pi)
-            worst = max(worst, float(np.max(np.abs(dx))), abs(dth))
-    assert worst <= 1e-9, f"largest difference from formctl run: {worst:.3e}"
-    # The robots moved: the comparison is not of two standing formations.
-    assert np.max(np.abs(played[-1, :, :2] - played[0, :, :2])) > 0.05
+    assert_played_is_run(result, traj)
     counts = summary_counts(result["stderr"])
     assert counts["steps"] == STEPS
     # One NaN pose and one in frame "map" per listened-to robot per step,
@@ -116,6 +122,52 @@ def test_lockstep_against_cyclone_robots_is_formctl_run(cli, tmp_path, barrier, 
     assert counts["non_finite"] == counts["unknown_frame"]
     # --steps reached: every robot's last command is zero.
     assert all(c == [0.0, 0.0, 0.0] for c in result["last"]), result["last"]
+
+
+def test_odometry_poses_over_cyclone_are_formctl_run(cli, tmp_path):
+    """`pose_type = "odometry"`: the robots publish nav_msgs/Odometry on
+    rt/<ns>/odom (pose_topic), and the loop is still formctl run's."""
+    sets = {**SETS, "ros2.pose_type": "odometry", "ros2.pose_topic": "odom"}
+    traj = reference(cli, tmp_path, sets)
+    cfg = robot_config(traj, sets, mode="lockstep", steps=STEPS, node_steps=STEPS, pose_type="odometry",
+                       pose_topic="odom")
+    result = play(cli, tmp_path, cfg)
+    assert result["rc"] == 0, result["stderr"]
+    assert_played_is_run(result, traj)
+    assert summary_counts(result["stderr"])["steps"] == STEPS
+
+
+def test_stamped_commands_over_cyclone_are_formctl_run_and_stamped_k_h(cli, tmp_path):
+    """`stamped = true`: the commands arrive as TwistStamped; the loop is
+    formctl run's, and each command is stamped with its step's time k h
+    (the repeats of step 0, sent until discovery, repeat its stamp; the
+    closing zero command carries the next step's)."""
+    sets = {**SETS, "ros2.stamped": "true"}
+    traj = reference(cli, tmp_path, sets)
+    cfg = robot_config(traj, sets, mode="lockstep", steps=STEPS, node_steps=STEPS, stamped=True)
+    result = play(cli, tmp_path, cfg)
+    assert result["rc"] == 0, result["stderr"]
+    assert_played_is_run(result, traj)
+    assert all(c == [0.0, 0.0, 0.0] for c in result["last"]), result["last"]
+    for i, stamps in enumerate(result["stamps"]):
+        assert stamps == sorted(stamps), i
+        steps = [round(k * 0.033 * 1e9) for k in range(STEPS + 1)]
+        assert sorted(set(stamps)) == steps, (i, sorted(set(stamps))[:5])
+
+
+def test_target_from_its_topic_is_formctl_run_with_that_target(cli, tmp_path):
+    """`target = "topic"`: the robots publish a still target at (0.12, -0.08)
+    on rt/formation/target while the node's scenario keeps it at the origin.
+    The loop must be formctl run's with target.start = [0.12, -0.08] (a still
+    target's velocity from two stamps is 0, the static motion's). Had the
+    node kept the scenario's target, it would have steered the same start
+    around the origin instead: another loop."""
+    node_sets = {**SETS, "ros2.target": "topic"}
+    traj = reference(cli, tmp_path, {**SETS, "target.start": "[0.12, -0.08]"})
+    cfg = robot_config(traj, node_sets, mode="lockstep", steps=STEPS, node_steps=STEPS, target=[0.12, -0.08])
+    result = play(cli, tmp_path, cfg)
+    assert result["rc"] == 0, result["stderr"]
+    assert_played_is_run(result, traj)
 
 
 def test_sigint_sends_every_robot_a_zero_command(cli, tmp_path):
