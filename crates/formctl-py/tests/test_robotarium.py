@@ -328,19 +328,23 @@ def test_without_a_margin_the_simulator_counts_the_readmes_actuator_steps(cli, t
     """README: at limit_margin = 0 the PyPI simulator counts actuator steps
     on the gritsbot variant without a barrier (commands on the wheel limit,
     crossing it by rounding); its number, recomputed. The count depends on
-    the last bits of NumPy's sin and cos, which differ between its AVX2 and
-    AVX-512 paths: the README gives both machines' counts."""
+    the last bits of NumPy's sin and cos, which differ between its SIMD
+    paths: the README gives the range over the machines it was run on, and
+    each machine's count, and a count outside that range fails here."""
     from conftest import REPO
 
     readme = " ".join((REPO / "README.md").read_text().split())
-    m = re.search(r"at 0 the PyPI simulator counted (\d+) actuator steps on the gritsbot variant "
-                  r"without a barrier on an AVX2 machine and (\d+) on an AVX-512 one, .*? "
-                  r"and formctl counted (\d+):", readme)
+    m = re.search(r"at 0 the PyPI simulator counted (\d+) to (\d+) actuator steps on the gritsbot "
+                  r"variant without a barrier, from the same script\. It counted (\d+) on an AVX2 "
+                  r"machine, (\d+) on an AVX-512 one and (\d+) on an AMD EPYC with AVX-512\. "
+                  r".*? and formctl counted (\d+):", readme)
     assert m, "the README's sentence on limit_margin = 0"
-    claimed = {int(m.group(1)), int(m.group(2))}
+    lo, hi = int(m.group(1)), int(m.group(2))
+    seen = [int(m.group(k)) for k in (3, 4, 5)]
+    assert (min(seen), max(seen)) == (lo, hi), "the README's range is its machines' counts"
     sets = ["robot.profile=gritsbot", "safety.barrier=none", "robot.limit_margin=0"]
     script = export(cli, tmp_path, sets)
     stdout = run_script(script, tmp_path / "poses.csv")
-    assert simulator_counts(stdout)["actuator"] in claimed, stdout
+    assert lo <= simulator_counts(stdout)["actuator"] <= hi, stdout
     # formctl's own count: libm and scalar code, the same on every machine.
-    assert run_formctl(cli, tmp_path, sets)["metrics"]["robotarium"]["actuator"] == int(m.group(3))
+    assert run_formctl(cli, tmp_path, sets)["metrics"]["robotarium"]["actuator"] == int(m.group(6))
