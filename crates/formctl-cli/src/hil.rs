@@ -14,9 +14,10 @@ use formctl_hil::{Hil, Link, qemu};
 use formctl_io::check::check_scenario_with;
 use formctl_io::output::DataFormat;
 use formctl_io::runner::{RunOptions, RunOutcome, summary, write_run};
-use formctl_sim::Recording;
+use formctl_io::scenario::Scenario;
 use formctl_sim::engine::Both;
 use formctl_sim::engine::source::uncovered;
+use formctl_sim::{Recording, RunReport, Simulation};
 use serde_json::json;
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -102,26 +103,71 @@ fn parse_injection(spec: &str) -> Option<(usize, u64)> {
     Some((agent.checked_sub(1)?, s.parse().ok()?))
 }
 
-/// `formctl hil`.
+/// `formctl hil`: the scenario, its firmware-carried simulation, the
+/// links, the run, its files, the summary.
 pub fn hil(cmd: HilCmd) -> ExitCode {
-    let text = match read_file(&cmd.file) {
-        Ok(t) => t,
-        Err(e) => return fail(e),
+    match hil_steps(&cmd) {
+        Ok(code) | Err(code) => code,
+    }
+}
+
+/// The steps of [`hil`]; `Err` is a step's early exit.
+fn hil_steps(cmd: &HilCmd) -> Result<ExitCode, ExitCode> {
+    let scenario = hil_scenario(cmd)?;
+    let sim = firmware_simulation(&scenario)?;
+    let (guard, about, mut hil) = connect(cmd, sim.problem().agents())?;
+    let out = cmd
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from("runs").join(format!("{}-hil", scenario.name())));
+    let run = run_firmwares(cmd, &scenario, &sim, &mut hil);
+    drop(guard);
+    let (report, recording, wall_time_s) = run?;
+    let opts = RunOptions {
+        out: out.clone(),
+        format: DataFormat::Csv,
+        plots: !cmd.no_plots,
     };
+    let mut files = write_run(&scenario, &report, &recording, wall_time_s, &opts)
+        .map_err(|e| fail(format!("output: {e}")))?;
+    let path = out.join("hil.json");
+    write_hil_json(&path, cmd, about, &report, &hil).map_err(fail)?;
+    files.push(path);
+    if let Some(f) = hil.failure() {
+        return Err(ExitCode::from(report_failure(f)));
+    }
+    if !cmd.quiet {
+        let outcome = RunOutcome {
+            report,
+            recording,
+            wall_time_s,
+            files,
+        };
+        print!("{}", summary(&scenario, &outcome));
+        println!(
+            "  hil: {} firmwares answered every step (hil.json)",
+            hil.counts().len()
+        );
+        return Ok(exit_of(&outcome.report));
+    }
+    Ok(exit_of(&report))
+}
+
+/// The scenario on the reference engine, checked: its errors (exit 1) or
+/// its warnings on stderr (unless `--quiet`).
+fn hil_scenario(cmd: &HilCmd) -> Result<Scenario, ExitCode> {
+    let text = read_file(&cmd.file).map_err(fail)?;
     // The reference engine is the one a source plugs into; the resolved
     // scenario says so, so `formctl run` of it gives the same trajectory.
     let mut sets = cmd.sets.clone();
     sets.push("simulation.engine=reference".into());
-    let scenario = match valid_scenario(&cmd.file, &text, &sets) {
-        Ok(s) => s,
-        Err(code) => return code,
-    };
+    let scenario = valid_scenario(&cmd.file, &text, &sets)?;
     let check = check_scenario_with(&scenario, false, false);
     if !check.ok() {
         for e in &check.errors {
             eprintln!("formctl: {}: {}", e.field, e.message);
         }
-        return ExitCode::from(1);
+        return Err(ExitCode::from(1));
     }
     if !cmd.quiet {
         check
@@ -129,57 +175,74 @@ pub fn hil(cmd: HilCmd) -> ExitCode {
             .iter()
             .for_each(|w| eprintln!("warning: {w}"));
     }
-    let sim = match formctl_io::runner::simulation(&scenario) {
-        Ok(s) => s,
-        Err(e) => return fail(e),
-    };
+    Ok(scenario)
+}
+
+/// The scenario's simulation, refused when it has what the firmware loop
+/// does not carry.
+fn firmware_simulation(scenario: &Scenario) -> Result<Simulation, ExitCode> {
+    let sim = formctl_io::runner::simulation(scenario).map_err(fail)?;
     if let Some(what) = uncovered(&sim) {
-        return fail(format!(
+        return Err(fail(format!(
             "hil: the firmware loop does not carry {what}. Carried: the sampled mode, single integrators and unicycles (with a testbed's profile), every [controller] variant; noise, delays, events and the barrier are the host's to simulate and are not carried"
-        ));
+        )));
     }
-    let (guard, links, about) = match transport(&cmd, sim.problem().agents()) {
-        Ok(t) => t,
-        Err(e) => return fail(format!("hil: {e}")),
-    };
+    Ok(sim)
+}
+
+/// The firmwares' links (with what keeps them alive and their
+/// description for hil.json), and the `--inject-corruption` test aid.
+fn connect(
+    cmd: &HilCmd,
+    agents: usize,
+) -> Result<(Option<qemu::Qemu>, serde_json::Value, Hil), ExitCode> {
+    let (guard, links, about) = transport(cmd, agents).map_err(|e| fail(format!("hil: {e}")))?;
     let mut hil = Hil::new(links, Duration::from_millis(cmd.timeout_ms));
     if let Some(spec) = &cmd.inject_corruption {
         match parse_injection(spec) {
             Some((a, s)) => hil.inject_corruption(a, s),
-            None => return fail("--inject-corruption: expected AGENT:STEP, AGENT from 1"),
+            None => {
+                return Err(fail(
+                    "--inject-corruption: expected AGENT:STEP, AGENT from 1",
+                ));
+            }
         }
     }
-    let out = cmd
-        .out
-        .clone()
-        .unwrap_or_else(|| PathBuf::from("runs").join(format!("{}-hil", scenario.name())));
-    if let Err(f) = hil.configure(&sim) {
-        return ExitCode::from(report_failure(&f));
-    }
+    Ok((guard, about, hil))
+}
+
+/// The firmwares configured, then the scenario run with their commands:
+/// the report, the recording and the wall time (s).
+fn run_firmwares(
+    cmd: &HilCmd,
+    scenario: &Scenario,
+    sim: &Simulation,
+    hil: &mut Hil,
+) -> Result<(RunReport, Recording, f64), ExitCode> {
+    hil.configure(sim)
+        .map_err(|f| ExitCode::from(report_failure(&f)))?;
     let mut recording = Recording::default();
     let mut progress = Progress::new("hil", scenario.simulation().duration, cmd.quiet);
     let started = Instant::now();
-    let result = sim.run_with_source(&mut hil, &mut Both(&mut recording, &mut progress));
+    let result = sim.run_with_source(hil, &mut Both(&mut recording, &mut progress));
     let wall_time_s = started.elapsed().as_secs_f64();
     drop(progress);
-    let report = match result {
-        Ok(r) => r,
-        Err(e) => return fail(e),
-    };
+    let report = result.map_err(fail)?;
     if hil.failure().is_none() {
         hil.collect_stats();
     }
-    drop(guard);
-    let opts = RunOptions {
-        out: out.clone(),
-        format: DataFormat::Csv,
-        plots: !cmd.no_plots,
-    };
-    let mut files = match write_run(&scenario, &report, &recording, wall_time_s, &opts) {
-        Ok(f) => f,
-        Err(e) => return fail(format!("output: {e}")),
-    };
-    let path = out.join("hil.json");
+    Ok((report, recording, wall_time_s))
+}
+
+/// hil.json: the protocol, the transport, the failure if any and each
+/// agent's counts.
+fn write_hil_json(
+    path: &std::path::Path,
+    cmd: &HilCmd,
+    about: serde_json::Value,
+    report: &RunReport,
+    hil: &Hil,
+) -> Result<(), String> {
     let ipt = about
         .get("instructions_per_tick")
         .and_then(serde_json::Value::as_f64);
@@ -194,31 +257,11 @@ pub fn hil(cmd: HilCmd) -> ExitCode {
         "agents": hil.counts().iter().map(|c| c.to_json(ipt)).collect::<Vec<_>>(),
     });
     let text = serde_json::to_string_pretty(&doc).unwrap_or_default() + "\n";
-    if let Err(e) = std::fs::write(&path, text) {
-        return fail(format!("output: cannot write `{}`: {e}", path.display()));
-    }
-    files.push(path);
-    if let Some(f) = hil.failure() {
-        return ExitCode::from(report_failure(f));
-    }
-    if !cmd.quiet {
-        let outcome = RunOutcome {
-            report,
-            recording,
-            wall_time_s,
-            files,
-        };
-        print!("{}", summary(&scenario, &outcome));
-        println!(
-            "  hil: {} firmwares answered every step (hil.json)",
-            hil.counts().len()
-        );
-        return exit_of(&outcome.report);
-    }
-    exit_of(&report)
+    std::fs::write(path, text)
+        .map_err(|e| format!("output: cannot write `{}`: {e}", path.display()))
 }
 
-fn exit_of(report: &formctl_sim::RunReport) -> ExitCode {
+fn exit_of(report: &RunReport) -> ExitCode {
     if report.divergence.is_some() {
         ExitCode::from(3)
     } else {
