@@ -6,7 +6,9 @@ use clap::Subcommand;
 use formctl_io::runner::RunOutcome;
 use formctl_io::scenario::Scenario;
 #[cfg(feature = "dds")]
-use formctl_ros2::node::{RunOptions, run_node};
+use formctl_ros2::node::{NodeSummary, RunOptions, run_node};
+#[cfg(feature = "dds")]
+use formctl_ros2::robots::{RobotsOptions, RobotsSummary, run_robots};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
@@ -139,17 +141,6 @@ pub fn ros2(cmd: Ros2Cmd) -> ExitCode {
             duration,
             quiet,
         } => {
-            let scenario = match scenario_of(&file, &sets) {
-                Ok(s) => s,
-                Err(code) => return code,
-            };
-            if let Some(d) = duration
-                && !(d.is_finite() && d > 0.0)
-            {
-                return super::fail(format!(
-                    "--duration {d}: must be a positive number of seconds"
-                ));
-            }
             let opts = RunOptions {
                 domain,
                 robot,
@@ -159,35 +150,7 @@ pub fn ros2(cmd: Ros2Cmd) -> ExitCode {
                 duration,
                 quiet,
             };
-            match run_node(&scenario, &opts) {
-                Ok(s) => {
-                    if !quiet {
-                        let r = s.refused;
-                        eprintln!(
-                            "formctl ros2 node: {} steps, {} commands, {} poses; refused: {} non-finite, {} unknown frame, {} off-step, {} undecodable, {} overflow{}",
-                            s.steps,
-                            s.commands,
-                            s.poses,
-                            r.non_finite,
-                            r.unknown_frame,
-                            r.off_step,
-                            r.undecodable,
-                            r.overflow,
-                            if s.signalled {
-                                "; stopped by a signal, every robot sent a zero command"
-                            } else {
-                                ""
-                            }
-                        );
-                        print_quantiles(
-                            "formctl ros2 node: latency (last pose taken -> last command sent)",
-                            &s.latency,
-                        );
-                    }
-                    ExitCode::SUCCESS
-                }
-                Err(e) => super::fail(e),
-            }
+            node(&file, &sets, &opts)
         }
         Ros2Cmd::Robots {
             file,
@@ -197,37 +160,102 @@ pub fn ros2(cmd: Ros2Cmd) -> ExitCode {
             steps,
             quiet,
         } => {
-            let scenario = match scenario_of(&file, &sets) {
-                Ok(s) => s,
-                Err(code) => return code,
-            };
-            let opts = formctl_ros2::robots::RobotsOptions {
+            let opts = RobotsOptions {
                 domain,
                 lockstep,
                 steps,
             };
-            match formctl_ros2::robots::run_robots(&scenario, &opts) {
-                Ok(s) => {
-                    if !quiet {
-                        eprintln!(
-                            "formctl ros2 robots: {} steps, {} commands received{}",
-                            s.steps,
-                            s.commands,
-                            if s.signalled {
-                                "; stopped by a signal"
-                            } else {
-                                ""
-                            }
-                        );
-                        print_quantiles(
-                            "formctl ros2 robots: round trip (last pose published -> last command received)",
-                            &s.round_trip,
-                        );
-                    }
-                    ExitCode::SUCCESS
-                }
-                Err(e) => super::fail(e),
-            }
+            robots(&file, &sets, &opts, quiet)
         }
     }
+}
+
+/// `formctl ros2 node`: the scenario, a positive `--duration`, the node
+/// run, its summary (unless `--quiet`).
+#[cfg(feature = "dds")]
+fn node(file: &Path, sets: &[String], opts: &RunOptions) -> ExitCode {
+    let scenario = match scenario_of(file, sets) {
+        Ok(s) => s,
+        Err(code) => return code,
+    };
+    if let Some(d) = opts.duration
+        && !(d.is_finite() && d > 0.0)
+    {
+        return super::fail(format!(
+            "--duration {d}: must be a positive number of seconds"
+        ));
+    }
+    match run_node(&scenario, opts) {
+        Ok(s) => {
+            if !opts.quiet {
+                print_node_summary(&s);
+            }
+            ExitCode::SUCCESS
+        }
+        Err(e) => super::fail(e),
+    }
+}
+
+/// The node's steps, messages, refusals by kind and latency, on stderr.
+#[cfg(feature = "dds")]
+fn print_node_summary(s: &NodeSummary) {
+    let r = s.refused;
+    eprintln!(
+        "formctl ros2 node: {} steps, {} commands, {} poses; refused: {} non-finite, {} unknown frame, {} off-step, {} undecodable, {} overflow{}",
+        s.steps,
+        s.commands,
+        s.poses,
+        r.non_finite,
+        r.unknown_frame,
+        r.off_step,
+        r.undecodable,
+        r.overflow,
+        if s.signalled {
+            "; stopped by a signal, every robot sent a zero command"
+        } else {
+            ""
+        }
+    );
+    print_quantiles(
+        "formctl ros2 node: latency (last pose taken -> last command sent)",
+        &s.latency,
+    );
+}
+
+/// `formctl ros2 robots`: the scenario, the simulated robots' run, its
+/// summary (unless `quiet`).
+#[cfg(feature = "dds")]
+fn robots(file: &Path, sets: &[String], opts: &RobotsOptions, quiet: bool) -> ExitCode {
+    let scenario = match scenario_of(file, sets) {
+        Ok(s) => s,
+        Err(code) => return code,
+    };
+    match run_robots(&scenario, opts) {
+        Ok(s) => {
+            if !quiet {
+                print_robots_summary(&s);
+            }
+            ExitCode::SUCCESS
+        }
+        Err(e) => super::fail(e),
+    }
+}
+
+/// The robots' steps, commands received and round trip, on stderr.
+#[cfg(feature = "dds")]
+fn print_robots_summary(s: &RobotsSummary) {
+    eprintln!(
+        "formctl ros2 robots: {} steps, {} commands received{}",
+        s.steps,
+        s.commands,
+        if s.signalled {
+            "; stopped by a signal"
+        } else {
+            ""
+        }
+    );
+    print_quantiles(
+        "formctl ros2 robots: round trip (last pose published -> last command received)",
+        &s.round_trip,
+    );
 }
