@@ -9,9 +9,10 @@
 use crate::run::{FormatArg, ModeArg};
 use crate::{fail, read_file};
 use clap::{Args, Subcommand};
+use formctl_io::output::DataFormat;
 use formctl_io::sweep::{
-    Plan, SweepArgs, SweepDefinition, SweepError, SweepOptions, SweepOutcome, merge, parse_shard,
-    run_sweep,
+    Plan, Shard, SweepArgs, SweepDefinition, SweepError, SweepOptions, SweepOutcome, merge,
+    parse_shard, run_sweep,
 };
 use indicatif::{ProgressBar, ProgressStyle};
 use std::io::IsTerminal;
@@ -115,93 +116,122 @@ pub fn sweep(cmd: SweepCmd) -> ExitCode {
         dir,
         no_plots,
         quiet,
-    }) = cmd.action
+    }) = &cmd.action
     {
-        return merge_shards(&dir, no_plots, quiet);
+        return merge_shards(dir, *no_plots, *quiet);
     }
-    let Some(file) = cmd.file else {
-        return fail("sweep: give a scenario file (or `sweep merge DIR`)");
+    match sweep_steps(&cmd) {
+        Ok(code) | Err(code) => code,
+    }
+}
+
+/// The steps of [`sweep`]: the plan, the run, the outcome; `Err` is a
+/// step's early exit.
+fn sweep_steps(cmd: &SweepCmd) -> Result<ExitCode, ExitCode> {
+    let (plan, shard, format) = sweep_plan(cmd)?;
+    let name = plan.definition.name().unwrap_or("sweep").to_string();
+    let out = cmd
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from("sweeps").join(&name));
+    let opts = SweepOptions {
+        out: out.clone(),
+        format,
+        plots: !cmd.no_plots,
+        shard,
+        threads: cmd.threads,
+        ensemble: !cmd.no_ensemble,
+        keep_rows: false,
     };
-    let text = match read_file(&file) {
-        Ok(t) => t,
-        Err(e) => return fail(e),
+    let outcome = run_with_progress(&plan, &opts, &name, cmd.quiet).map_err(sweep_failed)?;
+    Ok(report_outcome(&plan, &outcome, &name, &opts, cmd.quiet))
+}
+
+/// The sweep's plan from its file and flags (`--shard`, `--threads` and
+/// `--format` checked first), its warnings on stderr unless `--quiet`.
+fn sweep_plan(cmd: &SweepCmd) -> Result<(Plan, Option<Shard>, DataFormat), ExitCode> {
+    let Some(file) = &cmd.file else {
+        return Err(fail("sweep: give a scenario file (or `sweep merge DIR`)"));
     };
-    let shard = match cmd.shard.as_deref().map(parse_shard).transpose() {
-        Ok(s) => s,
-        Err(e) => return fail(e),
-    };
+    let text = read_file(file).map_err(fail)?;
+    let shard = cmd
+        .shard
+        .as_deref()
+        .map(parse_shard)
+        .transpose()
+        .map_err(fail)?;
     if cmd.threads == Some(0) {
-        return fail("--threads: must be at least 1");
+        return Err(fail("--threads: must be at least 1"));
     }
-    let format = match cmd.format.data_format() {
-        Ok(f) => f,
-        Err(code) => return code,
-    };
+    let format = cmd.format.data_format()?;
     let args = SweepArgs {
-        sets: cmd.sets,
+        sets: cmd.sets.clone(),
         mode: cmd.mode.map(|m| m.name().to_string()),
-        vary: cmd.vary,
-        seeds: cmd.seeds,
+        vary: cmd.vary.clone(),
+        seeds: cmd.seeds.clone(),
     };
-    let plan = match SweepDefinition::parse(&text, &args).and_then(|d| Plan::new(d, cmd.strict)) {
-        Ok(p) => p,
-        Err(errors) => {
+    let plan = SweepDefinition::parse(&text, &args)
+        .and_then(|d| Plan::new(d, cmd.strict))
+        .map_err(|errors| {
             eprintln!("formctl: `{}`: the sweep is invalid:", file.display());
-            return sweep_failed(SweepError::Invalid(errors));
-        }
-    };
+            sweep_failed(SweepError::Invalid(errors))
+        })?;
     if !cmd.quiet {
         for w in &plan.warnings {
             eprintln!("warning: {} run(s): {}", w.runs, w.first);
         }
     }
-    let name = plan.definition.name().unwrap_or("sweep").to_string();
-    let out = cmd
-        .out
-        .unwrap_or_else(|| PathBuf::from("sweeps").join(&name));
-    let planned = formctl_io::sweep::shard_runs(plan.runs(), shard).len();
-    let bar = progress_bar(&name, planned, cmd.quiet);
+    Ok((plan, shard, format))
+}
+
+/// Runs the plan: a bar of the shard's runs on a terminal (unless
+/// `quiet`), Ctrl-C stopping it cleanly.
+fn run_with_progress(
+    plan: &Plan,
+    opts: &SweepOptions,
+    name: &str,
+    quiet: bool,
+) -> Result<SweepOutcome, SweepError> {
+    let planned = formctl_io::sweep::shard_runs(plan.runs(), opts.shard).len();
+    let bar = progress_bar(name, planned, quiet);
     stop_on_ctrl_c();
     let tick = |_: usize| {
         if let Some(b) = &bar {
             b.inc(1);
         }
     };
-    let result = run_sweep(
-        &plan,
-        &SweepOptions {
-            out: out.clone(),
-            format,
-            plots: !cmd.no_plots,
-            shard,
-            threads: cmd.threads,
-            ensemble: !cmd.no_ensemble,
-            keep_rows: false,
-        },
-        Some(&CANCEL),
-        Some(&tick),
-    );
+    let result = run_sweep(plan, opts, Some(&CANCEL), Some(&tick));
     if let Some(b) = &bar {
         b.finish_and_clear();
     }
-    let outcome = match result {
-        Ok(o) => o,
-        Err(e) => return sweep_failed(e),
-    };
+    result
+}
+
+/// The failed runs on stderr, the tally (unless `quiet`; always when
+/// interrupted), and the exit code: 0 complete, 130 interrupted, 1
+/// otherwise.
+fn report_outcome(
+    plan: &Plan,
+    outcome: &SweepOutcome,
+    name: &str,
+    opts: &SweepOptions,
+    quiet: bool,
+) -> ExitCode {
     for f in &outcome.failures {
         eprintln!("formctl: {f}");
     }
     let interrupted = CANCEL.load(Ordering::SeqCst) && !outcome.complete;
-    if !cmd.quiet || interrupted {
-        let shard = shard
+    if !quiet || interrupted {
+        let shard = opts
+            .shard
             .map(|s| format!(" shard {}/{}", s.index, s.count))
             .unwrap_or_default();
         print_outcome(
-            &plan,
-            &outcome,
+            plan,
+            outcome,
             &format!("{name}{shard}"),
             interrupted,
-            &out,
+            &opts.out,
         );
     }
     if outcome.complete {
