@@ -347,6 +347,11 @@ impl Dense {
     }
 }
 
+/// `|uhat|` over the stacked velocities: the step from `uhat` to `u = 0`.
+pub(super) fn stacked_norm(uhat: &[Vec2]) -> f64 {
+    uhat.iter().map(|u| u.norm_squared()).sum::<f64>().sqrt()
+}
+
 /// `1 + max |uhat|` over every velocity's components: the factor on `|a_k|`
 /// in a row's scale ([`Dense::sizes`]).
 pub(super) fn check_scale(uhat: &[Vec2]) -> f64 {
@@ -499,7 +504,7 @@ pub fn prune(rows: &mut Vec<Row>, uhat: &[Vec2]) {
     if rows.iter().any(|r| r.bound < 0.0) {
         return;
     }
-    let reach = 2.0 * uhat.iter().map(|u| u.norm_squared()).sum::<f64>().sqrt();
+    let reach = 2.0 * stacked_norm(uhat);
     // A little slack over the bound, so that rounding in `reach` never
     // drops a row that could just touch.
     rows.retain(|r| r.norm() * reach * (1.0 + 1e-9) >= r.bound);

@@ -43,7 +43,7 @@
 //! the step to `u = 0` plus the step the most violated row needs alone.
 //! A row without coefficients is posed when its bound is `<= 0`.
 
-use super::program::{JOIN_TOLERANCE, Row, Solve, check_scale, solve};
+use super::program::{JOIN_TOLERANCE, Row, Solve, check_scale, solve, stacked_norm};
 use formctl_core::Vec2;
 
 /// How many times rows may join the screened program before the full
@@ -55,7 +55,8 @@ pub const ROUNDS: usize = 4;
 /// verified solution.
 pub fn screened(uhat: &[Vec2], rows: &[Row], iterations: u32) -> Option<Vec<Vec2>> {
     let norms: Vec<f64> = rows.iter().map(Row::norm).collect();
-    screened_from(uhat, rows, iterations, near(uhat, rows, &norms))
+    let posed = near(uhat, rows, &norms);
+    screen(uhat, rows, &norms, iterations, posed)
 }
 
 /// [`screened`] from the rows `posed` picks (one flag per row) rather than
@@ -64,9 +65,20 @@ pub fn screened_from(
     uhat: &[Vec2],
     rows: &[Row],
     iterations: u32,
-    mut posed: Vec<bool>,
+    posed: Vec<bool>,
 ) -> Option<Vec<Vec2>> {
     let norms: Vec<f64> = rows.iter().map(Row::norm).collect();
+    screen(uhat, rows, &norms, iterations, posed)
+}
+
+/// The screening rounds from `posed`, each row's `|a_k|` in `norms`.
+fn screen(
+    uhat: &[Vec2],
+    rows: &[Row],
+    norms: &[f64],
+    iterations: u32,
+    mut posed: Vec<bool>,
+) -> Option<Vec<Vec2>> {
     let scale = check_scale(uhat);
     for _ in 0..ROUNDS {
         if posed.iter().all(|&p| p) {
@@ -100,16 +112,17 @@ pub fn screened_from(
 
 /// Which rows are near `uhat` (the module's guess).
 fn near(uhat: &[Vec2], rows: &[Row], norms: &[f64]) -> Vec<bool> {
-    let step_to_zero = uhat.iter().map(|u| u.norm_squared()).sum::<f64>().sqrt();
-    let deepest = rows
+    let violations: Vec<f64> = rows.iter().map(|r| r.violation(uhat)).collect();
+    let deepest = violations
         .iter()
         .zip(norms)
         .filter(|(_, n)| **n > 0.0)
-        .map(|(r, n)| r.violation(uhat) / n)
+        .map(|(v, n)| v / n)
         .fold(0.0, f64::max);
-    let reach = 2.0 * (step_to_zero + deepest);
-    rows.iter()
+    let reach = 2.0 * (stacked_norm(uhat) + deepest);
+    violations
+        .iter()
         .zip(norms)
-        .map(|(r, n)| r.violation(uhat) + n * reach >= 0.0)
+        .map(|(v, n)| v + n * reach >= 0.0)
         .collect()
 }
