@@ -25,6 +25,8 @@ import sys
 import tempfile
 import time
 
+from criterion_table import cpu_model, output
+
 SIZES = [7, 20, 50, 100, 200, 500, 1000]
 CASES = [
     ("ring", "polygon"),
@@ -35,25 +37,11 @@ CASES = [
 
 
 def machine():
-    cpu = "?"
-    try:
-        with open("/proc/cpuinfo") as f:
-            for line in f:
-                if line.startswith("model name"):
-                    cpu = line.split(":", 1)[1].strip()
-                    break
-    except OSError:
-        pass
-    return {"cpu": cpu, "cores": os.cpu_count(), "system": platform.platform()}
+    return {"cpu": cpu_model(), "cores": os.cpu_count(), "system": platform.platform()}
 
 
 def commit():
-    try:
-        return subprocess.run(
-            ["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True, check=True
-        ).stdout.strip()
-    except (OSError, subprocess.CalledProcessError):
-        return "?"
+    return output("git", "rev-parse", "--short", "HEAD") or "?"
 
 
 def overrides(graph, formation, n):

@@ -19,25 +19,10 @@ from such a file, never from target/criterion.
 """
 import json
 import os
-import platform
-import subprocess
 import sys
 from datetime import datetime, timezone
 
-
-def run(*cmd):
-    try:
-        return subprocess.run(cmd, capture_output=True, text=True, check=True).stdout.strip()
-    except (OSError, subprocess.CalledProcessError):
-        return None
-
-
-def cpu_model():
-    with open("/proc/cpuinfo") as f:
-        for line in f:
-            if line.startswith("model name"):
-                return line.split(":", 1)[1].strip()
-    return platform.processor()
+from criterion_table import cpu_model, output
 
 
 def estimates(root):
@@ -71,14 +56,14 @@ def main():
     if not rows:
         sys.exit(f"criterion_reduce: no estimates under {root}")
     # The sitting's own outputs (bench/data/) do not count as changes.
-    dirty = run("git", "status", "--porcelain", "--untracked-files=no", "--", ".", ":!bench/data")
+    dirty = output("git", "status", "--porcelain", "--untracked-files=no", "--", ".", ":!bench/data")
     machine = {
         "case": "machine",
         "cpu": cpu_model(),
         "cores": os.cpu_count(),
-        "commit": run("git", "rev-parse", "--short", "HEAD"),
+        "commit": output("git", "rev-parse", "--short", "HEAD"),
         "dirty": bool(dirty),
-        "rustc": run("rustc", "--version"),
+        "rustc": output("rustc", "--version"),
         "date": datetime.now(timezone.utc).isoformat(timespec="seconds"),
         "load_before": float(sys.argv[3]) if len(sys.argv) > 3 else None,
         "load_after": os.getloadavg()[0],

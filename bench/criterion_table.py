@@ -1,5 +1,8 @@
-"""Reads one sitting's reduced criterion table (bench/criterion_reduce.py)."""
+"""What the bench scripts share: one sitting's reduced criterion table
+(bench/criterion_reduce.py), and the machine and commit a sitting records."""
 import json
+import platform
+import subprocess
 
 
 def read_sitting(path):
@@ -25,3 +28,23 @@ def load_span(machine):
     def f(x):
         return "?" if x is None else f"{x:.2f}"
     return f"load {f(machine.get('load_before'))} -> {f(machine.get('load_after'))}"
+
+
+def output(*cmd):
+    """A command's output, stripped, or None when it cannot run or fails."""
+    try:
+        return subprocess.run(cmd, capture_output=True, text=True, check=True).stdout.strip()
+    except (OSError, subprocess.CalledProcessError):
+        return None
+
+
+def cpu_model():
+    """The CPU's model name from /proc/cpuinfo (else platform's guess)."""
+    try:
+        with open("/proc/cpuinfo") as f:
+            for line in f:
+                if line.startswith("model name"):
+                    return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or "?"
