@@ -54,15 +54,7 @@ fn refused_with(test: &str, text: &str, sets: &[&str], field: &str, fragments: &
     let j = check.json();
     assert_keys(
         &j,
-        &[
-            "ok",
-            "errors",
-            "warnings",
-            "admissible",
-            "spanning_tree",
-            "bounds",
-            "analysis",
-        ],
+        crate::check_cmd::TOP_KEYS,
         "check --json of a bad scenario",
     );
     assert_eq!(j["ok"], false);

@@ -4,7 +4,8 @@
 use crate::common::*;
 use serde_json::Value;
 
-const TOP_KEYS: &[&str] = &[
+/// The top-level keys of every `check --json` report, valid or not.
+pub(crate) const TOP_KEYS: &[&str] = &[
     "ok",
     "errors",
     "warnings",

@@ -29,15 +29,7 @@ fn missing_file_is_named() {
     let j = check.json();
     assert_keys(
         &j,
-        &[
-            "ok",
-            "errors",
-            "warnings",
-            "admissible",
-            "spanning_tree",
-            "bounds",
-            "analysis",
-        ],
+        crate::check_cmd::TOP_KEYS,
         "check --json of a missing file",
     );
     assert_eq!(j["ok"], false);
