@@ -221,6 +221,9 @@ fn run_firmwares(
 ) -> Result<(RunReport, Recording, f64), ExitCode> {
     hil.configure(sim)
         .map_err(|f| ExitCode::from(report_failure(&f)))?;
+    if !cmd.quiet {
+        warn_narrow_firmwares(hil);
+    }
     let mut recording = Recording::default();
     let mut progress = Progress::new("hil", scenario.simulation().duration, cmd.quiet);
     let started = Instant::now();
@@ -232,6 +235,23 @@ fn run_firmwares(
         hil.collect_stats();
     }
     Ok((report, recording, wall_time_s))
+}
+
+/// A warning naming the agents whose firmware computes in less than
+/// `f64` (an `f32` build): their commands are not the engine's.
+fn warn_narrow_firmwares(hil: &Hil) {
+    let narrow: Vec<String> = hil
+        .counts()
+        .iter()
+        .filter(|c| c.float_bits.is_some_and(|b| b != 64))
+        .map(|c| c.agent.to_string())
+        .collect();
+    if !narrow.is_empty() {
+        eprintln!(
+            "warning: hil: the firmware of agent(s) {} computes in f32 (float_bits in hil.json): the trajectory is not formctl run's",
+            narrow.join(", ")
+        );
+    }
 }
 
 /// hil.json: the protocol, the transport, the failure if any and each

@@ -9,20 +9,29 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
-fn elf() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../target/firmware/formctl-firmware.elf")
+/// `target/firmware/NAME.elf`, as scripts/build-firmware writes it.
+fn elf_named(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../target/firmware")
+        .join(format!("{name}.elf"))
 }
 
 /// The ELF, or `None` (the test skips, saying why) without it or QEMU.
 fn firmware_or_skip(test: &str) -> Option<PathBuf> {
+    named_firmware_or_skip(test, "formctl-firmware", "scripts/build-firmware")
+}
+
+/// [`firmware_or_skip`] for the ELF `NAME` that `build` writes.
+fn named_firmware_or_skip(test: &str, name: &str, build: &str) -> Option<PathBuf> {
     let qemu = Command::new("qemu-system-arm")
         .arg("--version")
         .output()
         .is_ok_and(|o| o.status.success());
-    let missing = match (qemu, elf().is_file()) {
-        (false, _) => "qemu-system-arm is not installed (apt-get install qemu-system-arm)",
-        (true, false) => "no target/firmware/formctl-firmware.elf (run scripts/build-firmware)",
-        (true, true) => return Some(elf()),
+    let elf = elf_named(name);
+    let missing = match (qemu, elf.is_file()) {
+        (false, _) => "qemu-system-arm is not installed (apt-get install qemu-system-arm)".into(),
+        (true, false) => format!("no target/firmware/{name}.elf (run {build})"),
+        (true, true) => return Some(elf),
     };
     if std::env::var("FORMCTL_REQUIRE_QEMU").is_ok_and(|v| v == "1") {
         panic!("FORMCTL_REQUIRE_QEMU=1 but {missing}");
@@ -100,6 +109,7 @@ fn paper_sampled_on_seven_firmwares_is_the_reference_run_byte_for_byte() {
     assert_eq!(a.len(), 7);
     for (i, x) in a.iter().enumerate() {
         assert_eq!(x["agent"], i + 1);
+        assert_eq!(x["float_bits"], 64, "{x}");
         // 601 samples, the configuration and the closing Stats.
         assert_eq!(x["frames_sent"], 603, "{x}");
         assert_eq!(x["frames_received"], 603, "{x}");
@@ -119,6 +129,65 @@ fn paper_sampled_on_seven_firmwares_is_the_reference_run_byte_for_byte() {
         assert!(256 < peak && peak < size, "{x}");
         assert_eq!(fw["frames_bad"], 0);
     }
+}
+
+/// The largest difference of a position between two trajectory.csv files
+/// of the same rows.
+fn largest_position_difference(a: &[u8], b: &[u8]) -> f64 {
+    let rows = |t: &[u8]| -> Vec<Vec<f64>> {
+        String::from_utf8_lossy(t)
+            .lines()
+            .skip(1)
+            .map(|l| l.split(',').skip(2).map(|v| v.parse().unwrap()).collect())
+            .collect()
+    };
+    let (a, b) = (rows(a), rows(b));
+    assert_eq!(a.len(), b.len(), "the same rows");
+    a.iter()
+        .zip(&b)
+        .flat_map(|(p, q)| p.iter().zip(q).map(|(u, v)| (u - v).abs()))
+        .fold(0.0, f64::max)
+}
+
+#[test]
+fn an_f32_firmware_says_so_and_computes_the_same_law_in_single_precision() {
+    let Some(elf32) = named_firmware_or_skip(
+        "an_f32_firmware_says_so",
+        "formctl-firmware-f32",
+        "scripts/build-firmware --f32",
+    ) else {
+        return;
+    };
+    let s = Scratch::new("hil-f32");
+    let (run, hil) = (s.path("run"), s.path("hil"));
+    let file = shipped("paper-sampled").display().to_string();
+    let sets = ["--set", "simulation.duration=10", "--no-plots", "--out"];
+    let mut r = vec!["run", &file, "--set", "simulation.engine=reference"];
+    r.extend(sets);
+    let run_dir = run.display().to_string();
+    r.push(&run_dir);
+    formctl(&r).expect_code(0);
+    let (elf, hil_dir) = (elf32.display().to_string(), hil.display().to_string());
+    let mut h = vec!["hil", &file, "--qemu", &elf];
+    h.extend(sets);
+    h.push(&hil_dir);
+    let out = formctl(&h);
+    out.expect_code(0);
+    assert!(
+        out.stderr
+            .contains("agent(s) 1, 2, 3, 4, 5, 6, 7 computes in f32"),
+        "{}",
+        out.stderr
+    );
+    for a in agents(&hil) {
+        assert_eq!(a["float_bits"], 32, "{a}");
+    }
+    // The reference engine computes in f64: the f32 law is the same law
+    // (a position within 1e-4 over 101 steps; 1e-5 measured over 601) but
+    // not the same bits.
+    let (a, b) = (read(&run, "trajectory.csv"), read(&hil, "trajectory.csv"));
+    let d = largest_position_difference(&a, &b);
+    assert!(0.0 < d && d < 1e-4, "f32 against f64: {d}");
 }
 
 #[test]

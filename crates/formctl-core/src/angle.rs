@@ -1,8 +1,9 @@
 //! Angles: `alphahat_ij` from local measurements, wrapping, and the tracker
 //! that keeps `alphahat_ij(t)` continuous in time.
 
+use crate::real::PI;
+use crate::real::{self, Float};
 use crate::{TWO_PI, Vec2};
-use core::f64::consts::PI;
 
 /// `x` reduced to `[0, 2pi)`.
 ///
@@ -10,17 +11,17 @@ use core::f64::consts::PI;
 /// unchanged, and the result is never `2pi` itself (a value that rounds up to
 /// `2pi` is returned as `0`).
 #[inline]
-pub fn wrap_to_two_pi(x: f64) -> f64 {
+pub fn wrap_to_two_pi(x: Float) -> Float {
     if (0.0..TWO_PI).contains(&x) {
         return x;
     }
-    let r = x - TWO_PI * libm::floor(x / TWO_PI);
+    let r = x - TWO_PI * real::floor(x / TWO_PI);
     if (0.0..TWO_PI).contains(&r) { r } else { 0.0 }
 }
 
 /// `x` reduced to `(-pi, pi]`.
 #[inline]
-pub fn wrap_to_pi(x: f64) -> f64 {
+pub fn wrap_to_pi(x: Float) -> Float {
     if x > -PI && x <= PI {
         return x;
     }
@@ -31,7 +32,7 @@ pub fn wrap_to_pi(x: f64) -> f64 {
 /// `x` reduced to `[-pi, pi)`: the shortest signed angle, with the half
 /// turn counted as `-pi` (the convention of the `"shortest"` angle error).
 #[inline]
-pub fn wrap_shortest(x: f64) -> f64 {
+pub fn wrap_shortest(x: Float) -> Float {
     if (-PI..PI).contains(&x) {
         return x;
     }
@@ -94,7 +95,7 @@ impl AngleError {
     /// [`AngleError::from_reading`] instead (the two differ only by the
     /// rounding of the reduction).
     #[inline]
-    pub fn error(self, continuous: f64, spacing: f64) -> f64 {
+    pub fn error(self, continuous: Float, spacing: Float) -> Float {
         match self {
             AngleError::Continuous => continuous - spacing,
             AngleError::Wrapped => wrap_to_two_pi(continuous) - spacing,
@@ -105,7 +106,7 @@ impl AngleError {
     /// The spacing error from both readings an agent has: `raw` in
     /// `[0, 2pi)` as measured now, `continuous` its tracked value.
     #[inline]
-    pub fn from_reading(self, raw: f64, continuous: f64, spacing: f64) -> f64 {
+    pub fn from_reading(self, raw: Float, continuous: Float, spacing: Float) -> Float {
         match self {
             AngleError::Continuous => continuous - spacing,
             AngleError::Wrapped => raw - spacing,
@@ -125,11 +126,11 @@ impl AngleError {
     /// 2pi)` for `Shortest`). An integrator holds `m` fixed over a step, so
     /// the law is smooth within it, and locates where `m` changes.
     #[inline]
-    pub fn branch(self, continuous: f64, spacing: f64) -> f64 {
+    pub fn branch(self, continuous: Float, spacing: Float) -> Float {
         match self {
             AngleError::Continuous => 0.0,
-            AngleError::Wrapped => libm::floor(continuous / TWO_PI),
-            AngleError::Shortest => libm::floor((continuous - spacing + PI) / TWO_PI),
+            AngleError::Wrapped => real::floor(continuous / TWO_PI),
+            AngleError::Shortest => real::floor((continuous - spacing + PI) / TWO_PI),
         }
     }
 }
@@ -150,10 +151,10 @@ impl AngleError {
 /// `pi`). `target` is `p_0^i`, `neighbour` is `p_j^i`. When agent j sits on
 /// the target the angle is undefined and `atan2(0, 0) = 0` is returned.
 #[inline]
-pub fn alphahat(target: Vec2, neighbour: Vec2) -> f64 {
+pub fn alphahat(target: Vec2, neighbour: Vec2) -> Float {
     let u = -target;
     let w = neighbour - target;
-    wrap_to_two_pi(libm::atan2(u.cross(w), u.dot(w)))
+    wrap_to_two_pi(real::atan2(u.cross(w), u.dot(w)))
 }
 
 /// An angle kept continuous in time.
@@ -168,32 +169,32 @@ pub fn alphahat(target: Vec2, neighbour: Vec2) -> f64 {
 /// reference instead, see [`ContinuousAngle::track_near`]).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ContinuousAngle {
-    value: f64,
+    value: Float,
 }
 
 impl ContinuousAngle {
     /// Starts the tracker from a first raw reading, reduced to `[0, 2pi)`.
-    pub fn start(raw: f64) -> Self {
+    pub fn start(raw: Float) -> Self {
         ContinuousAngle {
             value: wrap_to_two_pi(raw),
         }
     }
 
     /// The current continuous value (radians, any real number).
-    pub fn value(&self) -> f64 {
+    pub fn value(&self) -> Float {
         self.value
     }
 
     /// The whole turns the continuous value has moved from `[0, 2pi)`:
     /// `floor(value / 2pi)`.
     pub fn turns(&self) -> i64 {
-        libm::floor(self.value / TWO_PI) as i64
+        real::floor(self.value / TWO_PI) as i64
     }
 
     /// Takes a new raw reading and returns the continuous value: the branch
     /// `raw + 2 pi n` nearest the previous value.
     #[inline]
-    pub fn update(&mut self, raw: f64) -> f64 {
+    pub fn update(&mut self, raw: Float) -> Float {
         self.value = Self::track_near(raw, self.value);
         self.value
     }
@@ -201,7 +202,7 @@ impl ContinuousAngle {
     /// The branch `raw + 2 pi n` nearest `reference`: `reference +
     /// wrap_to_pi(raw - reference)`.
     #[inline]
-    pub fn track_near(raw: f64, reference: f64) -> f64 {
+    pub fn track_near(raw: Float, reference: Float) -> Float {
         reference + wrap_to_pi(raw - reference)
     }
 }

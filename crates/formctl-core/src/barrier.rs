@@ -37,6 +37,7 @@
 //! ([`actuator_rows`]): adding them makes the certificate's command one the
 //! robot can drive, so that no limit undoes it afterwards.
 
+use crate::real::{self, Float};
 use crate::{Unicycle, Vec2};
 
 /// One linear constraint on one agent's velocity: `normal . u <= bound`.
@@ -45,13 +46,13 @@ pub struct Constraint {
     /// The row's coefficients on `u` (any frame; the bound is frame-free).
     pub normal: Vec2,
     /// The right-hand side.
-    pub bound: f64,
+    pub bound: Float,
 }
 
 impl Constraint {
     /// `normal . u - bound`: positive where `u` violates the row.
     #[inline]
-    pub fn violation(&self, u: Vec2) -> f64 {
+    pub fn violation(&self, u: Vec2) -> Float {
         self.normal.dot(u) - self.bound
     }
 }
@@ -65,15 +66,15 @@ pub struct PairConstraint {
     /// Coefficients on `u_j`: `2 (p_i - p_j)`.
     pub on_j: Vec2,
     /// `gamma_b h_ij^3`.
-    pub bound: f64,
+    pub bound: Float,
     /// `h_ij = |p_i - p_j|^2 - D_s^2` (negative: closer than `D_s`).
-    pub h: f64,
+    pub h: Float,
 }
 
 impl PairConstraint {
     /// `on_i . u_i + on_j . u_j - bound`: positive where violated.
     #[inline]
-    pub fn violation(&self, u_i: Vec2, u_j: Vec2) -> f64 {
+    pub fn violation(&self, u_i: Vec2, u_j: Vec2) -> Float {
         self.on_i.dot(u_i) + self.on_j.dot(u_j) - self.bound
     }
 }
@@ -81,7 +82,7 @@ impl PairConstraint {
 /// `h = |e|^2 - D_s^2` as the Robotarium computes it
 /// (`(e_x e_x + e_y e_y) - D_s^2`).
 #[inline]
-pub fn barrier_value(e: Vec2, safety_radius: f64) -> f64 {
+pub fn barrier_value(e: Vec2, safety_radius: Float) -> Float {
     (e.x * e.x + e.y * e.y) - safety_radius * safety_radius
 }
 
@@ -89,7 +90,7 @@ pub fn barrier_value(e: Vec2, safety_radius: f64) -> f64 {
 /// `h = |e|^2 - D_s^2`, `-2 e . u_i + 2 e . u_j <= gamma_b h^3`.
 /// `safety_radius` `D_s` (length), `gain` `gamma_b` (1 / (length^4 s)).
 #[inline]
-pub fn pair(p_i: Vec2, p_j: Vec2, safety_radius: f64, gain: f64) -> PairConstraint {
+pub fn pair(p_i: Vec2, p_j: Vec2, safety_radius: Float, gain: Float) -> PairConstraint {
     let e = p_i - p_j;
     let h = barrier_value(e, safety_radius);
     PairConstraint {
@@ -106,7 +107,7 @@ pub fn pair(p_i: Vec2, p_j: Vec2, safety_radius: f64, gain: f64) -> PairConstrai
 /// If both agents satisfy their halves, the pair's constraint holds, since
 /// its two sides are the sum of the halves.
 #[inline]
-pub fn half_pair(r: Vec2, safety_radius: f64, gain: f64) -> Constraint {
+pub fn half_pair(r: Vec2, safety_radius: Float, gain: Float) -> Constraint {
     let h = barrier_value(r, safety_radius);
     Constraint {
         normal: 2.0 * r,
@@ -118,13 +119,13 @@ pub fn half_pair(r: Vec2, safety_radius: f64, gain: f64) -> Constraint {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Arena {
     /// Left wall.
-    pub x_min: f64,
+    pub x_min: Float,
     /// Right wall.
-    pub x_max: f64,
+    pub x_max: Float,
     /// Bottom wall.
-    pub y_min: f64,
+    pub y_min: Float,
     /// Top wall.
-    pub y_max: f64,
+    pub y_max: Float,
 }
 
 impl Arena {
@@ -146,7 +147,7 @@ impl Arena {
 
     /// The distance from `p` to the nearest wall (negative outside).
     #[inline]
-    pub fn clearance(&self, p: Vec2) -> f64 {
+    pub fn clearance(&self, p: Vec2) -> Float {
         (p.x - self.x_min)
             .min(self.x_max - p.x)
             .min(p.y - self.y_min)
@@ -155,17 +156,17 @@ impl Arena {
 }
 
 /// The Robotarium's factor on the barrier gain for walls.
-pub const WALL_GAIN_FACTOR: f64 = 0.4;
+pub const WALL_GAIN_FACTOR: Float = 0.4;
 
 /// The four wall rows of an agent at `p` (global frame: the normals are the
 /// arena's axes), in the Robotarium's order (top, bottom, right, left):
 /// `n . u <= 0.4 gamma_b (w - D_s / 2)^3`, `w` the distance to the wall,
 /// `n` its outward normal.
 #[inline]
-pub fn walls(p: Vec2, arena: &Arena, safety_radius: f64, gain: f64) -> [Constraint; 4] {
+pub fn walls(p: Vec2, arena: &Arena, safety_radius: Float, gain: Float) -> [Constraint; 4] {
     let g = WALL_GAIN_FACTOR * gain;
     let half = safety_radius / 2.0;
-    let cube = |w: f64| {
+    let cube = |w: Float| {
         let m = w - half;
         g * (m * m * m)
     };
@@ -193,7 +194,7 @@ pub fn walls(p: Vec2, arena: &Arena, safety_radius: f64, gain: f64) -> [Constrai
 /// "threshold control inputs before QP"); unchanged otherwise or when the
 /// limit is infinite.
 #[inline]
-pub fn clip_magnitude(u: Vec2, limit: f64) -> Vec2 {
+pub fn clip_magnitude(u: Vec2, limit: Float) -> Vec2 {
     let norm = u.norm();
     if norm > limit { (limit / norm) * u } else { u }
 }
@@ -211,13 +212,17 @@ pub const ACTUATOR_ROWS: usize = 8;
 /// `+-(hd +- (b / 2) n) . u <= r max_wheel_speed`. Infinite limits give no
 /// row, nor limits the wheel rows already imply. Writes the rows into `out`
 /// and returns how many.
-pub fn actuator_rows(theta: f64, robot: &Unicycle, out: &mut [Constraint; ACTUATOR_ROWS]) -> usize {
-    let (s, c) = libm::sincos(theta);
+pub fn actuator_rows(
+    theta: Float,
+    robot: &Unicycle,
+    out: &mut [Constraint; ACTUATOR_ROWS],
+) -> usize {
+    let (s, c) = real::sincos(theta);
     let hd = Vec2::new(c, s);
     let n = (1.0 / robot.projection()) * Vec2::new(-s, c);
     let keep = 1.0 - 1e-9;
     let mut k = 0;
-    let mut push = |normal: Vec2, limit: f64| {
+    let mut push = |normal: Vec2, limit: Float| {
         if limit.is_finite() {
             for sign in [1.0, -1.0] {
                 out[k] = Constraint {
@@ -239,7 +244,7 @@ pub fn actuator_rows(theta: f64, robot: &Unicycle, out: &mut [Constraint; ACTUAT
     });
     let (v_implied, omega_implied) = match wheel {
         Some((rm, b)) => (rm, 2.0 * rm / b),
-        None => (f64::INFINITY, f64::INFINITY),
+        None => (Float::INFINITY, Float::INFINITY),
     };
     if robot.max_linear() < v_implied {
         push(hd, robot.max_linear());

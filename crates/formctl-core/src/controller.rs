@@ -1,6 +1,7 @@
 //! One agent's whole controller, as a robot would run it: its configuration
 //! and tracker storage are borrowed from the caller, nothing is allocated.
 
+use crate::real::Float;
 use crate::{
     AngleError, ContinuousAngle, CoreError, Gains, Vec2, alphahat,
     law::{self, LocalCommand, LocalMeasurement},
@@ -10,10 +11,10 @@ use crate::{
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct NeighbourSpec {
     /// `a_ij > 0`, the weight of the edge "i measures j".
-    pub weight: f64,
+    pub weight: Float,
     /// `d_ij` in `[0, 2pi)`, the desired counter-clockwise angle from agent i
     /// to agent j around the target (radians).
-    pub spacing: f64,
+    pub spacing: Float,
 }
 
 /// Agent i's controller: gains, its desired radius `R_i`, its neighbours'
@@ -29,10 +30,10 @@ pub struct NeighbourSpec {
 #[derive(Debug)]
 pub struct AgentController<'a> {
     gains: Gains,
-    radius: f64,
-    radius_sq: f64,
+    radius: Float,
+    radius_sq: Float,
     angle_error: AngleError,
-    max_speed: f64,
+    max_speed: Float,
     neighbours: &'a [NeighbourSpec],
     angles: &'a mut [ContinuousAngle],
     started: bool,
@@ -43,7 +44,7 @@ impl<'a> AgentController<'a> {
     /// slot per neighbour (its contents are overwritten at the first call).
     pub fn new(
         gains: Gains,
-        radius: f64,
+        radius: Float,
         neighbours: &'a [NeighbourSpec],
         angles: &'a mut [ContinuousAngle],
     ) -> Result<Self, CoreError> {
@@ -82,7 +83,7 @@ impl<'a> AgentController<'a> {
             radius,
             radius_sq: radius * radius,
             angle_error: AngleError::Continuous,
-            max_speed: f64::INFINITY,
+            max_speed: Float::INFINITY,
             neighbours,
             angles,
             started: false,
@@ -99,14 +100,14 @@ impl<'a> AgentController<'a> {
     /// Uses the compensated radius of [`law::compensated_radius_squared`]
     /// for sampling period `period` (s), so that the sampled loop settles
     /// at `R_i` itself. Refused when no such radius exists.
-    pub fn with_hold_compensation(mut self, period: f64) -> Result<Self, CoreError> {
+    pub fn with_hold_compensation(mut self, period: Float) -> Result<Self, CoreError> {
         self.radius_sq = law::compensated_radius_squared(&self.gains, self.radius, period)?;
         Ok(self)
     }
 
     /// Saturates the command (feed-forward included) at `max_speed`
     /// (length/s, `> 0`, finite).
-    pub fn with_max_speed(mut self, max_speed: f64) -> Result<Self, CoreError> {
+    pub fn with_max_speed(mut self, max_speed: Float) -> Result<Self, CoreError> {
         if !(max_speed.is_finite() && max_speed > 0.0) {
             return Err(CoreError::InvalidGain {
                 field: "max_speed",
@@ -128,7 +129,7 @@ impl<'a> AgentController<'a> {
 
     /// The squared radius the radial term uses: `R_i^2`, or `Rtilde_i^2`
     /// with hold compensation.
-    pub fn radius_squared(&self) -> f64 {
+    pub fn radius_squared(&self) -> Float {
         self.radius_sq
     }
 

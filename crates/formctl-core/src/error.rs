@@ -1,5 +1,7 @@
 //! The one error type of the core crate.
 
+use crate::real::Float;
+
 /// What the core refuses, with the offending field and value.
 #[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
 #[non_exhaustive]
@@ -10,7 +12,7 @@ pub enum CoreError {
         /// Which gain (`lambda`, `gamma`, `mu`, `c`).
         field: &'static str,
         /// The value given.
-        value: f64,
+        value: Float,
         /// Why it is refused.
         reason: &'static str,
     },
@@ -19,7 +21,7 @@ pub enum CoreError {
     #[error("agent is on the target (distance {distance}): its local frame is undefined")]
     AgentOnTarget {
         /// The distance between agent and target.
-        distance: f64,
+        distance: Float,
     },
     /// A measurement or parameter handed to the law is NaN or infinite.
     #[error("`{field}` is not finite")]

@@ -18,27 +18,28 @@
 //! and to turn the agent's command back into a global velocity, as the agent's
 //! own actuators would.
 
+use crate::real::{self, Float};
 use crate::{CoreError, Vec2};
 
 /// The rotation between the global frame and one agent's local frame, stored
 /// as `(cos alpha_i, sin alpha_i)`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct LocalFrame {
-    cos: f64,
-    sin: f64,
+    cos: Float,
+    sin: Float,
 }
 
 impl LocalFrame {
     /// The frame whose x-axis has global angle `alpha` (radians).
-    pub fn from_angle(alpha: f64) -> Self {
-        let (sin, cos) = libm::sincos(alpha);
+    pub fn from_angle(alpha: Float) -> Self {
+        let (sin, cos) = real::sincos(alpha);
         LocalFrame { cos, sin }
     }
 
     /// The frame whose x-axis has direction `(cos, sin)` (a unit vector,
     /// as [`LocalFrame::cos`] and [`LocalFrame::sin`] give it): the same
     /// frame on another machine, bit for bit.
-    pub const fn from_cos_sin(cos: f64, sin: f64) -> Self {
+    pub const fn from_cos_sin(cos: Float, sin: Float) -> Self {
         LocalFrame { cos, sin }
     }
 
@@ -61,18 +62,18 @@ impl LocalFrame {
     }
 
     /// `cos(alpha_i)`.
-    pub fn cos(&self) -> f64 {
+    pub fn cos(&self) -> Float {
         self.cos
     }
 
     /// `sin(alpha_i)`.
-    pub fn sin(&self) -> f64 {
+    pub fn sin(&self) -> Float {
         self.sin
     }
 
     /// The global angle `alpha_i` of the frame's x-axis, in `(-pi, pi]`.
-    pub fn angle(&self) -> f64 {
-        libm::atan2(self.sin, self.cos)
+    pub fn angle(&self) -> Float {
+        real::atan2(self.sin, self.cos)
     }
 
     /// `Phi(alpha_i) v`: a global vector in local components.

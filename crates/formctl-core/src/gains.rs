@@ -1,6 +1,7 @@
 //! The controller's gains, validated once at construction.
 
 use crate::CoreError;
+use crate::real::Float;
 
 /// The direction in which the settled formation turns around the target.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -39,10 +40,10 @@ impl Direction {
 /// lives with the graph (`formctl-sim`'s bounds), not here.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Gains {
-    lambda: f64,
-    gamma: f64,
-    mu: f64,
-    c: f64,
+    lambda: Float,
+    gamma: Float,
+    mu: Float,
+    c: Float,
 }
 
 impl Gains {
@@ -60,8 +61,8 @@ impl Gains {
     ///   at `lambda mu c` rad/s. Any finite value is accepted here; Theorem 1
     ///   wants `c > |mu| max_i sum_j a_ij` so that `0 < f_i <= M`. The paper
     ///   uses 1.1 on a ring (where the bound is 1).
-    pub fn new(lambda: f64, gamma: f64, mu: f64, c: f64) -> Result<Self, CoreError> {
-        let check = |field: &'static str, value: f64| {
+    pub fn new(lambda: Float, gamma: Float, mu: Float, c: Float) -> Result<Self, CoreError> {
+        let check = |field: &'static str, value: Float| {
             if value.is_finite() {
                 Ok(())
             } else {
@@ -117,27 +118,27 @@ impl Gains {
     }
 
     /// `lambda`, the overall speed (> 0).
-    pub fn lambda(&self) -> f64 {
+    pub fn lambda(&self) -> Float {
         self.lambda
     }
 
     /// `gamma`, the radial weight (> 0).
-    pub fn gamma(&self) -> f64 {
+    pub fn gamma(&self) -> Float {
         self.gamma
     }
 
     /// `mu`, the angular gain (non-zero; sign = direction).
-    pub fn mu(&self) -> f64 {
+    pub fn mu(&self) -> Float {
         self.mu
     }
 
     /// `c`, the constant part of `f_i`.
-    pub fn c(&self) -> f64 {
+    pub fn c(&self) -> Float {
         self.c
     }
 
     /// The angular velocity of the settled pattern, `lambda mu c` (rad/s).
-    pub fn rotation_rate(&self) -> f64 {
+    pub fn rotation_rate(&self) -> Float {
         self.lambda * self.mu * self.c
     }
 

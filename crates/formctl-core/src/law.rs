@@ -1,6 +1,7 @@
 //! The control law itself: continuous \[control:local\] with \[eq:u_f\], and the
 //! zero-order-hold sampled version \[control:local_sd\] with \[eq:u_f_sd\].
 
+use crate::real::{self, Float};
 use crate::{CoreError, Gains, Vec2};
 
 /// What agent i measures of the target, in its local frame.
@@ -21,7 +22,7 @@ pub struct LocalCommand {
     /// `u_i^i`: the velocity command in the local frame.
     pub velocity: Vec2,
     /// The spacing factor `f_i` used for it.
-    pub spacing_factor: f64,
+    pub spacing_factor: Float,
 }
 
 /// The spacing factor \[eq:u_f\]
@@ -31,13 +32,13 @@ pub struct LocalCommand {
 /// `alphahat_ij` must be the *continuous* angle (see
 /// [`crate::ContinuousAngle`]), not the one wrapped into `[0, 2pi)`.
 #[inline]
-pub fn spacing_factor<I>(gains: &Gains, terms: I) -> f64
+pub fn spacing_factor<I>(gains: &Gains, terms: I) -> Float
 where
-    I: IntoIterator<Item = (f64, f64)>,
+    I: IntoIterator<Item = (Float, Float)>,
 {
     let mut sum = 0.0;
     for (weight, spacing_error) in terms {
-        sum += weight * libm::tanh(spacing_error);
+        sum += weight * real::tanh(spacing_error);
     }
     gains.c() + gains.mu() * sum
 }
@@ -53,7 +54,7 @@ where
 /// tangential, counter-clockwise direction. The sampled law \[control:local_sd\]
 /// is this same evaluation on the measurements taken at `t = kh`, then held.
 #[inline]
-pub fn command(gains: &Gains, radius: f64, measurement: &LocalMeasurement, f: f64) -> Vec2 {
+pub fn command(gains: &Gains, radius: Float, measurement: &LocalMeasurement, f: Float) -> Vec2 {
     command_sq(gains, radius * radius, measurement, f)
 }
 
@@ -61,9 +62,14 @@ pub fn command(gains: &Gains, radius: f64, measurement: &LocalMeasurement, f: f6
 /// or the compensated `Rtilde_i^2` of [`compensated_radius_squared`] for the
 /// sampled law without the radius bias.
 #[inline]
-pub fn command_sq(gains: &Gains, radius_sq: f64, measurement: &LocalMeasurement, f: f64) -> Vec2 {
+pub fn command_sq(
+    gains: &Gains,
+    radius_sq: Float,
+    measurement: &LocalMeasurement,
+    f: Float,
+) -> Vec2 {
     let rho_sq = measurement.target.norm_squared();
-    let rho = libm::sqrt(rho_sq);
+    let rho = real::sqrt(rho_sq);
     let scale = gains.lambda() * rho * f;
     Vec2::new(
         scale * gains.gamma() * (radius_sq - rho_sq),
@@ -80,13 +86,13 @@ pub fn command_sq(gains: &Gains, radius_sq: f64, measurement: &LocalMeasurement,
 /// the true zero-order-hold loop settles where `rho*^2 = R^2 + lift` (see
 /// `formctl-sim`'s analysis). Refused (`None`) when `|b| >= 1` (no relative
 /// equilibrium exists), `c <= 0` or `h <= 0`.
-pub fn hold_lift(gains: &Gains, period: f64) -> Option<f64> {
+pub fn hold_lift(gains: &Gains, period: Float) -> Option<Float> {
     let b = period * gains.lambda() * gains.mu() * gains.c();
     let kappa = period * gains.lambda() * gains.gamma() * gains.c();
     if !(period > 0.0 && period.is_finite() && b.abs() < 1.0) || gains.c() <= 0.0 {
         return None;
     }
-    let lift = b * b / (1.0 + libm::sqrt(1.0 - b * b)) / kappa;
+    let lift = b * b / (1.0 + real::sqrt(1.0 - b * b)) / kappa;
     lift.is_finite().then_some(lift)
 }
 
@@ -104,9 +110,9 @@ pub fn hold_lift(gains: &Gains, period: f64) -> Option<f64> {
 /// radius is too small for the period).
 pub fn compensated_radius_squared(
     gains: &Gains,
-    radius: f64,
-    period: f64,
-) -> Result<f64, CoreError> {
+    radius: Float,
+    period: Float,
+) -> Result<Float, CoreError> {
     let Some(lift) = hold_lift(gains, period) else {
         return Err(CoreError::InvalidGain {
             field: "period",
@@ -131,10 +137,10 @@ pub fn compensated_radius_squared(
 /// frame, so an agent may saturate its local command. `max_speed` is in
 /// length/s, `> 0`; `f64::INFINITY` means no limit.
 #[inline]
-pub fn saturate(v: Vec2, max_speed: f64) -> Vec2 {
+pub fn saturate(v: Vec2, max_speed: Float) -> Vec2 {
     let n2 = v.norm_squared();
     if n2 > max_speed * max_speed {
-        (max_speed / libm::sqrt(n2)) * v
+        (max_speed / real::sqrt(n2)) * v
     } else {
         v
     }
@@ -151,7 +157,7 @@ pub fn saturate(v: Vec2, max_speed: f64) -> Vec2 {
 /// accumulating `h`, so they do not drift.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct HeldCommand {
-    period: f64,
+    period: Float,
     samples: u64,
     velocity: Vec2,
 }
@@ -159,7 +165,7 @@ pub struct HeldCommand {
 impl HeldCommand {
     /// A hold with sampling period `h` seconds (`> 0`, finite), nothing held
     /// yet.
-    pub fn new(period: f64) -> Result<Self, CoreError> {
+    pub fn new(period: Float) -> Result<Self, CoreError> {
         if !(period.is_finite() && period > 0.0) {
             return Err(CoreError::InvalidGain {
                 field: "period",
@@ -175,17 +181,17 @@ impl HeldCommand {
     }
 
     /// The sampling period `h` (s).
-    pub fn period(&self) -> f64 {
+    pub fn period(&self) -> Float {
         self.period
     }
 
     /// The instant of the next sample, `k h` with `k` the samples taken so far.
-    pub fn next_sample_time(&self) -> f64 {
-        self.samples as f64 * self.period
+    pub fn next_sample_time(&self) -> Float {
+        self.samples as Float * self.period
     }
 
     /// Whether a new sample is due at time `t` (s).
-    pub fn is_due(&self, t: f64) -> bool {
+    pub fn is_due(&self, t: Float) -> bool {
         t >= self.next_sample_time()
     }
 

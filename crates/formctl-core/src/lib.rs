@@ -44,6 +44,7 @@ pub mod error;
 pub mod frame;
 pub mod gains;
 pub mod law;
+pub mod real;
 pub mod robot;
 pub mod testbed;
 pub mod vec2;
@@ -54,6 +55,7 @@ pub use error::CoreError;
 pub use frame::LocalFrame;
 pub use gains::{Direction, Gains};
 pub use law::{HeldCommand, LocalCommand, LocalMeasurement};
+pub use real::{FLOAT_BITS, Float};
 pub use robot::{
     LimitFlags, Pose, Unicycle, UnicycleCommand, UnicycleController, UnicycleOutput, Wheels,
     controlled_point, si_to_uni, wheel_speeds,
@@ -62,4 +64,4 @@ pub use testbed::{Profile, Testbed};
 pub use vec2::Vec2;
 
 /// `2 pi`, the period of every angle here.
-pub const TWO_PI: f64 = core::f64::consts::TAU;
+pub const TWO_PI: Float = real::TAU;

@@ -43,22 +43,23 @@
 //! The GRITSbot's constants ([`Unicycle::gritsbot`]) are those of the
 //! Robotarium simulator's `rps/robotarium_abc.py`.
 
+use crate::real::{self, Float};
 use crate::{CoreError, Vec2};
 
 /// A unicycle's pose: axle position (length) and heading (rad).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Pose {
     /// Axle x (length).
-    pub x: f64,
+    pub x: Float,
     /// Axle y (length).
-    pub y: f64,
+    pub y: Float,
     /// Heading (rad, counter-clockwise from the global x-axis).
-    pub theta: f64,
+    pub theta: Float,
 }
 
 impl Pose {
     /// The pose `(x, y, theta)`.
-    pub const fn new(x: f64, y: f64, theta: f64) -> Self {
+    pub const fn new(x: Float, y: Float, theta: Float) -> Self {
         Pose { x, y, theta }
     }
 
@@ -71,16 +72,16 @@ impl Pose {
 /// The controlled point `(x, y) + l (cos theta, sin theta)`, `l` ahead of
 /// the axle along the heading (the Robotarium's `uni_to_si_states`).
 #[inline]
-pub fn controlled_point(pose: Pose, projection: f64) -> Vec2 {
-    let (s, c) = libm::sincos(pose.theta);
+pub fn controlled_point(pose: Pose, projection: Float) -> Vec2 {
+    let (s, c) = real::sincos(pose.theta);
     Vec2::new(pose.x + projection * c, pose.y + projection * s)
 }
 
 /// The axle position of a unicycle whose controlled point is `point` at
 /// heading `theta` (the inverse of [`controlled_point`]).
 #[inline]
-pub fn axle_of(point: Vec2, theta: f64, projection: f64) -> Vec2 {
-    let (s, c) = libm::sincos(theta);
+pub fn axle_of(point: Vec2, theta: Float, projection: Float) -> Vec2 {
+    let (s, c) = real::sincos(theta);
     Vec2::new(point.x - projection * c, point.y - projection * s)
 }
 
@@ -90,8 +91,8 @@ pub fn axle_of(point: Vec2, theta: f64, projection: f64) -> Vec2 {
 /// `v = cos(theta) u_x + sin(theta) u_y`,
 /// `omega = (-sin(theta) u_x + cos(theta) u_y) / l`. `l > 0`.
 #[inline]
-pub fn si_to_uni(theta: f64, u: Vec2, projection: f64) -> (f64, f64) {
-    let (s, c) = libm::sincos(theta);
+pub fn si_to_uni(theta: Float, u: Vec2, projection: Float) -> (Float, Float) {
+    let (s, c) = real::sincos(theta);
     (c * u.x + s * u.y, (-s * u.x + c * u.y) / projection)
 }
 
@@ -99,15 +100,15 @@ pub fn si_to_uni(theta: f64, u: Vec2, projection: f64) -> (f64, f64) {
 /// y to the left): `v = u_x`, `omega = u_y / l`. What firmware uses when
 /// its sensors report in the body frame.
 #[inline]
-pub fn body_si_to_uni(u_body: Vec2, projection: f64) -> (f64, f64) {
+pub fn body_si_to_uni(u_body: Vec2, projection: Float) -> (Float, Float) {
     (u_body.x, u_body.y / projection)
 }
 
 /// The controlled point's velocity produced by `(v, omega)` at heading
 /// `theta`: `R(theta) [v, l omega]^T` (the Robotarium's `uni_to_si_dyn`).
 #[inline]
-pub fn uni_to_si(theta: f64, v: f64, omega: f64, projection: f64) -> Vec2 {
-    let (s, c) = libm::sincos(theta);
+pub fn uni_to_si(theta: Float, v: Float, omega: Float, projection: Float) -> Vec2 {
+    let (s, c) = real::sincos(theta);
     let w = projection * omega;
     Vec2::new(c * v - s * w, s * v + c * w)
 }
@@ -116,19 +117,19 @@ pub fn uni_to_si(theta: f64, v: f64, omega: f64, projection: f64) -> Vec2 {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Wheels {
     /// Wheel radius `r` (length, `> 0`).
-    pub wheel_radius: f64,
+    pub wheel_radius: Float,
     /// Distance `b` between the wheels (length, `> 0`).
-    pub axle_length: f64,
+    pub axle_length: Float,
     /// The largest wheel speed (rad/s, `> 0`); `None`: no wheel limit, the
     /// wheel speeds are only reported.
-    pub max_wheel_speed: Option<f64>,
+    pub max_wheel_speed: Option<Float>,
 }
 
 /// The wheel speeds `(right, left)` (rad/s) of `(v, omega)`:
 /// `omega_r = (v + omega b / 2) / r`, `omega_l = (v - omega b / 2) / r`
 /// (the Robotarium's `_uni_to_diff`, which lists the left wheel first).
 #[inline]
-pub fn wheel_speeds(v: f64, omega: f64, wheels: &Wheels) -> (f64, f64) {
+pub fn wheel_speeds(v: Float, omega: Float, wheels: &Wheels) -> (Float, Float) {
     let half = 0.5 * omega * wheels.axle_length;
     (
         (v + half) / wheels.wheel_radius,
@@ -166,9 +167,9 @@ impl LimitFlags {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct UnicycleCommand {
     /// Linear speed `v` (length/s).
-    pub v: f64,
+    pub v: Float,
     /// Angular speed `omega` (rad/s, counter-clockwise positive).
-    pub omega: f64,
+    pub omega: Float,
     /// Which limits were active.
     pub limits: LimitFlags,
 }
@@ -176,13 +177,13 @@ pub struct UnicycleCommand {
 /// A differential-drive robot model: projection and actuator limits.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Unicycle {
-    projection: f64,
-    max_linear: f64,
-    max_angular: f64,
+    projection: Float,
+    max_linear: Float,
+    max_angular: Float,
     wheels: Option<Wheels>,
 }
 
-fn positive(field: &'static str, value: f64, reason: &'static str) -> Result<(), CoreError> {
+fn positive(field: &'static str, value: Float, reason: &'static str) -> Result<(), CoreError> {
     if value.is_finite() && value > 0.0 {
         Ok(())
     } else {
@@ -196,27 +197,32 @@ fn positive(field: &'static str, value: f64, reason: &'static str) -> Result<(),
 
 impl Unicycle {
     /// The GRITSbot wheel radius, `wheel_radius = 0.016` m.
-    pub const GRITSBOT_WHEEL_RADIUS: f64 = 0.016;
+    pub const GRITSBOT_WHEEL_RADIUS: Float = 0.016;
     /// The GRITSbot axle length, `base_length = 0.105` m.
-    pub const GRITSBOT_AXLE_LENGTH: f64 = 0.105;
+    pub const GRITSBOT_AXLE_LENGTH: Float = 0.105;
     /// The GRITSbot body diameter, `robot_diameter = 0.11` m.
-    pub const GRITSBOT_DIAMETER: f64 = 0.11;
+    pub const GRITSBOT_DIAMETER: Float = 0.11;
     /// `max_linear_velocity = 0.2` m/s.
-    pub const GRITSBOT_MAX_LINEAR: f64 = 0.2;
+    pub const GRITSBOT_MAX_LINEAR: Float = 0.2;
     /// `max_angular_velocity = 2 (r / diameter) (max_linear / r)
     /// = 2 * 0.2 / 0.11 = 3.636...` rad/s.
-    pub const GRITSBOT_MAX_ANGULAR: f64 = 2.0 * Self::GRITSBOT_MAX_LINEAR / Self::GRITSBOT_DIAMETER;
+    pub const GRITSBOT_MAX_ANGULAR: Float =
+        2.0 * Self::GRITSBOT_MAX_LINEAR / Self::GRITSBOT_DIAMETER;
     /// `max_wheel_velocity = max_linear / r = 12.5` rad/s.
-    pub const GRITSBOT_MAX_WHEEL_SPEED: f64 =
+    pub const GRITSBOT_MAX_WHEEL_SPEED: Float =
         Self::GRITSBOT_MAX_LINEAR / Self::GRITSBOT_WHEEL_RADIUS;
     /// `projection_distance = 0.05` m, the default of
     /// `create_si_to_uni_mapping`.
-    pub const GRITSBOT_PROJECTION: f64 = 0.05;
+    pub const GRITSBOT_PROJECTION: Float = 0.05;
 
     /// A robot with projection `l` (length, `> 0`), `|v| <= max_linear`
     /// (length/s) and `|omega| <= max_angular` (rad/s), each `> 0`, finite or
     /// `f64::INFINITY` for no limit. Errors name the field.
-    pub fn new(projection: f64, max_linear: f64, max_angular: f64) -> Result<Self, CoreError> {
+    pub fn new(
+        projection: Float,
+        max_linear: Float,
+        max_angular: Float,
+    ) -> Result<Self, CoreError> {
         positive(
             "projection",
             projection,
@@ -280,17 +286,17 @@ impl Unicycle {
     }
 
     /// The projection `l` (length).
-    pub fn projection(&self) -> f64 {
+    pub fn projection(&self) -> Float {
         self.projection
     }
 
     /// The linear speed limit (length/s; infinite for none).
-    pub fn max_linear(&self) -> f64 {
+    pub fn max_linear(&self) -> Float {
         self.max_linear
     }
 
     /// The angular speed limit (rad/s; infinite for none).
-    pub fn max_angular(&self) -> f64 {
+    pub fn max_angular(&self) -> Float {
         self.max_angular
     }
 
@@ -302,16 +308,16 @@ impl Unicycle {
     /// Applies the limits, in the module's documented order, to a raw
     /// `(v, omega)`: clip `|v|`, clip `|omega|`, then scale both wheels by
     /// one factor so the faster is at its limit (turning radius kept).
-    pub fn limit(&self, v: f64, omega: f64) -> UnicycleCommand {
+    pub fn limit(&self, v: Float, omega: Float) -> UnicycleCommand {
         let mut flags = 0;
         let mut v = v;
         let mut omega = omega;
         if v.abs() > self.max_linear {
-            v = libm::copysign(self.max_linear, v);
+            v = real::copysign(self.max_linear, v);
             flags |= LimitFlags::LINEAR;
         }
         if omega.abs() > self.max_angular {
-            omega = libm::copysign(self.max_angular, omega);
+            omega = real::copysign(self.max_angular, omega);
             flags |= LimitFlags::ANGULAR;
         }
         if let Some(w) = &self.wheels
@@ -336,14 +342,14 @@ impl Unicycle {
     /// The limited command that moves the controlled point of a robot at
     /// heading `theta` with (global) velocity `u`: [`si_to_uni`], then
     /// [`Unicycle::limit`].
-    pub fn command(&self, theta: f64, u: Vec2) -> UnicycleCommand {
+    pub fn command(&self, theta: Float, u: Vec2) -> UnicycleCommand {
         let (v, omega) = si_to_uni(theta, u, self.projection);
         self.limit(v, omega)
     }
 
     /// The wheel speeds `(right, left)` of a command (rad/s), when wheels
     /// are modelled.
-    pub fn wheel_speeds(&self, command: &UnicycleCommand) -> Option<(f64, f64)> {
+    pub fn wheel_speeds(&self, command: &UnicycleCommand) -> Option<(Float, Float)> {
         self.wheels
             .as_ref()
             .map(|w| wheel_speeds(command.v, command.omega, w))
@@ -375,7 +381,7 @@ pub struct UnicycleOutput {
     /// The limited `(v, omega)` and the active limits.
     pub command: UnicycleCommand,
     /// The wheel speeds `(right, left)` (rad/s), when wheels are modelled.
-    pub wheels: Option<(f64, f64)>,
+    pub wheels: Option<(Float, Float)>,
     /// The law's single-integrator command for the point, body frame.
     pub point_velocity: Vec2,
 }

@@ -34,6 +34,7 @@
 //! 0.11 m), the arena `[-1.6, 1.6] x [-1, 1]` m, at most 50 robots.
 
 use crate::barrier::Arena;
+use crate::real::{self, Float};
 use crate::robot::{Pose, Unicycle, Wheels};
 use crate::{CoreError, Vec2};
 
@@ -96,63 +97,63 @@ pub struct Testbed {
     /// The profile this testbed started from.
     pub profile: Profile,
     /// The simulator's step (s): 0.033.
-    pub time_step: f64,
+    pub time_step: Float,
     /// `|v|` limit of `set_velocities` (m/s).
-    pub max_linear: f64,
+    pub max_linear: Float,
     /// `|omega|` limit of `set_velocities` (rad/s).
-    pub max_angular: f64,
+    pub max_angular: Float,
     /// Wheel radius `r` (m).
-    pub wheel_radius: f64,
+    pub wheel_radius: Float,
     /// Distance between the wheels, the simulator's `base_length` (m).
-    pub axle_length: f64,
+    pub axle_length: Float,
     /// Wheel speed limit (rad/s).
-    pub max_wheel_speed: f64,
+    pub max_wheel_speed: Float,
     /// Whether `step()` clips each wheel to its limit (version 2).
     pub clip_wheels: bool,
     /// How far ahead of the axle, along the heading, the collision point sits
     /// (m).
-    pub collision_offset: f64,
+    pub collision_offset: Float,
     /// Two collision points at most this far apart count as too close (m).
-    pub collision_distance: f64,
+    pub collision_distance: Float,
     /// The arena.
     pub arena: Arena,
 }
 
 impl Testbed {
     /// The simulator's `time_step` (s).
-    pub const TIME_STEP: f64 = 0.033;
+    pub const TIME_STEP: Float = 0.033;
     /// `wheel_radius` (m).
-    pub const WHEEL_RADIUS: f64 = 0.016;
+    pub const WHEEL_RADIUS: Float = 0.016;
     /// `robot_diameter` (m).
-    pub const ROBOT_DIAMETER: f64 = 0.11;
+    pub const ROBOT_DIAMETER: Float = 0.11;
     /// `max_linear_velocity` (m/s).
-    pub const MAX_LINEAR: f64 = 0.2;
+    pub const MAX_LINEAR: Float = 0.2;
     /// `max_wheel_velocity = max_linear_velocity / wheel_radius` (rad/s).
-    pub const MAX_WHEEL_SPEED: f64 = Self::MAX_LINEAR / Self::WHEEL_RADIUS;
+    pub const MAX_WHEEL_SPEED: Float = Self::MAX_LINEAR / Self::WHEEL_RADIUS;
     /// `max_angular_velocity = 2 (wheel_radius / robot_diameter)
     /// (max_linear_velocity / wheel_radius)` (rad/s), in the simulator's
     /// operation order.
-    pub const MAX_ANGULAR: f64 =
+    pub const MAX_ANGULAR: Float =
         2.0 * (Self::WHEEL_RADIUS / Self::ROBOT_DIAMETER) * (Self::MAX_LINEAR / Self::WHEEL_RADIUS);
     /// The GTernal's axle (m).
-    pub const GTERNAL_AXLE: f64 = 0.11;
+    pub const GTERNAL_AXLE: Float = 0.11;
     /// The GRITSbot's `base_length` (m).
-    pub const GRITSBOT_AXLE: f64 = 0.105;
+    pub const GRITSBOT_AXLE: Float = 0.105;
     /// The most robots the testbed runs.
     pub const MAX_ROBOTS: usize = 50;
 
     /// `set_velocities`' thresholds: `|v|` and `|omega|` clipped on their
     /// own to `max * sign`.
     #[inline]
-    pub fn set_velocities(&self, v: f64, omega: f64) -> (f64, f64) {
-        let clip = |x: f64, max: f64| if x.abs() > max { max * sign(x) } else { x };
+    pub fn set_velocities(&self, v: Float, omega: Float) -> (Float, Float) {
+        let clip = |x: Float, max: Float| if x.abs() > max { max * sign(x) } else { x };
         (clip(v, self.max_linear), clip(omega, self.max_angular))
     }
 
     /// The wheel speeds `(left, right)` (rad/s) of `(v, omega)` in the
     /// simulator's form, `(1 / (2 r)) (2 v -+ b omega)`.
     #[inline]
-    pub fn wheel_speeds(&self, v: f64, omega: f64) -> (f64, f64) {
+    pub fn wheel_speeds(&self, v: Float, omega: Float) -> (Float, Float) {
         let k = 1.0 / (2.0 * self.wheel_radius);
         let b = self.axle_length;
         (k * (2.0 * v - b * omega), k * (2.0 * v + b * omega))
@@ -161,7 +162,7 @@ impl Testbed {
     /// Whether a wheel of the stored command `(v, omega)` exceeds its limit
     /// (the simulator's actuator count).
     #[inline]
-    pub fn over_wheel_limit(&self, v: f64, omega: f64) -> bool {
+    pub fn over_wheel_limit(&self, v: Float, omega: Float) -> bool {
         let (l, r) = self.wheel_speeds(v, omega);
         l.abs() > self.max_wheel_speed || r.abs() > self.max_wheel_speed
     }
@@ -173,12 +174,12 @@ impl Testbed {
     /// moves the last bits even when nothing is clipped, as in the
     /// simulator); without, the command itself.
     #[inline]
-    pub fn actuate(&self, v: f64, omega: f64) -> (f64, f64, bool) {
+    pub fn actuate(&self, v: Float, omega: Float) -> (Float, Float, bool) {
         if !self.clip_wheels {
             return (v, omega, false);
         }
         let max = self.max_wheel_speed;
-        let clip = |w: f64| if w.abs() > max { max * sign(w) } else { w };
+        let clip = |w: Float| if w.abs() > max { max * sign(w) } else { w };
         let (l, r) = self.wheel_speeds(v, omega);
         let clipped = l.abs() > max || r.abs() > max;
         let (l, r) = (clip(l), clip(r));
@@ -197,7 +198,7 @@ impl Testbed {
         if self.collision_offset == 0.0 {
             return pose.axle();
         }
-        let (s, c) = libm::sincos(pose.theta);
+        let (s, c) = real::sincos(pose.theta);
         Vec2::new(
             pose.x + self.collision_offset * c,
             pose.y + self.collision_offset * s,
@@ -218,7 +219,7 @@ impl Testbed {
     /// `projection` ahead of the axle. With a margin the testbed's own
     /// clipping never acts: a command the controller put exactly on a limit
     /// would otherwise cross it by rounding in the simulator's formulas.
-    pub fn controller(&self, projection: f64, margin: f64) -> Result<Unicycle, CoreError> {
+    pub fn controller(&self, projection: Float, margin: Float) -> Result<Unicycle, CoreError> {
         if !(margin.is_finite() && (0.0..1.0).contains(&margin)) {
             return Err(CoreError::InvalidGain {
                 field: "limit_margin",
@@ -239,7 +240,7 @@ impl Testbed {
     /// The largest steady turning rate of a formation whose outermost robot
     /// runs at radius `r_max` (m): `max_linear / (r_max + axle / 2)`
     /// (rad/s), the outer wheel then at its limit.
-    pub fn max_turn_rate(&self, r_max: f64) -> f64 {
+    pub fn max_turn_rate(&self, r_max: Float) -> Float {
         let wheel_linear = self.max_wheel_speed * self.wheel_radius;
         self.max_linear.min(wheel_linear) / (r_max + self.axle_length / 2.0)
     }
@@ -247,7 +248,7 @@ impl Testbed {
 
 /// numpy's `sign`: -1, 0 or 1 (NaN stays NaN).
 #[inline]
-fn sign(x: f64) -> f64 {
+fn sign(x: Float) -> Float {
     if x > 0.0 {
         1.0
     } else if x < 0.0 {
@@ -261,13 +262,13 @@ fn sign(x: f64) -> f64 {
 /// `theta += dt omega`, then `theta = atan2(sin theta, cos theta)` (in
 /// `(-pi, pi]`), each in the simulator's operation order.
 #[inline]
-pub fn euler(pose: Pose, v: f64, omega: f64, dt: f64) -> Pose {
+pub fn euler(pose: Pose, v: Float, omega: Float, dt: Float) -> Pose {
     // `sin` and `cos` apart, as numpy calls them (`sincos` may differ from
     // the pair in the last bit).
     let theta = pose.theta + dt * omega;
     Pose::new(
-        pose.x + dt * libm::cos(pose.theta) * v,
-        pose.y + dt * libm::sin(pose.theta) * v,
-        libm::atan2(libm::sin(theta), libm::cos(theta)),
+        pose.x + dt * real::cos(pose.theta) * v,
+        pose.y + dt * real::sin(pose.theta) * v,
+        real::atan2(real::sin(theta), real::cos(theta)),
     )
 }

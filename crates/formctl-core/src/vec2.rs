@@ -1,5 +1,6 @@
 //! A plain two-dimensional vector: the only linear algebra the law needs.
 
+use crate::real::{self, Float};
 use core::ops::{Add, AddAssign, Mul, Neg, Sub};
 
 /// A vector in the plane, in whatever frame the caller says (global, or an
@@ -8,9 +9,9 @@ use core::ops::{Add, AddAssign, Mul, Neg, Sub};
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Vec2 {
     /// First component.
-    pub x: f64,
+    pub x: Float,
     /// Second component.
-    pub y: f64,
+    pub y: Float,
 }
 
 impl Vec2 {
@@ -19,26 +20,26 @@ impl Vec2 {
 
     /// A vector from its components.
     #[inline]
-    pub const fn new(x: f64, y: f64) -> Self {
+    pub const fn new(x: Float, y: Float) -> Self {
         Vec2 { x, y }
     }
 
     /// Inner product `a . b`.
     #[inline]
-    pub fn dot(self, other: Vec2) -> f64 {
+    pub fn dot(self, other: Vec2) -> Float {
         self.x * other.x + self.y * other.y
     }
 
     /// Scalar cross product `a x b = a_x b_y - a_y b_x` (positive when `b` is
     /// counter-clockwise of `a`).
     #[inline]
-    pub fn cross(self, other: Vec2) -> f64 {
+    pub fn cross(self, other: Vec2) -> Float {
         self.x * other.y - self.y * other.x
     }
 
     /// Squared Euclidean norm.
     #[inline]
-    pub fn norm_squared(self) -> f64 {
+    pub fn norm_squared(self) -> Float {
         self.dot(self)
     }
 
@@ -47,8 +48,8 @@ impl Vec2 {
     /// `1e154`, far outside any formation; the simulators stop a run that
     /// runs away long before.)
     #[inline]
-    pub fn norm(self) -> f64 {
-        libm::sqrt(self.norm_squared())
+    pub fn norm(self) -> Float {
+        real::sqrt(self.norm_squared())
     }
 
     /// The vector turned 90 degrees counter-clockwise.
@@ -96,7 +97,7 @@ impl Neg for Vec2 {
     }
 }
 
-impl Mul<Vec2> for f64 {
+impl Mul<Vec2> for Float {
     type Output = Vec2;
     #[inline]
     fn mul(self, v: Vec2) -> Vec2 {
@@ -104,10 +105,10 @@ impl Mul<Vec2> for f64 {
     }
 }
 
-impl Mul<f64> for Vec2 {
+impl Mul<Float> for Vec2 {
     type Output = Vec2;
     #[inline]
-    fn mul(self, s: f64) -> Vec2 {
+    fn mul(self, s: Float) -> Vec2 {
         Vec2::new(self.x * s, self.y * s)
     }
 }

@@ -147,7 +147,9 @@ impl Hil {
                 reason,
             };
             match outcome {
-                Ok(FirmwareMessage::Configured { .. }) => {}
+                Ok(FirmwareMessage::Configured { float_bits, .. }) => {
+                    self.counts[i].float_bits = Some(float_bits);
+                }
                 Ok(other) => return Err(self.fail(failure(format!("unexpected answer {other:?}")))),
                 Err(reason) => return Err(self.fail(failure(reason))),
             }

@@ -67,6 +67,9 @@ pub struct AgentCounts {
     pub ticks: Summary,
     /// The firmware's counters at the end (`None` if it did not answer).
     pub firmware: Option<Stats>,
+    /// The width of the firmware's arithmetic (its `Configured` answer):
+    /// 64, or 32 for an `f32` build (`None` before it answered).
+    pub float_bits: Option<u8>,
 }
 
 impl AgentCounts {
@@ -81,6 +84,7 @@ impl AgentCounts {
             round_trips: Summary::default(),
             ticks: Summary::default(),
             firmware: None,
+            float_bits: None,
         }
     }
 
@@ -118,6 +122,7 @@ impl AgentCounts {
                 .map(|k| self.ticks.to_json(k))
                 .unwrap_or(Value::Null),
             "firmware": firmware,
+            "float_bits": self.float_bits,
         })
     }
 }

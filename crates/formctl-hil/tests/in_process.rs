@@ -103,15 +103,16 @@ impl Link for Silent {
     }
 }
 
-/// A firmware of protocol version 2: every answer is a valid frame of it.
-struct Version2;
+/// A firmware of the next protocol version: every answer is a valid frame
+/// of it.
+struct NextVersion;
 
-impl Link for Version2 {
+impl Link for NextVersion {
     fn send(&mut self, _: &[u8]) -> io::Result<()> {
         Ok(())
     }
     fn recv(&mut self, _: Instant) -> io::Result<Option<Vec<u8>>> {
-        let mut payload = vec![2u8, 3, 0, 0, 0, 0, 0];
+        let mut payload = vec![formctl_wire::VERSION + 1, 3, 0, 0, 0, 0, 0];
         let crc = formctl_wire::frame::CRC16.checksum(&payload);
         payload.extend(crc.to_le_bytes());
         let mut out = vec![0u8; 64];
@@ -146,14 +147,15 @@ fn silence_and_another_version_are_named_with_the_agent() {
         &["simulation.engine=reference", "simulation.duration=1"],
     );
     let n = sim.problem().agents();
+    let v = formctl_wire::VERSION;
     for (bad, says) in [
         (
             Box::new(Silent) as Box<dyn Link>,
-            "did not answer within 100 ms",
+            "did not answer within 100 ms".to_string(),
         ),
         (
-            Box::new(Version2),
-            "speaks protocol version 2, this formctl speaks 1",
+            Box::new(NextVersion),
+            format!("speaks protocol version {}, this formctl speaks {v}", v + 1),
         ),
     ] {
         let mut links: Vec<Box<dyn Link>> = (0..n)
@@ -163,7 +165,7 @@ fn silence_and_another_version_are_named_with_the_agent() {
         let mut hil = Hil::new(links, Duration::from_millis(100));
         let f = hil.configure(&sim).expect_err("agent 5 fails");
         assert_eq!((f.agent, f.step), (5, None));
-        assert!(f.reason.contains(says), "{f}");
+        assert!(f.reason.contains(&says), "{f}");
     }
 }
 

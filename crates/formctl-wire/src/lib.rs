@@ -31,8 +31,9 @@ pub use message::{
 pub use server::Server;
 
 /// The protocol version, the first byte of every frame. A frame of another
-/// version is refused ([`WireError::Version`]).
-pub const VERSION: u8 = 1;
+/// version is refused ([`WireError::Version`]). Version 2 added
+/// `Configured`'s `float_bits`.
+pub const VERSION: u8 = 2;
 
 /// The most neighbours one robot's firmware holds (its fixed storage).
 pub const MAX_NEIGHBOURS: usize = 16;

@@ -236,6 +236,10 @@ pub enum FirmwareMessage {
         neighbours: u8,
         /// The most neighbours the firmware holds.
         capacity: u8,
+        /// The width of the law's arithmetic, in bits: 64 (the host's
+        /// `f64`, so commands are the engine's to the bit) or 32 (a
+        /// firmware built with `f32`, to measure single precision).
+        float_bits: u8,
     },
     /// One step's command.
     Command(Command),

@@ -20,9 +20,29 @@ use crate::message::{
 };
 use crate::{MAX_FRAME, MAX_NEIGHBOURS};
 use formctl_core::{
-    AgentController, AngleError, ContinuousAngle, CoreError, Gains, LocalFrame, LocalMeasurement,
-    NeighbourSpec, Unicycle, Vec2, Wheels,
+    AgentController, AngleError, ContinuousAngle, CoreError, Float, Gains, LocalFrame,
+    LocalMeasurement, NeighbourSpec, Unicycle, Vec2, Wheels,
 };
+
+/// A value off the wire (`f64`) in the law's [`Float`]: itself in the
+/// default build, rounded to nearest in the firmware's `f32` build.
+#[allow(clippy::unnecessary_cast)]
+#[inline]
+fn narrow(x: f64) -> Float {
+    x as Float
+}
+
+/// A value of the law's [`Float`] for the wire (`f64`): exact either way.
+#[allow(clippy::unnecessary_cast)]
+#[inline]
+fn widen(x: Float) -> f64 {
+    x as f64
+}
+
+/// A wire pair `[x, y]` as the law's vector.
+fn vector(p: [f64; 2]) -> Vec2 {
+    Vec2::new(narrow(p[0]), narrow(p[1]))
+}
 
 /// How the firmware times a control step (its SysTick, say).
 pub trait StepTimer {
@@ -104,12 +124,16 @@ fn robot_of(config: &Config) -> Result<Option<Unicycle>, CoreError> {
     let Some(r) = config.robot else {
         return Ok(None);
     };
-    let mut robot = Unicycle::new(r.projection, r.max_linear, r.max_angular)?;
+    let mut robot = Unicycle::new(
+        narrow(r.projection),
+        narrow(r.max_linear),
+        narrow(r.max_angular),
+    )?;
     if let Some(w) = r.wheels {
         robot = robot.with_wheels(Wheels {
-            wheel_radius: w.wheel_radius,
-            axle_length: w.axle_length,
-            max_wheel_speed: w.max_wheel_speed,
+            wheel_radius: narrow(w.wheel_radius),
+            axle_length: narrow(w.axle_length),
+            max_wheel_speed: w.max_wheel_speed.map(narrow),
         })?;
     }
     Ok(Some(robot))
@@ -122,13 +146,13 @@ fn controller<'a>(
     specs: &'a [NeighbourSpec],
     angles: &'a mut [ContinuousAngle],
 ) -> Result<AgentController<'a>, CoreError> {
-    let mut law = AgentController::new(gains, config.radius, specs, angles)?
+    let mut law = AgentController::new(gains, narrow(config.radius), specs, angles)?
         .with_angle_error(mode(config.angle_error));
     if let Some(h) = config.compensate_hold {
-        law = law.with_hold_compensation(h)?;
+        law = law.with_hold_compensation(narrow(h))?;
     }
     if let Some(s) = config.max_speed {
-        law = law.with_max_speed(s)?;
+        law = law.with_max_speed(narrow(s))?;
     }
     Ok(law)
 }
@@ -235,13 +259,14 @@ impl Server {
         let n = edges.as_slice().len();
         for (spec, e) in self.specs.iter_mut().zip(edges.as_slice()) {
             *spec = NeighbourSpec {
-                weight: e.weight,
-                spacing: e.spacing,
+                weight: narrow(e.weight),
+                spacing: narrow(e.spacing),
             };
         }
         let [lambda, gamma, mu, c] = config.gains;
         let bad = |e| refuse(ErrorKind::BadConfig, config_field(e));
-        let gains = Gains::new(lambda, gamma, mu, c).map_err(bad)?;
+        let gains =
+            Gains::new(narrow(lambda), narrow(gamma), narrow(mu), narrow(c)).map_err(bad)?;
         controller(config, gains, &self.specs[..n], &mut self.angles[..n]).map_err(bad)?;
         let robot = robot_of(config)
             .map_err(|_| refuse(ErrorKind::BadConfig, ConfigField::Robot as u32))?;
@@ -254,6 +279,7 @@ impl Server {
             agent: config.agent,
             neighbours: n as u8,
             capacity: MAX_NEIGHBOURS as u8,
+            float_bits: formctl_core::FLOAT_BITS,
         })
     }
 
@@ -280,7 +306,7 @@ impl Server {
         timer.start();
         let mut points = [Vec2::ZERO; MAX_NEIGHBOURS];
         for (p, q) in points.iter_mut().zip(given) {
-            *p = Vec2::new(q[0], q[1]);
+            *p = vector(*q);
         }
         let bad = |_| refuse(ErrorKind::BadMeasurement, 0);
         let mut law = controller(
@@ -294,8 +320,8 @@ impl Server {
             law = law.resume();
         }
         let measurement = LocalMeasurement {
-            target: Vec2::new(m.target[0], m.target[1]),
-            target_velocity: Vec2::new(m.target_velocity[0], m.target_velocity[1]),
+            target: vector(m.target),
+            target_velocity: vector(m.target_velocity),
         };
         let local = law.command(&measurement, &points[..n]).map_err(bad)?;
         self.started = true;
@@ -303,11 +329,11 @@ impl Server {
             (Some(robot), Some(h)) => {
                 // The law's command in the common frame, then (v, omega)
                 // and the limits: the engine's own order of operations.
-                let frame = LocalFrame::from_cos_sin(h.frame[0], h.frame[1]);
-                let c = robot.command(h.theta, frame.to_global(local.velocity));
+                let frame = LocalFrame::from_cos_sin(narrow(h.frame[0]), narrow(h.frame[1]));
+                let c = robot.command(narrow(h.theta), frame.to_global(local.velocity));
                 Some(UnicycleReply {
-                    v: c.v,
-                    omega: c.omega,
+                    v: widen(c.v),
+                    omega: widen(c.omega),
                     limits: c.limits.0,
                 })
             }
@@ -316,8 +342,8 @@ impl Server {
         let ticks = timer.stop();
         Ok(Command {
             step: m.step,
-            velocity: [local.velocity.x, local.velocity.y],
-            spacing_factor: local.spacing_factor,
+            velocity: [widen(local.velocity.x), widen(local.velocity.y)],
+            spacing_factor: widen(local.spacing_factor),
             unicycle,
             ticks,
         })

@@ -209,7 +209,8 @@ fn the_command_is_the_papers_law_in_closed_form() {
         FirmwareMessage::Configured {
             agent: 3,
             neighbours: 2,
-            ..
+            capacity: 16,
+            float_bits: 64,
         }
     ));
     let nb = [[-1.5, 1.0], [-3.0, 0.5]];
