@@ -6,11 +6,15 @@ ensemble kernel's agent-steps per second against the roofline.
     python3 bench/ensemble_report.py SITTING.jsonl [bench/data/NAME-criterion.jsonl]
 
 The kernels' medians come from the sitting's reduced criterion table
-(bench/criterion_reduce.py), never from target/criterion.
+(bench/criterion_reduce.py), never from target/criterion; how many runs
+each ensemble kernel's batch holds, from the probes the same sitting wrote
+beside it (NAME-probes.txt: `probe ensemble/KERNEL: runs=R ...`).
 """
 import json
+import re
 import statistics
 import sys
+from pathlib import Path
 
 from criterion_table import load_span, read_sitting
 
@@ -74,6 +78,18 @@ for r in cases("formctl-sampled-1000000"):
           f"({r['runs']} rows), load {r['load_before']:.2f} -> {r['load_after']:.2f}")
 
 
+def batch_runs(kernel):
+    """The runs in one batch of the ensemble bench's `kernel`, from the
+    sitting's probes (NAME-criterion.jsonl -> NAME-probes.txt)."""
+    probes = Path(sys.argv[2].replace("-criterion.jsonl", "-probes.txt"))
+    if not probes.is_file():
+        sys.exit(f"ensemble_report: no {probes}: the batch sizes of the ensemble kernels are read from it")
+    m = re.search(rf"^probe ensemble/{re.escape(kernel)}: runs=(\d+)", probes.read_text(), re.M)
+    if not m:
+        sys.exit(f"ensemble_report: {probes} has no probe of ensemble/{kernel} with runs=")
+    return int(m.group(1))
+
+
 def criterion(group, name):
     r = crit.get(f"{group}/{name}")
     return None if r is None else (r["median_s"], r["elements"])
@@ -92,7 +108,7 @@ def retired_targets():
     if not roof or not samp:
         return
     ceiling = max(roof)
-    per_run = samp[1] / 8  # the ensemble bench runs 8 seeds of paper-sampled
+    per_run = samp[1] / batch_runs("sampled-records")  # a batch of seeds of paper-sampled
     kernel = samp[1] / samp[0]
     print()
     print(f"| target | peer (median) | demands (10 000 or 1 000 runs in) | agent-steps/s per core |"
@@ -109,7 +125,7 @@ def retired_targets():
     pm, _, _ = median("diffrax-continuous-1000")
     if pm is not None and cont:
         t = pm / 30
-        kernel_s = cont[0] / 32 * 1000 / cores  # 32 runs a batch, on every core
+        kernel_s = cont[0] / batch_runs("continuous-records") * 1000 / cores  # on every core
         print(f"| 30x diffrax | {pm:.2f} s | {t:.3f} s | - | - | the kernel alone: {kernel_s:.3f} s "
               f"for 1 000 runs on {cores} cores |")
 
