@@ -92,16 +92,19 @@ fn a_frame_has_no_zero_inside_and_ends_with_one() {
 
 #[test]
 fn another_version_is_refused_with_its_number() {
-    // A frame as a version-2 sender would write it: valid CRC, version 2.
-    let mut payload = vec![2u8];
-    payload.extend(postcard::to_allocvec(&HostMessage::Stats).unwrap());
-    let crc = CRC16.checksum(&payload);
-    payload.extend(crc.to_le_bytes());
-    let mut frame = cobs::encode_vec(&payload);
-    assert_eq!(
-        decode::<HostMessage>(&mut frame),
-        Err(WireError::Version { found: 2 })
-    );
+    // Frames as the previous version's sender and the next one's would
+    // write them: valid CRC, their own version byte.
+    for other in [VERSION - 1, VERSION + 1] {
+        let mut payload = vec![other];
+        payload.extend(postcard::to_allocvec(&HostMessage::Stats).unwrap());
+        let crc = CRC16.checksum(&payload);
+        payload.extend(crc.to_le_bytes());
+        let mut frame = cobs::encode_vec(&payload);
+        assert_eq!(
+            decode::<HostMessage>(&mut frame),
+            Err(WireError::Version { found: other })
+        );
+    }
 }
 
 #[test]
