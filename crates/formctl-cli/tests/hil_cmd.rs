@@ -158,6 +158,9 @@ fn an_f32_firmware_says_so_and_computes_the_same_law_in_single_precision() {
     ) else {
         return;
     };
+    let Some(elf64) = firmware_or_skip("an_f32_firmware_says_so") else {
+        return;
+    };
     let s = Scratch::new("hil-f32");
     let (run, hil) = (s.path("run"), s.path("hil"));
     let file = shipped("paper-sampled").display().to_string();
@@ -182,6 +185,20 @@ fn an_f32_firmware_says_so_and_computes_the_same_law_in_single_precision() {
     for a in agents(&hil) {
         assert_eq!(a["float_bits"], 32, "{a}");
     }
+    // The f64 firmware, in the same words, is not warned about.
+    let (elf64, hil64) = (elf64.display().to_string(), s.path("hil64"));
+    let hil64_dir = hil64.display().to_string();
+    let mut h = vec!["hil", &file, "--qemu", &elf64];
+    h.extend(sets);
+    h.push(&hil64_dir);
+    let out64 = formctl(&h);
+    out64.expect_code(0);
+    assert!(
+        !out64.stderr.contains("computes in f32"),
+        "{}",
+        out64.stderr
+    );
+    assert!(read(&run, "trajectory.csv") == read(&hil64, "trajectory.csv"));
     // The reference engine computes in f64: the f32 law is the same law
     // (a position within 1e-4 over 101 steps; 1e-5 measured over 601) but
     // not the same bits.

@@ -4,6 +4,8 @@ use super::{OutputError, io_err};
 use crate::scenario::Scenario;
 use formctl_scenario::metrics::metrics_skeleton;
 use formctl_sim::RunReport;
+use serde::Serialize;
+use serde::ser::{SerializeMap, SerializeSeq, Serializer};
 use serde_json::Value;
 use std::fs::File;
 use std::io::Write;
@@ -19,113 +21,14 @@ const PER_AGENT_FINAL: [&str; 3] = ["radius", "radial_error", "spacing_error"];
 /// per-edge arrays of `final` go straight from the metrics to the file, so
 /// at 10^6 agents no tree of millions of JSON values is held (it took over
 /// 600 bytes per agent).
+///
+/// [`metrics_json`]: formctl_scenario::metrics::metrics_json
 pub fn write_metrics_json(
     path: &Path,
     scenario: &Scenario,
     report: &RunReport,
     wall_time_s: f64,
 ) -> Result<(), OutputError> {
-    use serde::Serialize;
-    use serde::ser::{SerializeMap, SerializeSeq};
-    let m = &report.metrics;
-    let edges = scenario.problem().topology().edges();
-
-    /// A number as [`formctl_scenario::metrics::num`] writes it.
-    fn number<S: serde::Serializer>(s: S, v: f64) -> Result<S::Ok, S::Error> {
-        if v.is_finite() {
-            s.serialize_f64(v)
-        } else {
-            s.serialize_none()
-        }
-    }
-    struct Numbers<'a>(&'a [f64]);
-    impl Serialize for Numbers<'_> {
-        fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
-            struct N(f64);
-            impl Serialize for N {
-                fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
-                    number(s, self.0)
-                }
-            }
-            let mut seq = s.serialize_seq(Some(self.0.len()))?;
-            for &v in self.0 {
-                seq.serialize_element(&N(v))?;
-            }
-            seq.end()
-        }
-    }
-    struct Spacing<'a>(&'a [formctl_sim::Edge], &'a [f64]);
-    impl Serialize for Spacing<'_> {
-        fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
-            struct Item(usize, usize, f64);
-            impl Serialize for Item {
-                fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
-                    // The keys in the order a serde_json map keeps them.
-                    struct V(f64);
-                    impl Serialize for V {
-                        fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
-                            number(s, self.0)
-                        }
-                    }
-                    let mut map = s.serialize_map(Some(3))?;
-                    map.serialize_entry("i", &self.0)?;
-                    map.serialize_entry("j", &self.1)?;
-                    map.serialize_entry("value", &V(self.2))?;
-                    map.end()
-                }
-            }
-            let n = self.0.len().min(self.1.len());
-            let mut seq = s.serialize_seq(Some(n))?;
-            for (e, &v) in self.0.iter().zip(self.1) {
-                seq.serialize_element(&Item(e.i + 1, e.j + 1, v))?;
-            }
-            seq.end()
-        }
-    }
-    enum Entry<'a> {
-        Value(&'a Value),
-        Numbers(Numbers<'a>),
-        Spacing(Spacing<'a>),
-    }
-    impl Serialize for Entry<'_> {
-        fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
-            match self {
-                Entry::Value(v) => v.serialize(s),
-                Entry::Numbers(n) => n.serialize(s),
-                Entry::Spacing(e) => e.serialize(s),
-            }
-        }
-    }
-    /// An object whose entries are written in the order of their keys, as
-    /// serde_json's map (a `BTreeMap`) writes them.
-    struct Object<'a>(Vec<(&'a str, Entry<'a>)>);
-    impl Serialize for Object<'_> {
-        fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
-            let mut map = s.serialize_map(Some(self.0.len()))?;
-            for (k, v) in &self.0 {
-                map.serialize_entry(k, v)?;
-            }
-            map.end()
-        }
-    }
-    struct Doc<'a>(Vec<(&'a str, DocEntry<'a>)>);
-    enum DocEntry<'a> {
-        Value(&'a Value),
-        Final(Object<'a>),
-    }
-    impl Serialize for Doc<'_> {
-        fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
-            let mut map = s.serialize_map(Some(self.0.len()))?;
-            for (k, v) in &self.0 {
-                match v {
-                    DocEntry::Value(v) => map.serialize_entry(k, v)?,
-                    DocEntry::Final(o) => map.serialize_entry(k, o)?,
-                }
-            }
-            map.end()
-        }
-    }
-
     // Everything but the big arrays, from the one definition of the keys.
     let small = metrics_skeleton(scenario, report, wall_time_s);
     let top = small.as_object().expect("metrics.json is an object");
@@ -134,22 +37,7 @@ pub fn write_metrics_json(
         .get("final")
         .and_then(Value::as_object)
         .unwrap_or(&empty);
-    let mut final_entries: Vec<(&str, Entry<'_>)> = fin
-        .iter()
-        .filter(|(k, _)| !PER_AGENT_FINAL.contains(&k.as_str()))
-        .map(|(k, v)| (k.as_str(), Entry::Value(v)))
-        .collect();
-    final_entries.push(("radius", Entry::Numbers(Numbers(&m.final_radius))));
-    final_entries.push((
-        "radial_error",
-        Entry::Numbers(Numbers(&m.final_radial_error)),
-    ));
-    final_entries.push((
-        "spacing_error",
-        Entry::Spacing(Spacing(edges, &m.final_spacing_error)),
-    ));
-    final_entries.sort_by(|a, b| a.0.cmp(b.0));
-    let mut final_obj = Some(Object(final_entries));
+    let mut final_obj = Some(final_object(fin, scenario, report));
     let doc = Doc(top
         .iter()
         .map(|(k, v)| {
@@ -170,6 +58,141 @@ pub fn write_metrics_json(
     })?;
     w.write_all(b"\n").map_err(io_err(path))?;
     w.flush().map_err(io_err(path))
+}
+
+/// `final`: the skeleton's small entries `fin`, and the per-agent and
+/// per-edge arrays from the report's metrics, in the order of their keys.
+fn final_object<'a>(
+    fin: &'a serde_json::Map<String, Value>,
+    scenario: &'a Scenario,
+    report: &'a RunReport,
+) -> Object<'a> {
+    let m = &report.metrics;
+    let edges = scenario.problem().topology().edges();
+    let mut entries: Vec<(&str, Entry<'_>)> = fin
+        .iter()
+        .filter(|(k, _)| !PER_AGENT_FINAL.contains(&k.as_str()))
+        .map(|(k, v)| (k.as_str(), Entry::Value(v)))
+        .collect();
+    entries.push(("radius", Entry::Numbers(Numbers(&m.final_radius))));
+    entries.push((
+        "radial_error",
+        Entry::Numbers(Numbers(&m.final_radial_error)),
+    ));
+    entries.push((
+        "spacing_error",
+        Entry::Spacing(Spacing(edges, &m.final_spacing_error)),
+    ));
+    entries.sort_by(|a, b| a.0.cmp(b.0));
+    Object(entries)
+}
+
+/// A number as [`formctl_scenario::metrics::num`] writes it: `null` when
+/// it is not finite.
+struct Number(f64);
+
+impl Serialize for Number {
+    fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        if self.0.is_finite() {
+            s.serialize_f64(self.0)
+        } else {
+            s.serialize_none()
+        }
+    }
+}
+
+/// One number per agent.
+struct Numbers<'a>(&'a [f64]);
+
+impl Serialize for Numbers<'_> {
+    fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        let mut seq = s.serialize_seq(Some(self.0.len()))?;
+        for &v in self.0 {
+            seq.serialize_element(&Number(v))?;
+        }
+        seq.end()
+    }
+}
+
+/// One `{i, j, value}` per edge (1-based agents).
+struct Spacing<'a>(&'a [formctl_sim::Edge], &'a [f64]);
+
+/// One edge's entry of [`Spacing`].
+struct SpacingItem(usize, usize, f64);
+
+impl Serialize for SpacingItem {
+    fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        // The keys in the order a serde_json map keeps them.
+        let mut map = s.serialize_map(Some(3))?;
+        map.serialize_entry("i", &self.0)?;
+        map.serialize_entry("j", &self.1)?;
+        map.serialize_entry("value", &Number(self.2))?;
+        map.end()
+    }
+}
+
+impl Serialize for Spacing<'_> {
+    fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        let n = self.0.len().min(self.1.len());
+        let mut seq = s.serialize_seq(Some(n))?;
+        for (e, &v) in self.0.iter().zip(self.1) {
+            seq.serialize_element(&SpacingItem(e.i + 1, e.j + 1, v))?;
+        }
+        seq.end()
+    }
+}
+
+/// An entry of `final`: a value of the skeleton, or an array streamed.
+enum Entry<'a> {
+    Value(&'a Value),
+    Numbers(Numbers<'a>),
+    Spacing(Spacing<'a>),
+}
+
+impl Serialize for Entry<'_> {
+    fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        match self {
+            Entry::Value(v) => v.serialize(s),
+            Entry::Numbers(n) => n.serialize(s),
+            Entry::Spacing(e) => e.serialize(s),
+        }
+    }
+}
+
+/// An object whose entries are written in the order given (sorted by key,
+/// as serde_json's map, a `BTreeMap`, writes them).
+struct Object<'a>(Vec<(&'a str, Entry<'a>)>);
+
+impl Serialize for Object<'_> {
+    fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        let mut map = s.serialize_map(Some(self.0.len()))?;
+        for (k, v) in &self.0 {
+            map.serialize_entry(k, v)?;
+        }
+        map.end()
+    }
+}
+
+/// The whole document: the skeleton's top-level entries, `final` streamed.
+struct Doc<'a>(Vec<(&'a str, DocEntry<'a>)>);
+
+/// A top-level entry of [`Doc`].
+enum DocEntry<'a> {
+    Value(&'a Value),
+    Final(Object<'a>),
+}
+
+impl Serialize for Doc<'_> {
+    fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        let mut map = s.serialize_map(Some(self.0.len()))?;
+        for (k, v) in &self.0 {
+            match v {
+                DocEntry::Value(v) => map.serialize_entry(k, v)?,
+                DocEntry::Final(o) => map.serialize_entry(k, o)?,
+            }
+        }
+        map.end()
+    }
 }
 
 /// Writes a JSON value, pretty-printed, with a final newline.
