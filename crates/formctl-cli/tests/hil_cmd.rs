@@ -149,6 +149,24 @@ fn largest_position_difference(a: &[u8], b: &[u8]) -> f64 {
         .fold(0.0, f64::max)
 }
 
+/// `formctl ARGS... FILE --set simulation.duration=10 --no-plots --out DIR`
+/// (not quiet, so warnings show), expected to exit 0; its stderr.
+fn ten_seconds(args: &[&str], file: &str, dir: &Path) -> String {
+    let dir = dir.display().to_string();
+    let mut a = vec![args[0], file];
+    a.extend(&args[1..]);
+    a.extend([
+        "--set",
+        "simulation.duration=10",
+        "--no-plots",
+        "--out",
+        &dir,
+    ]);
+    let out = formctl(&a);
+    out.expect_code(0);
+    out.stderr.clone()
+}
+
 #[test]
 fn an_f32_firmware_says_so_and_computes_the_same_law_in_single_precision() {
     let Some(elf32) = named_firmware_or_skip(
@@ -162,42 +180,25 @@ fn an_f32_firmware_says_so_and_computes_the_same_law_in_single_precision() {
         return;
     };
     let s = Scratch::new("hil-f32");
-    let (run, hil) = (s.path("run"), s.path("hil"));
+    let (run, hil, hil64) = (s.path("run"), s.path("hil"), s.path("hil64"));
     let file = shipped("paper-sampled").display().to_string();
-    let sets = ["--set", "simulation.duration=10", "--no-plots", "--out"];
-    let mut r = vec!["run", &file, "--set", "simulation.engine=reference"];
-    r.extend(sets);
-    let run_dir = run.display().to_string();
-    r.push(&run_dir);
-    formctl(&r).expect_code(0);
-    let (elf, hil_dir) = (elf32.display().to_string(), hil.display().to_string());
-    let mut h = vec!["hil", &file, "--qemu", &elf];
-    h.extend(sets);
-    h.push(&hil_dir);
-    let out = formctl(&h);
-    out.expect_code(0);
+    let (elf32, elf64) = (elf32.display().to_string(), elf64.display().to_string());
+    ten_seconds(
+        &["run", "--set", "simulation.engine=reference"],
+        &file,
+        &run,
+    );
+    let warned = ten_seconds(&["hil", "--qemu", &elf32], &file, &hil);
     assert!(
-        out.stderr
-            .contains("agent(s) 1, 2, 3, 4, 5, 6, 7 computes in f32"),
-        "{}",
-        out.stderr
+        warned.contains("agent(s) 1, 2, 3, 4, 5, 6, 7 computes in f32"),
+        "{warned}"
     );
     for a in agents(&hil) {
         assert_eq!(a["float_bits"], 32, "{a}");
     }
-    // The f64 firmware, in the same words, is not warned about.
-    let (elf64, hil64) = (elf64.display().to_string(), s.path("hil64"));
-    let hil64_dir = hil64.display().to_string();
-    let mut h = vec!["hil", &file, "--qemu", &elf64];
-    h.extend(sets);
-    h.push(&hil64_dir);
-    let out64 = formctl(&h);
-    out64.expect_code(0);
-    assert!(
-        !out64.stderr.contains("computes in f32"),
-        "{}",
-        out64.stderr
-    );
+    // The f64 firmware is not warned about, and gives the reference's bits.
+    let quiet = ten_seconds(&["hil", "--qemu", &elf64], &file, &hil64);
+    assert!(!quiet.contains("computes in f32"), "{quiet}");
     assert!(read(&run, "trajectory.csv") == read(&hil64, "trajectory.csv"));
     // The reference engine computes in f64: the f32 law is the same law
     // (a position within 1e-4 over 101 steps; 1e-5 measured over 601) but
