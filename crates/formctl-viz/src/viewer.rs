@@ -204,6 +204,17 @@ pub enum ViewerError {
 
 /// The viewer page of a run, as one HTML document.
 pub fn viewer_html(data: &ViewerData) -> Result<String, ViewerError> {
+    check_viewer_data(data)?;
+    let run = &data.run;
+    let owners: Vec<usize> = data.edges.iter().map(|&(i, _)| i).collect();
+    let dec = Decimation::new(run.agents, &owners, run.len());
+    let note = decimation_note(&dec, run.agents, data.edges.len(), run.len());
+    let payload = viewer_payload(data, &dec, &note);
+    Ok(page_html(data, &payload, &note))
+}
+
+/// The run's data, refused when its parts do not fit one another.
+fn check_viewer_data(data: &ViewerData) -> Result<(), ViewerError> {
     let run = &data.run;
     run.validate()?;
     let n = run.agents;
@@ -232,8 +243,47 @@ pub fn viewer_html(data: &ViewerData) -> Result<String, ViewerError> {
         ))
         .into());
     }
-    let owners: Vec<usize> = data.edges.iter().map(|&(i, _)| i).collect();
-    let dec = Decimation::new(n, &owners, run.len());
+    Ok(())
+}
+
+/// What the page says it left out: agents, records and edges kept by `dec`
+/// of `n` agents, `e` edges and `records` records.
+fn decimation_note(dec: &Decimation, n: usize, e: usize, records: usize) -> Vec<String> {
+    let recs = &dec.records;
+    let mut note = Vec::new();
+    if dec.agent_stride > 1 {
+        note.push(format!(
+            "{} of {} agents shown (every {}th)",
+            dec.agents.len(),
+            n,
+            dec.agent_stride
+        ));
+    }
+    if dec.record_stride > 1 {
+        note.push(format!(
+            "{} of {} records kept (every {}th and the last)",
+            recs.len(),
+            records,
+            dec.record_stride
+        ));
+    }
+    if dec.edges.len() < e {
+        note.push(format!(
+            "spacing errors of {} of {} edges",
+            dec.edges.len(),
+            e
+        ));
+    }
+    note
+}
+
+/// The page's data: the kept records of the kept agents and edges, and the
+/// robots' headings and the barrier's radius when the run has them.
+fn viewer_payload(data: &ViewerData, dec: &Decimation, note: &[String]) -> Value {
+    let run = &data.run;
+    let n = run.agents;
+    let e = data.edges.len();
+    let with_spacing = !data.alphahat.is_empty();
     let recs = &dec.records;
     let slot: Vec<Option<usize>> = {
         let mut s = vec![None; n];
@@ -264,30 +314,6 @@ pub fn viewer_html(data: &ViewerData) -> Result<String, ViewerError> {
                 .map(move |&k| data.alphahat[r * e + k] - data.spacing[k])
         }))
     });
-    let mut note = Vec::new();
-    if dec.agent_stride > 1 {
-        note.push(format!(
-            "{} of {} agents shown (every {}th)",
-            dec.agents.len(),
-            n,
-            dec.agent_stride
-        ));
-    }
-    if dec.record_stride > 1 {
-        note.push(format!(
-            "{} of {} records kept (every {}th and the last)",
-            recs.len(),
-            run.len(),
-            dec.record_stride
-        ));
-    }
-    if dec.edges.len() < e {
-        note.push(format!(
-            "spacing errors of {} of {} edges",
-            dec.edges.len(),
-            e
-        ));
-    }
     let mut payload = json!({
         "title": run.title,
         "agents": n,
@@ -324,6 +350,12 @@ pub fn viewer_html(data: &ViewerData) -> Result<String, ViewerError> {
             "projection": safety.projection,
         });
     }
+    payload
+}
+
+/// The HTML document around `payload`.
+fn page_html(data: &ViewerData, payload: &Value, note: &[String]) -> String {
+    let run = &data.run;
     let legend = legend_html(run);
     let safety_toggle = if run.safety.is_some() {
         "\n<label><input id=\"show-safety\" type=\"checkbox\" checked> safety radius</label>"
@@ -343,7 +375,7 @@ pub fn viewer_html(data: &ViewerData) -> Result<String, ViewerError> {
             escape_html(&note.join("; "))
         )
     };
-    Ok(format!(
+    format!(
         r#"<!DOCTYPE html>
 <html lang="en">
 <head>
@@ -389,8 +421,8 @@ pub fn viewer_html(data: &ViewerData) -> Result<String, ViewerError> {
             data.scenario_toml_bytes,
             "scenario.toml"
         )),
-        data = script_json(&payload),
-    ))
+        data = script_json(payload),
+    )
 }
 
 /// The legend of what unicycles and a barrier add to the arena (empty for
