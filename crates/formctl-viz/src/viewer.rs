@@ -253,18 +253,18 @@ fn decimation_note(dec: &Decimation, n: usize, e: usize, records: usize) -> Vec<
     let mut note = Vec::new();
     if dec.agent_stride > 1 {
         note.push(format!(
-            "{} of {} agents shown (every {}th)",
+            "{} of {} agents shown (every {})",
             dec.agents.len(),
             n,
-            dec.agent_stride
+            ordinal(dec.agent_stride)
         ));
     }
     if dec.record_stride > 1 {
         note.push(format!(
-            "{} of {} records kept (every {}th and the last)",
+            "{} of {} records kept (every {} and the last)",
             recs.len(),
             records,
-            dec.record_stride
+            ordinal(dec.record_stride)
         ));
     }
     if dec.edges.len() < e {
@@ -275,6 +275,18 @@ fn decimation_note(dec: &Decimation, n: usize, e: usize, records: usize) -> Vec<
         ));
     }
     note
+}
+
+/// `k` as an English ordinal: 2nd, 3rd, 11th, 21st.
+fn ordinal(k: usize) -> String {
+    let suffix = match (k % 10, k % 100) {
+        (_, 11..=13) => "th",
+        (1, _) => "st",
+        (2, _) => "nd",
+        (3, _) => "rd",
+        _ => "th",
+    };
+    format!("{k}{suffix}")
 }
 
 /// The page's data: the kept records of the kept agents and edges, and the
@@ -598,4 +610,20 @@ figure img {{ max-width: 100%; }}
 </html>
 "#
     )
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn ordinals_read_as_english() {
+        let got: Vec<String> = [1, 2, 3, 4, 11, 12, 13, 21, 22, 23, 101, 111, 112]
+            .into_iter()
+            .map(super::ordinal)
+            .collect();
+        let want = [
+            "1st", "2nd", "3rd", "4th", "11th", "12th", "13th", "21st", "22nd", "23rd", "101st",
+            "111th", "112th",
+        ];
+        assert_eq!(got, want);
+    }
 }

@@ -195,7 +195,10 @@ fn large_runs_are_decimated_and_the_page_says_so() {
     assert!(t.len() < records);
     assert_eq!(d["decimated"], json!(true));
     let note = d["note"].as_str().unwrap();
-    assert!(note.contains("1000 of 5000 agents"), "{note}");
+    assert!(
+        note.contains("1000 of 5000 agents shown (every 5th)"),
+        "{note}"
+    );
     assert!(
         note.contains(&format!("{} of {records} records", t.len())),
         "{note}"
