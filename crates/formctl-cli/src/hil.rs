@@ -38,13 +38,14 @@ pub struct HilCmd {
     #[arg(long, value_name = "PORT", num_args = 1..)]
     serial: Vec<String>,
     /// The serial ports' baud rate.
-    #[arg(long, default_value_t = 115_200, requires = "serial")]
+    #[arg(long, default_value_t = 115_200, requires = "serial",
+          value_parser = clap::value_parser!(u32).range(1..))]
     baud: u32,
     /// Output directory [default: runs/NAME-hil].
     #[arg(long)]
     out: Option<PathBuf>,
-    /// How long to wait for each answer (ms).
-    #[arg(long, default_value_t = 2000)]
+    /// How long to wait for each answer (ms, at least 1).
+    #[arg(long, default_value_t = 2000, value_parser = clap::value_parser!(u64).range(1..))]
     timeout_ms: u64,
     /// Override a key before validation, e.g. --set safety.barrier=none.
     #[arg(long = "set", value_name = "KEY=VALUE")]

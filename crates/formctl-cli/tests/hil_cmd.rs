@@ -337,6 +337,34 @@ fn what_the_firmware_does_not_carry_is_refused_by_name() {
 }
 
 #[test]
+fn a_file_that_is_not_an_arm_firmware_is_refused_before_qemu_starts() {
+    let Some(_) = firmware_or_skip("a_file_that_is_not_an_arm_firmware") else {
+        return;
+    };
+    let s = Scratch::new("hil-not-elf");
+    let text = s.write("notes.txt", "not an elf");
+    // The formctl binary: an ELF, but 64-bit and for the host.
+    let host = crate::common::bin().to_string();
+    let file = shipped("paper-sampled").display().to_string();
+    for (elf, says) in [
+        (text.display().to_string(), "is not an ELF file"),
+        (host, "is not a 32-bit little-endian ELF"),
+    ] {
+        let out = formctl(&["hil", &file, "--qemu", &elf, "--quiet"]);
+        out.expect_code(1);
+        assert!(out.stderr.contains(says), "{}", out.stderr);
+        assert!(
+            out.stderr.contains("scripts/build-firmware"),
+            "{}",
+            out.stderr
+        );
+    }
+    let out = formctl(&["hil", &file, "--qemu", "--timeout-ms", "0"]);
+    out.expect_code(2);
+    assert!(out.stderr.contains("--timeout-ms"), "{}", out.stderr);
+}
+
+#[test]
 fn a_missing_qemu_names_the_debian_package() {
     let s = Scratch::new("hil-no-qemu");
     let fake = s.write("fake.elf", "not an elf");

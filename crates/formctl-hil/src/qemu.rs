@@ -44,6 +44,30 @@ pub struct Qemu {
 
 static RUNS: AtomicUsize = AtomicUsize::new(0);
 
+/// Refuses a file that is not a 32-bit little-endian ARM ELF (QEMU would
+/// start it and reset the link, which says nothing of why).
+fn check_elf(elf: &Path) -> Result<(), String> {
+    let mut head = [0u8; 20];
+    let read = std::fs::File::open(elf).and_then(|mut f| {
+        use std::io::Read;
+        f.read(&mut head)
+    });
+    let n = read.map_err(|e| format!("cannot read the firmware `{}`: {e}", elf.display()))?;
+    let what = if n < head.len() || head[..4] != *b"\x7fELF" {
+        "is not an ELF file"
+    } else if head[4] != 1 || head[5] != 1 {
+        "is not a 32-bit little-endian ELF"
+    } else if u16::from_le_bytes([head[18], head[19]]) != 40 {
+        "is an ELF for another machine, not ARM"
+    } else {
+        return Ok(());
+    };
+    Err(format!(
+        "the firmware `{}` {what}: give the ELF scripts/build-firmware writes (target/firmware/formctl-firmware.elf)",
+        elf.display()
+    ))
+}
+
 impl Qemu {
     /// Starts `agents` instances of `elf`; returns them and one link per
     /// agent. Errors say what is missing (QEMU and its Debian package, the
@@ -63,6 +87,7 @@ impl Qemu {
                 ));
             }
         }
+        check_elf(elf)?;
         let n = RUNS.fetch_add(1, Ordering::Relaxed);
         let dir = std::env::temp_dir().join(format!("formctl-hil-{}-{n}", std::process::id()));
         std::fs::create_dir_all(&dir).map_err(|e| format!("`{}`: {e}", dir.display()))?;
