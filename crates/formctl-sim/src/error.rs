@@ -20,6 +20,16 @@ pub enum SimError {
         /// Why it is refused.
         reason: String,
     },
+    /// A setting refused for what it is, not for a number: an engine that
+    /// does not cover the run, a combination not carried, events out of
+    /// order.
+    #[error("`{field}`: {reason}")]
+    Unsupported {
+        /// The setting's name (as in scenario files, e.g. `simulation.engine`).
+        field: String,
+        /// Why it does not take the run, and what would.
+        reason: String,
+    },
     /// The core refused a gain or a measurement.
     #[error(transparent)]
     Core(#[from] CoreError),

@@ -467,11 +467,7 @@ impl Variants {
             }
         }
         if self.events.windows(2).any(|w| w[1].t < w[0].t) {
-            return Err(invalid(
-                "events",
-                f64::NAN,
-                "events must be listed in time order",
-            ));
+            return Err(unsupported("events", "events must be listed in time order"));
         }
         Ok(())
     }
@@ -502,7 +498,7 @@ impl Variants {
                 }
             }
         }
-        let unsupported = if !self.has_no_stress() {
+        let refused = if !self.has_no_stress() {
             Some("measurement noise, timing stresses (delay, phases, jitter) or [[events]]")
         } else if matches!(mode, Mode::Continuous { .. })
             && self.law.angle_error != AngleError::Continuous
@@ -511,10 +507,9 @@ impl Variants {
         } else {
             None
         };
-        match unsupported {
-            Some(what) => Err(invalid(
+        match refused {
+            Some(what) => Err(unsupported(
                 "robot.model",
-                f64::NAN,
                 &format!("the unicycle engines do not (yet) combine with {what}"),
             )),
             None => Ok(()),
@@ -580,13 +575,12 @@ impl Variants {
                 && a.x_min + radius < a.x_max
                 && a.y_min + radius < a.y_max;
             if !ok {
-                return bad(
+                return Err(unsupported(
                     "safety.arena",
-                    f64::NAN,
-                    format!(
+                    &format!(
                         "[x_min, x_max, y_min, y_max] must be finite with room for the barrier's radius {radius} inside: x_min + {radius} < x_max and y_min + {radius} < y_max"
                     ),
-                );
+                ));
             }
         }
         if problem.agents() > MAX_BARRIER_AGENTS {
@@ -599,11 +593,10 @@ impl Variants {
             );
         }
         if !self.has_no_stress() {
-            return bad(
+            return Err(unsupported(
                 "safety.barrier",
-                f64::NAN,
-                "the barrier certificates do not (yet) combine with measurement noise, timing stresses (delay, phases, jitter) or [[events]]".into(),
-            );
+                "the barrier certificates do not (yet) combine with measurement noise, timing stresses (delay, phases, jitter) or [[events]]",
+            ));
         }
         if let Some((d, i, j)) = problem.formation().closest_pair()
             && d <= radius
@@ -642,6 +635,14 @@ impl Variants {
 }
 
 /// A value refused, naming its scenario key.
+/// A setting that does not take the run (no number is wrong).
+fn unsupported(field: &str, reason: &str) -> SimError {
+    SimError::Unsupported {
+        field: field.into(),
+        reason: reason.into(),
+    }
+}
+
 fn invalid(field: &str, value: f64, reason: &str) -> SimError {
     SimError::InvalidValue {
         field: field.into(),

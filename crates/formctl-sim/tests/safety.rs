@@ -363,7 +363,9 @@ fn bad_barrier_settings_are_refused_with_the_key() {
     ];
     for (safety, key) in cases {
         match with_safety(sim(), safety) {
-            Err(SimError::InvalidValue { field, .. }) => assert_eq!(field, key, "{safety:?}"),
+            Err(SimError::InvalidValue { field, .. } | SimError::Unsupported { field, .. }) => {
+                assert_eq!(field, key, "{safety:?}")
+            }
             other => panic!("{safety:?}: {other:?}"),
         }
     }

@@ -468,7 +468,7 @@ fn unicycles_run_on_the_reference_engine_and_bad_combinations_are_refused() {
         })
         .unwrap_err();
     assert!(
-        matches!(&e, SimError::InvalidValue { field, .. } if field == "robot.model"),
+        matches!(&e, SimError::Unsupported { field, .. } if field == "robot.model"),
         "{e}"
     );
 }

@@ -769,6 +769,12 @@ fn bad_variants_are_refused_with_the_key() {
         err.contains("simulation.engine") && err.contains("noise"),
         "{err}"
     );
+    // A setting that does not take the run has no number to show.
+    assert!(
+        err.starts_with("`simulation.engine`: the fast engine does not cover"),
+        "{err}"
+    );
+    assert!(!err.contains("NaN"), "{err}");
 }
 
 /// The delayed hold map's analysis (Cartesian, augmented with the held

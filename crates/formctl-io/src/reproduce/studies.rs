@@ -110,9 +110,8 @@ fn sweep_error(e: SweepError) -> RunError {
     match e {
         SweepError::Output(o) => RunError::Output(o),
         SweepError::Sim(s) => RunError::Sim(s),
-        other => RunError::Sim(SimError::InvalidValue {
+        other => RunError::Sim(SimError::Unsupported {
             field: "reproduce".into(),
-            value: f64::NAN,
             reason: format!("a study's sweep failed: {other}"),
         }),
     }

@@ -485,9 +485,8 @@ impl Plan {
     /// Run `k`'s simulation from its scenario validated in full (what
     /// [`Plan::simulation`] gives, by the long route).
     pub fn simulation_validated(&self, k: u64) -> Result<Simulation, SimError> {
-        let s = self.scenario(k).map_err(|e| SimError::InvalidValue {
+        let s = self.scenario(k).map_err(|e| SimError::Unsupported {
             field: e.iter().next().map(|e| e.field.clone()).unwrap_or_default(),
-            value: f64::NAN,
             reason: format!("run {k} no longer validates: {e}"),
         })?;
         crate::runner::simulation(&s)

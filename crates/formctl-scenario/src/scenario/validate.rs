@@ -287,9 +287,9 @@ fn check_starts(variants: &Variants, positions: &[Vec2], start: Vec2) -> Result<
 /// not catch first.
 fn sim_field(err: &SimError, fallback: &str) -> String {
     match err {
-        SimError::InvalidValue { field, .. } | SimError::LengthMismatch { field, .. } => {
-            field.clone()
-        }
+        SimError::InvalidValue { field, .. }
+        | SimError::Unsupported { field, .. }
+        | SimError::LengthMismatch { field, .. } => field.clone(),
         SimError::NoSpanningTree { .. } => "topology".into(),
         SimError::Inadmissible { .. } | SimError::SpacingEdge { .. } => "formation.spacing".into(),
         SimError::Waypoints { .. } => "target.points".into(),

@@ -449,9 +449,8 @@ impl Simulation {
             (EngineChoice::Reference, _) => Ok(EngineKind::Reference),
             (EngineChoice::Auto, None) | (EngineChoice::Fast, None) => Ok(EngineKind::Fast),
             (EngineChoice::Auto, Some(_)) => Ok(EngineKind::Reference),
-            (EngineChoice::Fast, Some(what)) => Err(SimError::InvalidValue {
+            (EngineChoice::Fast, Some(what)) => Err(SimError::Unsupported {
                 field: "simulation.engine".into(),
-                value: f64::NAN,
                 reason: format!(
                     "the fast engine does not cover {what}; use \"auto\" or \"reference\""
                 ),
@@ -526,9 +525,8 @@ impl Simulation {
         if engine == EngineKind::Fast
             && let Some(what) = fast::uncovered(self)
         {
-            return Err(SimError::InvalidValue {
+            return Err(SimError::Unsupported {
                 field: "simulation.engine".into(),
-                value: f64::NAN,
                 reason: format!("the fast engine does not cover {what}"),
             });
         }

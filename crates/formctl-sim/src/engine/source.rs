@@ -172,9 +172,8 @@ impl Simulation {
         observer: &mut dyn Observer,
     ) -> Result<RunReport, SimError> {
         let (Some(period), None) = (self.config().mode.period(), uncovered(self)) else {
-            return Err(SimError::InvalidValue {
+            return Err(SimError::Unsupported {
                 field: "simulation".into(),
-                value: f64::NAN,
                 reason: format!(
                     "a command source cannot run {}",
                     uncovered(self).unwrap_or_default()

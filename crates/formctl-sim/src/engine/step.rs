@@ -66,16 +66,14 @@ impl<'a> SampledStep<'a> {
     /// loop has its own). The state starts at the simulation's start.
     pub fn new(sim: &'a Simulation) -> Result<Self, SimError> {
         let Mode::Sampled { period } = sim.config().mode else {
-            return Err(SimError::InvalidValue {
+            return Err(SimError::Unsupported {
                 field: "simulation.mode".into(),
-                value: f64::NAN,
                 reason: "a node steps the sampled law: set simulation.mode = \"sampled\"".into(),
             });
         };
         if !sim.variants().has_no_stress() {
-            return Err(SimError::InvalidValue {
+            return Err(SimError::Unsupported {
                 field: "noise".into(),
-                value: f64::NAN,
                 reason: "a node runs the synchronous law: noise, delay, phases, jitter and [[events]] are the simulator's, not the robots'".into(),
             });
         }

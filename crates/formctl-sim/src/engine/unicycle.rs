@@ -329,9 +329,8 @@ fn model_of(sim: &Simulation) -> Result<Model, SimError> {
             stepping: *stepping,
             testbed: testbed.map(|t| t.testbed),
         }),
-        RobotModel::SingleIntegrator => Err(SimError::InvalidValue {
+        RobotModel::SingleIntegrator => Err(SimError::Unsupported {
             field: "robot.model".into(),
-            value: f64::NAN,
             reason: "the unicycle engine runs unicycles only".into(),
         }),
     }

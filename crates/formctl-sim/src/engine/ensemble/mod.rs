@@ -156,9 +156,8 @@ pub fn run(
         let why = uncovered(s).or_else(|| {
             (!fits(first, s)).then(|| "a run of another shape than the batch's first".into())
         });
-        why.map(|why| SimError::InvalidValue {
+        why.map(|why| SimError::Unsupported {
             field: "simulation.engine".into(),
-            value: f64::NAN,
             reason: format!("the ensemble engine does not take this run: {why}"),
         })
     };
