@@ -394,3 +394,50 @@ fn readme_robotarium_numbers_are_the_measured_ones() {
         "above the threshold"
     );
 }
+
+/// "On paper-sampled the two runs differ by at most 1.1e-14 in a
+/// position": `formctl run` (the fast engine, picked by `auto`) against
+/// the reference engine, which the firmware matches byte for byte.
+#[test]
+fn readme_fast_and_reference_engines_differ_by_the_quoted_amount() {
+    let text = readme();
+    let s = Scratch::new("claims-fast-reference");
+    let file = shipped("paper-sampled").display().to_string();
+    let dirs = [s.path("fast"), s.path("reference")];
+    for (dir, engine) in dirs.iter().zip(["fast", "reference"]) {
+        let set = format!("simulation.engine={engine}");
+        let out = dir.display().to_string();
+        formctl(&[
+            "run",
+            &file,
+            "--set",
+            &set,
+            "--no-plots",
+            "--quiet",
+            "--out",
+            &out,
+        ])
+        .expect_code(0);
+    }
+    let [a, b] = dirs.map(|d| Trajectory::read(&d.join("trajectory.csv"), 7));
+    assert_eq!(a.t, b.t);
+    let d = a
+        .agents
+        .iter()
+        .zip(&b.agents)
+        .flat_map(|(p, q)| {
+            p.iter()
+                .zip(q)
+                .map(|(u, v)| (u.x - v.x).abs().max((u.y - v.y).abs()))
+        })
+        .fold(0.0, f64::max);
+    assert!(
+        d > 0.0,
+        "the engines' bits differ (or the README's caveat is moot)"
+    );
+    same(
+        number_after(&text, "On paper-sampled the two runs differ by at most "),
+        d,
+        "fast against reference",
+    );
+}
