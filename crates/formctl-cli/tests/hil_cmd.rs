@@ -342,12 +342,16 @@ fn a_file_that_is_not_an_arm_firmware_is_refused_before_qemu_starts() {
         return;
     };
     let s = Scratch::new("hil-not-elf");
-    let text = s.write("notes.txt", "not an elf");
+    let text = s.write("notes.txt", "not an elf, and longer than an ELF header");
+    // An ELF's magic, cut short of a header.
+    let cut = s.path("cut.elf");
+    std::fs::write(&cut, b"\x7fELF\x01\x01").unwrap();
     // The formctl binary: an ELF, but 64-bit and for the host.
     let host = crate::common::bin().to_string();
     let file = shipped("paper-sampled").display().to_string();
     for (elf, says) in [
         (text.display().to_string(), "is not an ELF file"),
+        (cut.display().to_string(), "is not an ELF file"),
         (host, "is not a 32-bit little-endian ELF"),
     ] {
         let out = formctl(&["hil", &file, "--qemu", &elf, "--quiet"]);

@@ -166,6 +166,8 @@ fn the_page_is_self_contained_reproducible_and_holds_the_run() {
         json!([6, 0, 7, 1]),
         "edge 7 -> 1 (slots and numbers)"
     );
+    // Nothing left out, nothing said.
+    assert_eq!((&d["note"], &d["decimated"]), (&json!(""), &json!(false)));
 }
 
 #[test]
@@ -197,6 +199,12 @@ fn large_runs_are_decimated_and_the_page_says_so() {
     let note = d["note"].as_str().unwrap();
     assert!(
         note.contains("1000 of 5000 agents shown (every 5th)"),
+        "{note}"
+    );
+    let kept_edges = d["edges"].as_array().unwrap().len();
+    assert!(kept_edges < 5000, "{kept_edges}");
+    assert!(
+        note.contains(&format!("spacing errors of {kept_edges} of 5000 edges")),
         "{note}"
     );
     assert!(
