@@ -263,6 +263,24 @@ impl Csv {
     }
 }
 
+/// The largest difference of a coordinate between two `trajectory.csv`
+/// files, which must hold the same rows (the same times and agents).
+#[track_caller]
+pub fn largest_position_difference(a: &Path, b: &Path) -> f64 {
+    let (a, b) = (Csv::read(a), Csv::read(b));
+    assert_eq!(a.header, ["t", "agent", "x", "y"]);
+    assert_eq!(a.header, b.header);
+    assert_eq!(a.rows.len(), b.rows.len(), "the same rows");
+    let mut d = 0.0f64;
+    for r in 0..a.rows.len() {
+        assert_eq!(a.rows[r][..2], b.rows[r][..2], "row {r}: time and agent");
+        for c in [2, 3] {
+            d = d.max((a.num(r, c) - b.num(r, c)).abs());
+        }
+    }
+    d
+}
+
 /// Whether two floats agree to round-off.
 pub fn close(a: f64, b: f64) -> bool {
     (a - b).abs() <= 1e-12 * a.abs().max(b.abs()).max(1.0)

@@ -4,7 +4,7 @@
 //! The QEMU tests skip, saying so, when qemu-system-arm or the ELF is
 //! missing; with `FORMCTL_REQUIRE_QEMU=1` (as CI sets it) they fail instead.
 
-use crate::common::{Scratch, formctl, read_json, shipped};
+use crate::common::{Scratch, formctl, largest_position_difference, read_json, shipped};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
@@ -131,24 +131,6 @@ fn paper_sampled_on_seven_firmwares_is_the_reference_run_byte_for_byte() {
     }
 }
 
-/// The largest difference of a position between two trajectory.csv files
-/// of the same rows.
-fn largest_position_difference(a: &[u8], b: &[u8]) -> f64 {
-    let rows = |t: &[u8]| -> Vec<Vec<f64>> {
-        String::from_utf8_lossy(t)
-            .lines()
-            .skip(1)
-            .map(|l| l.split(',').skip(2).map(|v| v.parse().unwrap()).collect())
-            .collect()
-    };
-    let (a, b) = (rows(a), rows(b));
-    assert_eq!(a.len(), b.len(), "the same rows");
-    a.iter()
-        .zip(&b)
-        .flat_map(|(p, q)| p.iter().zip(q).map(|(u, v)| (u - v).abs()))
-        .fold(0.0, f64::max)
-}
-
 /// `formctl ARGS... FILE --set simulation.duration=10 --no-plots --out DIR`
 /// (not quiet, so warnings show), expected to exit 0; its stderr.
 fn ten_seconds(args: &[&str], file: &str, dir: &Path) -> String {
@@ -203,8 +185,7 @@ fn an_f32_firmware_says_so_and_computes_the_same_law_in_single_precision() {
     // The reference engine computes in f64: the f32 law is the same law
     // (a position within 1e-4 over 101 steps; 1e-5 measured over 601) but
     // not the same bits.
-    let (a, b) = (read(&run, "trajectory.csv"), read(&hil, "trajectory.csv"));
-    let d = largest_position_difference(&a, &b);
+    let d = largest_position_difference(&run.join("trajectory.csv"), &hil.join("trajectory.csv"));
     assert!(0.0 < d && d < 1e-4, "f32 against f64: {d}");
 }
 

@@ -419,18 +419,8 @@ fn readme_fast_and_reference_engines_differ_by_the_quoted_amount() {
         ])
         .expect_code(0);
     }
-    let [a, b] = dirs.map(|d| Trajectory::read(&d.join("trajectory.csv"), 7));
-    assert_eq!(a.t, b.t);
-    let d = a
-        .agents
-        .iter()
-        .zip(&b.agents)
-        .flat_map(|(p, q)| {
-            p.iter()
-                .zip(q)
-                .map(|(u, v)| (u.x - v.x).abs().max((u.y - v.y).abs()))
-        })
-        .fold(0.0, f64::max);
+    let [a, b] = dirs.map(|d| d.join("trajectory.csv"));
+    let d = largest_position_difference(&a, &b);
     assert!(
         d > 0.0,
         "the engines' bits differ (or the README's caveat is moot)"
