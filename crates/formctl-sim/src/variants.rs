@@ -634,8 +634,8 @@ impl Variants {
     }
 }
 
-/// A value refused, naming its scenario key.
-/// A setting that does not take the run (no number is wrong).
+/// A setting refused for what it is, naming its scenario key (no number
+/// is wrong).
 fn unsupported(field: &str, reason: &str) -> SimError {
     SimError::Unsupported {
         field: field.into(),
@@ -643,6 +643,7 @@ fn unsupported(field: &str, reason: &str) -> SimError {
     }
 }
 
+/// A value refused, naming its scenario key.
 fn invalid(field: &str, value: f64, reason: &str) -> SimError {
     SimError::InvalidValue {
         field: field.into(),
