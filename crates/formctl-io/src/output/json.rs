@@ -38,17 +38,18 @@ pub fn write_metrics_json(
         .and_then(Value::as_object)
         .unwrap_or(&empty);
     let mut final_obj = Some(final_object(fin, scenario, report));
-    let doc = Doc(top
-        .iter()
-        .map(|(k, v)| {
-            let e = if k == "final" {
-                DocEntry::Final(final_obj.take().expect("one final key"))
-            } else {
-                DocEntry::Value(v)
-            };
-            (k.as_str(), e)
-        })
-        .collect());
+    let doc = Object(
+        top.iter()
+            .map(|(k, v)| {
+                let e = if k == "final" {
+                    Entry::Object(final_obj.take().expect("one final key"))
+                } else {
+                    Entry::Value(v)
+                };
+                (k.as_str(), e)
+            })
+            .collect(),
+    );
     let err = io_err(path);
     let file = File::create(path).map_err(err)?;
     let mut w = std::io::BufWriter::new(file);
@@ -142,11 +143,13 @@ impl Serialize for Spacing<'_> {
     }
 }
 
-/// An entry of `final`: a value of the skeleton, or an array streamed.
+/// An entry of an [`Object`]: a value of the skeleton, an array streamed,
+/// or an object of such entries (the document's `final`).
 enum Entry<'a> {
     Value(&'a Value),
     Numbers(Numbers<'a>),
     Spacing(Spacing<'a>),
+    Object(Object<'a>),
 }
 
 impl Serialize for Entry<'_> {
@@ -155,6 +158,7 @@ impl Serialize for Entry<'_> {
             Entry::Value(v) => v.serialize(s),
             Entry::Numbers(n) => n.serialize(s),
             Entry::Spacing(e) => e.serialize(s),
+            Entry::Object(o) => o.serialize(s),
         }
     }
 }
@@ -168,28 +172,6 @@ impl Serialize for Object<'_> {
         let mut map = s.serialize_map(Some(self.0.len()))?;
         for (k, v) in &self.0 {
             map.serialize_entry(k, v)?;
-        }
-        map.end()
-    }
-}
-
-/// The whole document: the skeleton's top-level entries, `final` streamed.
-struct Doc<'a>(Vec<(&'a str, DocEntry<'a>)>);
-
-/// A top-level entry of [`Doc`].
-enum DocEntry<'a> {
-    Value(&'a Value),
-    Final(Object<'a>),
-}
-
-impl Serialize for Doc<'_> {
-    fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
-        let mut map = s.serialize_map(Some(self.0.len()))?;
-        for (k, v) in &self.0 {
-            match v {
-                DocEntry::Value(v) => map.serialize_entry(k, v)?,
-                DocEntry::Final(o) => map.serialize_entry(k, o)?,
-            }
         }
         map.end()
     }
